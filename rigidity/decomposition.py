@@ -1,0 +1,295 @@
+"""Rigidity decomposition of a 2D network: rigid clusters, overconstrained
+(self-stressed) regions, isostatic bonds, degrees of freedom.
+
+:func:`decompose` runs the pebble game (:class:`~rigidity.PebbleGame`) over
+all bonds, then a separate *burn* that grows each maximal rigid cluster, and
+returns a :class:`Decomposition`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _cluster_kernels as C
+from ._validation import validate_bonds, validate_n_sites
+from .exceptions import InvalidNetworkError, InvalidNetworkTypeError
+from .network import Network
+from .pebble import PebbleGame
+
+__all__ = ["Decomposition", "decompose"]
+
+
+def _ro(a):
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, repr=False, eq=False)
+class Decomposition:
+    """Result of :func:`decompose` (arrays are read-only).
+
+    Attributes
+    ----------
+    n_sites, n_bonds, k, l, n_pinned : int
+        Size of the network and the game played.
+    independent : ndarray of bool, shape (n_bonds,)
+        Whether each bond was independent when the game reached it (the
+        independent bonds form a basis; which ones depends on bond order, their
+        number does not).
+    rank, n_redundant : int
+        Number of independent bonds and ``n_bonds - rank``.
+    dof : int
+        Degrees of freedom left, ``k * n_free - rank`` (``n_free``: sites not
+        pinned), trivial motions included.
+    n_trivial, n_floppy : int
+        Trivial motions (``min(l, k n)`` without pinned sites: 3 for a 2D body,
+        2 for a lone site, 0 for none; 0 with pinned sites) and the internal
+        floppy modes ``dof - n_trivial``.
+    bond_cluster : ndarray of int, shape (n_bonds,)
+        Label ``0 .. n_clusters - 1`` of the maximal rigid cluster holding each
+        bond.  Rigid clusters partition the bonds; a bond that is rigid with
+        nothing else is a cluster of its own.
+    cluster_ptr, cluster_sites : ndarray of int
+        Sites of cluster ``c``: ``cluster_sites[cluster_ptr[c]:cluster_ptr[c+1]]``.
+        Clusters share at most one site (a pivot); with two or more pinned
+        sites, the cluster holding the ground lists every pinned site.
+    site_ptr, site_clusters : ndarray of int
+        Clusters of site ``v``: ``site_clusters[site_ptr[v]:site_ptr[v+1]]``
+        (empty for a site with no bond, several for a pivot).
+    overconstrained : ndarray of bool, shape (n_bonds,)
+        Bonds that can carry a self-stress: those in some circuit of the
+        rigidity matroid (the support of the left null space of the rigidity
+        matrix at generic positions, pinned sites fixed).
+    bond_region : ndarray of int, shape (n_bonds,)
+        Label ``0 .. n_regions - 1`` of the maximal overconstrained region of
+        each overconstrained bond (the connected components of the rigidity
+        matroid: two bonds share a region when some circuit holds both), -1
+        for the others.
+    isostatic : ndarray of bool, shape (n_bonds,)
+        Bonds that are in no overconstrained region: each is needed for the
+        rigidity of its cluster (cutting it adds a floppy mode).
+    """
+
+    n_sites: int
+    n_bonds: int
+    k: int
+    l: int  # noqa: E741
+    n_pinned: int
+    independent: np.ndarray
+    rank: int
+    n_redundant: int
+    dof: int
+    n_trivial: int
+    n_floppy: int
+    bond_cluster: np.ndarray
+    n_clusters: int
+    cluster_ptr: np.ndarray
+    cluster_sites: np.ndarray
+    site_ptr: np.ndarray
+    site_clusters: np.ndarray
+    overconstrained: np.ndarray
+    bond_region: np.ndarray
+    n_regions: int
+    isostatic: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "isostatic", _ro(~self.overconstrained))
+
+    @property
+    def is_rigid(self) -> bool:
+        """No floppy mode (``n_floppy == 0``)."""
+        return self.n_floppy == 0
+
+    @property
+    def is_isostatic(self) -> bool:
+        """Rigid with no redundant bond (minimally rigid)."""
+        return self.is_rigid and self.n_redundant == 0
+
+    @property
+    def is_overconstrained(self) -> bool:
+        """At least one redundant bond, i.e. a self-stress exists."""
+        return self.n_redundant > 0
+
+    def cluster_of(self, c) -> np.ndarray:
+        """Sites of rigid cluster ``c``."""
+        return self.cluster_sites[self.cluster_ptr[c] : self.cluster_ptr[c + 1]]
+
+    def clusters_of_site(self, v) -> np.ndarray:
+        """Rigid clusters that contain site ``v``."""
+        return self.site_clusters[self.site_ptr[v] : self.site_ptr[v + 1]]
+
+    @property
+    def cluster_n_sites(self) -> np.ndarray:
+        """Number of sites of each rigid cluster."""
+        return np.diff(self.cluster_ptr)
+
+    @property
+    def cluster_n_bonds(self) -> np.ndarray:
+        """Number of bonds of each rigid cluster."""
+        return np.bincount(self.bond_cluster, minlength=self.n_clusters)
+
+    @property
+    def pivots(self) -> np.ndarray:
+        """Sites that belong to two or more rigid clusters."""
+        return np.flatnonzero(np.diff(self.site_ptr) >= 2)
+
+    def summary(self) -> str:
+        """A few lines of text describing the decomposition."""
+        lines = [
+            f"sites {self.n_sites} (pinned {self.n_pinned}), bonds {self.n_bonds}, "
+            f"({self.k},{self.l}) pebble game",
+            f"independent bonds (rank) {self.rank}, redundant {self.n_redundant}",
+            f"degrees of freedom {self.dof} = {self.n_trivial} trivial + "
+            f"{self.n_floppy} floppy",
+        ]
+        if self.n_clusters:
+            sizes = self.cluster_n_sites
+            lines.append(
+                f"rigid clusters {self.n_clusters} (largest: {int(sizes.max())} sites, "
+                f"{int(self.cluster_n_bonds.max())} bonds), pivots {self.pivots.size}"
+            )
+        lines.append(
+            f"overconstrained regions {self.n_regions} "
+            f"({int(self.overconstrained.sum())} bonds), isostatic bonds "
+            f"{int(self.isostatic.sum())}"
+        )
+        kind = (
+            "isostatic" if self.is_isostatic
+            else "rigid, overconstrained" if self.is_rigid
+            else "floppy"
+        )
+        lines.append(f"network is {kind}")
+        return "\n".join(lines)
+
+    def __repr__(self):
+        return (
+            f"Decomposition(n_sites={self.n_sites}, n_bonds={self.n_bonds}, "
+            f"rank={self.rank}, n_redundant={self.n_redundant}, dof={self.dof}, "
+            f"n_floppy={self.n_floppy}, n_clusters={self.n_clusters}, "
+            f"n_regions={self.n_regions}, is_rigid={self.is_rigid}, "
+            f"is_isostatic={self.is_isostatic})"
+        )
+
+
+def _decompose_game(game: PebbleGame) -> Decomposition:
+    m = game._m
+    n = game._n
+    ends = game._ends[:m]
+    indptr, nbr, nbr_bond = C.adjacency_kernel(n, ends)
+    status, ncl, bond_cluster, cl_ptr, cl_sites = C.rigid_clusters_kernel(
+        ends, game._l, game._slot_site, game._slot_elem, game._k, game._is_pinned,
+        game._pinned, indptr, nbr, nbr_bond, game._stamp, game._par, game._pslot,
+        game._queue, game._state,
+    )
+    if status != 0:  # pragma: no cover - internal consistency check
+        raise RuntimeError(f"rigid-cluster burn failed with status {status} (a bug)")
+    nreg, over, region = C.region_labels_kernel(m, game._uf, game._uf_flag)
+    # site -> clusters, from the cluster -> sites lists
+    cl_of_entry = np.repeat(np.arange(ncl, dtype=np.int64), np.diff(cl_ptr))
+    order = np.argsort(cl_sites, kind="stable")
+    site_clusters = cl_of_entry[order]
+    site_ptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(cl_sites, minlength=n), out=site_ptr[1:])
+    return Decomposition(
+        n_sites=n,
+        n_bonds=m,
+        k=game.k,
+        l=game.l,
+        n_pinned=int(game.pinned.shape[0]),
+        independent=_ro(game._independent[:m].copy()),
+        rank=game.rank,
+        n_redundant=game.n_redundant,
+        dof=game.dof,
+        n_trivial=game.n_trivial,
+        n_floppy=game.n_floppy,
+        bond_cluster=_ro(bond_cluster),
+        n_clusters=int(ncl),
+        cluster_ptr=_ro(cl_ptr),
+        cluster_sites=_ro(cl_sites),
+        site_ptr=_ro(site_ptr),
+        site_clusters=_ro(site_clusters),
+        overconstrained=_ro(over),
+        bond_region=_ro(region),
+        n_regions=int(nreg),
+    )
+
+
+def decompose(network, k=2, l=3, *, pinned=None, triangularize=True) -> Decomposition:
+    """Decompose a network into rigid clusters and overconstrained regions.
+
+    Parameters
+    ----------
+    network : Network or tuple ``(n_sites, bonds)``
+        The pebble game needs only the graph, so a pair of a site count and a
+        bond array (shape (m, 2)) is accepted as well as a
+        :class:`~rigidity.Network`.
+    k, l : int, default (2, 3)
+        The (k, l) pebble game; (2, 3) is generic bar-joint rigidity in 2D.
+    pinned : array_like, optional
+        Pinned sites, only with the ``(n_sites, bonds)`` form (a
+        :class:`~rigidity.Network` carries its own).
+    triangularize : bool, default True
+        See :class:`~rigidity.PebbleGame` (changes speed, never the result).
+
+    Returns
+    -------
+    Decomposition
+
+    Raises
+    ------
+    InvalidNetworkError
+        Malformed bonds or pinned sites (out of range, self-loops, duplicates),
+        or ``pinned`` given together with a Network.
+    InvalidNetworkTypeError
+        ``network`` is neither a Network nor an ``(n_sites, bonds)`` pair.
+
+    Notes
+    -----
+    Method: the (k, l) pebble game with breadth-first searches and
+    triangularization of rigid regions, then one burn per rigid cluster
+    (Jacobs & Hendrickson 1997).  Every answer is an exact integer count on
+    the graph: generic rigidity, independent of coordinates, no tolerance.
+    Overconstrained regions come from the fundamental circuits found by the
+    failed searches, merged by union-find.  Time is near-linear in practice
+    (about a second for 10^6 sites, see ``benchmarks/``); memory O(n + m).
+
+    A bond that crosses a periodic side is an ordinary edge of the graph: the
+    network is counted as a finite framework (no fixed-torus count), so a
+    periodic lattice has the 3 trivial motions of a finite body.
+
+    Examples
+    --------
+    Two triangles sharing a site are two rigid clusters joined by a pivot:
+
+    >>> from rigidity import decompose
+    >>> d = decompose((5, [(0, 1), (1, 2), (2, 0), (2, 3), (3, 4), (4, 2)]))
+    >>> d.n_clusters, d.n_floppy, d.pivots.tolist()
+    (2, 1, [2])
+
+    K4 has one redundant bond and all six bonds are overconstrained:
+
+    >>> d = decompose((4, [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]))
+    >>> d.n_redundant, int(d.overconstrained.sum()), d.is_rigid, d.is_isostatic
+    (1, 6, True, False)
+    """
+    if isinstance(network, Network):
+        if pinned is not None:
+            raise InvalidNetworkError(
+                "pinned= is only for the (n_sites, bonds) form; a Network carries its own"
+            )
+        n, ends, pin = network.n_sites, network.bonds, network.pinned
+    elif isinstance(network, tuple) and len(network) == 2:
+        n = validate_n_sites(network[0])
+        ends = validate_bonds(network[1], n)
+        pin = pinned
+    else:
+        raise InvalidNetworkTypeError(
+            "decompose needs a rigidity.Network or an (n_sites, bonds) tuple; got "
+            f"{type(network).__name__}"
+        )
+    game = PebbleGame(n, k=k, l=l, pinned=pin, triangularize=triangularize)
+    game._add_validated(np.ascontiguousarray(ends, dtype=np.int64))
+    return game.decompose()

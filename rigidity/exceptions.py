@@ -1,0 +1,35 @@
+"""The exception hierarchy of :mod:`rigidity` (and :mod:`granular`).
+
+All errors raised on purpose derive from :class:`RigidityError`.  Errors about
+bad input also derive from the matching builtin (``ValueError`` or
+``TypeError``) so that generic handlers keep working.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "RigidityError",
+    "InvalidNetworkError",
+    "InvalidNetworkTypeError",
+    "FloppyNetworkError",
+]
+
+
+class RigidityError(Exception):
+    """Base class of every exception raised on purpose by this package."""
+
+
+class InvalidNetworkError(RigidityError, ValueError):
+    """A network (positions, bonds, pinned sites, box) is malformed.
+
+    Raised before any kernel runs; the message names the offending array,
+    index or value.
+    """
+
+
+class InvalidNetworkTypeError(RigidityError, TypeError):
+    """An input has the wrong container type or dtype kind."""
+
+
+class FloppyNetworkError(RigidityError):
+    """A computation needs rigidity that the network does not have."""
