@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._numba import jit
-from ._pebble_kernels import _gather, _n_free, _uf_find
+from ._pebble_kernels import _first_free, _gather, _n_free, _uf_find
 
 
 @jit
@@ -39,8 +39,8 @@ def adjacency_kernel(n, ends):
 
 
 @jit
-def _test_site(x, a, b, rig, flop, slot_site, k, mark, stamp, par, queue, state,
-               cl_sites, nsites):
+def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, pslot,
+               queue, state, cl_sites, nsites, move):
     """Is site ``x`` rigid with respect to the pair (a, b), whose l pebbles are
     held?  Search the pebble graph from ``x`` for a free pebble (not on a or
     b).  Sites marked ``rig`` in this burn are known to reach no free pebble,
@@ -60,6 +60,7 @@ def _test_site(x, a, b, rig, flop, slot_site, k, mark, stamp, par, queue, state,
     while head < tail and found < 0:
         u = queue[head]
         head += 1
+        state[5] += 1
         base = u * k
         for s in range(base, base + k):
             w = slot_site[s]
@@ -70,6 +71,7 @@ def _test_site(x, a, b, rig, flop, slot_site, k, mark, stamp, par, queue, state,
             if mw == rig:
                 continue
             par[w] = u
+            pslot[w] = s
             if mw == flop or (w != a and w != b and _n_free(slot_site, k, w) > 0):
                 found = w
                 break
@@ -81,6 +83,21 @@ def _test_site(x, a, b, rig, flop, slot_site, k, mark, stamp, par, queue, state,
             mark[y] = flop
             y = par[y]
         mark[x] = flop
+        fs = _first_free(slot_site, k, found)
+        if move and fs >= 0:
+            # bring the pebble to x: it stays reachable from every site that
+            # reached it (marks stay valid) and sits next to the cluster
+            y = found
+            ys = fs
+            while y != x:
+                p = par[y]
+                ps = pslot[y]
+                slot_site[ys] = p
+                slot_elem[ys] = slot_elem[ps]
+                y = p
+                ys = ps
+            slot_site[ys] = -1
+            slot_elem[ys] = -1
         return nsites
     for i in range(tail):
         v = queue[i]
@@ -92,7 +109,7 @@ def _test_site(x, a, b, rig, flop, slot_site, k, mark, stamp, par, queue, state,
 
 @jit
 def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
-                          indptr, nbr, nbr_bond, stamp, par, pslot, queue, state):
+                          indptr, nbr, nbr_bond, stamp, par, pslot, queue, state, move):
     """Partition bonds into maximal rigid clusters by the pebble-game burn.
 
     For each bond (a, b) not yet labelled: gather l pebbles on a and b and
@@ -147,14 +164,14 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
                 mx = mark[x]
                 if mx == rig or mx == flop:
                     continue
-                nsites = _test_site(x, a, b, rig, flop, slot_site, k, mark, stamp, par,
-                                    queue, state, cl_sites, nsites)
+                nsites = _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp,
+                                    par, pslot, queue, state, cl_sites, nsites, move)
             if not ground_done and is_pinned[u]:
                 ground_done = True
                 g = pinned[0] if pinned[0] != u else pinned[1]
                 if mark[g] != rig and mark[g] != flop:
-                    nsites = _test_site(g, a, b, rig, flop, slot_site, k, mark, stamp, par,
-                                        queue, state, cl_sites, nsites)
+                    nsites = _test_site(g, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp,
+                                        par, pslot, queue, state, cl_sites, nsites, move)
                 if mark[g] == rig:
                     for i in range(n_pin):
                         p = pinned[i]
@@ -191,3 +208,25 @@ def region_labels_kernel(m, uf, uf_flag):
                 nreg += 1
             label[b] = root_label[r]
     return nreg, over, label
+
+
+@jit
+def canonical_labels_kernel(labels, n_labels):
+    """Renumber labels (-1 = none) by order of first appearance.
+
+    Returns ``(new_labels, old_of_new)``."""
+    new_of_old = np.full(n_labels, -1, dtype=np.int64)
+    old_of_new = np.empty(n_labels, dtype=np.int64)
+    out = np.empty(labels.shape[0], dtype=np.int64)
+    nxt = 0
+    for i in range(labels.shape[0]):
+        c = labels[i]
+        if c < 0:
+            out[i] = -1
+            continue
+        if new_of_old[c] < 0:
+            new_of_old[c] = nxt
+            old_of_new[nxt] = c
+            nxt += 1
+        out[i] = new_of_old[c]
+    return out, old_of_new[:nxt].copy()

@@ -16,7 +16,9 @@ State of a game on ``n`` sites (all arrays owned by :class:`~rigidity.PebbleGame
     flag is set when its class contains a redundant bond.  The classes with a
     flag are the overconstrained (self-stressed) regions.
 ``state``
-    ``[search stamp counter, number of blocks, free pebbles]``.
+    ``[search stamp counter, number of blocks, free pebbles, sites visited by
+    pebble searches, sites in failed-search regions, sites visited by
+    cluster-burn tests]`` (the last three are work counters).
 
 Work arrays (``stamp``, ``par``, ``pslot``, ``queue``) have length ``n``;
 "visited" is ``stamp[v] == counter`` so nothing is cleared between searches.
@@ -65,6 +67,7 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, 
     while head < tail:
         u = queue[head]
         head += 1
+        state[3] += 1
         base = u * k
         for s in range(base, base + k):
             w = slot_site[s]
@@ -264,6 +267,7 @@ def _add_one(a, b, el, slot_site, slot_elem, k, l, is_pinned, uf, uf_flag,
     if el < 0:
         return False
     r = _closure(a, b, slot_site, k, stamp, queue, state)
+    state[4] += r
     uf_flag[_uf_find(uf, el)] = 1
     for i in range(r):
         v = queue[i]

@@ -16,6 +16,7 @@ from . import _cluster_kernels as C
 from ._validation import validate_bonds, validate_n_sites
 from .exceptions import InvalidNetworkError, InvalidNetworkTypeError
 from .network import Network
+from .ordering import bond_order
 from .pebble import PebbleGame
 
 __all__ = ["Decomposition", "decompose"]
@@ -50,7 +51,7 @@ class Decomposition:
         floppy modes ``dof - n_trivial``.
     bond_cluster : ndarray of int, shape (n_bonds,)
         Label ``0 .. n_clusters - 1`` of the maximal rigid cluster holding each
-        bond.  Rigid clusters partition the bonds; a bond that is rigid with
+        bond, numbered by first appearance in bond order.  Rigid clusters partition the bonds; a bond that is rigid with
         nothing else is a cluster of its own.
     cluster_ptr, cluster_sites : ndarray of int
         Sites of cluster ``c``: ``cluster_sites[cluster_ptr[c]:cluster_ptr[c+1]]``.
@@ -67,7 +68,7 @@ class Decomposition:
         Label ``0 .. n_regions - 1`` of the maximal overconstrained region of
         each overconstrained bond (the connected components of the rigidity
         matroid: two bonds share a region when some circuit holds both), -1
-        for the others.
+        for the others; numbered by first appearance in bond order.
     isostatic : ndarray of bool, shape (n_bonds,)
         Bonds that are in no overconstrained region: each is needed for the
         rigidity of its cluster (cutting it adds a floppy mode).
@@ -174,7 +175,13 @@ class Decomposition:
         )
 
 
-def _decompose_game(game: PebbleGame) -> Decomposition:
+def _decompose_game(game: PebbleGame, perm=None) -> Decomposition:
+    """Burn the clusters of a finished game and assemble the result.
+
+    ``perm[i]`` is the original index of the i-th bond the game processed
+    (None: the identity); bond arrays are returned in the original order and
+    cluster and region labels are numbered by first appearance in it.
+    """
     m = game._m
     n = game._n
     ends = game._ends[:m]
@@ -182,13 +189,29 @@ def _decompose_game(game: PebbleGame) -> Decomposition:
     status, ncl, bond_cluster, cl_ptr, cl_sites = C.rigid_clusters_kernel(
         ends, game._l, game._slot_site, game._slot_elem, game._k, game._is_pinned,
         game._pinned, indptr, nbr, nbr_bond, game._stamp, game._par, game._pslot,
-        game._queue, game._state,
+        game._queue, game._state, True,
     )
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"rigid-cluster burn failed with status {status} (a bug)")
     nreg, over, region = C.region_labels_kernel(m, game._uf, game._uf_flag)
+    independent = game._independent[:m].copy()
+    if perm is not None:
+        inv = np.empty(m, dtype=np.int64)
+        inv[perm] = np.arange(m, dtype=np.int64)
+        independent = independent[inv]
+        bond_cluster = bond_cluster[inv]
+        over = over[inv]
+        region = region[inv]
+    bond_cluster, old_of_new = C.canonical_labels_kernel(bond_cluster, ncl)
+    region, _ = C.canonical_labels_kernel(region, nreg)
+    sizes = np.diff(cl_ptr)[old_of_new]
+    new_ptr = np.zeros(ncl + 1, dtype=np.int64)
+    np.cumsum(sizes, out=new_ptr[1:])
+    src = np.repeat(cl_ptr[old_of_new] - new_ptr[:-1], sizes) + np.arange(new_ptr[-1])
+    cl_sites = cl_sites[src]
+    cl_ptr = new_ptr
     # site -> clusters, from the cluster -> sites lists
-    cl_of_entry = np.repeat(np.arange(ncl, dtype=np.int64), np.diff(cl_ptr))
+    cl_of_entry = np.repeat(np.arange(ncl, dtype=np.int64), sizes)
     order = np.argsort(cl_sites, kind="stable")
     site_clusters = cl_of_entry[order]
     site_ptr = np.zeros(n + 1, dtype=np.int64)
@@ -199,7 +222,7 @@ def _decompose_game(game: PebbleGame) -> Decomposition:
         k=game.k,
         l=game.l,
         n_pinned=int(game.pinned.shape[0]),
-        independent=_ro(game._independent[:m].copy()),
+        independent=_ro(independent),
         rank=game.rank,
         n_redundant=game.n_redundant,
         dof=game.dof,
@@ -217,7 +240,8 @@ def _decompose_game(game: PebbleGame) -> Decomposition:
     )
 
 
-def decompose(network, k=2, l=3, *, pinned=None, triangularize=True) -> Decomposition:
+def decompose(network, k=2, l=3, *, pinned=None, order="auto",
+              triangularize=True) -> Decomposition:
     """Decompose a network into rigid clusters and overconstrained regions.
 
     Parameters
@@ -231,6 +255,13 @@ def decompose(network, k=2, l=3, *, pinned=None, triangularize=True) -> Decompos
     pinned : array_like, optional
         Pinned sites, only with the ``(n_sites, bonds)`` form (a
         :class:`~rigidity.Network` carries its own).
+    order : {"auto", "spatial", "labels", "rcm", "given"}, default "auto"
+        Order in which the pebble game meets the bonds (see
+        :mod:`rigidity.ordering`).  It changes the speed (a random order can
+        be ten times slower) and which bonds are flagged ``independent`` (a
+        basis of the rigidity matroid: the first bonds, in that order, that
+        are independent of their predecessors), never the counts, clusters
+        or regions.  ``"given"`` keeps the order of ``bonds``.
     triangularize : bool, default True
         See :class:`~rigidity.PebbleGame` (changes speed, never the result).
 
@@ -275,12 +306,16 @@ def decompose(network, k=2, l=3, *, pinned=None, triangularize=True) -> Decompos
     >>> d.n_redundant, int(d.overconstrained.sum()), d.is_rigid, d.is_isostatic
     (1, 6, True, False)
     """
+    positions = lengths = None
     if isinstance(network, Network):
         if pinned is not None:
             raise InvalidNetworkError(
                 "pinned= is only for the (n_sites, bonds) form; a Network carries its own"
             )
         n, ends, pin = network.n_sites, network.bonds, network.pinned
+        positions = network.positions
+        if order in ("auto", "spatial"):
+            lengths = network.bond_lengths()
     elif isinstance(network, tuple) and len(network) == 2:
         n = validate_n_sites(network[0])
         ends = validate_bonds(network[1], n)
@@ -290,6 +325,10 @@ def decompose(network, k=2, l=3, *, pinned=None, triangularize=True) -> Decompos
             "decompose needs a rigidity.Network or an (n_sites, bonds) tuple; got "
             f"{type(network).__name__}"
         )
+    ends = np.ascontiguousarray(ends, dtype=np.int64)
+    perm = None
+    if order != "given":
+        perm = bond_order(n, ends, positions=positions, method=order, lengths=lengths)
     game = PebbleGame(n, k=k, l=l, pinned=pin, triangularize=triangularize)
-    game._add_validated(np.ascontiguousarray(ends, dtype=np.int64))
-    return game.decompose()
+    game._add_validated(ends if perm is None else np.ascontiguousarray(ends[perm]))
+    return _decompose_game(game, perm)

@@ -13,6 +13,8 @@ decides *generic* rigidity (true for almost every placement of the sites).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from . import _pebble_kernels as K
@@ -100,7 +102,7 @@ class PebbleGame:
         self._par = np.zeros(max(n, 1), dtype=np.int64)
         self._pslot = np.zeros(max(n, 1), dtype=np.int64)
         self._queue = np.zeros(max(n, 1), dtype=np.int64)
-        self._state = np.array([0, 0, n * k], dtype=np.int64)
+        self._state = np.array([0, 0, n * k, 0, 0, 0], dtype=np.int64)
         self._star_ok = self._k + self._k // 2 >= self._l
         self._tri_min = TRIANGULARIZE_MIN_SITES if (triangularize and self._star_ok) else 0
         self._m = 0
@@ -218,15 +220,39 @@ class PebbleGame:
         self._m += b
         return self._independent[first : first + b].copy()
 
-    def decompose(self):
+    def decompose(self, order="auto"):
         """Rigid clusters and overconstrained regions of the bonds added so far.
 
-        Returns a :class:`~rigidity.Decomposition`; see
-        :func:`rigidity.decompose`.  The game can go on afterwards.
-        """
-        from .decomposition import _decompose_game
+        Parameters
+        ----------
+        order : {"auto", "spatial", "labels", "rcm", "given"}, default "auto"
+            ``"given"`` burns the clusters on this game's own pebble state.
+            Otherwise the bonds are replayed in a fresh game in a locality
+            order (:mod:`rigidity.ordering`), which is much faster when the
+            bonds were added in random order (as in rigidity percolation);
+            the replay's rank is checked against this game's.
 
-        return _decompose_game(self)
+        Returns
+        -------
+        Decomposition
+            As :func:`rigidity.decompose`; ``independent`` is always this
+            game's (each bond's status when it was added).  The game can go
+            on afterwards.
+        """
+        from .decomposition import _decompose_game, decompose
+
+        if order == "given":
+            return _decompose_game(self)
+        dec = decompose((self._n, self._ends[: self._m]), k=self._k, l=self._l,
+                        pinned=self._pinned, order=order,
+                        triangularize=self._tri_min > 0)
+        if dec.rank != self.rank:  # pragma: no cover - internal consistency check
+            raise RuntimeError(
+                f"replayed game has rank {dec.rank}, incremental game {self.rank} (a bug)"
+            )
+        indep = self._independent[: self._m].copy()
+        indep.setflags(write=False)
+        return dataclasses.replace(dec, independent=indep)
 
     # --------------------------------------------------------------- properties
     @property
@@ -290,6 +316,13 @@ class PebbleGame:
     def n_floppy(self) -> int:
         """Floppy (internal) modes: ``dof - n_trivial``."""
         return self.dof - self.n_trivial
+
+    @property
+    def work(self) -> dict:
+        """Work counters: sites visited by pebble searches, sites in
+        failed-search regions, sites visited by cluster-burn tests."""
+        s = self._state
+        return {"search": int(s[3]), "regions": int(s[4]), "burn": int(s[5])}
 
     def __repr__(self):
         return (
