@@ -115,7 +115,9 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     For each bond (a, b) not yet labelled: gather l pebbles on a and b and
     hold them; grow the cluster over network neighbours, a neighbour being in
     it when no further free pebble can be reached from it (it is rigid with
-    respect to a, b).  With two or more pinned sites the ground is one rigid
+    respect to a, b).  A neighbour reached through a bond of an earlier
+    cluster is skipped without a test (two clusters share at most one site).
+    With two or more pinned sites the ground is one rigid
     body: if a cluster holds one pinned site, one test decides whether it
     holds them all.  Bonds with both ends in the cluster get its label.
 
@@ -140,7 +142,14 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
             continue
         a = ends[e, 0]
         b = ends[e, 1]
-        fa, fb = _gather(a, b, l, slot_site, slot_elem, k, stamp, par, pslot, queue, state)
+        fa, fb = _gather(a, b, l + 1, slot_site, slot_elem, k, stamp, par, pslot, queue,
+                         state)
+        if fa + fb > l:
+            # a parallel copy would be independent: the bond is in no tight
+            # subgraph (impossible for l >= k + 1, e.g. (2, 3); possible for
+            # games like (1, 0)); it gets no cluster
+            bond_cluster[e] = -2
+            continue
         if fa + fb != l:
             return 1, ncl, bond_cluster, cl_ptr, cl_sites
         rig = 2 * ncl
@@ -163,6 +172,10 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
                 x = nbr[q]
                 mx = mark[x]
                 if mx == rig or mx == flop:
+                    continue
+                if bond_cluster[nbr_bond[q]] >= 0:
+                    # bond (u, x) lies in an earlier cluster K: u is in K and in
+                    # this cluster, so x in both would make them share two sites
                     continue
                 nsites = _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp,
                                     par, pslot, queue, state, cl_sites, nsites, move)
@@ -188,6 +201,9 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
                         bond_cluster[bnd] = ncl
         ncl += 1
         cl_ptr[ncl] = nsites
+    for e in range(m):
+        if bond_cluster[e] == -2:
+            bond_cluster[e] = -1
     return 0, ncl, bond_cluster, cl_ptr[: ncl + 1].copy(), cl_sites[:nsites].copy()
 
 

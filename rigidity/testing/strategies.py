@@ -1,0 +1,185 @@
+"""Hypothesis strategies that draw small networks for property tests.
+
+Every strategy draws a :class:`Graph` ``(n_sites, bonds, pinned)``: the number
+of sites, an int64 bond array of shape (m, 2) (no self-loop, no duplicate in
+either orientation) and a sorted int64 array of pinned sites (possibly
+empty).  It unpacks like a tuple::
+
+    from hypothesis import given
+    from rigidity.testing.strategies import networks
+
+    @given(networks(max_sites=10))
+    def test_something(g):
+        n_sites, bonds, pinned = g
+        ...
+
+Strategies
+----------
+:func:`gnp_graphs`
+    Erdos-Renyi G(n, p), p itself drawn (empty to complete graphs).
+:func:`henneberg_graphs`
+    Laman (minimally rigid) graphs built by Henneberg type I (new site with
+    two bonds) and type II (split a bond through a new site with a third
+    bond) moves; with ``max_extra > 0``, extra random bonds on top make
+    overconstrained networks.
+:func:`diluted_triangular_lattices`
+    Open L x L triangular lattices (L = 2..max_L) or the periodic L = 4 one,
+    each bond kept with a drawn probability.
+:func:`networks`
+    Any of the above.
+:func:`pinned_sites`
+    A subset of the sites to pin (used by all of the above through their
+    ``pinned`` argument: ``"never"``, ``"maybe"`` or ``"always"``).
+
+Unless ``scramble=False``, site labels are permuted, bond orientations flipped
+and the bond order shuffled (drawn, so hypothesis shrinks them too): a
+construction order must not be a lucky order for the pebble game.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import NamedTuple
+
+import numpy as np
+from hypothesis import strategies as st
+
+from ..lattices import triangular_lattice_bonds
+
+__all__ = [
+    "Graph",
+    "pinned_sites",
+    "gnp_graphs",
+    "henneberg_graphs",
+    "diluted_triangular_lattices",
+    "networks",
+]
+
+_PINNED_MODES = ("never", "maybe", "always")
+
+
+class Graph(NamedTuple):
+    """A drawn network: site count, bonds (m, 2) and sorted pinned sites."""
+
+    n_sites: int
+    bonds: np.ndarray
+    pinned: np.ndarray
+
+
+def _as_bonds(bonds) -> np.ndarray:
+    return np.asarray(list(bonds), dtype=np.int64).reshape(-1, 2)
+
+
+@st.composite
+def pinned_sites(draw, n_sites, pinned="maybe", max_pinned=4):
+    """A sorted int64 array of distinct sites to pin.
+
+    ``pinned``: ``"never"`` (always empty), ``"maybe"`` (empty half of the
+    time) or ``"always"`` (at least one pinned site when ``n_sites >= 1``).
+    At most ``max_pinned`` sites (None: any number).
+    """
+    if pinned not in _PINNED_MODES:
+        raise ValueError(f"pinned must be one of {_PINNED_MODES}; got {pinned!r}")
+    cap = n_sites if max_pinned is None else min(n_sites, max_pinned)
+    if pinned == "never" or cap == 0:
+        return np.zeros(0, dtype=np.int64)
+    if pinned == "maybe" and not draw(st.booleans()):
+        return np.zeros(0, dtype=np.int64)
+    size = draw(st.integers(1, cap))
+    sites = draw(st.lists(st.integers(0, n_sites - 1), min_size=size, max_size=size, unique=True))
+    return np.array(sorted(sites), dtype=np.int64)
+
+
+def _scramble(draw, n_sites, bonds):
+    """Relabel sites, flip orientations and shuffle the bond order."""
+    bonds = _as_bonds(bonds)
+    m = bonds.shape[0]
+    if n_sites > 1:
+        perm = np.array(draw(st.permutations(range(n_sites))), dtype=np.int64)
+        bonds = perm[bonds]
+    if m > 1:
+        order = draw(st.permutations(range(m)))
+        bonds = bonds[np.array(order, dtype=np.int64)]
+    if m:
+        flip = np.array(draw(st.lists(st.booleans(), min_size=m, max_size=m)), dtype=bool)
+        bonds[flip] = bonds[flip][:, ::-1]
+    return np.ascontiguousarray(bonds)
+
+
+def _finish(draw, n_sites, bonds, pinned, max_pinned, scramble):
+    bonds = _scramble(draw, n_sites, bonds) if scramble else _as_bonds(bonds)
+    pin = draw(pinned_sites(n_sites, pinned, max_pinned))
+    return Graph(int(n_sites), bonds, pin)
+
+
+@st.composite
+def gnp_graphs(draw, min_sites=0, max_sites=12, pinned="never", max_pinned=4, scramble=True):
+    """G(n, p) with n in [min_sites, max_sites] and p in {0, 0.01, ..., 1} drawn."""
+    n = draw(st.integers(min_sites, max_sites))
+    pct = draw(st.integers(0, 100))
+    pairs = list(itertools.combinations(range(n), 2))
+    keep = draw(st.lists(st.integers(0, 99), min_size=len(pairs), max_size=len(pairs)))
+    bonds = [pq for pq, x in zip(pairs, keep) if x < pct]
+    return _finish(draw, n, bonds, pinned, max_pinned, scramble)
+
+
+@st.composite
+def henneberg_graphs(
+    draw, min_sites=2, max_sites=12, max_extra=0, pinned="never", max_pinned=4, scramble=True
+):
+    """A Laman graph on n in [max(2, min_sites), max_sites] sites from
+    Henneberg moves, plus up to ``max_extra`` extra random bonds."""
+    n = draw(st.integers(max(2, min_sites), max(2, max_sites)))
+    bonds = [(0, 1)]
+    for v in range(2, n):
+        move = draw(st.sampled_from(("I", "II"))) if v >= 3 else "I"
+        if move == "I":
+            a, b = draw(st.lists(st.integers(0, v - 1), min_size=2, max_size=2, unique=True))
+            bonds += [(a, v), (b, v)]
+        else:
+            i = draw(st.integers(0, len(bonds) - 1))
+            a, b = bonds.pop(i)
+            c = draw(st.sampled_from([x for x in range(v) if x != a and x != b]))
+            bonds += [(a, v), (b, v), (c, v)]
+    if max_extra:
+        have = {tuple(sorted(e)) for e in bonds}
+        free = [pq for pq in itertools.combinations(range(n), 2) if pq not in have]
+        n_extra = draw(st.integers(0, min(max_extra, len(free))))
+        if n_extra:
+            extra = draw(
+                st.lists(st.sampled_from(free), min_size=n_extra, max_size=n_extra, unique=True)
+            )
+            bonds += extra
+    return _finish(draw, n, bonds, pinned, max_pinned, scramble)
+
+
+@st.composite
+def diluted_triangular_lattices(
+    draw, max_L=5, periodic=None, pinned="never", max_pinned=4, scramble=True
+):
+    """A bond-diluted triangular lattice: open with L in [2, max_L], or the
+    periodic L = 4 lattice (``periodic=None``: either); each bond kept with
+    a drawn probability (``triangular_lattice_bonds`` gives the bonds)."""
+    per = draw(st.booleans()) if periodic is None else bool(periodic)
+    L = 4 if per else draw(st.integers(2, max_L))
+    all_bonds = triangular_lattice_bonds(L, periodic=per)
+    pct = draw(st.integers(0, 100))
+    keep = draw(
+        st.lists(st.integers(0, 99), min_size=len(all_bonds), max_size=len(all_bonds))
+    )
+    bonds = all_bonds[np.array(keep, dtype=np.int64) < pct] if len(all_bonds) else all_bonds
+    return _finish(draw, L * L, bonds, pinned, max_pinned, scramble)
+
+
+def networks(max_sites=12, pinned="maybe", max_pinned=4, lattices=True, scramble=True):
+    """Random graphs, Laman graphs, Laman graphs with extra bonds and (with
+    ``lattices``) small diluted triangular lattices.  Lattices may have up
+    to 25 sites whatever ``max_sites`` is (L <= 5)."""
+    opts = [
+        gnp_graphs(0, max_sites, pinned, max_pinned, scramble),
+        henneberg_graphs(2, max_sites, 0, pinned, max_pinned, scramble),
+        henneberg_graphs(2, max_sites, 6, pinned, max_pinned, scramble),
+    ]
+    if lattices:
+        opts.append(diluted_triangular_lattices(5, None, pinned, max_pinned, scramble))
+    return st.one_of(opts)
