@@ -146,8 +146,8 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
                          state)
         if fa + fb > l:
             # a parallel copy would be independent: the bond is in no tight
-            # subgraph (impossible for l >= k + 1, e.g. (2, 3); possible for
-            # games like (1, 0)); it gets no cluster
+            # subgraph (a lone bond is tight only when 2k - l = 1, e.g. (2, 3);
+            # for l < 2k - 1 it may be in none); it gets no cluster
             bond_cluster[e] = -2
             continue
         if fa + fb != l:

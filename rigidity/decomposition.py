@@ -53,8 +53,9 @@ class Decomposition:
         Label ``0 .. n_clusters - 1`` of the maximal rigid cluster holding each
         bond, numbered by first appearance in bond order (maximal (k, l)-tight
         subgraphs in general).  Rigid clusters partition the bonds; a bond that is rigid with
-        nothing else is a cluster of its own.  (In games with l <= k, such as
-        (1, 0), a bond can lie in no tight subgraph; its label is then -1.)
+        nothing else is a cluster of its own.  (In games with l < 2k - 1, such as
+        (1, 0) or (2, 2), a lone bond is not tight and a bond can lie in no
+        tight subgraph; its label is then -1.)
     cluster_ptr, cluster_sites : ndarray of int
         Sites of cluster ``c``: ``cluster_sites[cluster_ptr[c]:cluster_ptr[c+1]]``.
         Clusters share at most one site (a pivot); with two or more pinned

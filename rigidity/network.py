@@ -53,10 +53,10 @@ class Network:
     """
 
     def __init__(self, positions, bonds, pinned=None, box=None, *, duplicates="raise"):
-        pos = validate_positions(positions)
+        pos = validate_positions(positions).copy()
         n = pos.shape[0]
-        ends = validate_bonds(bonds, n, duplicates=duplicates)
-        pin = validate_pinned(pinned, n)
+        ends = validate_bonds(bonds, n, duplicates=duplicates).copy()
+        pin = validate_pinned(pinned, n).copy()
         self._box = validate_box(box)
         self._positions = pos
         self._bonds = ends
@@ -172,7 +172,9 @@ class Network:
             if missing:
                 raise InvalidNetworkError(f"node {missing[0]!r} has no position in pos")
             xy = [pos[v] for v in nodes]
-        xy = np.asarray(xy, dtype=float).reshape(len(nodes), -1)
+        xy = np.asarray(xy, dtype=float)
+        if not nodes:
+            xy = xy.reshape(0, 2)
         if G.is_multigraph():
             edges = [(index[u], index[v]) for u, v, _ in G.edges(keys=True)]
         else:

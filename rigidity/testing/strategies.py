@@ -30,6 +30,9 @@ Strategies
 :func:`pinned_sites`
     A subset of the sites to pin (used by all of the above through their
     ``pinned`` argument: ``"never"``, ``"maybe"`` or ``"always"``).
+:func:`budget`
+    ``@settings(max_examples=budget(800))``: an example count scaled by the
+    active hypothesis profile (x1 for the default 100 examples).
 
 Unless ``scramble=False``, site labels are permuted, bond orientations flipped
 and the bond order shuffled (drawn, so hypothesis shrinks them too): a
@@ -42,6 +45,7 @@ import itertools
 from typing import NamedTuple
 
 import numpy as np
+from hypothesis import settings
 from hypothesis import strategies as st
 
 from ..lattices import triangular_lattice_bonds
@@ -53,6 +57,7 @@ __all__ = [
     "henneberg_graphs",
     "diluted_triangular_lattices",
     "networks",
+    "budget",
 ]
 
 _PINNED_MODES = ("never", "maybe", "always")
@@ -183,3 +188,11 @@ def networks(max_sites=12, pinned="maybe", max_pinned=4, lattices=True, scramble
     if lattices:
         opts.append(diluted_triangular_lattices(5, None, pinned, max_pinned, scramble))
     return st.one_of(opts)
+
+
+def budget(n, base=100):
+    """``n`` scaled by the active profile's ``max_examples`` (relative to
+    ``base``), at least 1: a test's ``@settings(max_examples=budget(n))``
+    runs n examples under a default profile, 5 n under one with 500, and
+    n / 10 under one with 10 (e.g. for runs without JIT)."""
+    return max(1, int(n) * settings.default.max_examples // base)

@@ -1,0 +1,538 @@
+"""Slow, obviously-correct oracles for the rigidity tests.
+
+Nothing here uses the package's kernels.  Two independent oracles:
+
+* **The rigidity matrix, exactly.**  For 2D bar-joint rigidity ((k, l) = (2, 3))
+  the rigidity matrix ``R`` (one row per bond, two columns per free site;
+  the columns of pinned sites are deleted, which fixes them to one immobile
+  ground) is built at random *integer* coordinates uniform in
+  ``[0, 2**20)`` and reduced modulo the prime ``P = 2**31 - 1`` by Gaussian
+  elimination on numpy int64 arrays (every product of two residues is below
+  ``2**62``, so nothing overflows).  The rank of ``R`` over GF(P) at a random
+  point equals the generic rank unless the point happens to be a root of one
+  of the (low-degree) minors, which has probability about ``deg / P``; a
+  non-generic point can only *lower* ranks, so we take the best of
+  ``DRAWS = 2`` independent draws (see :class:`MatrixOracle` for how each
+  derived quantity uses the draws).  :func:`float_rank` is an SVD rank at
+  random real coordinates, a cross-check of the modular arithmetic.
+
+* **Brute-force (k, l) sparsity.**  A multiset of edges is independent in the
+  (k, l)-sparsity matroid (Lee & Streinu 2008, ``0 <= l < 2k``) iff every
+  set ``S`` of sites spanning at least one of its edges spans at most
+  ``k |S| - l`` of them.  :class:`SparsityOracle` checks this over all
+  ``2**n`` site subsets (tiny graphs only) and builds the greedy basis, so
+  it serves any (k, l), and (2, 3) through Laman's theorem.
+
+Pinned sites in the (k, l) oracle: the ground is one rigid body, i.e. the
+matroid is *contracted* by a maximal independent set ``T0`` of virtual edges
+among the pinned sites (its span holds every edge joining two pinned sites,
+whatever ``T0`` is chosen).  For (2, 3) this is the same matroid as the
+rigidity matrix with the pinned columns deleted (``rank = rank(G + K_P) -
+(2|P| - 3)`` for ``|P| >= 2``), which :mod:`test_naive` checks.
+
+Definitions used throughout (the package's documented semantics):
+
+* independent[e]: bond e is not in the span of the bonds before it;
+* overconstrained[e]: e lies in a circuit, i.e. deleting it keeps the rank;
+* regions: the connected components of the matroid restricted to the
+  overconstrained bonds (two bonds share a region iff a circuit holds both),
+  computed from the fundamental circuits of one (greedy) basis; a zero row
+  (a bond between two pinned sites) is a loop, a region of its own;
+* rigid pair (u, v): adding bond u-v does not raise the rank (two pinned
+  sites are always a rigid pair);
+* rigid cluster of bond (a, b): all sites w with (a, w) and (b, w) rigid.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+#: the prime modulus (Mersenne prime 2**31 - 1)
+P = 2**31 - 1
+#: coordinates are uniform integers in [0, COORD_MAX)
+COORD_MAX = 2**20
+#: independent random points per matrix oracle
+DRAWS = 2
+#: relative tolerance of the float SVD rank: singular values below
+#: ``FLOAT_RTOL * s_max`` count as zero
+FLOAT_RTOL = 1e-9
+
+
+# ---------------------------------------------------------------- helpers
+def as_bonds(bonds) -> np.ndarray:
+    """Bonds as an int64 array of shape (m, 2)."""
+    b = np.asarray(bonds, dtype=np.int64)
+    return b.reshape(-1, 2)
+
+
+def as_pinned(pinned) -> np.ndarray:
+    """Pinned sites as a sorted int64 array (None -> empty)."""
+    if pinned is None:
+        return np.zeros(0, dtype=np.int64)
+    p = np.asarray(pinned)
+    if p.dtype == bool:
+        p = np.flatnonzero(p)
+    return np.unique(p.astype(np.int64))
+
+
+def partition(labels, keep=None) -> frozenset:
+    """The partition of indices ``i`` (with ``keep[i]``) by ``labels[i]``,
+    as a frozenset of frozensets (label values themselves are forgotten)."""
+    groups: dict = {}
+    for i, lab in enumerate(labels):
+        if keep is not None and not keep[i]:
+            continue
+        groups.setdefault(lab, set()).add(i)
+    return frozenset(frozenset(g) for g in groups.values())
+
+
+class _UnionFind:
+    def __init__(self, n):
+        self.parent = list(range(n))
+
+    def find(self, x):
+        while self.parent[x] != x:
+            self.parent[x] = self.parent[self.parent[x]]
+            x = self.parent[x]
+        return x
+
+    def union(self, x, y):
+        rx, ry = self.find(x), self.find(y)
+        if rx != ry:
+            self.parent[max(rx, ry)] = min(rx, ry)
+
+
+def n_components(n_sites, bonds) -> int:
+    """Connected components of the graph (isolated sites count)."""
+    uf = _UnionFind(n_sites)
+    for a, b in as_bonds(bonds).tolist():
+        uf.union(a, b)
+    return len({uf.find(v) for v in range(n_sites)})
+
+
+# ------------------------------------------------------ modular linear algebra
+def rref_mod(M, p=P):
+    """Reduced row echelon form of the integer matrix ``M`` over GF(p).
+
+    Returns ``(A, pivots)``: ``A`` (int64, entries in [0, p)) and the list of
+    pivot columns; ``len(pivots)`` is the rank.  Row operations are whole-array
+    numpy operations; every product is of two residues, so below ``p**2 < 2**62``.
+    """
+    A = np.array(M, dtype=np.int64) % p
+    if A.ndim != 2:
+        raise ValueError("rref_mod needs a 2D matrix")
+    rows, cols = A.shape
+    pivots = []
+    r = 0
+    for c in range(cols):
+        if r == rows:
+            break
+        nz = np.flatnonzero(A[r:, c])
+        if nz.size == 0:
+            continue
+        i = r + int(nz[0])
+        if i != r:
+            A[[r, i]] = A[[i, r]]
+        inv = pow(int(A[r, c]), p - 2, p)
+        A[r] = (A[r] * inv) % p
+        f = A[:, c].copy()
+        f[r] = 0
+        A = (A - (f[:, None] * A[r][None, :]) % p) % p
+        pivots.append(c)
+        r += 1
+    return A, pivots
+
+
+def rank_mod(M, p=P) -> int:
+    """Rank of an integer matrix over GF(p)."""
+    M = np.asarray(M)
+    if M.size == 0:
+        return 0
+    # eliminate along the shorter side
+    if M.shape[0] > M.shape[1]:
+        M = M.T
+    return len(rref_mod(M, p)[1])
+
+
+def reduce_rows_mod(E, pivots, rows, p=P):
+    """Reduce each row of ``rows`` by the RREF rows ``E[:len(pivots)]``.
+
+    A row reduces to zero iff it lies in their span."""
+    X = np.array(rows, dtype=np.int64) % p
+    for i, c in enumerate(pivots):
+        f = X[:, c].copy()
+        X = (X - (f[:, None] * E[i][None, :]) % p) % p
+    return X
+
+
+# ------------------------------------------------------------ rigidity matrix
+def random_coordinates(n_sites, seed=0, draw=0) -> np.ndarray:
+    """Integer coordinates uniform in [0, COORD_MAX), shape (n_sites, 2)."""
+    rng = np.random.default_rng([int(seed), int(draw), 20240517])
+    return rng.integers(0, COORD_MAX, size=(n_sites, 2), dtype=np.int64)
+
+
+def rigidity_matrix(n_sites, bonds, coords, pinned=None) -> np.ndarray:
+    """Rigidity matrix (rows: bonds; columns: x, y of each free site).
+
+    Row of bond (a, b): ``d = x_a - x_b`` in a's columns, ``-d`` in b's; the
+    columns of pinned sites are deleted.  Entries are exact (int64 for integer
+    coordinates, float for real ones)."""
+    bonds = as_bonds(bonds)
+    coords = np.asarray(coords)
+    R = np.zeros((bonds.shape[0], 2 * n_sites), dtype=coords.dtype)
+    for e, (a, b) in enumerate(bonds.tolist()):
+        d = coords[a] - coords[b]
+        R[e, 2 * a : 2 * a + 2] = d
+        R[e, 2 * b : 2 * b + 2] = -d
+    free = np.ones(n_sites, dtype=bool)
+    free[as_pinned(pinned)] = False
+    cols = np.repeat(free, 2)
+    return R[:, cols]
+
+
+def float_rank(n_sites, bonds, pinned=None, seed=0) -> int:
+    """Rank of the rigidity matrix at random real coordinates in [0, 1)^2 by
+    SVD, counting singular values above ``FLOAT_RTOL * s_max``."""
+    rng = np.random.default_rng([int(seed), 777])
+    R = rigidity_matrix(n_sites, bonds, rng.random((n_sites, 2)), pinned)
+    if R.size == 0:
+        return 0
+    s = np.linalg.svd(R, compute_uv=False)
+    if s.size == 0 or s[0] == 0:
+        return 0
+    return int(np.count_nonzero(s > FLOAT_RTOL * s[0]))
+
+
+class MatrixOracle:
+    """Exact generic-rigidity answers for a 2D bar-joint network.
+
+    Parameters
+    ----------
+    n_sites, bonds, pinned
+        The network (bonds: pairs of site indices).
+    seed : int
+        Seed of the random points (DRAWS of them).
+
+    How the draws are combined: let ``r`` be the largest rank over the draws
+    and keep the draws that reach it ("good" draws; at a good draw, each
+    quantity that is a rank of a subset of rows can only be lower than its
+    generic value).  Then a bond is overconstrained if deleting it keeps the
+    rank at *some* good draw; a pair is rigid if adding it keeps the rank at
+    *every* good draw; bond e is independent (not spanned by earlier bonds) iff
+    it is in the greedy basis, which is the componentwise-earliest basis at a
+    generic point, so the earliest one over the good draws is taken.
+    """
+
+    def __init__(self, n_sites, bonds, pinned=None, seed=0):
+        self.n = int(n_sites)
+        self.bonds = as_bonds(bonds)
+        self.m = self.bonds.shape[0]
+        self.pinned = as_pinned(pinned)
+        self.is_pinned = np.zeros(self.n, dtype=bool)
+        self.is_pinned[self.pinned] = True
+        self.n_free = self.n - self.pinned.size
+        self._coords = [random_coordinates(self.n, seed, d) for d in range(DRAWS)]
+        mats = [rigidity_matrix(self.n, self.bonds, c, self.pinned) % P for c in self._coords]
+        ranks = [rank_mod(R) for R in mats]
+        self.rank = max(ranks) if ranks else 0
+        self._mats = [R for R, r in zip(mats, ranks) if r == self.rank]
+
+        # greedy basis: pivot columns of RREF(R^T)
+        best = None
+        self._circuit_data = []
+        for R in self._mats:
+            if self.m == 0 or R.shape[1] == 0:
+                A = np.zeros((0, self.m), dtype=np.int64)
+                piv = []
+            else:
+                A, piv = rref_mod(R.T)
+            key = tuple(piv)
+            self._circuit_data.append((key, A))
+            if best is None or key < best:
+                best = key
+        self.basis = list(best) if best is not None else []
+        self._cache = {}
+
+    # ------------------------------------------------------------- counts
+    @property
+    def dof(self) -> int:
+        return 2 * self.n_free - self.rank
+
+    @property
+    def n_trivial(self) -> int:
+        return 0 if self.pinned.size else min(3, 2 * self.n)
+
+    @property
+    def n_floppy(self) -> int:
+        return self.dof - self.n_trivial
+
+    @property
+    def n_redundant(self) -> int:
+        return self.m - self.rank
+
+    @property
+    def independent(self) -> np.ndarray:
+        out = np.zeros(self.m, dtype=bool)
+        out[self.basis] = True
+        return out
+
+    def is_basis(self, mask) -> bool:
+        """Do the bonds where ``mask`` is true form a basis (rank many, and
+        independent at some good draw)?"""
+        mask = np.asarray(mask, dtype=bool)
+        if int(mask.sum()) != self.rank:
+            return False
+        return any(rank_mod(R[mask]) == self.rank for R in self._mats) or self.rank == 0
+
+    # ----------------------------------------------------- overconstrained
+    def overconstrained(self) -> np.ndarray:
+        """Coloop test: e is overconstrained iff deleting row e keeps the rank
+        (at some good draw)."""
+        if "over" in self._cache:
+            return self._cache["over"]
+        out = np.zeros(self.m, dtype=bool)
+        for e in range(self.m):
+            keep = np.ones(self.m, dtype=bool)
+            keep[e] = False
+            out[e] = any(rank_mod(R[keep]) == self.rank for R in self._mats)
+        self._cache["over"] = out
+        return out
+
+    # -------------------------------------------------------------- regions
+    def region_labels(self) -> np.ndarray:
+        """Region label per bond (-1: in no circuit), from fundamental circuits.
+
+        For each good draw whose greedy basis is the earliest one, every
+        non-basis bond e is written in the basis (column e of RREF(R^T)); the
+        fundamental circuit is e plus the basis bonds with a nonzero
+        coefficient (a zero row is a loop: the circuit {e}).  Union-find over
+        the circuits (and over the draws: a spurious zero can only split).
+        """
+        if "regions" in self._cache:
+            return self._cache["regions"]
+        uf = _UnionFind(self.m)
+        inc = np.zeros(self.m, dtype=bool)
+        basis = tuple(self.basis)
+        for key, A in self._circuit_data:
+            if key != basis:
+                continue
+            inb = set(key)
+            for e in range(self.m):
+                if e in inb:
+                    continue
+                inc[e] = True
+                coef = A[: len(key), e] if A.size else np.zeros(0, dtype=np.int64)
+                for i in np.flatnonzero(coef).tolist():
+                    b = key[i]
+                    inc[b] = True
+                    uf.union(e, b)
+        roots = {}
+        lab = np.full(self.m, -1, dtype=np.int64)
+        for e in range(self.m):
+            if inc[e]:
+                lab[e] = roots.setdefault(uf.find(e), len(roots))
+        self._cache["regions"] = lab
+        return lab
+
+    # ------------------------------------------------------ rigid clusters
+    def rigid_pairs(self) -> np.ndarray:
+        """Boolean (n, n) matrix: (u, v) is a rigid pair (adding bond u-v
+        does not raise the rank, at every good draw)."""
+        if "pairs" in self._cache:
+            return self._cache["pairs"]
+        n = self.n
+        rig = np.ones((n, n), dtype=bool)
+        pairs = [(u, v) for u in range(n) for v in range(u + 1, n)]
+        if pairs:
+            for d in range(DRAWS):
+                R = rigidity_matrix(self.n, self.bonds, self._coords[d], self.pinned) % P
+                if rank_mod(R) != self.rank:
+                    continue
+                rows = rigidity_matrix(self.n, pairs, self._coords[d], self.pinned) % P
+                if R.shape[0] and R.shape[1]:
+                    E, piv = rref_mod(R)
+                    X = reduce_rows_mod(E, piv, rows)
+                else:
+                    X = rows
+                ok = ~X.any(axis=1)
+                for (u, v), o in zip(pairs, ok.tolist()):
+                    if not o:
+                        rig[u, v] = rig[v, u] = False
+        self._cache["pairs"] = rig
+        return rig
+
+    def bond_cluster_sites(self) -> list:
+        """For each bond (a, b): frozenset of sites w rigid with a and with b."""
+        rig = self.rigid_pairs()
+        return [
+            frozenset(np.flatnonzero(rig[a] & rig[b]).tolist())
+            for a, b in self.bonds.tolist()
+        ]
+
+    def cluster_partition(self) -> frozenset:
+        """Partition of the bonds into rigid clusters (bonds with equal site sets)."""
+        return partition(self.bond_cluster_sites())
+
+    def clusters(self) -> set:
+        """The set of rigid clusters, each a frozenset of its sites."""
+        return set(self.bond_cluster_sites())
+
+
+# ----------------------------------------------------- brute-force (k, l)
+class SparsityOracle:
+    """The (k, l)-sparsity matroid on a multigraph, by brute force.
+
+    ``2**n`` site subsets: keep ``n_sites`` small (<= 10).  With pinned sites
+    the matroid is contracted by a maximal independent set of virtual edges
+    among them (the rigid ground, see the module docstring).
+    """
+
+    def __init__(self, n_sites, bonds, k=2, l=3, pinned=None):
+        self.n = int(n_sites)
+        if self.n > 12:
+            raise ValueError("SparsityOracle is exponential in n_sites; keep n_sites <= 12")
+        self.k, self.l = int(k), int(l)
+        self.bonds = as_bonds(bonds)
+        self.m = self.bonds.shape[0]
+        self.pinned = as_pinned(pinned)
+        self.n_free = self.n - self.pinned.size
+        S = np.arange(1 << self.n, dtype=np.int64)
+        self._size = np.array([bin(s).count("1") for s in range(1 << self.n)], dtype=np.int64)
+        self._cap = self.k * self._size - self.l
+        self._S = S
+        # the virtual ground: greedy maximal independent set over all pinned
+        # pairs, each pair offered 2k - l times (more copies are always dependent)
+        cand = [
+            (int(a), int(b))
+            for a, b in itertools.combinations(self.pinned.tolist(), 2)
+            for _ in range(2 * self.k - self.l)
+        ]
+        cnt = np.zeros(1 << self.n, dtype=np.int64)
+        self.ground = []
+        for a, b in cand:
+            new = self._try(cnt, a, b)
+            if new is not None:
+                cnt = new
+                self.ground.append((a, b))
+        self._ground_count = cnt
+        self.independent = np.zeros(self.m, dtype=bool)
+        for e, (a, b) in enumerate(self.bonds.tolist()):
+            new = self._try(cnt, a, b)
+            if new is not None:
+                cnt = new
+                self.independent[e] = True
+        self.rank = int(self.independent.sum())
+
+    def _inside(self, a, b):
+        return ((self._S >> a) & 1).astype(bool) & ((self._S >> b) & 1).astype(bool)
+
+    def _try(self, cnt, a, b):
+        ins = self._inside(a, b)
+        new = cnt + ins
+        if np.all(new[ins] <= self._cap[ins]):
+            return new
+        return None
+
+    def is_independent(self, edges) -> bool:
+        """Is this list of bonds (plus the ground) independent?"""
+        cnt = self._ground_count
+        for a, b in as_bonds(edges).tolist():
+            cnt = self._try(cnt, a, b)
+            if cnt is None:
+                return False
+        return True
+
+    def set_rank(self, edges) -> int:
+        """Rank (in the contracted matroid) of a list of bonds."""
+        cnt = self._ground_count
+        r = 0
+        for a, b in as_bonds(edges).tolist():
+            new = self._try(cnt, a, b)
+            if new is not None:
+                cnt = new
+                r += 1
+        return r
+
+    @property
+    def dof(self) -> int:
+        return self.k * self.n_free - self.rank
+
+    @property
+    def n_trivial(self) -> int:
+        return 0 if self.pinned.size else min(self.l, self.k * self.n)
+
+    def overconstrained(self) -> np.ndarray:
+        """e is overconstrained iff deleting it keeps the rank."""
+        out = np.zeros(self.m, dtype=bool)
+        for e in range(self.m):
+            rest = np.delete(self.bonds, e, axis=0)
+            out[e] = self.set_rank(rest) == self.rank
+        return out
+
+    def bond_cluster_sites(self) -> list:
+        """For each bond (a, b): the largest site set S containing a and b
+        that is *spanned* (``rank(E(S)) = k |S| - l``, E(S) the bonds with
+        both ends in S), as a frozenset, or None when no such S exists (the
+        bond is in no tight subgraph, possible when l <= k).  Checks that the
+        union of all spanned sets containing a and b is spanned (so the
+        largest one is unique).  No pinned sites."""
+        if self.pinned.size:
+            raise ValueError("bond_cluster_sites: only without pinned sites")
+        out = []
+        for a, b in self.bonds.tolist():
+            others = [v for v in range(self.n) if v != a and v != b]
+            union = set()
+            for r in range(len(others) + 1):
+                for extra in itertools.combinations(others, r):
+                    S = {a, b, *extra}
+                    if self._spanned(S):
+                        union |= S
+            if not union:
+                out.append(None)
+                continue
+            if not self._spanned(union):
+                raise AssertionError(f"spanned sets containing {a}, {b} have a non-spanned union")
+            out.append(frozenset(union))
+        return out
+
+    def _spanned(self, S) -> bool:
+        inside = [(a, b) for a, b in self.bonds.tolist() if a in S and b in S]
+        return self.set_rank(inside) == self.k * len(S) - self.l
+
+    def region_labels(self) -> np.ndarray:
+        """Regions from the fundamental circuits of the greedy basis B:
+        C(e) = {e} + {b in B : B - b + e independent}."""
+        B = np.flatnonzero(self.independent).tolist()
+        uf = _UnionFind(self.m)
+        inc = np.zeros(self.m, dtype=bool)
+        for e in range(self.m):
+            if self.independent[e]:
+                continue
+            inc[e] = True
+            for b in B:
+                swap = [x for x in B if x != b] + [e]
+                if self.is_independent(self.bonds[swap]):
+                    inc[b] = True
+                    uf.union(e, b)
+        roots = {}
+        lab = np.full(self.m, -1, dtype=np.int64)
+        for e in range(self.m):
+            if inc[e]:
+                lab[e] = roots.setdefault(uf.find(e), len(roots))
+        return lab
+
+
+def is_sparse(n_sites, edges, k, l) -> bool:
+    """Brute force: every site subset S spanning >= 1 of ``edges`` spans at
+    most ``k |S| - l`` of them (no pinned sites)."""
+    edges = as_bonds(edges)
+    for size in range(1, n_sites + 1):
+        for S in itertools.combinations(range(n_sites), size):
+            s = set(S)
+            c = sum(1 for a, b in edges.tolist() if a in s and b in s)
+            if c and c > k * size - l:
+                return False
+    return True
