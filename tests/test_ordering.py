@@ -66,3 +66,15 @@ def test_bad_order_is_rejected():
         rigidity.decompose((3, [(0, 1)]), order="random")
     with pytest.raises(rigidity.InvalidNetworkError, match="needs site positions"):
         rigidity.decompose((3, [(0, 1), (1, 2)]), order="spatial")
+
+
+@pytest.mark.parametrize("dtype", [np.int32, np.int64, np.uint16, np.intp])
+def test_index_dtypes_give_identical_results(dtype):
+    net = rigidity.triangular_lattice(8, 0.75, seed=2)
+    ref = _canonical(rigidity.decompose((net.n_sites, net.bonds)))
+    d = rigidity.decompose((net.n_sites, net.bonds.astype(dtype)),
+                           pinned=np.array([], dtype=dtype))
+    assert _canonical(d) == ref
+    game = rigidity.PebbleGame(net.n_sites, pinned=np.array([0, 5], dtype=dtype))
+    game.add_bonds(net.bonds.astype(dtype))
+    assert game.rank == rigidity.decompose((net.n_sites, net.bonds), pinned=[0, 5]).rank

@@ -1,0 +1,489 @@
+"""Rigidity percolation on the bond-diluted triangular lattice.
+
+Bonds of an L x L triangular lattice are added one at a time in a random
+order (the incremental pebble game of Jacobs & Thorpe 1995).  The script
+measures
+
+1. **Floppy modes per site** f(p) = F / N on the *periodic* lattice, averaged
+   over samples, and compares it with reference values (periodic L = 512);
+2. **The spanning threshold** on the *open* lattice: for each random bond
+   order, the smallest number of bonds n_b at which some rigid cluster holds a
+   site of the bottom row and a site of the top row, found by bisection
+   (spanning is monotone in the number of bonds, since rigid clusters only
+   grow and merge as bonds are added).  A finite-size fit
+   ``p_span(L) = p_c + a L^(-1/nu)`` with nu fixed (1.21, and 1.17 to show the
+   systematic) gives p_c, with errors by bootstrap over samples;
+3. **The spanning-cluster fraction** P_inf(p) (sites of the largest spanning
+   rigid cluster / N) on the open lattice of the largest size, from one
+   incremental game per sample with a decomposition at every grid point;
+4. plots (PNG) and a JSON file with all numbers, in ``--out``.
+
+Run it from the repository root::
+
+    python examples/rigidity_percolation.py              # full run, ~10 min
+    python examples/rigidity_percolation.py --quick      # a few seconds
+    python examples/rigidity_percolation.py --sizes 64 128 --samples 40 20 \\
+        --seed 7 --out /tmp/rp --no-plot
+
+Conventions
+-----------
+* Site (i, j) has index ``j * L + i``; row j is the y index, row 0 is the
+  bottom and row L - 1 the top (:func:`rigidity.triangular_lattice_bonds`).
+* **p counts bonds in the random order**: "at p" means the first
+  ``round(p * M)`` bonds of the order are present, M being the number of bonds
+  of the full lattice (3 L^2 periodic, 3 L^2 - 4 L + 1 open).  This is
+  dilution at a fixed number of bonds; the reference f(p) used independent
+  dilution (each bond present with probability p), which agrees with it to
+  O(1 / sqrt(N)).  For the spanning threshold p_span = n_b / M with M the bond
+  count of the full *open* lattice.
+* F is the number of degrees of freedom left, ``PebbleGame.dof``, which
+  *includes* the 3 trivial motions of the plane (as the reference does);
+  N = L^2.  With the first n bonds of the order present,
+  ``F(n) = 2 N - (number of independent bonds among the first n)``, so one
+  ``add_bonds`` call gives F after every single bond.
+* A periodic bond is an ordinary edge of the graph (see
+  :func:`rigidity.decompose`); only f(p) uses the periodic lattice.
+* Random bond orders come from ``numpy.random.default_rng([seed, part, L,
+  sample])``: each sample is reproducible on its own, whatever the sizes and
+  sample counts asked for.
+
+References: D. J. Jacobs and M. F. Thorpe, Phys. Rev. Lett. 75, 4051 (1995)
+and Phys. Rev. E 53, 3682 (1996), p_c = 0.6602 +- 0.0003; N. Javerzat and
+D. Notarmuzi (2025), p_c = 0.6602741(4).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+import rigidity
+
+#: reference f(p) = F/N (periodic L = 512, 3 samples, F includes 3 trivial modes)
+REFERENCE_F = {
+    0.50: 0.50031,
+    0.60: 0.20369,
+    0.64: 0.09214,
+    0.66: 0.0476,
+    0.68: 0.02636,
+    0.70: 0.01673,
+    0.80: 0.00180,
+}
+REFERENCE_L, REFERENCE_SAMPLES = 512, 3
+PC_JACOBS_THORPE = (0.6602, 0.0003)
+PC_JAVERZAT_NOTARMUZI = (0.6602741, 0.0000004)
+NU_VALUES = (1.21, 1.17)
+
+# tags for the random streams (second entry of the seed sequence)
+_PART_F, _PART_SPAN, _PART_PINF = 1, 2, 3
+
+
+def _log(msg):
+    print(msg, flush=True)
+
+
+def random_order(L, periodic, seed, part, sample):
+    """All bonds of the L x L lattice in a random order (reproducible per sample)."""
+    bonds = rigidity.triangular_lattice_bonds(L, periodic=periodic)
+    rng = np.random.default_rng([seed, part, L, sample])
+    return bonds[rng.permutation(bonds.shape[0])]
+
+
+# ---------------------------------------------------------------------------
+# 1. floppy modes per site
+# ---------------------------------------------------------------------------
+def floppy_curve(L, seed, sample, p_grid):
+    """F/N at each p of ``p_grid`` for one random order on the periodic lattice."""
+    order = random_order(L, True, seed, _PART_F, sample)
+    n_sites, m = L * L, order.shape[0]
+    game = rigidity.PebbleGame(n_sites)
+    independent = game.add_bonds(order)  # one compiled call, flags for every bond
+    rank_after = np.concatenate([[0], np.cumsum(independent, dtype=np.int64)])
+    dof_after = 2 * n_sites - rank_after  # F after n bonds, n = 0 .. m
+    assert dof_after[-1] == game.dof
+    n_bonds = np.rint(np.asarray(p_grid) * m).astype(np.int64)
+    return dof_after[n_bonds] / n_sites
+
+
+# ---------------------------------------------------------------------------
+# 2. spanning rigid cluster
+# ---------------------------------------------------------------------------
+def spanning_clusters(d, L):
+    """Labels of the rigid clusters of ``d`` holding a bottom- and a top-row site."""
+    ptr = d.cluster_ptr
+    row = d.cluster_sites // L
+    label = np.repeat(np.arange(d.n_clusters, dtype=np.int64), np.diff(ptr))
+    bottom = np.zeros(d.n_clusters, dtype=bool)
+    top = np.zeros(d.n_clusters, dtype=bool)
+    bottom[label[row == 0]] = True
+    top[label[row == L - 1]] = True
+    return np.flatnonzero(bottom & top)
+
+
+def spans(order, n, L):
+    """Whether the first n bonds of ``order`` have a top-bottom spanning rigid cluster."""
+    game = rigidity.PebbleGame(L * L)
+    game.add_bonds(order[:n])
+    return spanning_clusters(game.decompose(), L).size > 0
+
+
+def first_spanning(order, L, p_lo=None, p_hi=None):
+    """Smallest n such that the first n bonds of ``order`` span; (n, evaluations).
+
+    Bisection on an initial bracket [p_lo, p_hi] (fractions of the bonds),
+    widened by doubling steps if it does not hold the threshold, so the bracket
+    only changes the cost, never the answer.
+    """
+    m = order.shape[0]
+    if p_lo is None or p_hi is None:
+        p_lo, p_hi = 0.0, 1.0
+    lo = max(0, int(np.floor(p_lo * m)))
+    hi = min(m, int(np.ceil(p_hi * m)))
+    evals = 0
+    step = max(1, hi - lo)
+    # invariant sought: spans(hi) and not spans(lo); n = 0 never spans, n = m does
+    while lo > 0:
+        evals += 1
+        if not spans(order, lo, L):
+            break
+        hi, lo, step = lo, max(0, lo - step), 2 * step
+    while hi < m:
+        evals += 1
+        if spans(order, hi, L):
+            break
+        lo, hi, step = hi, min(m, hi + step), 2 * step
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        evals += 1
+        if spans(order, mid, L):
+            hi = mid
+        else:
+            lo = mid
+    return hi, evals
+
+
+def search_bracket(L, nu=1.21):
+    """A cheap starting bracket for p_span at size L (from the expected scaling)."""
+    x = float(L) ** (-1.0 / nu)
+    centre, half = 0.66 + 0.4 * x, max(1.2 * x, 0.01)
+    return centre - half, centre + half
+
+
+def p_span_samples(L, n_samples, seed):
+    """p_span = n_b / M for ``n_samples`` random orders of the open L x L lattice."""
+    out, evals = [], 0
+    p_lo, p_hi = search_bracket(L)
+    for s in range(n_samples):
+        order = random_order(L, False, seed, _PART_SPAN, s)
+        n_b, e = first_spanning(order, L, p_lo, p_hi)
+        out.append(n_b / order.shape[0])
+        evals += e
+    return np.array(out), evals
+
+
+# ---------------------------------------------------------------------------
+# finite-size fit
+# ---------------------------------------------------------------------------
+def fit_pc(sizes, means, sems, nu):
+    """Weighted least squares of ``mean = p_c + a L^(-1/nu)``; (p_c, a, chi2)."""
+    x = np.asarray(sizes, dtype=float) ** (-1.0 / nu)
+    w = 1.0 / np.asarray(sems, dtype=float)
+    A = np.stack([np.ones_like(x), x], axis=1) * w[:, None]
+    b = np.asarray(means, dtype=float) * w
+    (pc, a), *_ = np.linalg.lstsq(A, b, rcond=None)
+    chi2 = float(np.sum((A @ np.array([pc, a]) - b) ** 2))
+    return float(pc), float(a), chi2
+
+
+def bootstrap_fit(sizes, samples, nu, n_boot, rng):
+    """Fit on the data, errors from resampling the samples of every size."""
+    means = np.array([s.mean() for s in samples])
+    sems = np.array([s.std(ddof=1) / np.sqrt(s.size) for s in samples])
+    sems = np.where(sems > 0, sems, 1e-6)
+    pc, a, chi2 = fit_pc(sizes, means, sems, nu)
+    boot = np.empty((n_boot, 2))
+    for k in range(n_boot):
+        bm = [s[rng.integers(0, s.size, s.size)].mean() for s in samples]
+        boot[k, :2] = fit_pc(sizes, bm, sems, nu)[:2]
+    return {
+        "nu": nu,
+        "p_c": pc,
+        "p_c_err": float(boot[:, 0].std(ddof=1)),
+        "a": a,
+        "a_err": float(boot[:, 1].std(ddof=1)),
+        "chi2": chi2,
+        "dof": len(sizes) - 2,
+        "n_boot": n_boot,
+    }
+
+
+# ---------------------------------------------------------------------------
+# 3. spanning-cluster fraction
+# ---------------------------------------------------------------------------
+def p_inf_curve(L, seed, sample, p_grid):
+    """Largest spanning rigid cluster / N at each p of ``p_grid`` (one game)."""
+    order = random_order(L, False, seed, _PART_PINF, sample)
+    n_sites, m = L * L, order.shape[0]
+    game = rigidity.PebbleGame(n_sites)
+    out, done = [], 0
+    for p in p_grid:
+        n = int(round(p * m))
+        game.add_bonds(order[done:n])  # one compiled call per chunk
+        done = n
+        d = game.decompose()  # the game goes on afterwards
+        span = spanning_clusters(d, L)
+        out.append(d.cluster_n_sites[span].max() / n_sites if span.size else 0.0)
+    return np.array(out)
+
+
+# ---------------------------------------------------------------------------
+# plots
+# ---------------------------------------------------------------------------
+def make_plots(res, out):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+    # (a) floppy modes per site
+    fp = res["floppy"]
+    p, f = np.array(fp["p_grid"]), np.array(fp["f_mean"])
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    pm = np.linspace(0, 2 / 3, 2)
+    ax.plot(pm, 2 - 3 * pm, "k:", lw=1, label="Maxwell 2 - 3p")
+    ax.plot(p, f, "-", color="C0", lw=1.5, label=f"pebble game, L = {fp['L']}")
+    ref_p = np.array(sorted(REFERENCE_F))
+    ref_f = np.array([REFERENCE_F[q] for q in ref_p])
+    ax.plot(ref_p, ref_f, "o", mfc="none", color="C3", label="reference (L = 512)")
+    ax.set_xlabel("p")
+    ax.set_ylabel("F / N")
+    ax.set_xlim(0.4, 1.0)
+    ax.set_ylim(0, 0.85)
+    ax.legend(frameon=False)
+    ins = ax.inset_axes([0.55, 0.45, 0.4, 0.3])
+    sel = (p >= 0.6) & (p <= 0.8)
+    ins.semilogy(p[sel], f[sel], "-", color="C0", lw=1.2)
+    ins.semilogy(ref_p[ref_p >= 0.6], ref_f[ref_p >= 0.6], "o", mfc="none", color="C3", ms=4)
+    ins.axvline(PC_JAVERZAT_NOTARMUZI[0], color="gray", lw=0.7, ls="--")
+    ins.tick_params(labelsize=7)
+    fig.tight_layout()
+    paths.append(os.path.join(out, "rigidity_percolation_floppy.png"))
+    fig.savefig(paths[-1], dpi=100)
+    plt.close(fig)
+
+    # (b) spanning-cluster fraction
+    pi = res["p_inf"]
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    for c in pi["curves"]:
+        ax.plot(pi["p_grid"], c, "-", color="C0", alpha=0.3, lw=0.8)
+    ax.plot(pi["p_grid"], pi["mean"], "o-", color="C0", ms=3,
+            label=f"open L = {pi['L']}, {len(pi['curves'])} samples")
+    ax.axvline(PC_JAVERZAT_NOTARMUZI[0], color="gray", lw=0.8, ls="--", label="p_c = 0.66027")
+    ax.set_xlabel("p")
+    ax.set_ylabel("P_inf (largest spanning rigid cluster / N)")
+    ax.legend(frameon=False, loc="upper left")
+    fig.tight_layout()
+    paths.append(os.path.join(out, "rigidity_percolation_pinf.png"))
+    fig.savefig(paths[-1], dpi=100)
+    plt.close(fig)
+
+    # (c) finite-size scaling of p_span
+    sp = res["p_span"]
+    sizes = np.array(sp["sizes"], dtype=float)
+    means, sems = np.array(sp["mean"]), np.array(sp["sem"])
+    fits = {f["nu"]: f for f in sp["fits"]}
+    nu0 = NU_VALUES[0]
+    x = sizes ** (-1.0 / nu0)
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    ax.errorbar(x, means, yerr=sems, fmt="o", color="C0", capsize=3,
+                label="p_span(L), open lattice")
+    for L, xi, yi in zip(sp["sizes"], x, means):
+        ax.annotate(f"L={L}", (xi, yi), textcoords="offset points", xytext=(6, -10), fontsize=7)
+    xx = np.linspace(0, x.max() * 1.05, 100)
+    for nu, style in zip(NU_VALUES, ("-", "--")):
+        ft = fits[nu]
+        # same x axis (L^(-1/1.21)) for both: L^(-1/nu) = x^(nu0/nu)
+        ax.plot(xx, ft["p_c"] + ft["a"] * xx ** (nu0 / nu), style, color="C1", lw=1,
+                label=f"fit nu={nu}: p_c = {ft['p_c']:.4f} +- {ft['p_c_err']:.4f}")
+    ax.axhline(PC_JAVERZAT_NOTARMUZI[0], color="gray", lw=0.8, ls=":", label="p_c = 0.6602741")
+    ax.set_xlabel(f"L^(-1/{nu0})")
+    ax.set_ylabel("p_span")
+    ax.set_xlim(0, None)
+    ax.legend(frameon=False, fontsize=8, loc="upper left")
+    fig.tight_layout()
+    paths.append(os.path.join(out, "rigidity_percolation_pspan.png"))
+    fig.savefig(paths[-1], dpi=100)
+    plt.close(fig)
+    return paths
+
+
+# ---------------------------------------------------------------------------
+# driver
+# ---------------------------------------------------------------------------
+def parse_args(argv=None):
+    ap = argparse.ArgumentParser(
+        description="Rigidity percolation on the bond-diluted triangular lattice "
+        "(floppy modes, spanning threshold, spanning-cluster fraction).",
+    )
+    ap.add_argument("--sizes", type=int, nargs="+", default=None,
+                    help="open-lattice sizes L for p_span (default 64 128 256 512)")
+    ap.add_argument("--samples", type=int, nargs="+", default=None,
+                    help="samples per size for p_span: one number for all sizes or one "
+                    "per size (default 40 20 10 6)")
+    ap.add_argument("--f-size", type=int, default=None,
+                    help="periodic L for f(p) (even; default 512)")
+    ap.add_argument("--f-samples", type=int, default=None, help="samples for f(p) (default 3)")
+    ap.add_argument("--pinf-size", type=int, default=None,
+                    help="open L for P_inf(p) (default: the largest of --sizes)")
+    ap.add_argument("--pinf-samples", type=int, default=None,
+                    help="samples for P_inf(p) (default 2)")
+    ap.add_argument("--n-boot", type=int, default=2000, help="bootstrap resamples for the fit")
+    ap.add_argument("--seed", type=int, default=2025, help="random seed (default 2025)")
+    here = os.path.dirname(os.path.abspath(__file__))
+    ap.add_argument("--out", default=os.path.join(here, "output"),
+                    help="output directory for the JSON and PNG files (default examples/output)")
+    ap.add_argument("--no-plot", action="store_true", help="write the JSON only")
+    ap.add_argument("--quick", action="store_true",
+                    help="small sizes and few samples (a few seconds; used by the tests)")
+    args = ap.parse_args(argv)
+
+    if args.quick:
+        defaults = dict(sizes=[16, 24, 32], samples=[8], f_size=32, f_samples=4,
+                        pinf_size=32, pinf_samples=2)
+    else:
+        defaults = dict(sizes=[64, 128, 256, 512], samples=[40, 20, 10, 6], f_size=512,
+                        f_samples=3, pinf_size=None, pinf_samples=2)
+    for k, v in defaults.items():
+        if getattr(args, k) is None:
+            setattr(args, k, v)
+    if args.pinf_size is None:
+        args.pinf_size = max(args.sizes)
+    if len(args.samples) == 1:
+        args.samples = args.samples * len(args.sizes)
+    if len(args.samples) != len(args.sizes):
+        ap.error("--samples needs one number, or one per size")
+    if min(args.sizes) < 2 or min(args.samples) < 2:
+        ap.error("sizes and samples must be >= 2 (errors need two samples)")
+    if len(args.sizes) < 2:
+        ap.error("the finite-size fit needs at least two sizes")
+    if args.f_size < 4 or args.f_size % 2:
+        ap.error("--f-size must be even and >= 4 (periodic lattice)")
+    return args
+
+
+def run(args):
+    t_start = time.perf_counter()
+    os.makedirs(args.out, exist_ok=True)
+    res = {
+        "config": {k: getattr(args, k) for k in
+                   ("sizes", "samples", "f_size", "f_samples", "pinf_size", "pinf_samples",
+                    "n_boot", "seed", "quick")},
+        "conventions": {
+            "p": "first round(p*M) bonds of a random order present; M = bonds of the full lattice",
+            "F": "PebbleGame.dof, including the 3 trivial motions; N = L^2",
+            "p_span": "n_b / M, open lattice, smallest n_b with a rigid cluster touching "
+                      "rows 0 and L-1",
+        },
+        "timing_s": {},
+    }
+
+    # 1. f(p) on the periodic lattice ------------------------------------------
+    t0 = time.perf_counter()
+    L = args.f_size
+    ref_p = sorted(REFERENCE_F)
+    p_grid = np.unique(np.round(np.concatenate([np.linspace(0.0, 1.0, 201), ref_p]), 10))
+    curves = np.array([floppy_curve(L, args.seed, s, p_grid) for s in range(args.f_samples)])
+    f_mean = curves.mean(axis=0)
+    f_sem = curves.std(axis=0, ddof=1) / np.sqrt(len(curves)) if len(curves) > 1 else 0 * f_mean
+    # The reference diluted each bond independently: its bond count fluctuates
+    # by sqrt(M p (1 - p)), M = 3 * 512^2, which moves its 3-sample mean of F/N
+    # by about |df/dp| sqrt(p (1 - p) / M) / sqrt(3) (a lower bound on its error).
+    slope = np.gradient(f_mean, p_grid)
+    m_ref = 3 * REFERENCE_L**2
+    table = []
+    _log(f"\n1. floppy modes per site F/N, periodic L = {L}, {args.f_samples} samples "
+         f"(F includes 3 trivial motions; p = fraction of bonds of a random order)")
+    _log(f"   {'p':>5}  {'ours':>18}  {'reference':>9}  {'ours - ref':>10}  "
+         f"{'ref spread if indep. dilution':>29}")
+    for q in ref_p:
+        i = int(np.flatnonzero(np.isclose(p_grid, q))[0])
+        ref_err = abs(slope[i]) * np.sqrt(q * (1 - q) / m_ref / REFERENCE_SAMPLES)
+        row = {"p": q, "ours": float(f_mean[i]), "sem": float(f_sem[i]),
+               "reference": REFERENCE_F[q], "diff": float(f_mean[i] - REFERENCE_F[q]),
+               "reference_dilution_err": float(ref_err)}
+        table.append(row)
+        _log(f"   {q:5.2f}  {row['ours']:.5f} +- {row['sem']:.5f}  {row['reference']:9.5f}  "
+             f"{row['diff']:+10.5f}  {ref_err:29.5f}")
+    res["floppy"] = {"L": L, "periodic": True, "n_samples": args.f_samples,
+                     "p_grid": p_grid.tolist(), "f_mean": f_mean.tolist(),
+                     "f_sem": f_sem.tolist(), "table": table}
+    res["timing_s"]["floppy"] = time.perf_counter() - t0
+
+    # 2. p_span(L) and p_c -------------------------------------------------------
+    t0 = time.perf_counter()
+    _log("\n2. spanning threshold p_span = n_b / M on the open lattice (bisection)")
+    samples, per_size = [], []
+    for L, ns in zip(args.sizes, args.samples):
+        t1 = time.perf_counter()
+        ps, evals = p_span_samples(L, ns, args.seed)
+        samples.append(ps)
+        sem = ps.std(ddof=1) / np.sqrt(ps.size)
+        per_size.append({"L": L, "n_samples": ns, "mean": float(ps.mean()), "sem": float(sem),
+                         "std": float(ps.std(ddof=1)), "samples": ps.tolist(),
+                         "evaluations": evals, "time_s": time.perf_counter() - t1})
+        _log(f"   L = {L:4d}: p_span = {ps.mean():.5f} +- {sem:.5f}  (std {ps.std(ddof=1):.5f}, "
+             f"{ns} samples, {evals} decompositions, {time.perf_counter() - t1:.1f} s)")
+    rng = np.random.default_rng([args.seed, 99])
+    fits = [bootstrap_fit(args.sizes, samples, nu, args.n_boot, rng) for nu in NU_VALUES]
+    for ft in fits:
+        _log(f"   fit p_span = p_c + a L^(-1/{ft['nu']}): p_c = {ft['p_c']:.5f} +- "
+             f"{ft['p_c_err']:.5f}, a = {ft['a']:.3f} +- {ft['a_err']:.3f}, "
+             f"chi2 = {ft['chi2']:.2f} / {ft['dof']}")
+    _log(f"   Jacobs & Thorpe (1995): p_c = {PC_JACOBS_THORPE[0]} +- {PC_JACOBS_THORPE[1]}; "
+         f"Javerzat & Notarmuzi (2025): p_c = 0.6602741(4)")
+    res["p_span"] = {
+        "sizes": list(args.sizes), "per_size": per_size,
+        "mean": [r["mean"] for r in per_size], "sem": [r["sem"] for r in per_size],
+        "fits": fits,
+        "p_c_jacobs_thorpe_1995": list(PC_JACOBS_THORPE),
+        "p_c_javerzat_notarmuzi_2025": list(PC_JAVERZAT_NOTARMUZI),
+    }
+    res["timing_s"]["p_span"] = time.perf_counter() - t0
+
+    # 3. P_inf(p) -----------------------------------------------------------------
+    t0 = time.perf_counter()
+    L = args.pinf_size
+    p_inf_grid = np.round(np.linspace(0.60, 0.75, 31), 10)
+    pc = np.array([p_inf_curve(L, args.seed, s, p_inf_grid) for s in range(args.pinf_samples)])
+    res["p_inf"] = {"L": L, "periodic": False, "p_grid": p_inf_grid.tolist(),
+                    "curves": pc.tolist(), "mean": pc.mean(axis=0).tolist()}
+    res["timing_s"]["p_inf"] = time.perf_counter() - t0
+    _log(f"\n3. spanning-cluster fraction P_inf, open L = {L}, {args.pinf_samples} samples")
+    _log("   " + "  ".join(f"{q:.3f}:{v:.3f}" for q, v in
+                          zip(p_inf_grid[::3], pc.mean(axis=0)[::3])))
+
+    res["timing_s"]["total_compute"] = time.perf_counter() - t_start
+    json_path = os.path.join(args.out, "rigidity_percolation.json")
+    with open(json_path, "w") as fh:
+        json.dump(res, fh, indent=1)
+    _log(f"\nwrote {json_path}")
+    if not args.no_plot:
+        for path in make_plots(res, args.out):
+            _log(f"wrote {path}")
+    _log(f"total {time.perf_counter() - t_start:.1f} s")
+    return res
+
+
+def main(argv=None):
+    run(parse_args(argv))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
