@@ -23,6 +23,12 @@ __all__ = [
     "validate_box",
     "validate_kl",
     "check_bond_lengths",
+    "validate_stiffness",
+    "validate_mismatch",
+    "validate_loads",
+    "check_elastic_range",
+    "validate_scale",
+    "validate_elastic_decomposition",
 ]
 
 INDEX_DTYPE = np.int64
@@ -205,4 +211,165 @@ def check_bond_lengths(vectors: np.ndarray, bonds: np.ndarray) -> None:
         raise InvalidNetworkError(
             f"bond {b} = {bonds[b].tolist()} has zero length (its sites coincide"
             " after the minimum-image convention)"
+        )
+
+
+# ------------------------------------------------------------ elastic inputs
+#: largest magnitude accepted for stiffnesses, loads, mismatches and their
+#: products k * eps and F / k: squares (norms, rms values) then stay finite
+#: in float64 (1e150 ** 2 = 1e300 < 1.8e308) and so do reciprocals
+ELASTIC_MAGNITUDE_MAX = 1e150
+#: largest accepted ratio max(k) / min(k): beyond about 1 / (float64 epsilon)
+#: the softer bonds vanish in the rounding of the stiffer ones at a shared site
+STIFFNESS_RATIO_MAX = 1e15
+
+
+def _real_array(value, name) -> np.ndarray:
+    arr = np.asarray(value)
+    if arr.dtype == object or arr.dtype == bool or not (
+        np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)
+    ):
+        raise InvalidNetworkTypeError(
+            f"{name} must be a real numeric array; got dtype {arr.dtype}"
+        )
+    return np.asarray(arr, dtype=np.float64)
+
+
+def _first_bad(arr, bad, name, what, unit="bond"):
+    i = int(np.flatnonzero(bad.reshape(bad.shape[0], -1).any(axis=1))[0])
+    val = arr[i].tolist() if arr.ndim > 1 else float(arr[i])
+    raise InvalidNetworkError(f"{name} must be {what}; {unit} {i} has {val}")
+
+
+def validate_stiffness(stiffness, n_bonds: int) -> np.ndarray:
+    """Return bond stiffnesses as a float64 array of shape (n_bonds,).
+
+    A scalar applies to every bond.  Every value must be finite and > 0, and
+    ``max / min`` at most :data:`STIFFNESS_RATIO_MAX`.
+    """
+    arr = _real_array(stiffness, "stiffness")
+    if arr.ndim == 0:
+        arr = np.full(n_bonds, float(arr))
+    if arr.shape != (n_bonds,):
+        raise InvalidNetworkError(
+            f"stiffness must be a scalar or have shape ({n_bonds},) (one per bond); "
+            f"got shape {arr.shape}"
+        )
+    arr = np.ascontiguousarray(arr)
+    if arr.size:
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            _first_bad(arr, bad, "stiffness", "finite")
+        bad = arr <= 0
+        if bad.any():
+            _first_bad(arr, bad, "stiffness", "> 0")
+        lo, hi = float(arr.min()), float(arr.max())
+        if hi > ELASTIC_MAGNITUDE_MAX or lo < 1.0 / ELASTIC_MAGNITUDE_MAX:
+            raise InvalidNetworkError(
+                f"stiffness must lie in [{1.0 / ELASTIC_MAGNITUDE_MAX:g}, "
+                f"{ELASTIC_MAGNITUDE_MAX:g}] to stay clear of float64 overflow; got "
+                f"min {lo:g}, max {hi:g} (rescale the units)"
+            )
+        if hi / lo > STIFFNESS_RATIO_MAX:
+            raise InvalidNetworkError(
+                f"stiffness ratio max/min = {hi / lo:.3g} exceeds {STIFFNESS_RATIO_MAX:g}: "
+                "float64 cannot hold the softer bonds next to the stiffer ones (for a "
+                "common factor use rigidity.stiffness_scaling)"
+            )
+    return arr
+
+
+def validate_mismatch(mismatch, n_bonds: int) -> np.ndarray:
+    """Return length mismatches (rest minus present length) as float64, shape (n_bonds,).
+
+    None means no mismatch (zeros); a scalar applies to every bond.
+    """
+    if mismatch is None:
+        return np.zeros(n_bonds)
+    arr = _real_array(mismatch, "mismatch")
+    if arr.ndim == 0:
+        arr = np.full(n_bonds, float(arr))
+    if arr.shape != (n_bonds,):
+        raise InvalidNetworkError(
+            f"mismatch must be a scalar or have shape ({n_bonds},) (one per bond); "
+            f"got shape {arr.shape}"
+        )
+    arr = np.ascontiguousarray(arr)
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        _first_bad(arr, bad, "mismatch", "finite")
+    return arr
+
+
+def validate_loads(loads, n_sites: int) -> np.ndarray:
+    """Return external loads as float64, shape (n_sites, 2) (None: zeros)."""
+    if loads is None:
+        return np.zeros((n_sites, 2))
+    arr = _real_array(loads, "loads")
+    if arr.ndim == 1 and arr.size == 0:
+        arr = arr.reshape(0, 2)
+    if arr.shape != (n_sites, 2):
+        raise InvalidNetworkError(
+            f"loads must have shape ({n_sites}, 2) (one force per site); got shape {arr.shape}"
+        )
+    arr = np.ascontiguousarray(arr)
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        _first_bad(arr, bad, "loads", "finite", unit="site")
+    return arr
+
+
+def check_elastic_range(stiffness, mismatch, loads) -> None:
+    """Raise if k * eps, the loads, the mismatches or loads / k exceed
+    :data:`ELASTIC_MAGNITUDE_MAX` (float64 overflow guard)."""
+    if stiffness.size == 0:
+        kmax = kmin = 1.0
+    else:
+        kmax, kmin = float(stiffness.max()), float(stiffness.min())
+    emax = float(np.abs(mismatch).max()) if mismatch.size else 0.0
+    fmax = float(np.abs(loads).max()) if loads.size else 0.0
+    checks = (
+        ("mismatch", emax),
+        ("stiffness * mismatch", kmax * emax),
+        ("loads", fmax),
+        ("loads / stiffness", fmax / kmin),
+    )
+    for what, value in checks:
+        if not value <= ELASTIC_MAGNITUDE_MAX:
+            raise InvalidNetworkError(
+                f"{what} reaches {value:.3g}, above {ELASTIC_MAGNITUDE_MAX:g}: float64 would "
+                "overflow (rescale the units)"
+            )
+
+
+def validate_scale(scale) -> np.ndarray:
+    """Return stiffness scale factors as float64 (any shape), each finite and >= 0."""
+    arr = _real_array(scale, "scale")
+    bad = ~np.isfinite(arr) | (arr < 0)
+    if bad.any():
+        v = float(arr.reshape(-1)[np.flatnonzero(bad.reshape(-1))[0]])
+        raise InvalidNetworkError(f"scale must be finite and >= 0; got {v}")
+    return arr
+
+
+def validate_elastic_decomposition(decomposition, n_sites: int, n_bonds: int,
+                                   n_pinned: int) -> None:
+    """Check that a Decomposition passed by the caller fits the network and
+    is the (2, 3) bar-joint game."""
+    for name in ("n_sites", "n_bonds", "n_pinned", "k", "l", "n_floppy", "overconstrained"):
+        if not hasattr(decomposition, name):
+            raise InvalidNetworkTypeError(
+                f"decomposition must be a rigidity.Decomposition; got "
+                f"{type(decomposition).__name__}"
+            )
+    if (decomposition.k, decomposition.l) != (2, 3):
+        raise InvalidNetworkError(
+            "decomposition must come from the (2, 3) pebble game (bar-joint rigidity); got "
+            f"({decomposition.k}, {decomposition.l})"
+        )
+    got = (decomposition.n_sites, decomposition.n_bonds, decomposition.n_pinned)
+    if got != (n_sites, n_bonds, n_pinned):
+        raise InvalidNetworkError(
+            f"decomposition is of a network with (n_sites, n_bonds, n_pinned) = {got}; "
+            f"this network has {(n_sites, n_bonds, n_pinned)}"
         )

@@ -12,6 +12,7 @@ __all__ = [
     "InvalidNetworkError",
     "InvalidNetworkTypeError",
     "FloppyNetworkError",
+    "ConvergenceError",
 ]
 
 
@@ -33,3 +34,8 @@ class InvalidNetworkTypeError(RigidityError, TypeError):
 
 class FloppyNetworkError(RigidityError):
     """A computation needs rigidity that the network does not have."""
+
+
+class ConvergenceError(RigidityError):
+    """An iterative solver stopped (iteration limit) before it reached its
+    tolerance, so its answer cannot be trusted."""

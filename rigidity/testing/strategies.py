@@ -33,6 +33,10 @@ Strategies
 :func:`budget`
     ``@settings(max_examples=budget(800))``: an example count scaled by the
     active hypothesis profile (x1 for the default 100 examples).
+:func:`elastic_problems`
+    An :class:`ElasticProblem`: a Laman graph (plus extra bonds) at random
+    generic positions, as a :class:`~rigidity.Network`, with stiffnesses,
+    mismatches and loads that it can carry (see :func:`make_elastic_problem`).
 
 Unless ``scramble=False``, site labels are permuted, bond orientations flipped
 and the bond order shuffled (drawn, so hypothesis shrinks them too): a
@@ -58,6 +62,9 @@ __all__ = [
     "diluted_triangular_lattices",
     "networks",
     "budget",
+    "ElasticProblem",
+    "make_elastic_problem",
+    "elastic_problems",
 ]
 
 _PINNED_MODES = ("never", "maybe", "always")
@@ -196,3 +203,66 @@ def budget(n, base=100):
     runs n examples under a default profile, 5 n under one with 500, and
     n / 10 under one with 10 (e.g. for runs without JIT)."""
     return max(1, int(n) * settings.default.max_examples // base)
+
+
+# ------------------------------------------------------------ elastic problems
+class ElasticProblem(NamedTuple):
+    """A network with stiffnesses (m,), mismatches (m,) and loads (n, 2)."""
+
+    network: object
+    stiffness: np.ndarray
+    mismatch: np.ndarray
+    loads: np.ndarray
+
+
+def make_elastic_problem(n_sites, bonds, pinned, seed, mismatch_scale=0.01, load_scale=1.0):
+    """Random generic positions and elastic data for a graph, from ``seed``.
+
+    Positions uniform in the unit square, stiffnesses uniform in [0.5, 2],
+    mismatches normal with standard deviation ``mismatch_scale`` and loads
+    normal with standard deviation ``load_scale`` on the free sites (zero on
+    pinned ones).  The loads are made carriable by a rigid graph: without
+    pinned sites their net force and torque (about the centroid) are
+    projected out; with one pinned site, their torque about it.
+    """
+    from ..network import Network
+
+    rng = np.random.default_rng(int(seed))
+    bonds = _as_bonds(bonds)
+    pinned = np.asarray(pinned, dtype=np.int64)
+    pos = rng.random((n_sites, 2))
+    m = bonds.shape[0]
+    k = rng.uniform(0.5, 2.0, m)
+    eps = mismatch_scale * rng.standard_normal(m)
+    F = load_scale * rng.standard_normal((n_sites, 2))
+    F[pinned] = 0.0
+    free = np.ones(n_sites, dtype=bool)
+    free[pinned] = False
+    if pinned.size == 0:
+        d = pos - pos.mean(axis=0)
+        T = [np.tile([1.0, 0.0], n_sites), np.tile([0.0, 1.0], n_sites),
+             np.stack([-d[:, 1], d[:, 0]], axis=1).reshape(-1)]
+    elif pinned.size == 1:
+        d = pos - pos[pinned[0]]
+        T = [np.stack([-d[:, 1], d[:, 0]], axis=1).reshape(-1)]
+    else:
+        T = []
+    if T:
+        Q, _ = np.linalg.qr(np.stack(T, axis=1))
+        f = F.reshape(-1)
+        F = (f - Q @ (Q.T @ f)).reshape(n_sites, 2)
+        F[pinned] = 0.0
+    return ElasticProblem(Network(pos, bonds, pinned=pinned), k, eps, F)
+
+
+@st.composite
+def elastic_problems(draw, min_sites=3, max_sites=8, max_extra=3, pinned="maybe", max_pinned=3,
+                     mismatch_scale=0.01, load_scale=1.0):
+    """An :class:`ElasticProblem` on a Henneberg graph with up to
+    ``max_extra`` extra bonds (so generically rigid; with one pinned site it
+    keeps one floppy mode, the rotation about that site, and loads without
+    torque about it), built by :func:`make_elastic_problem` from a drawn
+    seed."""
+    g = draw(henneberg_graphs(min_sites, max_sites, max_extra, pinned, max_pinned))
+    seed = draw(st.integers(0, 2**32 - 1))
+    return make_elastic_problem(g.n_sites, g.bonds, g.pinned, seed, mismatch_scale, load_scale)
