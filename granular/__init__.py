@@ -1,8 +1,12 @@
 """Mechanics of stiff granular piles (the triangular-pile model of Moukarzel 1998).
 
-Work in progress: this package will hold the isostatic and overconstrained
-triangular piles, induced displacements and the declarative scenes, built on
+:class:`TriangularPile` builds isostatic (and overconstrained) triangular
+piles top-down by the S/R/L rule, with their forces under gravity, and
+computes the displacements induced by stretching one bond
+(:meth:`TriangularPile.response`, a :class:`Response`).  Built on
 :mod:`rigidity`.
 """
 
-__all__: list[str] = []
+from .pile import Response, TriangularPile
+
+__all__ = ["TriangularPile", "Response"]

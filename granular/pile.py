@@ -1,0 +1,577 @@
+"""The triangular pile of Moukarzel (1998): isostatic (and overconstrained)
+contact networks built top-down, their forces under gravity, and the
+displacements induced by stretching one bond.
+
+Conventions (shared/reference/pile-model.md; each is a parameter or stated here)
+-------------------------------------------------------------------------------
+* **Geometry** (``geometry="lattice"``): unit disks on a triangular lattice
+  with one bond family vertical.  Column ``c = 0 .. W-1`` at ``x = c sqrt(3)/2``,
+  half-level ``t = 0 .. 2H-1`` at ``y = t / 2``; a site exists where
+  ``t = c (mod 2)``.  Lower neighbours of ``(t, c)``: ``V = (t-2, c)``,
+  ``LL = (t-1, c-1)``, ``LR = (t-1, c+1)``, columns periodic (``W`` even, at
+  least 4).
+* **Site indices**: layer ``k`` is the half-levels ``{2k, 2k+1}``; site
+  ``(t, c)`` is ``i = (t // 2) W + c``.  The ``W`` floor sites (the lattice
+  points with ``t < 0`` that lattice bonds reach: ``t = -2`` for even ``c``,
+  ``t = -1`` for odd ``c``) follow as ``H W + c``; they form layer ``-1``
+  and are pinned.  Every per-site array has ``(H + 1) W`` entries, pile
+  sites first.
+* **Configurations** (:attr:`TriangularPile.config`): ``0 = S = {LL, LR}``,
+  ``1 = R = {V, LR}``, ``2 = L = {V, LL}`` (-1 on the floor).  Built
+  top-down; a site's load is its weight plus the pushes of the bonds resting
+  on it.  With probability ``p_S`` the site is S, otherwise R if the load's
+  ``F_x > 0``, L if ``F_x < 0`` and a fair coin if ``F_x == 0`` exactly.  One
+  uniform ``u_i`` per site decides both (S if ``u_i < p_S``; the coin is R if
+  ``u_i < p_S + (1 - p_S)/2``), drawn from ``numpy.random.default_rng(seed)``
+  in site order.
+* **Bonds**: ``(upper, lower)`` pairs, in site order and, within a site, in
+  the order V, LL, LR.  For ``overconstraint = 0`` site ``i`` owns bonds
+  ``2i, 2i + 1``.
+* **Overconstraints**: after the isostatic choice, each site also keeps its
+  third lower bond with probability ``overconstraint`` (a second uniform
+  array, drawn after the first).  The S/R/L choice is made with the forces
+  of the isostatic sub-network (:attr:`TriangularPile.choice_forces`); the
+  forces of the overconstrained pile come from :func:`rigidity.solve_elastic`
+  (stiffness ``stiffness``).
+* **Scaled coordinates**: ``X = x / (sqrt(3)/2)``; the bond vectors become
+  ``(0, 1)`` and ``(+-1, 1/2)``, so the lattice arithmetic is dyadic and
+  exact in float64 while the numbers fit in 53 bits.  Forces are computed
+  in scaled force units ``(F_x / (sqrt(3)/2), F_y)``, in which the bond
+  forces are the physical ones.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from rigidity import Network, solve_elastic
+from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
+
+from . import _pile_exact, _pile_kernels
+
+__all__ = ["TriangularPile", "Response", "CONFIG_NAMES", "DIRECTIONS"]
+
+CONFIG_NAMES = ("S", "R", "L")
+DIRECTIONS = ("V", "LL", "LR")
+_HALF_SQRT3 = math.sqrt(3.0) / 2.0
+_LN2 = math.log(2.0)
+_PRECISIONS = ("float", "unscaled", "exact")
+
+
+def _ro(a):
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+def _log_or_ninf(a):
+    a = np.asarray(a, dtype=float)
+    out = np.full(a.shape, -np.inf)
+    pos = a > 0
+    out[pos] = np.log(a[pos])
+    return out
+
+
+def _logsum(logs):
+    logs = np.asarray(logs, dtype=float)
+    finite = logs[logs > -np.inf]
+    if finite.size == 0:
+        return -np.inf
+    top = float(finite.max())
+    if not np.isfinite(top):
+        return top
+    return top + math.log(float(np.exp(finite - top).sum()))
+
+
+def _log_fraction(q):
+    if q == 0:
+        return -math.inf
+    return math.log(q.numerator) - math.log(q.denominator)
+
+
+def _fraction_to_float(q):
+    try:
+        return float(q)
+    except OverflowError:
+        return math.copysign(math.inf, q)
+
+
+def _grows(log_top_max, grow_threshold, dl):
+    if dl == 0:
+        return False
+    return bool(log_top_max > math.log(grow_threshold * abs(dl)))
+
+
+# ------------------------------------------------------------------- result
+@dataclass(frozen=True, repr=False, eq=False)
+class Response:
+    """Displacements induced by stretching one bond by ``dl`` (arrays read-only).
+
+    Attributes
+    ----------
+    bond : int
+        The stretched bond.
+    precision : str
+        ``"float"`` (float64 with a power-of-two scale per layer),
+        ``"unscaled"`` (plain float64, overflows near H ~ 4500), ``"exact"``
+        (rationals) or ``"elastic"`` (sparse elastic solve, O_v > 0).
+    streaming : bool
+        True when the field was not kept (``dy`` and ``dx`` are None).
+    dy, dx : ndarray, shape ((H + 1) W,), or None
+        Physical displacement components of every site (0 on the floor and
+        below the perturbation).  Entries beyond float64 become +-inf; the
+        exact per-layer representation is ``dy_mantissa * 2**exponent[layer]``.
+    dy_mantissa, dx_mantissa : ndarray or None
+        Mantissas (``"float"`` and ``"unscaled"``, full mode), in scaled
+        x units (``dx = dx_mantissa * 2**e / (sqrt(3)/2)``).
+    exponent : ndarray of int, shape (H,)
+        Power-of-two scale of each layer (all 0 except for ``"float"``).
+    log_Dy, log_D : float
+        Natural logs of ``D_y = sum_i dy_i^2`` and ``D = sum_i |du_i|^2``
+        (-inf when zero), accumulated layer by layer from the scaled values.
+    log_max_dy : float
+        ``ln max_i |dy_i|`` (-inf when all zero).
+    layer_log_Dy, layer_log_max_dy : ndarray, shape (H,)
+        The same per layer.
+    grows : bool
+        Whether the response grows: the largest ``|dy|`` in the top layer
+        exceeds ``grow_threshold * |dl|`` (default 0.5, i.e. the response
+        reaches the top layer; dying responses are exactly 0 there).  See
+        :meth:`TriangularPile.response`.
+    exact : tuple or None
+        ``"exact"`` only: the scaled displacements ``(X, Y)`` as object
+        arrays of :class:`fractions.Fraction`.
+    """
+
+    bond: int
+    precision: str
+    streaming: bool
+    dy: np.ndarray | None
+    dx: np.ndarray | None
+    dy_mantissa: np.ndarray | None
+    dx_mantissa: np.ndarray | None
+    exponent: np.ndarray
+    log_Dy: float
+    log_D: float
+    log_max_dy: float
+    layer_log_Dy: np.ndarray
+    layer_log_max_dy: np.ndarray
+    grows: bool
+    exact: tuple | None = None
+
+    def __repr__(self):
+        return (
+            f"Response(bond={self.bond}, precision={self.precision!r}, "
+            f"streaming={self.streaming}, log_Dy={self.log_Dy:.6g}, "
+            f"log_D={self.log_D:.6g}, log_max_dy={self.log_max_dy:.6g}, grows={self.grows})"
+        )
+
+
+# --------------------------------------------------------------------- pile
+class TriangularPile:
+    """A triangular pile of ``H`` layers built top-down by the S/R/L rule.
+
+    Parameters
+    ----------
+    H : int
+        Number of layers (>= 1).
+    width : int, optional
+        Number of columns ``W`` (even, >= 4; periodic sides).  Default: the
+        paper's ``H x H`` packing, ``W = H`` rounded up to even and to at least 4.
+    overconstraint : float, default 0.0
+        ``O_v``, probability that a site also keeps its third lower bond.
+    p_S : float, default 0.5
+        Probability of the symmetric configuration S.
+    weight : float or array_like, shape (H W,), default 1.0
+        Weight of each pile site (finite, > 0).
+    geometry : {"lattice"}, default "lattice"
+        Only the perfect lattice is implemented so far.
+    seed : int or numpy.random.Generator, optional
+        Source of the random choices (see the module conventions).
+    stiffness : float, default 1.0
+        Bond stiffness of the elastic solves (``overconstraint > 0``).
+
+    Attributes
+    ----------
+    H, width, n_sites, n_bonds : int
+        ``n_sites = (H + 1) W`` includes the floor.
+    config, layer : ndarray of int, shape (n_sites,)
+        S/R/L code and layer of every site (-1 on the floor).
+    extra : ndarray of bool, shape (n_sites,)
+        Sites holding all three lower bonds.
+    choice_forces : ndarray, shape (n_bonds,)
+        Top-down forces of the isostatic sub-network (third bonds 0): the ones
+        the S/R/L rule used.  Equal to :attr:`forces` when ``O_v = 0``.
+    n_tensile : int
+        Tensile bonds of the top-down forces (0 on the perfect lattice).
+    floor_load : ndarray, shape (W, 2)
+        Physical load the pile puts on each floor site.
+
+    Notes
+    -----
+    Cost of the build: O(N) time, ~0.03 us per site; memory: one uniform,
+    one byte of configuration per site and one float per bond (the loads live
+    in a two-layer buffer).
+
+    Examples
+    --------
+    >>> from granular import TriangularPile
+    >>> pile = TriangularPile(8, seed=1)
+    >>> pile
+    TriangularPile(H=8, width=8, overconstraint=0.0, p_S=0.5, n_bonds=128, n_tensile=0)
+    >>> bool((pile.forces >= 0).all())
+    True
+    >>> float(pile.floor_load[:, 1].sum())   # the floor carries the whole weight
+    -64.0
+    >>> r = pile.response(pile.bottom_bonds()[0])
+    >>> r.dy.shape
+    (72,)
+    """
+
+    def __init__(self, H, width=None, overconstraint=0.0, p_S=0.5, weight=1.0,
+                 geometry="lattice", seed=None, *, stiffness=1.0):
+        if not isinstance(H, (int, np.integer)) or isinstance(H, bool) or H < 1:
+            raise InvalidNetworkError(f"H must be an integer >= 1; got {H!r}")
+        H = int(H)
+        if width is None:
+            W = max(4, H + (H % 2))
+        else:
+            if not isinstance(width, (int, np.integer)) or isinstance(width, bool):
+                raise InvalidNetworkTypeError(f"width must be an integer; got {width!r}")
+            W = int(width)
+            if W < 4 or W % 2:
+                raise InvalidNetworkError(
+                    f"width must be even and >= 4 (periodic sides); got {W}")
+        for name, v in (("overconstraint", overconstraint), ("p_S", p_S)):
+            if not isinstance(v, (int, float, np.floating, np.integer)) or not 0 <= v <= 1:
+                raise InvalidNetworkError(f"{name} must be a number in [0, 1]; got {v!r}")
+        if geometry != "lattice":
+            if geometry == "generic":
+                raise RigidityError(
+                    'geometry="generic" (polydisperse or perturbed positions) is not '
+                    'implemented yet; only geometry="lattice"')
+            raise InvalidNetworkError(f'geometry must be "lattice"; got {geometry!r}')
+        if not (isinstance(stiffness, (int, float)) and math.isfinite(stiffness)
+                and stiffness > 0):
+            raise InvalidNetworkError(f"stiffness must be a finite number > 0; got {stiffness!r}")
+        N = H * W
+        w = np.asarray(weight, dtype=float)
+        if w.ndim == 0:
+            w = w.reshape(1)
+        elif w.shape != (N,):
+            raise InvalidNetworkError(
+                f"weight must be a scalar or have shape ({N},); got {w.shape}")
+        if not (np.all(np.isfinite(w)) and np.all(w > 0)):
+            raise InvalidNetworkError("weight must be finite and > 0")
+        self.H, self.width = H, W
+        self.overconstraint, self.p_S = float(overconstraint), float(p_S)
+        self.geometry, self.stiffness = geometry, float(stiffness)
+        self._weight = _ro(w)
+        rng = np.random.default_rng(seed)
+        u = rng.random(N)
+        if self.overconstraint > 0:
+            extra = rng.random(N) < self.overconstraint
+            first = 2 * np.arange(N, dtype=np.int64)
+            first[1:] += np.cumsum(extra[:-1])
+            m = 2 * N + int(extra.sum())
+        else:
+            extra = np.zeros(0, dtype=bool)
+            first = np.zeros(0, dtype=np.int64)
+            m = 2 * N
+        config = np.empty(N, dtype=np.int8)
+        forces = np.empty(m)
+        floor = np.empty((W, 2))
+        self.n_tensile = int(_pile_kernels.build_kernel(
+            H, W, u, self.p_S, extra, first, w, config, forces, floor))
+        self._config = config
+        self._extra = extra
+        self._first = first
+        self.n_bonds = m
+        self.n_sites = N + W
+        floor[:, 0] *= _HALF_SQRT3
+        self.floor_load = _ro(floor)
+        self.choice_forces = _ro(forces)
+        self._forces = self.choice_forces if self.overconstraint == 0 else None
+        self._bonds = None
+        self._network = None
+
+    # ----------------------------------------------------------- site arrays
+    @property
+    def config(self) -> np.ndarray:
+        """S/R/L code (0, 1, 2) of every site, -1 on the floor (read-only)."""
+        return _ro(np.concatenate([self._config, np.full(self.width, -1, np.int8)]))
+
+    @property
+    def layer(self) -> np.ndarray:
+        """Layer of every site (-1 on the floor)."""
+        lay = np.arange(self.n_sites, dtype=np.int64) // self.width
+        lay[self.H * self.width:] = -1
+        return _ro(lay)
+
+    @property
+    def extra(self) -> np.ndarray:
+        """Whether each site holds all three lower bonds (False on the floor)."""
+        out = np.zeros(self.n_sites, dtype=bool)
+        if self._extra.size:
+            out[: self._extra.size] = self._extra
+        return _ro(out)
+
+    @property
+    def weight(self) -> np.ndarray:
+        """Weight of every site, shape (n_sites,) (0 on the floor)."""
+        N = self.H * self.width
+        out = np.zeros(self.n_sites)
+        out[:N] = self._weight if self._weight.size > 1 else self._weight[0]
+        return _ro(out)
+
+    def positions(self) -> np.ndarray:
+        """Site coordinates ``(c sqrt(3)/2, t/2)``, shape (n_sites, 2)."""
+        W, H = self.width, self.H
+        c = np.tile(np.arange(W), H + 1)
+        k = np.repeat(np.arange(H + 1), W)
+        k[H * W:] = -1
+        t = 2 * k + (c % 2)
+        return np.column_stack([c * _HALF_SQRT3, t / 2.0])
+
+    # ------------------------------------------------------------------ bonds
+    def bonds(self) -> np.ndarray:
+        """Bond ends ``(upper, lower)``, shape (n_bonds, 2) (read-only)."""
+        if self._bonds is None:
+            ends = np.empty((self.n_bonds, 2), dtype=np.int64)
+            _pile_kernels.bonds_kernel(self.H, self.width, self._config, self._extra,
+                                       self._first, ends)
+            self._bonds = _ro(ends)
+        return self._bonds
+
+    def _first_bond(self, i):
+        return int(self._first[i]) if self._first.size else 2 * i
+
+    def bottom_bonds(self) -> np.ndarray:
+        """Indices of the bonds whose upper site is in layer 0."""
+        end = self._first_bond(self.width) if self.H > 1 else self.n_bonds
+        return np.arange(end, dtype=np.int64)
+
+    def bond_site_direction(self, bond):
+        """``(upper site, direction)`` of a bond, direction 0 = V, 1 = LL, 2 = LR."""
+        b = self._check_bond(bond)
+        i = int(np.searchsorted(self._first, b, side="right") - 1) if self._first.size else b // 2
+        slot = b - self._first_bond(i)
+        ex = bool(self._extra[i]) if self._extra.size else False
+        for d in range(3):
+            if _pile_kernels.bond_slot(int(self._config[i]), ex, d) == slot:
+                return i, d
+        raise AssertionError("inconsistent bond layout")  # pragma: no cover
+
+    def _check_bond(self, bond):
+        if not isinstance(bond, (int, np.integer)) or isinstance(bond, bool):
+            raise InvalidNetworkTypeError(f"bond must be an integer; got {bond!r}")
+        if not 0 <= bond < self.n_bonds:
+            raise InvalidNetworkError(f"bond {bond} out of range [0, {self.n_bonds})")
+        return int(bond)
+
+    def network(self) -> Network:
+        """The contact network: positions, bonds, floor pinned, periodic in x."""
+        if self._network is None:
+            self._network = Network(self.positions(), self.bonds(),
+                                    pinned=np.arange(self.H * self.width, self.n_sites),
+                                    box=(self.width * _HALF_SQRT3, None))
+        return self._network
+
+    def _loads(self):
+        F = np.zeros((self.n_sites, 2))
+        F[:, 1] = -self.weight
+        return F
+
+    @property
+    def forces(self) -> np.ndarray:
+        """Bond forces under the weights, compression positive (read-only).
+
+        ``O_v = 0``: the top-down 2x2 solves (exact on the lattice).  ``O_v >
+        0``: :func:`rigidity.solve_elastic` of :meth:`network` with unit
+        (``stiffness``) bonds, computed on first access (sparse LU: small H).
+        """
+        if self._forces is None:
+            sol = solve_elastic(self.network(), self.stiffness, loads=self._loads())
+            self._forces = _ro(sol.forces)
+        return self._forces
+
+    # --------------------------------------------------------------- response
+    def response(self, bond, precision="float", streaming=False, *, dl=1.0,
+                 grow_threshold=0.5) -> Response:
+        """Displacements induced by stretching ``bond`` by ``dl`` (linear response).
+
+        Parameters
+        ----------
+        bond : int
+            Bond index (e.g. one of :meth:`bottom_bonds`).
+        precision : {"float", "unscaled", "exact"}, default "float"
+            ``"float"``: the O(N) bottom-up propagation in float64 with a
+            power-of-two scale per layer (never overflows; the rescaling is
+            exact, so it equals ``"unscaled"`` wherever that does not
+            overflow).  ``"unscaled"``: the same without scaling (a check).
+            ``"exact"``: rationals (pure Python, O(N H) bit operations: use
+            small H, e.g. H <= 64).
+        streaming : bool, default False
+            Keep only two layers (memory O(W) plus O(H) per-layer summaries);
+            ``dy`` and ``dx`` are then None.  ``"float"``/``"unscaled"`` only.
+        dl : float, default 1.0
+            Stretch (the response is linear in it).
+        grow_threshold : float, default 0.5
+            ``grows`` is ``max |dy| > grow_threshold * |dl|`` over the top
+            layer (layer H - 1).  On the perfect lattice a dying response
+            (about half the bottom bonds) is exactly 0 a few layers above the
+            perturbation, while a growing one reaches the top with ``|dy| >=
+            dl`` (observed; ``exp(O(H))`` at large H: at H = 200 every
+            growing one of 1150 samples was above ``e^10``), so any threshold
+            in ``(0, 1)`` gives the same split.  The rule stays meaningful
+            off the lattice, where dying responses decay without vanishing.
+
+        Returns
+        -------
+        Response
+
+        Notes
+        -----
+        Isostatic piles: each site's two support bonds fix its displacement
+        from those of their lower ends (``e . (u_i - u_j) = dl_b``, ``e`` the
+        unit vector from the lower end up), solved layer by layer from the
+        floor (fixed) up: O(N) time.  Scale: see
+        :func:`granular._pile_kernels.response_kernel`.  ``O_v > 0``: the
+        whole network is solved by :func:`rigidity.solve_elastic` with a
+        mismatch ``+dl`` on ``bond`` (its rest length grows by ``dl``), so
+        ``precision="float"``, non-streaming and small H only (the solve
+        localised by the decomposition is not implemented yet).
+
+        Examples
+        --------
+        >>> from granular import TriangularPile
+        >>> pile = TriangularPile(6, seed=3)
+        >>> a = pile.response(0)
+        >>> b = pile.response(0, precision="exact")
+        >>> bool(abs(a.log_Dy - b.log_Dy) < 1e-12)
+        True
+        >>> pile.response(0, streaming=True).dy is None
+        True
+        """
+        b = self._check_bond(bond)
+        if precision not in _PRECISIONS:
+            raise InvalidNetworkError(f"precision must be one of {_PRECISIONS}; got {precision!r}")
+        if not (isinstance(dl, (int, float)) and math.isfinite(dl)):
+            raise InvalidNetworkError(f"dl must be a finite number; got {dl!r}")
+        if not (isinstance(grow_threshold, (int, float)) and grow_threshold > 0):
+            raise InvalidNetworkError(f"grow_threshold must be > 0; got {grow_threshold!r}")
+        if streaming and precision == "exact":
+            raise InvalidNetworkError('streaming=True needs precision "float" or "unscaled"')
+        if self.overconstraint > 0:
+            return self._elastic_response(b, precision, streaming, dl, grow_threshold)
+        site, d = self.bond_site_direction(b)
+        if precision == "exact":
+            return self._exact_response(b, site, d, dl, grow_threshold)
+        H, W = self.H, self.width
+        full = not streaming
+        MX = np.zeros(self.n_sites if full else 0)
+        MY = np.zeros(self.n_sites if full else 0)
+        expo = np.zeros(H, dtype=np.int64)
+        lsy, ls, lmy = np.zeros(H), np.zeros(H), np.zeros(H)
+        _pile_kernels.response_kernel(H, W, self._config, site, d, float(dl),
+                                      precision == "float", full, MX, MY, expo, lsy, ls, lmy)
+        two_e = expo * (2 * _LN2)
+        l_dy = _log_or_ninf(lsy) + two_e
+        l_d = _log_or_ninf(ls) + two_e
+        l_my = _log_or_ninf(lmy) + expo * _LN2
+        dy = dx = None
+        if full:
+            HW = H * W
+            dy = np.zeros(self.n_sites)
+            dx = np.zeros(self.n_sites)
+            with np.errstate(over="ignore"):
+                np.ldexp(MY[:HW].reshape(H, W), expo[:, None], out=dy[:HW].reshape(H, W))
+                np.ldexp(MX[:HW].reshape(H, W), expo[:, None], out=dx[:HW].reshape(H, W))
+                dx /= _HALF_SQRT3
+            dy, dx = _ro(dy), _ro(dx)
+            MX, MY = _ro(MX), _ro(MY)
+        else:
+            MX = MY = None
+        return Response(bond=b, precision=precision, streaming=bool(streaming), dy=dy, dx=dx,
+                        dy_mantissa=MY, dx_mantissa=MX, exponent=_ro(expo),
+                        log_Dy=_logsum(l_dy), log_D=_logsum(l_d),
+                        log_max_dy=float(l_my.max()), layer_log_Dy=_ro(l_dy),
+                        layer_log_max_dy=_ro(l_my),
+                        grows=_grows(l_my[-1], grow_threshold, dl))
+
+    def _summaries(self, dy, d2):
+        H, W = self.H, self.width
+        y = np.asarray(dy[: H * W], dtype=float).reshape(H, W)
+        s = np.asarray(d2[: H * W], dtype=float).reshape(H, W)
+        l_dy = _log_or_ninf((y * y).sum(axis=1))
+        l_my = _log_or_ninf(np.abs(y).max(axis=1))
+        return l_dy, _log_or_ninf(s.sum(axis=1)), l_my
+
+    def _exact_response(self, b, site, d, dl, grow_threshold):
+        H, W = self.H, self.width
+        X, Y = _pile_exact.exact_response(H, W, self._config, site, DIRECTIONS[d])
+        q = Fraction(dl)
+        X = [x * q for x in X] + [Fraction(0)] * W
+        Y = [y * q for y in Y] + [Fraction(0)] * W
+        lay_y = [sum((Y[k * W + c] ** 2 for c in range(W)), Fraction(0)) for k in range(H)]
+        lay_d = [sum((Fraction(4, 3) * X[k * W + c] ** 2 + Y[k * W + c] ** 2
+                      for c in range(W)), Fraction(0)) for k in range(H)]
+        lay_m = [max(abs(Y[k * W + c]) for c in range(W)) for k in range(H)]
+        l_dy = np.array([_log_fraction(v) for v in lay_y])
+        l_my = np.array([_log_fraction(v) for v in lay_m])
+        dy = np.array([_fraction_to_float(v) for v in Y])
+        dx = np.array([_fraction_to_float(v) for v in X]) / _HALF_SQRT3
+        return Response(bond=b, precision="exact", streaming=False, dy=_ro(dy), dx=_ro(dx),
+                        dy_mantissa=None, dx_mantissa=None, exponent=_ro(np.zeros(H, np.int64)),
+                        log_Dy=_log_fraction(sum(lay_y, Fraction(0))),
+                        log_D=_log_fraction(sum(lay_d, Fraction(0))),
+                        log_max_dy=float(l_my.max()), layer_log_Dy=_ro(l_dy),
+                        layer_log_max_dy=_ro(l_my),
+                        grows=bool(lay_m[-1] > Fraction(grow_threshold) * abs(q)),
+                        exact=(_ro(np.array(X, dtype=object)), _ro(np.array(Y, dtype=object))))
+
+    def _elastic_response(self, b, precision, streaming, dl, grow_threshold):
+        if precision != "float" or streaming:
+            raise RigidityError(
+                "overconstrained piles (overconstraint > 0) have only the elastic response "
+                'so far: precision="float", streaming=False')
+        eps = np.zeros(self.n_bonds)
+        eps[b] = dl
+        u = solve_elastic(self.network(), self.stiffness, mismatch=eps).displacements
+        dx, dy = u[:, 0].copy(), u[:, 1].copy()
+        l_dy, l_d, l_my = self._summaries(dy, dx * dx + dy * dy)
+        return Response(bond=b, precision="elastic", streaming=False, dy=_ro(dy), dx=_ro(dx),
+                        dy_mantissa=None, dx_mantissa=None,
+                        exponent=_ro(np.zeros(self.H, np.int64)),
+                        log_Dy=_logsum(l_dy), log_D=_logsum(l_d), log_max_dy=float(l_my.max()),
+                        layer_log_Dy=_ro(l_dy), layer_log_max_dy=_ro(l_my),
+                        grows=_grows(l_my[-1], grow_threshold, dl))
+
+    # ------------------------------------------------------------------ exact
+    def exact_forces(self):
+        """Exact bond forces (object array of Fraction, compression positive)
+        from the configuration, and the exact scaled horizontal load of every
+        pile site (the quantity whose sign the S/R/L rule used).  Pure Python
+        (see :mod:`granular._pile_exact`); O_v > 0: the top-down (choice)
+        forces."""
+        per_site, gx = _pile_exact.exact_forces(self.H, self.width, self._config,
+                                                self._extra, self._weight.tolist())
+        out = np.empty(self.n_bonds, dtype=object)
+        for i, f in enumerate(per_site):
+            ex = bool(self._extra[i]) if self._extra.size else False
+            for d, name in enumerate(DIRECTIONS):
+                s = _pile_kernels.bond_slot(int(self._config[i]), ex, d)
+                if s >= 0:
+                    out[self._first_bond(i) + s] = f[name]
+        return _ro(out), gx
+
+    def __repr__(self):
+        return (
+            f"TriangularPile(H={self.H}, width={self.width}, "
+            f"overconstraint={self.overconstraint}, p_S={self.p_S}, "
+            f"n_bonds={self.n_bonds}, n_tensile={self.n_tensile})"
+        )

@@ -1,0 +1,320 @@
+""":mod:`granular.pile`: the triangular pile, checked against independent references.
+
+References: the pebble game (counts), the rigidity matrix (equilibrium of the
+top-down forces), a sparse solve of ``R u = e_b`` (the propagation), the
+pure-Python rational implementation in :mod:`granular._pile_exact` (written on
+``(t, c)`` coordinates), and :func:`rigidity.solve_elastic`.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+import scipy.sparse.linalg as spla
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from granular import Response, TriangularPile
+from granular.testing import pile_parameters, piles
+from rigidity import decompose, rigidity_matrix, solve_elastic
+from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
+from rigidity.testing.strategies import budget
+
+SQ = math.sqrt(3) / 2
+
+
+def loads_of(pile):
+    F = np.zeros((pile.n_sites, 2))
+    F[:, 1] = -pile.weight
+    return F
+
+
+def direct_response(pile, b):
+    """Solve R u = e_b (square, invertible for an isostatic pinned network)."""
+    R, free = rigidity_matrix(pile.network())
+    assert R.shape[0] == R.shape[1]
+    rhs = np.zeros(R.shape[0])
+    rhs[b] = 1.0
+    u = np.zeros((pile.n_sites, 2))
+    u[free] = spla.spsolve(R.tocsc(), rhs).reshape(-1, 2)
+    return u
+
+
+# ------------------------------------------------------------------ structure
+@settings(max_examples=budget(40))
+@given(piles())
+def test_geometry_and_layout(pile):
+    net = pile.network()
+    H, W = pile.H, pile.width
+    assert net.n_sites == (H + 1) * W and pile.n_bonds == 2 * H * W
+    np.testing.assert_allclose(net.bond_lengths(), 1.0, rtol=0, atol=1e-12)
+    ends = pile.bonds()
+    # upper ends: every pile site exactly twice; lower ends one row below
+    assert np.array_equal(np.bincount(ends[:, 0], minlength=pile.n_sites)[: H * W],
+                          np.full(H * W, 2))
+    vec = net.bond_vectors()
+    assert np.all(vec[:, 1] < 0)
+    pos = net.positions
+    assert np.all(pos[net.pinned, 1] < 0) and np.all(pos[: H * W, 1] >= 0)
+    assert set(pile.bottom_bonds().tolist()) == set(
+        np.flatnonzero(pile.layer[ends[:, 0]] == 0).tolist())
+    for b in range(pile.n_bonds):
+        i, d = pile.bond_site_direction(b)
+        assert i == ends[b, 0]
+        expect = {0: (0.0, -1.0), 1: (-SQ, -0.5), 2: (SQ, -0.5)}[d]
+        np.testing.assert_allclose(vec[b], expect, atol=1e-12)
+    cfg = pile.config[: H * W]
+    support = {0: (1, 2), 1: (0, 2), 2: (0, 1)}
+    for i in range(H * W):
+        got = tuple(pile.bond_site_direction(b)[1] for b in (2 * i, 2 * i + 1))
+        assert got == support[int(cfg[i])]
+    assert np.all(pile.config[H * W:] == -1) and np.all(pile.layer[H * W:] == -1)
+
+
+@settings(max_examples=budget(40))
+@given(piles())
+def test_isostatic_pebble_game(pile):
+    d = decompose(pile.network())
+    assert d.n_redundant == 0 and d.dof == 0
+
+
+@settings(max_examples=budget(25))
+@given(pile_parameters(overconstraint=True))
+def test_overconstrained_pebble_game(params):
+    pile = TriangularPile(**params)
+    n_extra = int(pile.extra.sum())
+    assert pile.n_bonds == 2 * pile.H * pile.width + n_extra
+    d = decompose(pile.network())
+    # a rigid isostatic pile plus n_extra bonds: exactly n_extra redundant
+    assert d.dof == 0 and d.n_redundant == n_extra
+    assert int(d.overconstrained.sum()) >= (3 if n_extra else 0) * min(n_extra, 1)
+
+
+# -------------------------------------------------------------------- forces
+@settings(max_examples=budget(40))
+@given(piles())
+def test_forces_compressive_and_in_equilibrium(pile):
+    f = pile.forces
+    assert pile.n_tensile == 0 and np.all(f >= 0)
+    R, free = rigidity_matrix(pile.network())
+    F = loads_of(pile)[free].reshape(-1)
+    resid = R.T @ f + F
+    assert np.abs(resid).max() <= 1e-12 * max(1.0, np.abs(f).max())
+    # the floor carries the total weight
+    assert math.isclose(-pile.floor_load[:, 1].sum(), pile.weight.sum(), rel_tol=1e-12)
+
+
+@settings(max_examples=budget(30))
+@given(piles(max_H=6, max_width=8))
+def test_forces_equal_elastic_solution(pile):
+    sol = solve_elastic(pile.network(), 1.0, loads=loads_of(pile))
+    np.testing.assert_allclose(pile.forces, sol.forces, rtol=0,
+                               atol=1e-9 * max(1.0, np.abs(sol.forces).max()))
+
+
+@settings(max_examples=budget(30))
+@given(pile_parameters(max_H=10, max_width=10), st.booleans())
+def test_forces_exact_and_rule(params, integer_weights):
+    if integer_weights:
+        rng = np.random.default_rng(params["seed"])
+        params["weight"] = rng.integers(1, 5, params["H"] * params["width"]).astype(float)
+    pile = TriangularPile(**params)
+    exact, gx = pile.exact_forces()
+    # float64 is exact on the lattice at these sizes (dyadic arithmetic)
+    assert [Fraction(x) for x in pile.forces.tolist()] == list(exact)
+    u = np.random.default_rng(params["seed"]).random(pile.H * pile.width)
+    for i, g in enumerate(gx):
+        c = pile.config[i]
+        if u[i] < pile.p_S:
+            assert c == 0
+        elif g > 0:
+            assert c == 1
+        elif g < 0:
+            assert c == 2
+        else:
+            assert c == (1 if u[i] < pile.p_S + (1 - pile.p_S) / 2 else 2)
+
+
+@settings(max_examples=budget(15))
+@given(pile_parameters(max_H=5, max_width=8, overconstraint=True))
+def test_overconstrained_forces_elastic(params):
+    pile = TriangularPile(**params)
+    R, free = rigidity_matrix(pile.network())
+    resid = R.T @ pile.forces + loads_of(pile)[free].reshape(-1)
+    assert np.abs(resid).max() <= 1e-9 * max(1.0, np.abs(pile.forces).max())
+    assert np.all(pile.choice_forces >= 0)
+    r = pile.response(int(pile.bottom_bonds()[0]))
+    assert r.precision == "elastic" and r.dy.shape == (pile.n_sites,)
+    with pytest.raises(RigidityError):
+        pile.response(0, precision="exact")
+
+
+# ----------------------------------------------------------------- response
+@settings(max_examples=budget(40))
+@given(piles(max_H=7, max_width=8), st.data())
+def test_propagation_equals_sparse_solve(pile, data):
+    b = data.draw(st.integers(0, pile.n_bonds - 1))
+    r = pile.response(b)
+    u = direct_response(pile, b)
+    scale = max(1.0, np.abs(u).max())
+    np.testing.assert_allclose(r.dy, u[:, 1], rtol=0, atol=1e-10 * scale)
+    np.testing.assert_allclose(r.dx, u[:, 0], rtol=0, atol=1e-10 * scale)
+    # and elastic.py's convention: stretching = mismatch +1, no force anywhere
+    eps = np.zeros(pile.n_bonds)
+    eps[b] = 1.0
+    sol = solve_elastic(pile.network(), 1.0, mismatch=eps)
+    np.testing.assert_allclose(sol.displacements[:, 1], r.dy, rtol=0, atol=1e-8 * scale)
+
+
+@settings(max_examples=budget(30))
+@given(piles(max_H=10, max_width=10), st.data())
+def test_exact_float_unscaled_streaming_agree(pile, data):
+    b = int(data.draw(st.sampled_from(pile.bottom_bonds().tolist())))
+    rf = pile.response(b)
+    re = pile.response(b, precision="exact")
+    ru = pile.response(b, precision="unscaled")
+    rs = pile.response(b, streaming=True)
+    X, Y = re.exact
+    # float64 is exact here: every value equals the rational one
+    assert [Fraction(v) for v in rf.dy.tolist()] == list(Y)
+    assert np.array_equal(rf.dy, ru.dy) and np.array_equal(rf.dx, ru.dx)
+    assert rs.dy is None and rs.dx is None
+    for r in (ru, rs, re):
+        assert r.grows == rf.grows
+        for name in ("log_Dy", "log_D", "log_max_dy"):
+            a, e = getattr(r, name), getattr(rf, name)
+            assert (a == e == -math.inf) or math.isclose(a, e, rel_tol=1e-12, abs_tol=1e-12)
+    direct = float(np.sum(rf.dy ** 2))
+    assert (direct == 0 and rf.log_Dy == -math.inf) or math.isclose(
+        rf.log_Dy, math.log(direct), rel_tol=1e-12, abs_tol=1e-12)
+    direct_d = float(np.sum(rf.dx ** 2 + rf.dy ** 2))
+    assert (direct_d == 0 and rf.log_D == -math.inf) or math.isclose(
+        rf.log_D, math.log(direct_d), rel_tol=1e-12, abs_tol=1e-12)
+    top = np.abs(rf.dy[pile.layer == pile.H - 1]).max()
+    assert rf.grows == (top > 0.5)
+
+
+@settings(max_examples=budget(20))
+@given(pile_parameters(max_H=10, max_width=8), st.booleans())
+def test_response_identity_exact(params, integer_weights):
+    if integer_weights:
+        rng = np.random.default_rng(params["seed"] + 1)
+        params["weight"] = rng.integers(1, 9, params["H"] * params["width"]).astype(float)
+    pile = TriangularPile(**params)
+    exact, _ = pile.exact_forces()
+    w = [Fraction(x) for x in pile.weight.tolist()]
+    for b in pile.bottom_bonds().tolist():
+        _, Y = pile.response(b, precision="exact").exact
+        assert exact[b] == sum((wi * y for wi, y in zip(w, Y)), Fraction(0))
+    # float64 at small H
+    b = int(pile.bottom_bonds()[0])
+    dy = pile.response(b).dy
+    s = float(np.dot(pile.weight, dy))
+    assert math.isclose(s, pile.forces[b], rel_tol=1e-9,
+                        abs_tol=1e-9 * float(np.dot(pile.weight, np.abs(dy))))
+
+
+def test_scaled_beyond_float64_range():
+    """Scaled propagation past the float64 range: plain float64 overflows
+    (inf) near layer 5000 of this pile, the scaled one does not and agrees
+    with it layer by layer wherever the latter is finite."""
+    pile = TriangularPile(6000, width=32, seed=7)
+    grows = [b for b in pile.bottom_bonds().tolist()
+             if pile.response(b, streaming=True).grows]
+    assert grows, "no growing response among the bottom bonds"
+    b = grows[0]
+    rs = pile.response(b, streaming=True)
+    ru = pile.response(b, precision="unscaled", streaming=True)
+    log_max = math.log(np.finfo(float).max)
+    assert math.isfinite(rs.log_Dy) and rs.log_Dy > log_max
+    assert not np.all(np.isfinite(ru.layer_log_Dy))  # the reference did overflow
+    ok = np.isfinite(ru.layer_log_Dy) & (ru.layer_log_max_dy < log_max - 10)
+    assert ok.sum() > 1000
+    np.testing.assert_allclose(rs.layer_log_Dy[ok], ru.layer_log_Dy[ok], rtol=1e-12)
+    full = pile.response(b)
+    assert full.log_Dy == rs.log_Dy
+    assert np.array_equal(full.layer_log_Dy, rs.layer_log_Dy)
+    HW = pile.H * pile.width
+    mant = full.dy_mantissa[:HW]
+    assert np.all(np.abs(mant) < 1.0)
+    e = np.repeat(full.exponent, pile.width)
+    assert np.array_equal(full.dy[:HW], np.ldexp(mant, e))
+    assert math.isclose(full.log_max_dy, math.log(np.abs(full.dy).max()), rel_tol=1e-12)
+
+
+def test_streaming_very_tall_narrow_pile():
+    pile = TriangularPile(10000, width=4, seed=3)
+    r = pile.response(int(pile.bottom_bonds()[0]), streaming=True)
+    assert r.dy is None and r.layer_log_Dy.shape == (10000,)
+    assert not math.isnan(r.log_Dy)
+
+
+@settings(max_examples=budget(20))
+@given(piles(max_H=6, max_width=8), st.data())
+def test_response_linear_in_dl(pile, data):
+    b = data.draw(st.integers(0, pile.n_bonds - 1))
+    r1 = pile.response(b)
+    r2 = pile.response(b, dl=2.0)
+    assert np.array_equal(2 * r1.dy, r2.dy)
+    if r1.log_Dy > -math.inf:
+        assert math.isclose(r2.log_Dy, r1.log_Dy + 2 * math.log(2), rel_tol=1e-12)
+
+
+# -------------------------------------------------------------- conventions
+def test_seed_reproducible_and_fraction_of_dying():
+    a, b = TriangularPile(40, seed=11), TriangularPile(40, seed=11)
+    assert np.array_equal(a.config, b.config) and np.array_equal(a.forces, b.forces)
+    grows = [a.response(x, streaming=True).grows for x in a.bottom_bonds().tolist()]
+    frac = np.mean(grows)
+    assert 0.25 < frac < 0.75  # pile-model.md: about half die out
+
+
+def test_p_S_extremes():
+    assert np.all(TriangularPile(6, p_S=1.0, seed=0).config[:36] == 0)
+    cfg = TriangularPile(6, p_S=0.0, seed=0).config[:36]
+    assert not np.any(cfg == 0)
+
+
+def test_repr_and_frozen():
+    pile = TriangularPile(4, seed=0)
+    r = pile.response(0)
+    assert isinstance(r, Response) and "log_Dy" in repr(r) and "TriangularPile(H=4" in repr(pile)
+    with pytest.raises(AttributeError):
+        r.grows = True
+    with pytest.raises(ValueError):
+        r.dy[0] = 1.0
+    with pytest.raises(ValueError):
+        pile.forces[0] = 1.0
+
+
+@pytest.mark.parametrize("kwargs, exc", [
+    (dict(H=0), InvalidNetworkError),
+    (dict(H=2.5), InvalidNetworkError),
+    (dict(H=4, width=5), InvalidNetworkError),
+    (dict(H=4, width=2), InvalidNetworkError),
+    (dict(H=4, width=4.0), InvalidNetworkTypeError),
+    (dict(H=4, p_S=1.5), InvalidNetworkError),
+    (dict(H=4, overconstraint=-0.1), InvalidNetworkError),
+    (dict(H=4, weight=-1.0), InvalidNetworkError),
+    (dict(H=4, weight=np.ones(3)), InvalidNetworkError),
+    (dict(H=4, geometry="generic"), RigidityError),
+    (dict(H=4, geometry="square"), InvalidNetworkError),
+])
+def test_validation(kwargs, exc):
+    with pytest.raises(exc):
+        TriangularPile(**kwargs)
+
+
+def test_response_validation():
+    pile = TriangularPile(4, seed=0)
+    with pytest.raises(InvalidNetworkError):
+        pile.response(pile.n_bonds)
+    with pytest.raises(InvalidNetworkTypeError):
+        pile.response(1.0)
+    with pytest.raises(InvalidNetworkError):
+        pile.response(0, precision="double")
+    with pytest.raises(InvalidNetworkError):
+        pile.response(0, precision="exact", streaming=True)
