@@ -8,6 +8,7 @@ linear elastic central-force network, and :func:`stiffness_scaling` splits
 them into load and self stresses under ``k -> lambda k``.
 """
 
+from .contacts import ContactState, disk_contacts, rigid_limit, solve_unilateral
 from .decomposition import Decomposition, decompose
 from .elastic import ElasticSolution, rigidity_matrix, solve_elastic
 from .exceptions import (
@@ -32,6 +33,10 @@ __all__ = [
     "ElasticSolution",
     "stiffness_scaling",
     "StiffnessScaling",
+    "solve_unilateral",
+    "rigid_limit",
+    "ContactState",
+    "disk_contacts",
     "triangular_lattice",
     "triangular_lattice_bonds",
     "RigidityError",

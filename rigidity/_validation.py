@@ -373,3 +373,42 @@ def validate_elastic_decomposition(decomposition, n_sites: int, n_bonds: int,
             f"decomposition is of a network with (n_sites, n_bonds, n_pinned) = {got}; "
             f"this network has {(n_sites, n_bonds, n_pinned)}"
         )
+
+
+# ------------------------------------------------------------------ contacts
+def validate_unilateral_scale(scale) -> float:
+    """Return the stiffness scale of :func:`~rigidity.solve_unilateral`: a
+    finite real number > 0."""
+    arr = _real_array(scale, "scale")
+    if arr.ndim != 0:
+        raise InvalidNetworkError(f"scale must be a single number; got shape {arr.shape}")
+    s = float(arr)
+    if not (np.isfinite(s) and s > 0):
+        raise InvalidNetworkError(f"scale must be finite and > 0; got {s}")
+    return s
+
+
+def validate_contact_options(maxiter, default_maxiter: int) -> int:
+    """Check ``maxiter`` (positive int or None) of the unilateral solver;
+    return the iteration limit."""
+    if maxiter is None:
+        return int(default_maxiter)
+    if isinstance(maxiter, bool) or not isinstance(maxiter, (int, np.integer)) or maxiter < 1:
+        raise InvalidNetworkError(f"maxiter must be a positive integer or None; got {maxiter!r}")
+    return int(maxiter)
+
+
+def validate_disks(positions, radii, margin):
+    """Return disk centres (n, 2), radii (n,) > 0 and a margin >= 0 (finite)."""
+    pos = validate_positions(positions)
+    rad = _real_array(radii, "radii")
+    if rad.shape != (pos.shape[0],):
+        raise InvalidNetworkError(
+            f"radii must have shape ({pos.shape[0]},) (one per disk); got shape {rad.shape}")
+    bad = ~np.isfinite(rad) | (rad <= 0)
+    if bad.any():
+        _first_bad(rad, bad, "radii", "finite and > 0", unit="disk")
+    mg = _real_array(margin, "margin")
+    if mg.ndim != 0 or not (np.isfinite(float(mg)) and float(mg) >= 0):
+        raise InvalidNetworkError(f"margin must be a finite number >= 0; got {margin!r}")
+    return pos, np.ascontiguousarray(rad), float(mg)

@@ -33,6 +33,9 @@ Strategies
 :func:`budget`
     ``@settings(max_examples=budget(800))``: an example count scaled by the
     active hypothesis profile (x1 for the default 100 examples).
+:func:`packings`
+    A :class:`ContactProblem` from :func:`layered_packing`: a few layers of
+    polydisperse disks on a pinned floor, with gravity.
 :func:`elastic_problems`
     An :class:`ElasticProblem`: a Laman graph (plus extra bonds) at random
     generic positions, as a :class:`~rigidity.Network`, with stiffnesses,
@@ -65,6 +68,9 @@ __all__ = [
     "ElasticProblem",
     "make_elastic_problem",
     "elastic_problems",
+    "ContactProblem",
+    "layered_packing",
+    "packings",
 ]
 
 _PINNED_MODES = ("never", "maybe", "always")
@@ -266,3 +272,90 @@ def elastic_problems(draw, min_sites=3, max_sites=8, max_extra=3, pinned="maybe"
     g = draw(henneberg_graphs(min_sites, max_sites, max_extra, pinned, max_pinned))
     seed = draw(st.integers(0, 2**32 - 1))
     return make_elastic_problem(g.n_sites, g.bonds, g.pinned, seed, mismatch_scale, load_scale)
+
+
+# ------------------------------------------------------------ disk packings
+class ContactProblem(NamedTuple):
+    """A disk packing as a contact network: the :class:`~rigidity.Network` of
+    candidate contacts, the radii (n,), the overlaps ``eps`` (m,) and loads
+    (n, 2)."""
+
+    network: object
+    radii: np.ndarray
+    mismatch: np.ndarray
+    loads: np.ndarray
+
+
+def layered_packing(n_layers, n_cols, seed=0, polydispersity=0.05, jitter=0.02, margin=0.2,
+                    periodic=True, gapped=False):
+    """A tiny deposition-like packing (deterministic for a given ``seed``).
+
+    ``n_layers + 1`` rows of ``n_cols`` disks on a triangular arrangement of
+    spacing 1 (row ``j`` at height ``j sqrt(3) / 2``, odd rows shifted by
+    1/2); radii ``0.5 (1 + polydispersity U(-1, 1))``, centres moved by
+    ``jitter`` times a standard normal.  Row 0 is the pinned floor.  The x
+    axis is periodic with period ``n_cols`` (``periodic=True``, needs
+    ``n_cols >= 3``), so every disk has two supports below; with
+    ``periodic=False`` the first and last disk of every row are pinned too
+    (side walls).  (The pebble game counts a periodic network as a finite
+    framework, so its ``n_redundant`` is not the fixed-torus count: use open
+    packings to test isostaticity by the pebble game.)  The candidate
+    contacts are the pairs with a gap of at most ``margin``
+    (:func:`~rigidity.disk_contacts`), except those between two floor
+    disks; the loads are the weights ``-r^2`` of
+    the free disks.  With ``gapped=True`` all radii are shrunk by a common
+    factor until no pair overlaps (the closest pair keeps a relative gap of
+    1e-3): the rigid limit then always exists (a disk wedged by overlaps
+    between pinned walls has none).
+
+    Examples
+    --------
+    >>> from rigidity.testing.strategies import layered_packing
+    >>> p = layered_packing(2, 4, seed=1)
+    >>> p.network.n_sites, p.network.pinned.tolist(), p.network.n_bonds
+    (12, [0, 1, 2, 3], 24)
+    """
+    from ..contacts import disk_contacts
+    from ..network import Network
+
+    if periodic and n_cols < 3:
+        raise ValueError("a periodic layered packing needs n_cols >= 3")
+    rng = np.random.default_rng(int(seed))
+    rows = n_layers + 1
+    j, i = np.divmod(np.arange(rows * n_cols), n_cols)
+    pos = np.stack([i + 0.5 * (j % 2), j * np.sqrt(3) / 2], axis=1).astype(np.float64)
+    pos += jitter * rng.standard_normal(pos.shape)
+    radii = 0.5 * (1.0 + polydispersity * rng.uniform(-1.0, 1.0, pos.shape[0]))
+    box = (float(n_cols), None) if periodic else None
+    bonds, eps = disk_contacts(pos, radii, margin=margin, box=box)
+    if gapped and bonds.shape[0]:
+        rsum = radii[bonds[:, 0]] + radii[bonds[:, 1]]
+        shrink = min(1.0, float(((rsum - eps) / rsum).min()) * (1 - 1e-3))
+        radii = radii * shrink
+        bonds, eps = disk_contacts(pos, radii, margin=margin, box=box)
+    pinned = np.arange(n_cols)
+    if not periodic:  # side walls: the first and last disk of every row
+        pinned = np.unique(np.concatenate([pinned, np.flatnonzero((i == 0) | (i == n_cols - 1))]))
+    pin = np.zeros(pos.shape[0], dtype=bool)
+    pin[pinned] = True
+    keep = ~(pin[bonds[:, 0]] & pin[bonds[:, 1]])  # ground-ground pairs belong to the ground
+    bonds, eps = bonds[keep], eps[keep]
+    F = np.zeros_like(pos)
+    F[:, 1] = -radii ** 2
+    F[pinned] = 0.0
+    return ContactProblem(Network(pos, bonds, pinned=pinned, box=box), radii, eps, F)
+
+
+@st.composite
+def packings(draw, max_layers=3, max_cols=4, polydispersity=0.05, periodic=None):
+    """A :class:`ContactProblem` from :func:`layered_packing` with 1 to
+    ``max_layers`` layers of 3 to ``max_cols`` disks, a drawn seed and
+    (unless ``periodic`` is given) a drawn periodic or walled box (walled
+    ones ``gapped``)."""
+    layers = draw(st.integers(1, max_layers))
+    cols = draw(st.integers(3, max(3, max_cols)))
+    seed = draw(st.integers(0, 2**32 - 1))
+    if periodic is None:
+        periodic = draw(st.booleans())
+    return layered_packing(layers, cols, seed, polydispersity=polydispersity,
+                           periodic=periodic, gapped=not periodic)

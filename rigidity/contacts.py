@@ -1,0 +1,483 @@
+"""Unilateral (push-only) contacts and their rigid limit.
+
+Every bond of the network is a *candidate contact* between two grains: it
+can push but never pull.  The conventions are those of
+:mod:`rigidity.elastic` (rigidity matrix ``R``, mismatch ``eps = rest -
+present length``, for disks ``R_i + R_j - |x_i - x_j|`` so ``eps > 0`` is an
+overlap; forces positive in compression; equilibrium ``R^T f + F = 0`` at the
+free sites).  Two problems:
+
+* :func:`solve_unilateral`, soft grains of stiffness ``scale * k``:
+  ``f_b = scale k_b max(0, eps_b - (R u)_b)``;
+* :func:`rigid_limit`, ``scale -> infinity``: no interpenetration, forces
+  from a linear program.
+
+Both return a :class:`ContactState`.  By Moukarzel's argument (PRL 80, 60,
+1998) the contact network of the rigid limit carries no self stress: for
+generic gaps it has no redundant contact (``n_redundant == 0``).
+:func:`disk_contacts` lists the candidate contacts of a disk packing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._contact_linalg import (  # noqa: F401  (constants re-exported)
+    GAP_RTOL,
+    STEP_RTOL,
+    _Failed,
+    active_set,
+    lp_forces,
+)
+from ._elastic_linalg import _columns, _matrix, _project_out, _trivial_motions, _unit_vectors
+from ._elastic_linalg import _unwrapped
+from ._validation import (
+    check_elastic_range,
+    validate_box,
+    validate_contact_options,
+    validate_disks,
+    validate_loads,
+    validate_mismatch,
+    validate_stiffness,
+    validate_unilateral_scale,
+)
+from .decomposition import Decomposition, decompose
+from .elastic import _check_network, _ro
+from .exceptions import ConvergenceError, FloppyNetworkError, InvalidNetworkError
+
+__all__ = ["ContactState", "solve_unilateral", "rigid_limit", "disk_contacts"]
+
+#: :func:`rigid_limit`: a contact is active when its force exceeds this
+#: times the force scale (largest load or force)
+ACTIVE_RTOL = 1e-9
+
+
+@dataclass(frozen=True, repr=False, eq=False)
+class ContactState:
+    """Result of :func:`solve_unilateral` and :func:`rigid_limit` (arrays are
+    read-only).
+
+    Attributes
+    ----------
+    active : ndarray of bool, shape (n_bonds,)
+        Candidate contacts that carry a force.
+    forces : ndarray, shape (n_bonds,)
+        Contact forces, ``>= 0`` (compression), zero where inactive.
+    displacements : ndarray, shape (n_sites, 2)
+        Displacements of the sites (zero on pinned sites); one solution among
+        many when the active network is floppy (the forces are unique).
+    gaps : ndarray, shape (n_bonds,)
+        ``eps - R u``: the overlap after the displacements.  Soft contacts:
+        ``forces / (scale k)`` on active contacts, ``<= 0`` on inactive ones.
+        Rigid limit: ``<= 0`` everywhere (no interpenetration, up to
+        rounding), ``0`` on active contacts.
+    decomposition : Decomposition
+        :func:`~rigidity.decompose` of the active contacts (same sites and
+        pinned sites).
+    n_redundant : int
+        ``decomposition.n_redundant``: redundant active contacts.
+    scale : float
+        The stiffness scale (``inf`` for :func:`rigid_limit`).
+    iterations : int
+        Active-set steps (unilateral) or simplex iterations (rigid limit).
+    method : str
+        ``"active-set"`` or ``"highs-ds"``.
+    residual, relative_residual : float
+        ``max |R^T f + F|`` on the free coordinates, and divided by
+        ``max(|F| + |R|^T |f|)``.
+    complementarity : float
+        ``max_b |f_b h_b|`` with ``h = gaps - forces / (scale k)`` the gap
+        left once the contact's own compliance is removed (``h = gaps`` in
+        the rigid limit): zero for an exact solution (``f >= 0``, ``h <= 0``,
+        ``f h = 0``).
+    """
+
+    active: np.ndarray
+    forces: np.ndarray
+    displacements: np.ndarray
+    gaps: np.ndarray
+    decomposition: Decomposition
+    n_redundant: int
+    scale: float
+    iterations: int
+    method: str
+    residual: float
+    relative_residual: float
+    complementarity: float
+
+    def __repr__(self):
+        return (
+            f"ContactState(n_bonds={self.forces.shape[0]}, "
+            f"n_active={int(self.active.sum())}, n_redundant={self.n_redundant}, "
+            f"scale={self.scale:.3g}, method={self.method!r}, "
+            f"iterations={self.iterations}, relative_residual={self.relative_residual:.3g}, "
+            f"complementarity={self.complementarity:.3g})"
+        )
+
+
+def _setup(network, mismatch, loads):
+    _check_network(network)
+    eps = validate_mismatch(mismatch, network.n_bonds)
+    F_all = validate_loads(loads, network.n_sites)
+    col_of, free = _columns(network.is_pinned)
+    R = _matrix(_unit_vectors(network.bond_vectors()), network.bonds, col_of, free.shape[0])
+    return eps, F_all, free, R
+
+
+def _state(network, R, free, eps, F_all, f, u, ks_inv, iterations, method, scale):
+    n = network.n_sites
+    F = F_all[free].reshape(-1)
+    gaps = eps - R @ u
+    r = R.T @ f + F
+    res = float(np.abs(r).max()) if r.size else 0.0
+    s = float((abs(R.T) @ np.abs(f) + np.abs(F)).max()) if r.size else 0.0
+    active = f > 0
+    h = gaps - f * ks_inv
+    comp = float(np.abs(f * h).max()) if f.size else 0.0
+    dec = decompose((n, network.bonds[active]), pinned=network.pinned)
+    disp = np.zeros((n, 2))
+    disp[free] = u.reshape(-1, 2)
+    return ContactState(
+        active=_ro(active), forces=_ro(f), displacements=_ro(disp), gaps=_ro(gaps),
+        decomposition=dec, n_redundant=int(dec.n_redundant), scale=float(scale),
+        iterations=int(iterations), method=method, residual=res,
+        relative_residual=res / s if s > 0 else 0.0, complementarity=comp,
+    )
+
+
+# ------------------------------------------------------------------ soft
+def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *,
+                     maxiter=None) -> ContactState:
+    """Equilibrium of push-only elastic contacts (small displacements).
+
+    Every bond is a candidate contact with force ``f_b = scale k_b max(0,
+    eps_b - (R u)_b)``; the displacements ``u`` of the free sites satisfy
+    ``R^T f + F = 0``.
+
+    Parameters
+    ----------
+    network : Network
+    stiffness : float or array_like, shape (n_bonds,)
+        Contact stiffnesses ``k``, finite and > 0.
+    mismatch : array_like, shape (n_bonds,), optional
+        Overlaps ``eps`` (negative: a gap), default 0.
+    loads : array_like, shape (n_sites, 2), optional
+        External forces (loads on pinned sites are carried by the ground).
+    scale : float, default 1.0
+        Common stiffness factor ``lambda > 0`` (``k -> lambda k``).
+    maxiter : int, optional
+        Active-set iteration limit (default ``50 + 4 n_bonds``).
+
+    Returns
+    -------
+    ContactState
+        ``method="active-set"``; ``iterations`` the number of active-set
+        steps after the LP phase.
+
+    Raises
+    ------
+    InvalidNetworkError, InvalidNetworkTypeError
+        Bad stiffness, mismatch, loads, scale or options (raised before any
+        solve), or an overlap between two pinned sites when ``eps > 0``
+        there.
+    FloppyNetworkError
+        The loads cannot be carried by compressive contacts (no force ``f >=
+        0`` balances them: a contact-loss mechanism, a loaded site without
+        candidate contacts, or unbalanced loads without pinned sites); the
+        energy would decrease without bound.
+    ConvergenceError
+        ``maxiter`` reached.
+
+    Notes
+    -----
+    The equilibria are the minimisers of the convex, continuously
+    differentiable, piecewise-quadratic energy ``E(u) = 1/2 sum_b scale k_b
+    max(0, eps_b - (R u)_b)^2 - F . u`` (its gradient is ``-(R^T f + F)``).
+    Writing ``1/2 c max(0, x)^2 = max_{f >= 0} (f x - f^2 / (2 c))`` and
+    exchanging min and max gives the dual, a strictly convex QP in the
+    forces::
+
+        minimise  sum_b f_b^2 / (2 scale k_b) - eps . f
+        subject to  R^T f + F = 0,  f >= 0,
+
+    whose Lagrange multipliers of the equilibrium constraints are the
+    displacements ``u``.  Its KKT conditions are exactly the contact law:
+    ``f_b = scale k_b (eps_b - (R u)_b)`` where ``f_b > 0`` and ``eps_b - (R
+    u)_b <= 0`` where ``f_b = 0``.  So the forces are unique, and a solution
+    exists exactly when the constraints are feasible (some push-only forces
+    balance the loads), else :class:`FloppyNetworkError`.
+
+    Method, in force space (it stays well conditioned at any ``scale``, where
+    a primal Newton method crawls along the floppy motions of grains that
+    have lost their contacts):
+
+    1. phase 1: a feasible vertex ``f0``, the rigid-limit LP of
+       :func:`rigid_limit` (HiGHS dual simplex), which is also the answer as
+       ``scale -> infinity``;
+    2. the primal active-set method for convex QP (Nocedal & Wright,
+       *Numerical Optimization*, 2nd ed., Alg. 16.3): the working set holds
+       the open contacts (``f_b = 0``); each step solves the equality QP on the
+       other contacts, which is the linear elastic solve of that
+       sub-network (the sparse solvers of :func:`~rigidity.solve_elastic`:
+       direct LU when it is rigid, the shifted least-norm solve when it is
+       floppy), then moves toward it until a force reaches 0 (that contact
+       opens).  When the step is zero, the open contact with the most
+       negative multiplier ``(R u)_b - eps_b`` (the largest overlap) is
+       closed; when none is negative, the KKT conditions hold.
+
+    Why it terminates: the objective is strictly convex, every step keeps
+    the forces feasible and does not increase it (strictly for a nonzero
+    step), and a working set whose equality QP was solved is never revisited
+    with a larger objective, so there are finitely many working sets and the
+    method stops after finitely many steps (Nocedal & Wright, Sec. 16.5;
+    degenerate zero-length steps could cycle in theory: ``maxiter`` guards).
+    At large ``scale`` the LP vertex is already (nearly) optimal and few
+    steps follow; each step costs a pebble game and one sparse
+    factorisation.  A floppy working set leaves the multipliers ``u``
+    non-unique; the least-norm choice is used (a rattler's contacts may then
+    need an extra step, never a wrong answer: the final state satisfies the
+    contact law with that ``u``).
+
+    Examples
+    --------
+    A disk resting on two pinned disks, one of them too far to touch: the
+    weight is carried by the overlapping contact only while the other stays
+    open.
+
+    >>> import numpy as np
+    >>> from rigidity import Network, solve_unilateral
+    >>> net = Network([[0, 0], [2.2, 0], [0, 1]], [[0, 2], [1, 2]], pinned=[0, 1])
+    >>> st = solve_unilateral(net, 100.0, mismatch=[0.01, -0.2],
+    ...                       loads=[[0, 0], [0, 0], [0, -1]])
+    >>> st.active.tolist(), np.round(st.forces, 6).tolist()
+    ([True, False], [1.0, 0.0])
+    >>> st.n_redundant, bool(st.relative_residual < 1e-12)
+    (0, True)
+    """
+    eps, F_all, free, R = _setup(network, mismatch, loads)
+    m = network.n_bonds
+    k = validate_stiffness(stiffness, m)
+    s = validate_unilateral_scale(scale)
+    maxiter = validate_contact_options(maxiter, 50 + 4 * m)
+    ks = s * k
+    check_elastic_range(ks, eps, F_all)
+    F = F_all[free].reshape(-1)
+    f0, _, _ = _lp(network, R, eps, F)
+    try:
+        f, u, iters = active_set(R, ks, eps, F, f0, network.n_sites, network.bonds,
+                                 network.pinned, maxiter)
+    except _Failed as exc:
+        raise ConvergenceError(
+            f"solve_unilateral stopped after {exc.iterations} active-set iterations: "
+            f"{exc.why}") from None
+    if network.pinned.size == 0 and free.size:
+        pos = _unwrapped(network.positions, network.bonds, network.bond_vectors(), network.box)
+        u = _project_out(u, _trivial_motions(pos, free, R))
+    return _state(network, R, free, eps, F_all, f, u, 1.0 / ks, iters, "active-set", s)
+
+
+def _lp(network, R, eps, F):
+    """The rigid-limit LP: forces, displacements (dual), simplex iterations."""
+    m = network.n_bonds
+    pin = network.is_pinned
+    both = pin[network.bonds[:, 0]] & pin[network.bonds[:, 1]] if m else pin[:0]
+    stuck = np.flatnonzero(both & (eps > 0))
+    if stuck.size:
+        b = int(stuck[0])
+        raise InvalidNetworkError(
+            f"bond {b} joins two pinned sites {network.bonds[b].tolist()} with overlap "
+            f"{eps[b]:g} > 0: rigid grains cannot remove it (no rigid limit)")
+    if F.size == 0:
+        return np.zeros(m), np.zeros(0), 0
+    res = lp_forces(R, eps, F)
+    if res.status == 2:
+        deg = np.bincount(network.bonds.reshape(-1), minlength=network.n_sites)
+        free = np.flatnonzero(~pin)
+        Fs = F.reshape(-1, 2)
+        lonely = free[(deg[free] == 0) & np.any(Fs != 0, axis=1)]
+        extra = f"; sites {lonely[:8].tolist()} are loaded but have no candidate contact" \
+            if lonely.size else ""
+        raise FloppyNetworkError(
+            "no compressive contact forces balance the loads (the linear program is "
+            "infeasible): some loaded grains cannot be supported by pushes of their "
+            "candidate contacts" + ("" if network.pinned.size else
+                                     " (or the loads have a net force or torque)") + extra)
+    if res.status == 3:
+        raise InvalidNetworkError(
+            "the rigid limit does not exist: the overlapping contacts carry a "
+            "compressive self stress, so no displacement removes every overlap "
+            "(linear program unbounded)")
+    if res.status != 0:
+        raise ConvergenceError(f"linprog failed: {res.message}")
+    f = np.asarray(res.x, dtype=np.float64)
+    u = -np.asarray(res.eqlin.marginals, dtype=np.float64)
+    return f, u, int(res.nit)
+
+
+# ----------------------------------------------------------------- rigid
+def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL) -> ContactState:
+    """Contact forces of rigid grains: the limit ``scale -> infinity`` of
+    :func:`solve_unilateral`, as a linear program.
+
+    Parameters
+    ----------
+    network : Network
+    mismatch : array_like, shape (n_bonds,)
+        Overlaps ``eps`` (``-eps`` is the gap of each candidate contact).
+    loads : array_like, shape (n_sites, 2), optional
+    active_rtol : float, default 1e-9
+        A contact is active when its force exceeds ``active_rtol`` times the
+        largest load or force; smaller LP forces are set to 0.
+
+    Returns
+    -------
+    ContactState
+        ``scale = inf``, ``method = "highs-ds"``, ``iterations`` the simplex
+        iterations; ``displacements`` are the LP dual variables (one optimal
+        choice) and ``gaps = eps - R u <= 0``.
+
+    Raises
+    ------
+    InvalidNetworkError, InvalidNetworkTypeError
+        Bad inputs; or overlaps that no displacement removes (a bond
+        between two pinned sites with ``eps > 0``, or the LP is unbounded:
+        a compressive self stress on overlapping contacts).
+    FloppyNetworkError
+        No compressive contact forces balance the loads (LP infeasible).
+
+    Notes
+    -----
+    The problem pair.  The soft problem's forces solve the dual QP
+    ``min sum_b f_b^2 / (2 scale k_b) - eps . f`` subject to ``R^T f + F =
+    0``, ``f >= 0`` (see :func:`solve_unilateral`).  As ``scale -> infinity``
+    the quadratic term vanishes, leaving the LP (forces, primal)::
+
+        minimise  -eps . f   subject to  R^T f = -F,  f >= 0.
+
+    Its Lagrangian ``-eps . f + u . (R^T f + F) = f . (R u - eps) + F . u``
+    is bounded below over ``f >= 0`` only if ``eps - R u <= 0``, which gives
+    the dual LP (displacements)::
+
+        maximise  F . u      subject to  eps - R u <= 0:
+
+    the rigid grains move (to first order) so that the loads do the most
+    work without any interpenetration, i.e. they minimise the potential
+    energy ``-F . u`` under the non-overlap constraints.  The optimality
+    conditions are equilibrium, ``f >= 0``, no overlap and complementarity
+    ``f_b (eps_b - (R u)_b) = 0``: only closed contacts push, exactly the
+    ``scale -> infinity`` limit of ``f_b = scale k_b max(0, eps_b - (R
+    u)_b)``.  The forces do not depend on ``k`` (when the LP solution is
+    unique; otherwise the soft forces converge to the optimum of least ``sum
+    f^2 / k``).
+
+    A vertex (basic) optimum, which the dual simplex returns, has linearly
+    independent active rows of ``R``: at most ``2 n_free`` active contacts
+    and no self stress.  Independent rows at these positions imply generic
+    independence, so the active network has ``n_redundant == 0`` (the
+    Moukarzel isostaticity of rigid packings); for generic gaps the optimum
+    is unique and non-degenerate.  HiGHS' dual simplex is used
+    (``scipy.optimize.linprog(method="highs-ds")``) rather than the
+    interior point, so that the answer is a vertex.
+
+    Examples
+    --------
+    A disk on three pinned disks, all three touching (overlaps 0.01, 0.02
+    and 0.005): the rigid disk rests on two of them, and the active network
+    is isostatic.
+
+    >>> import numpy as np
+    >>> from rigidity import Network, rigid_limit
+    >>> pos = [[-1, 0], [0, -1.1], [1, 0.05], [0, 1]]
+    >>> net = Network(pos, [[0, 3], [1, 3], [2, 3]], pinned=[0, 1, 2])
+    >>> st = rigid_limit(net, [0.01, -0.02, 0.005], loads=[[0, 0]] * 3 + [[0, -1]])
+    >>> st.active.tolist(), st.n_redundant
+    ([True, False, True], 0)
+    >>> bool(st.relative_residual < 1e-12), bool(st.gaps.max() < 1e-12)
+    (True, True)
+    """
+    eps, F_all, free, R = _setup(network, mismatch, loads)
+    if not (isinstance(active_rtol, (int, float)) and 0 < active_rtol < 1):
+        raise InvalidNetworkError(f"active_rtol must be a number in (0, 1); got {active_rtol!r}")
+    check_elastic_range(np.ones(1), eps, F_all)
+    F = F_all[free].reshape(-1)
+    m = network.n_bonds
+    f, u, nit = _lp(network, R, eps, F)
+    top = max(float(np.abs(F).max()) if F.size else 0.0, float(f.max()) if m else 0.0)
+    f = np.where(f > active_rtol * top, f, 0.0)
+    return _state(network, R, free, eps, F_all, f, u, np.zeros(m), nit, "highs-ds", np.inf)
+
+
+# --------------------------------------------------------------- packings
+def disk_contacts(positions, radii, margin=0.0, box=None):
+    """Candidate contacts of a disk packing: pairs whose gap is at most ``margin``.
+
+    Parameters
+    ----------
+    positions : array_like, shape (n, 2)
+        Disk centres.
+    radii : array_like, shape (n,)
+        Radii, > 0.
+    margin : float, default 0.0
+        Largest gap ``|x_i - x_j| - R_i - R_j`` of a listed pair (>= 0).
+    box : float, or sequence of two (float or None), optional
+        Periodic box lengths (None: open axis), as for
+        :class:`~rigidity.Network` (minimum image).
+
+    Returns
+    -------
+    bonds : ndarray of int, shape (m, 2)
+        Pairs ``i < j``, sorted.
+    mismatch : ndarray, shape (m,)
+        ``R_i + R_j - |x_i - x_j|`` (``> 0`` an overlap, ``< 0`` a gap).
+
+    Notes
+    -----
+    ``scipy.spatial.cKDTree.query_pairs`` with cut-off ``2 max(R) + margin``,
+    then the exact test per pair: ``O(n log n)`` for a packing.  Along an open
+    axis of a periodic ``box`` the tree gets a period larger than twice the
+    extent plus the cut-off, so nothing wraps there.
+
+    Examples
+    --------
+    >>> from rigidity import disk_contacts
+    >>> bonds, eps = disk_contacts([[0, 0], [1.9, 0], [4, 0]], [1.0, 1.0, 1.0], margin=0.05)
+    >>> bonds.tolist(), eps.round(6).tolist()    # 1-2 has a gap of 0.1 > margin
+    ([[0, 1]], [0.1])
+    >>> disk_contacts([[0, 0], [1.9, 0], [4, 0]], [1.0] * 3, margin=0.5)[0].tolist()
+    [[0, 1], [1, 2]]
+    """
+    from scipy.spatial import cKDTree
+
+    pos, rad, margin = validate_disks(positions, radii, margin)
+    Lb = validate_box(box)
+    n = pos.shape[0]
+    if n < 2:
+        return np.zeros((0, 2), dtype=np.int64), np.zeros(0)
+    cut = 2.0 * float(rad.max()) + margin
+    if Lb is None:
+        pairs = cKDTree(pos).query_pairs(cut, output_type="ndarray")
+    else:
+        p = pos.copy()
+        size = np.empty(2)
+        for ax in range(2):
+            if np.isnan(Lb[ax]):
+                p[:, ax] -= p[:, ax].min()
+                size[ax] = 2.0 * (float(p[:, ax].max()) + cut) + 1.0
+            else:
+                p[:, ax] %= Lb[ax]
+                size[ax] = Lb[ax]
+        p = np.minimum(p, np.nextafter(size, 0))  # cKDTree wants data < boxsize
+        pairs = cKDTree(p, boxsize=size).query_pairs(cut, output_type="ndarray")
+    pairs = np.sort(np.asarray(pairs, dtype=np.int64).reshape(-1, 2), axis=1)
+    d = pos[pairs[:, 1]] - pos[pairs[:, 0]]
+    if Lb is not None:
+        for ax in range(2):
+            if not np.isnan(Lb[ax]):
+                d[:, ax] -= Lb[ax] * np.round(d[:, ax] / Lb[ax])
+    eps = rad[pairs[:, 0]] + rad[pairs[:, 1]] - np.hypot(d[:, 0], d[:, 1])
+    keep = -eps <= margin
+    pairs, eps = pairs[keep], eps[keep]
+    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    return pairs[order], eps[order]
