@@ -1,0 +1,256 @@
+"""Statistics of the induced responses of a triangular pile: growing vs
+dying responses over perturbed bonds, and the response identity
+``f_b = sum_i W_i dy_i^(b)`` of Moukarzel (1998).  Re-exported by
+:mod:`granular.observables` (see its conventions).
+
+* **Zero responses**: ``log_Dy = -inf`` (``D_y = 0`` exactly) is never
+  averaged: means are over the finite values and the zeros are counted.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
+
+from .pile import TriangularPile
+
+__all__ = ["ResponseStatistics", "response_statistics", "ResponseIdentity",
+           "response_identity", "response_identities"]
+
+_LN2 = math.log(2.0)
+
+
+def _ro(a):
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+# --------------------------------------------------------- growing vs dying
+@dataclass(frozen=True, repr=False, eq=False)
+class ResponseStatistics:
+    """Statistics of ``ln D_y`` over perturbed bonds (arrays read-only).
+
+    Attributes
+    ----------
+    bonds, log_Dy, grows : ndarray, shape (n_samples,)
+        Per sample.
+    n_samples, n_growing, n_zero, n_nonfinite : int
+        ``n_zero``: ``D_y = 0`` exactly (``log_Dy = -inf``); ``n_nonfinite``:
+        NaN or ``+inf`` (should be 0).
+    fraction_growing : float
+    mean_log_Dy : float
+        Mean of ``ln D_y`` over the ``n_samples - n_zero - n_nonfinite``
+        finite samples (NaN if none).  The mean over all samples is ``-inf``
+        when ``n_zero > 0``; it is never formed silently.
+    mean_log_Dy_growing : float
+        Mean over the growing (finite) samples (NaN if none).
+    """
+
+    bonds: np.ndarray
+    log_Dy: np.ndarray
+    grows: np.ndarray
+    n_samples: int
+    n_growing: int
+    n_zero: int
+    n_nonfinite: int
+    fraction_growing: float
+    mean_log_Dy: float
+    mean_log_Dy_growing: float
+
+    def __repr__(self):
+        return (f"ResponseStatistics(n_samples={self.n_samples}, n_growing={self.n_growing}, "
+                f"n_zero={self.n_zero}, n_nonfinite={self.n_nonfinite}, "
+                f"fraction_growing={self.fraction_growing:.6g}, "
+                f"mean_log_Dy={self.mean_log_Dy:.6g}, "
+                f"mean_log_Dy_growing={self.mean_log_Dy_growing:.6g})")
+
+
+def _mean_or_nan(a):
+    return float(np.mean(a)) if a.size else math.nan
+
+
+def response_statistics(pile, bonds=None, *, precision="float"):
+    """Fraction of growing responses and the means of ``ln D_y`` over bonds.
+
+    Parameters
+    ----------
+    pile : TriangularPile
+    bonds : array_like of int, optional
+        Perturbed bonds; default :meth:`~granular.TriangularPile.bottom_bonds`.
+    precision : {"float", "unscaled", "exact"}, default "float"
+        Passed to :meth:`~granular.TriangularPile.response` (streaming for
+        the float modes of isostatic piles).
+
+    Returns
+    -------
+    ResponseStatistics
+
+    Examples
+    --------
+    >>> from granular import TriangularPile
+    >>> from granular.observables import response_statistics
+    >>> st = response_statistics(TriangularPile(20, seed=1))
+    >>> st.n_samples, st.n_growing + int((~st.grows).sum()) == st.n_samples
+    (40, True)
+    """
+    if not isinstance(pile, TriangularPile):
+        raise InvalidNetworkTypeError(f"expected a TriangularPile; got {type(pile).__name__}")
+    b = pile.bottom_bonds() if bonds is None else np.asarray(bonds)
+    if b.ndim != 1 or (b.size and b.dtype.kind not in "iu"):
+        raise InvalidNetworkTypeError("bonds must be a 1-d array of integers")
+    stream = precision != "exact" and pile.overconstraint == 0
+    logs, grows = np.empty(b.size), np.zeros(b.size, dtype=bool)
+    for j, bond in enumerate(b.tolist()):
+        r = pile.response(bond, precision=precision, streaming=stream)
+        logs[j], grows[j] = r.log_Dy, r.grows
+    zero = np.isneginf(logs)
+    bad = np.isnan(logs) | np.isposinf(logs)
+    fin = ~zero & ~bad
+    n = int(b.size)
+    return ResponseStatistics(
+        _ro(b.astype(np.int64)), _ro(logs), _ro(grows), n, int(grows.sum()),
+        int(zero.sum()), int(bad.sum()), float(grows.mean()) if n else math.nan,
+        _mean_or_nan(logs[fin]), _mean_or_nan(logs[fin & grows]))
+
+
+# ------------------------------------------------------------------ identity
+@dataclass(frozen=True, repr=False, eq=False)
+class ResponseIdentity:
+    """The two sides of ``f_b = sum_i W_i dy_i^(b)`` for one bond.
+
+    Attributes
+    ----------
+    bond : int
+    precision : str
+    force, weighted_sum : Fraction (``"exact"``) or float
+        ``f_b`` and ``sum_i W_i dy_i``.  In float mode the sum is formed from
+        the mantissas with a common power-of-two scale; its rounding error is
+        about ``eps * sum_i W_i |dy_i|``, so it is meaningless once the
+        cancellation exceeds ``1/eps``.
+    relative_error : float
+        ``|force - weighted_sum| / |force|`` (0 if both are 0, inf if only
+        the force is).
+    cancellation : Fraction (``"exact"``) or float
+        ``sum_i W_i |dy_i| / |f_b|`` (inf if ``f_b = 0``; float mode: inf
+        beyond float64, use :attr:`log_cancellation`).
+    log_cancellation : float
+        Its natural log.
+    holds : bool or None
+        ``"exact"``: whether the identity holds exactly; None in float mode.
+    """
+
+    bond: int
+    precision: str
+    force: object
+    weighted_sum: object
+    relative_error: float
+    cancellation: object
+    log_cancellation: float
+    holds: bool | None
+
+    def __repr__(self):
+        return (f"ResponseIdentity(bond={self.bond}, precision={self.precision!r}, "
+                f"force={float(self.force):.6g}, weighted_sum={float(self.weighted_sum):.6g}, "
+                f"relative_error={self.relative_error:.3g}, "
+                f"log_cancellation={self.log_cancellation:.6g}, holds={self.holds})")
+
+
+def _flog(q):
+    q = abs(q)
+    if q == 0:
+        return -math.inf
+    return math.log(q.numerator) - math.log(q.denominator)
+
+
+def _identity_one(pile, b, precision, exact_forces):
+    if precision == "exact":
+        f = exact_forces[b]
+        _, Y = pile.response(b, precision="exact").exact
+        w = pile.weight.tolist()
+        rhs = sum((Fraction(wi) * y for wi, y in zip(w, Y) if y), Fraction(0))
+        absum = sum((Fraction(wi) * abs(y) for wi, y in zip(w, Y) if y), Fraction(0))
+        diff = abs(f - rhs)
+        rel = (0.0 if diff == 0 else math.inf) if f == 0 else float(diff / abs(f))
+        ratio = (Fraction(0) if absum == 0 else math.inf) if f == 0 else absum / abs(f)
+        lr = (-math.inf if absum == 0 else math.inf) if f == 0 else _flog(absum) - _flog(f)
+        return ResponseIdentity(b, "exact", f, rhs, rel, ratio, lr, f == rhs)
+    f = float(pile.forces[b])
+    r = pile.response(b, precision=precision)
+    H, W = pile.H, pile.width
+    w = pile.weight[: H * W].reshape(H, W)
+    m = np.asarray(r.dy_mantissa[: H * W]).reshape(H, W)
+    e = np.asarray(r.exponent)
+    s = (w * m).sum(axis=1)        # per layer, in the layer's frame
+    a = (w * np.abs(m)).sum(axis=1)
+    live = a > 0
+    if not live.any():
+        rhs, log_abs = 0.0, -math.inf
+    else:
+        E = int(e[live].max())
+        with np.errstate(over="ignore"):
+            rhs = float(np.ldexp(np.ldexp(s[live], e[live] - E).sum(), E))
+        la = np.log(a[live]) + e[live] * _LN2
+        top = float(la.max())
+        log_abs = top + math.log(float(np.exp(la - top).sum()))
+    diff = abs(f - rhs)
+    rel = (0.0 if diff == 0 else math.inf) if f == 0 else diff / abs(f)
+    lr = (-math.inf if log_abs == -math.inf else math.inf) if f == 0 else log_abs - math.log(abs(f))
+    with np.errstate(over="ignore"):
+        ratio = float(np.exp(lr))
+    return ResponseIdentity(b, precision, f, rhs, rel, ratio, lr, None)
+
+
+def response_identity(pile, bond, precision="exact"):
+    """Check ``f_b = sum_i W_i dy_i^(b)`` (Moukarzel 1998) for one bond.
+
+    Parameters
+    ----------
+    pile : TriangularPile
+        Isostatic (``overconstraint = 0``): otherwise the identity has extra
+        terms and :class:`~rigidity.exceptions.RigidityError` is raised.
+    bond : int
+    precision : {"exact", "float", "unscaled"}, default "exact"
+        ``"exact"``: rational forces and displacements (small H, e.g. <= 64).
+        ``"float"``: :attr:`~granular.TriangularPile.forces` and the scaled
+        float64 response; the cancellation is reported as a log.
+
+    Returns
+    -------
+    ResponseIdentity
+
+    Examples
+    --------
+    >>> from granular import TriangularPile
+    >>> from granular.observables import response_identity
+    >>> pile = TriangularPile(8, seed=5)
+    >>> r = response_identity(pile, 3)
+    >>> r.holds, r.relative_error, bool(r.cancellation >= 1)
+    (True, 0.0, True)
+    """
+    return response_identities(pile, [bond], precision)[0]
+
+
+def response_identities(pile, bonds=None, precision="exact"):
+    """:func:`response_identity` for many bonds (default the bottom bonds),
+    computing the exact forces once.  Returns a list of :class:`ResponseIdentity`."""
+    if not isinstance(pile, TriangularPile):
+        raise InvalidNetworkTypeError(f"expected a TriangularPile; got {type(pile).__name__}")
+    if pile.overconstraint > 0:
+        raise RigidityError("the identity f_b = sum_i W_i dy_i holds for isostatic piles "
+                            "(overconstraint = 0) only")
+    if precision not in ("exact", "float", "unscaled"):
+        raise InvalidNetworkError(
+            f'precision must be "exact", "float" or "unscaled"; got {precision!r}')
+    b = pile.bottom_bonds() if bonds is None else np.asarray(bonds)
+    if b.ndim != 1 or (b.size and b.dtype.kind not in "iu"):
+        raise InvalidNetworkTypeError("bonds must be a 1-d array of integers")
+    for x in b.tolist():
+        pile._check_bond(x)
+    ef = pile.exact_forces()[0] if precision == "exact" else None
+    return [_identity_one(pile, x, precision, ef) for x in b.tolist()]
