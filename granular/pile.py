@@ -60,6 +60,7 @@ DIRECTIONS = ("V", "LL", "LR")
 _HALF_SQRT3 = math.sqrt(3.0) / 2.0
 _LN2 = math.log(2.0)
 _PRECISIONS = ("float", "unscaled", "exact")
+_METHODS = ("local", "full")
 
 
 def _ro(a):
@@ -298,6 +299,7 @@ class TriangularPile:
         self._forces = self.choice_forces if self.overconstraint == 0 else None
         self._bonds = None
         self._network = None
+        self._local_solver = None
 
     # ----------------------------------------------------------- site arrays
     @property
@@ -381,6 +383,27 @@ class TriangularPile:
                                     box=(self.width * _HALF_SQRT3, None))
         return self._network
 
+    def isostatic_bonds(self) -> np.ndarray:
+        """Indices of the S/R/L (non-extra) bonds, two per pile site: the
+        isostatic sub-network, a basis of the rigidity matrix."""
+        if not self._extra.size:
+            return np.arange(self.n_bonds, dtype=np.int64)
+        keep = np.ones(self.n_bonds, dtype=bool)
+        ex = np.flatnonzero(self._extra)
+        # an extra site's bonds are V, LL, LR; the extra one is the direction
+        # its configuration lacks: S lacks V (0), R lacks LL (1), L lacks LR (2)
+        keep[self._first[ex] + self._config[ex].astype(np.int64)] = False
+        return np.flatnonzero(keep)
+
+    def local_solver(self):
+        """The :class:`granular.overconstrained.LocalSolver` of this pile
+        (decomposition and basis factor; built on first call, then cached)."""
+        if self._local_solver is None:
+            from .overconstrained import LocalSolver
+            self._local_solver = LocalSolver(self.network(), self.isostatic_bonds(),
+                                             self.stiffness)
+        return self._local_solver
+
     def _loads(self):
         F = np.zeros((self.n_sites, 2))
         F[:, 1] = -self.weight
@@ -401,7 +424,7 @@ class TriangularPile:
 
     # --------------------------------------------------------------- response
     def response(self, bond, precision="float", streaming=False, *, dl=1.0,
-                 grow_threshold=0.5) -> Response:
+                 grow_threshold=0.5, method="local") -> Response:
         """Displacements induced by stretching ``bond`` by ``dl`` (linear response).
 
         Parameters
@@ -429,6 +452,12 @@ class TriangularPile:
             growing one of 1150 samples was above ``e^10``), so any threshold
             in ``(0, 1)`` gives the same split.  The rule stays meaningful
             off the lattice, where dying responses decay without vanishing.
+        method : {"local", "full"}, default "local"
+            ``O_v > 0`` only (ignored otherwise): ``"local"`` solves the
+            elastic problem on the bond's overconstrained region only and the
+            rest kinematically (:mod:`granular.overconstrained`; the
+            decomposition and factors are cached on the pile); ``"full"``
+            solves the whole network with :func:`rigidity.solve_elastic`.
 
         Returns
         -------
@@ -440,11 +469,12 @@ class TriangularPile:
         from those of their lower ends (``e . (u_i - u_j) = dl_b``, ``e`` the
         unit vector from the lower end up), solved layer by layer from the
         floor (fixed) up: O(N) time.  Scale: see
-        :func:`granular._pile_kernels.response_kernel`.  ``O_v > 0``: the
-        whole network is solved by :func:`rigidity.solve_elastic` with a
-        mismatch ``+dl`` on ``bond`` (its rest length grows by ``dl``), so
-        ``precision="float"``, non-streaming and small H only (the solve
-        localised by the decomposition is not implemented yet).
+        :func:`granular._pile_kernels.response_kernel`.  ``O_v > 0``
+        (``precision="float"``, non-streaming): a mismatch ``+dl`` on
+        ``bond`` (its rest length grows by ``dl``), solved on ``bond``'s
+        overconstrained region and kinematically elsewhere
+        (``method="local"``, see :mod:`granular.overconstrained`) or on the
+        whole network (``method="full"``).
 
         Examples
         --------
@@ -466,8 +496,10 @@ class TriangularPile:
             raise InvalidNetworkError(f"grow_threshold must be > 0; got {grow_threshold!r}")
         if streaming and precision == "exact":
             raise InvalidNetworkError('streaming=True needs precision "float" or "unscaled"')
+        if method not in _METHODS:
+            raise InvalidNetworkError(f"method must be one of {_METHODS}; got {method!r}")
         if self.overconstraint > 0:
-            return self._elastic_response(b, precision, streaming, dl, grow_threshold)
+            return self._elastic_response(b, precision, streaming, dl, grow_threshold, method)
         site, d = self.bond_site_direction(b)
         if precision == "exact":
             return self._exact_response(b, site, d, dl, grow_threshold)
@@ -534,14 +566,17 @@ class TriangularPile:
                         grows=bool(lay_m[-1] > Fraction(grow_threshold) * abs(q)),
                         exact=(_ro(np.array(X, dtype=object)), _ro(np.array(Y, dtype=object))))
 
-    def _elastic_response(self, b, precision, streaming, dl, grow_threshold):
+    def _elastic_response(self, b, precision, streaming, dl, grow_threshold, method):
         if precision != "float" or streaming:
             raise RigidityError(
                 "overconstrained piles (overconstraint > 0) have only the elastic response "
                 'so far: precision="float", streaming=False')
-        eps = np.zeros(self.n_bonds)
-        eps[b] = dl
-        u = solve_elastic(self.network(), self.stiffness, mismatch=eps).displacements
+        if method == "local":
+            u = self.local_solver().solve(b, dl).displacements
+        else:
+            eps = np.zeros(self.n_bonds)
+            eps[b] = dl
+            u = solve_elastic(self.network(), self.stiffness, mismatch=eps).displacements
         dx, dy = u[:, 0].copy(), u[:, 1].copy()
         l_dy, l_d, l_my = self._summaries(dy, dx * dx + dy * dy)
         return Response(bond=b, precision="elastic", streaming=False, dy=_ro(dy), dx=_ro(dx),
