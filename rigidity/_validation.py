@@ -219,9 +219,12 @@ def check_bond_lengths(vectors: np.ndarray, bonds: np.ndarray) -> None:
 #: products k * eps and F / k: squares (norms, rms values) then stay finite
 #: in float64 (1e150 ** 2 = 1e300 < 1.8e308) and so do reciprocals
 ELASTIC_MAGNITUDE_MAX = 1e150
-#: largest accepted ratio max(k) / min(k): beyond about 1 / (float64 epsilon)
-#: the softer bonds vanish in the rounding of the stiffer ones at a shared site
-STIFFNESS_RATIO_MAX = 1e15
+#: largest accepted ratio max(k) / min(k).  Near 1 / (float64 epsilon) the
+#: softer bonds start to vanish in the rounding of the stiffer ones at a shared
+#: site; up to 1e16 the mpmath tests (tests/test_elastic_hard.py) still find
+#: normwise force errors below 100 sqrt(ratio) eps, with the soft bonds exact
+#: to rounding at their own scale
+STIFFNESS_RATIO_MAX = 1e16
 
 
 def _real_array(value, name) -> np.ndarray:

@@ -296,7 +296,7 @@ def solve_elastic(network, stiffness, mismatch=None, loads=None, *, method="dire
     ----------
     network : Network
     stiffness : float or array_like, shape (n_bonds,)
-        Bond stiffnesses, finite and > 0 (ratio max/min at most 1e15).
+        Bond stiffnesses, finite and > 0 (ratio max/min at most 1e16).
     mismatch : array_like, shape (n_bonds,), optional
         Rest length minus present length of each bond (default 0).
     loads : array_like, shape (n_sites, 2), optional

@@ -433,8 +433,8 @@ def test_stiffness_not_numeric():
 
 
 def test_stiffness_ratio_too_large():
-    with pytest.raises(InvalidNetworkError, match=r"stiffness ratio max/min = 1e\+16 exceeds"):
-        solve_elastic(NET, [1.0, 1e16, 1.0])
+    with pytest.raises(InvalidNetworkError, match=r"stiffness ratio max/min = 1e\+17 exceeds"):
+        solve_elastic(NET, [1.0, 1e17, 1.0])
 
 
 def test_stiffness_too_large():
