@@ -19,9 +19,14 @@ What is measured (one core, wall time, median of ``--repeats`` after a warm-up):
 * peak memory: the peak RSS (VmHWM, else ``ru_maxrss``) of a fresh
   subprocess doing build + response (single runs, after a warm-up on a
   tiny pile; "after import" is the peak before the build).
-  The pile stores per-site arrays (one uniform, one configuration byte, two
-  forces per site), so a streaming H = 10^4 run with W = 10^4 (10^8 sites,
-  ~3 GB) is not possible with the current pile: it is run with W = 2000.
+  ``TriangularPile`` stores per-site arrays (one uniform, one configuration
+  byte, two forces per site), so its streaming H = 10^4 run uses W = 2000;
+* lean streaming (``granular.lean.LeanPile``: one configuration byte per
+  site, uniforms regenerated per block, no forces): H = W = 10^4 (10^8
+  sites), build + one streamed response, time and peak RSS in a fresh
+  subprocess (target: 30 s and 200 MB; the peak includes the interpreter,
+  numpy, scipy and numba loaded by ``import granular``, reported as "after
+  import").  ``--lean-H`` changes the size (W = H).
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ import sys
 import time
 
 from granular import TriangularPile
+from granular.lean import LeanPile
 from granular.observables import displacement_histogram
 
 
@@ -104,7 +110,24 @@ def child(H, W, streaming):
                           maxrss_MB=peak_mb())))
 
 
+def lean_child(H, W):
+    """Subprocess body: lean build + one streamed response."""
+    LeanPile(4, seed=0).response(0)   # cache load, not timed
+    base = peak_mb()
+    t0 = time.perf_counter()
+    pile = LeanPile(H, W, seed=0)
+    t1 = time.perf_counter()
+    r = pile.response(int(pile.bottom_bonds()[0]))
+    t2 = time.perf_counter()
+    print(json.dumps(dict(H=H, W=W, streaming="lean", build=t1 - t0, response=t2 - t1,
+                          log_Dy=r.log_Dy, base_MB=base, maxrss_MB=peak_mb())))
+
+
 def memory(H, W, streaming):
+    if streaming == "lean":
+        base = [sys.executable, __file__, "--_lean_child", str(H), str(W)]
+        p = subprocess.run(base, capture_output=True, text=True, check=True)
+        return json.loads(p.stdout.strip().splitlines()[-1])
     base = [sys.executable, __file__, "--_child", str(H), str(W), str(int(streaming))]
     p = subprocess.run(base, capture_output=True, text=True, check=True)
     return json.loads(p.stdout.strip().splitlines()[-1])
@@ -116,10 +139,15 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--json", help="write the results to this file")
     ap.add_argument("--no-memory", action="store_true", help="skip the subprocess runs")
+    ap.add_argument("--lean-H", type=int, default=10000,
+                    help="size of the lean streaming run (W = H; 0 skips it)")
     ap.add_argument("--_child", nargs=3, type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--_lean_child", nargs=2, type=int, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a._child:
         return child(a._child[0], a._child[1], bool(a._child[2]))
+    if a._lean_child:
+        return lean_child(*a._lean_child)
     res = {"warm_up_s": warm_up(), "sizes": [], "memory": []}
     print(f"warm-up (compile or cache load, 8x8 pile): {res['warm_up_s']:.3f} s")
     print(f"median of {a.repeats} repeats, one sample per repeat, W = H; seconds")
@@ -145,9 +173,18 @@ def main(argv=None):
             res["memory"].append(m)
             print(f"{H:>6} {W:>6} {'streaming' if s else 'full':>10} {m['build']:>8.3f} "
                   f"{m['response']:>9.3f} {m['maxrss_MB']:>10.0f} {m['base_MB']:>14.0f}")
-        print("note: H = 10^4 with W = 10^4 (10^8 sites) is not run: the pile itself keeps "
-              "per-site arrays (~30 B/site, ~3 GB), so only the response streams; "
-              "W = 2000 instead.")
+        print("note: TriangularPile keeps per-site arrays (~30 B/site), so its H = 10^4 run "
+              "uses W = 2000; the lean pile below stores 1 B/site.")
+        if a.lean_H:
+            m = memory(a.lean_H, a.lean_H, "lean")
+            res["memory"].append(m)
+            tot = m["build"] + m["response"]
+            print(f"{m['H']:>6} {m['W']:>6} {'lean':>10} {m['build']:>8.3f} "
+                  f"{m['response']:>9.3f} {m['maxrss_MB']:>10.0f} {m['base_MB']:>14.0f}")
+            print(f"lean H = W = {a.lean_H}: build + streamed response {tot:.2f} s "
+                  f"(target 30 s: {'met' if tot < 30 else 'NOT met'}), peak {m['maxrss_MB']:.0f} MB"
+                  f" (target 200 MB: {'met' if m['maxrss_MB'] < 200 else 'NOT met'}; "
+                  f"{m['maxrss_MB'] - m['base_MB']:.0f} MB above the import baseline)")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(res, f, indent=1)

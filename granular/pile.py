@@ -43,7 +43,6 @@ Conventions (shared/reference/pile-model.md; each is a parameter or stated here)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
@@ -51,125 +50,18 @@ import numpy as np
 from rigidity import Network, solve_elastic
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
 
-from . import _pile_exact, _pile_kernels
+from . import _generic_kernels, _pile_exact, _pile_kernels
+from .response import (Response, _fraction_to_float, _grows, _log_fraction, _log_or_ninf,
+                       _logsum, _ro, propagated_response)
 
 __all__ = ["TriangularPile", "Response", "CONFIG_NAMES", "DIRECTIONS"]
 
 CONFIG_NAMES = ("S", "R", "L")
 DIRECTIONS = ("V", "LL", "LR")
 _HALF_SQRT3 = math.sqrt(3.0) / 2.0
-_LN2 = math.log(2.0)
+_GEOMETRIES = ("lattice", "generic")
 _PRECISIONS = ("float", "unscaled", "exact")
 _METHODS = ("local", "full")
-
-
-def _ro(a):
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
-
-
-def _log_or_ninf(a):
-    a = np.asarray(a, dtype=float)
-    out = np.full(a.shape, -np.inf)
-    pos = a > 0
-    out[pos] = np.log(a[pos])
-    return out
-
-
-def _logsum(logs):
-    logs = np.asarray(logs, dtype=float)
-    finite = logs[logs > -np.inf]
-    if finite.size == 0:
-        return -np.inf
-    top = float(finite.max())
-    if not np.isfinite(top):
-        return top
-    return top + math.log(float(np.exp(finite - top).sum()))
-
-
-def _log_fraction(q):
-    if q == 0:
-        return -math.inf
-    return math.log(q.numerator) - math.log(q.denominator)
-
-
-def _fraction_to_float(q):
-    try:
-        return float(q)
-    except OverflowError:
-        return math.copysign(math.inf, q)
-
-
-def _grows(log_top_max, grow_threshold, dl):
-    if dl == 0:
-        return False
-    return bool(log_top_max > math.log(grow_threshold * abs(dl)))
-
-
-# ------------------------------------------------------------------- result
-@dataclass(frozen=True, repr=False, eq=False)
-class Response:
-    """Displacements induced by stretching one bond by ``dl`` (arrays read-only).
-
-    Attributes
-    ----------
-    bond : int
-        The stretched bond.
-    precision : str
-        ``"float"`` (float64 with a power-of-two scale per layer),
-        ``"unscaled"`` (plain float64, overflows near H ~ 4500), ``"exact"``
-        (rationals) or ``"elastic"`` (sparse elastic solve, O_v > 0).
-    streaming : bool
-        True when the field was not kept (``dy`` and ``dx`` are None).
-    dy, dx : ndarray, shape ((H + 1) W,), or None
-        Physical displacement components of every site (0 on the floor and
-        below the perturbation).  Entries beyond float64 become +-inf; the
-        exact per-layer representation is ``dy_mantissa * 2**exponent[layer]``.
-    dy_mantissa, dx_mantissa : ndarray or None
-        Mantissas (``"float"`` and ``"unscaled"``, full mode), in scaled
-        x units (``dx = dx_mantissa * 2**e / (sqrt(3)/2)``).
-    exponent : ndarray of int, shape (H,)
-        Power-of-two scale of each layer (all 0 except for ``"float"``).
-    log_Dy, log_D : float
-        Natural logs of ``D_y = sum_i dy_i^2`` and ``D = sum_i |du_i|^2``
-        (-inf when zero), accumulated layer by layer from the scaled values.
-    log_max_dy : float
-        ``ln max_i |dy_i|`` (-inf when all zero).
-    layer_log_Dy, layer_log_max_dy : ndarray, shape (H,)
-        The same per layer.
-    grows : bool
-        Whether the response grows: the largest ``|dy|`` in the top layer
-        exceeds ``grow_threshold * |dl|`` (default 0.5, i.e. the response
-        reaches the top layer; dying responses are exactly 0 there).  See
-        :meth:`TriangularPile.response`.
-    exact : tuple or None
-        ``"exact"`` only: the scaled displacements ``(X, Y)`` as object
-        arrays of :class:`fractions.Fraction`.
-    """
-
-    bond: int
-    precision: str
-    streaming: bool
-    dy: np.ndarray | None
-    dx: np.ndarray | None
-    dy_mantissa: np.ndarray | None
-    dx_mantissa: np.ndarray | None
-    exponent: np.ndarray
-    log_Dy: float
-    log_D: float
-    log_max_dy: float
-    layer_log_Dy: np.ndarray
-    layer_log_max_dy: np.ndarray
-    grows: bool
-    exact: tuple | None = None
-
-    def __repr__(self):
-        return (
-            f"Response(bond={self.bond}, precision={self.precision!r}, "
-            f"streaming={self.streaming}, log_Dy={self.log_Dy:.6g}, "
-            f"log_D={self.log_D:.6g}, log_max_dy={self.log_max_dy:.6g}, grows={self.grows})"
-        )
 
 
 # --------------------------------------------------------------------- pile
@@ -189,12 +81,22 @@ class TriangularPile:
         Probability of the symmetric configuration S.
     weight : float or array_like, shape (H W,), default 1.0
         Weight of each pile site (finite, > 0).
-    geometry : {"lattice"}, default "lattice"
-        Only the perfect lattice is implemented so far.
+    geometry : {"lattice", "generic"}, default "lattice"
+        ``"generic"``: every site (floor included) is displaced from its
+        lattice point by ``perturbation`` times an independent uniform in
+        ``[-1, 1]`` per coordinate (:mod:`granular.generic`); forces,
+        :meth:`network` and :meth:`response` then use the actual bond
+        vectors, and tensile bonds may appear (:attr:`n_tensile`,
+        :attr:`tensile`).
     seed : int or numpy.random.Generator, optional
         Source of the random choices (see the module conventions).
     stiffness : float, default 1.0
         Bond stiffness of the elastic solves (``overconstraint > 0``).
+    perturbation : float, optional
+        ``geometry="generic"`` only: the amplitude (in disk diameters, >= 0,
+        < 0.2; default 0.01).  Drawn from a stream spawned from ``seed``
+        (:meth:`numpy.random.Generator.spawn`), so the S/R/L uniforms are
+        the same as for the lattice pile with the same seed.
 
     Attributes
     ----------
@@ -208,7 +110,10 @@ class TriangularPile:
         Top-down forces of the isostatic sub-network (third bonds 0): the ones
         the S/R/L rule used.  Equal to :attr:`forces` when ``O_v = 0``.
     n_tensile : int
-        Tensile bonds of the top-down forces (0 on the perfect lattice).
+        Tensile bonds of the top-down forces :attr:`choice_forces` (0 on the
+        perfect lattice; ``= tensile.sum()``).
+    tensile : ndarray of bool, shape (n_bonds,)
+        Per-bond mask ``choice_forces < 0``.
     floor_load : ndarray, shape (W, 2)
         Physical load the pile puts on each floor site.
 
@@ -234,7 +139,7 @@ class TriangularPile:
     """
 
     def __init__(self, H, width=None, overconstraint=0.0, p_S=0.5, weight=1.0,
-                 geometry="lattice", seed=None, *, stiffness=1.0):
+                 geometry="lattice", seed=None, *, stiffness=1.0, perturbation=None):
         if not isinstance(H, (int, np.integer)) or isinstance(H, bool) or H < 1:
             raise InvalidNetworkError(f"H must be an integer >= 1; got {H!r}")
         H = int(H)
@@ -250,12 +155,10 @@ class TriangularPile:
         for name, v in (("overconstraint", overconstraint), ("p_S", p_S)):
             if not isinstance(v, (int, float, np.floating, np.integer)) or not 0 <= v <= 1:
                 raise InvalidNetworkError(f"{name} must be a number in [0, 1]; got {v!r}")
-        if geometry != "lattice":
-            if geometry == "generic":
-                raise RigidityError(
-                    'geometry="generic" (polydisperse or perturbed positions) is not '
-                    'implemented yet; only geometry="lattice"')
-            raise InvalidNetworkError(f'geometry must be "lattice"; got {geometry!r}')
+        if geometry not in _GEOMETRIES:
+            raise InvalidNetworkError(f"geometry must be one of {_GEOMETRIES}; got {geometry!r}")
+        if geometry == "lattice" and perturbation is not None:
+            raise InvalidNetworkError('perturbation is only used with geometry="generic"')
         if not (isinstance(stiffness, (int, float)) and math.isfinite(stiffness)
                 and stiffness > 0):
             raise InvalidNetworkError(f"stiffness must be a finite number > 0; got {stiffness!r}")
@@ -273,6 +176,14 @@ class TriangularPile:
         self.geometry, self.stiffness = geometry, float(stiffness)
         self._weight = _ro(w)
         rng = np.random.default_rng(seed)
+        self._spos = None
+        self.perturbation = 0.0
+        if geometry == "generic":
+            from .generic import check_perturbation, perturbed_scaled_positions
+            self.perturbation = check_perturbation(0.01 if perturbation is None
+                                                   else perturbation)
+            self._spos = _ro(perturbed_scaled_positions(H, W, self.perturbation,
+                                                        rng.spawn(1)[0]))
         u = rng.random(N)
         if self.overconstraint > 0:
             extra = rng.random(N) < self.overconstraint
@@ -286,8 +197,12 @@ class TriangularPile:
         config = np.empty(N, dtype=np.int8)
         forces = np.empty(m)
         floor = np.empty((W, 2))
-        self.n_tensile = int(_pile_kernels.build_kernel(
-            H, W, u, self.p_S, extra, first, w, config, forces, floor))
+        if self._spos is None:
+            self.n_tensile = int(_pile_kernels.build_kernel(
+                H, W, u, self.p_S, extra, first, w, config, forces, floor))
+        else:
+            self.n_tensile = int(_generic_kernels.build_generic_kernel(
+                H, W, self._spos, u, self.p_S, extra, first, w, config, forces, floor))
         self._config = config
         self._extra = extra
         self._first = first
@@ -330,8 +245,16 @@ class TriangularPile:
         out[:N] = self._weight if self._weight.size > 1 else self._weight[0]
         return _ro(out)
 
+    @property
+    def tensile(self) -> np.ndarray:
+        """Per-bond mask of the tensile top-down forces (``choice_forces < 0``)."""
+        return _ro(self.choice_forces < 0)
+
     def positions(self) -> np.ndarray:
-        """Site coordinates ``(c sqrt(3)/2, t/2)``, shape (n_sites, 2)."""
+        """Site coordinates, shape (n_sites, 2): ``(c sqrt(3)/2, t/2)`` on the
+        lattice, the perturbed positions for ``geometry="generic"``."""
+        if self._spos is not None:
+            return self._spos * np.array([_HALF_SQRT3, 1.0])
         W, H = self.width, self.H
         c = np.tile(np.arange(W), H + 1)
         k = np.repeat(np.arange(H + 1), W)
@@ -437,7 +360,10 @@ class TriangularPile:
             exact, so it equals ``"unscaled"`` wherever that does not
             overflow).  ``"unscaled"``: the same without scaling (a check).
             ``"exact"``: rationals (pure Python, O(N H) bit operations: use
-            small H, e.g. H <= 64).
+            small H, e.g. H <= 64); perfect lattice only (``geometry=
+            "generic"`` raises :class:`rigidity.exceptions.RigidityError`).
+            ``geometry="generic"``: the same propagation with a 2x2 solve
+            at the actual bond vectors of each site.
         streaming : bool, default False
             Keep only two layers (memory O(W) plus O(H) per-layer summaries);
             ``dy`` and ``dx`` are then None.  ``"float"``/``"unscaled"`` only.
@@ -502,38 +428,13 @@ class TriangularPile:
             return self._elastic_response(b, precision, streaming, dl, grow_threshold, method)
         site, d = self.bond_site_direction(b)
         if precision == "exact":
+            if self._spos is not None:
+                raise RigidityError(
+                    'precision="exact" needs the perfect lattice (dyadic bond vectors); '
+                    'geometry="generic" has irrational ones: use "float" or "unscaled"')
             return self._exact_response(b, site, d, dl, grow_threshold)
-        H, W = self.H, self.width
-        full = not streaming
-        MX = np.zeros(self.n_sites if full else 0)
-        MY = np.zeros(self.n_sites if full else 0)
-        expo = np.zeros(H, dtype=np.int64)
-        lsy, ls, lmy = np.zeros(H), np.zeros(H), np.zeros(H)
-        _pile_kernels.response_kernel(H, W, self._config, site, d, float(dl),
-                                      precision == "float", full, MX, MY, expo, lsy, ls, lmy)
-        two_e = expo * (2 * _LN2)
-        l_dy = _log_or_ninf(lsy) + two_e
-        l_d = _log_or_ninf(ls) + two_e
-        l_my = _log_or_ninf(lmy) + expo * _LN2
-        dy = dx = None
-        if full:
-            HW = H * W
-            dy = np.zeros(self.n_sites)
-            dx = np.zeros(self.n_sites)
-            with np.errstate(over="ignore"):
-                np.ldexp(MY[:HW].reshape(H, W), expo[:, None], out=dy[:HW].reshape(H, W))
-                np.ldexp(MX[:HW].reshape(H, W), expo[:, None], out=dx[:HW].reshape(H, W))
-                dx /= _HALF_SQRT3
-            dy, dx = _ro(dy), _ro(dx)
-            MX, MY = _ro(MX), _ro(MY)
-        else:
-            MX = MY = None
-        return Response(bond=b, precision=precision, streaming=bool(streaming), dy=dy, dx=dx,
-                        dy_mantissa=MY, dx_mantissa=MX, exponent=_ro(expo),
-                        log_Dy=_logsum(l_dy), log_D=_logsum(l_d),
-                        log_max_dy=float(l_my.max()), layer_log_Dy=_ro(l_dy),
-                        layer_log_max_dy=_ro(l_my),
-                        grows=_grows(l_my[-1], grow_threshold, dl))
+        return propagated_response(self.H, self.width, self._config, b, site, d, dl, precision,
+                                   streaming, grow_threshold, self._spos)
 
     def _summaries(self, dy, d2):
         H, W = self.H, self.width
@@ -593,6 +494,8 @@ class TriangularPile:
         pile site (the quantity whose sign the S/R/L rule used).  Pure Python
         (see :mod:`granular._pile_exact`); O_v > 0: the top-down (choice)
         forces."""
+        if self._spos is not None:
+            raise RigidityError('exact_forces needs the perfect lattice (geometry="lattice")')
         per_site, gx = _pile_exact.exact_forces(self.H, self.width, self._config,
                                                 self._extra, self._weight.tolist())
         out = np.empty(self.n_bonds, dtype=object)
@@ -608,5 +511,7 @@ class TriangularPile:
         return (
             f"TriangularPile(H={self.H}, width={self.width}, "
             f"overconstraint={self.overconstraint}, p_S={self.p_S}, "
-            f"n_bonds={self.n_bonds}, n_tensile={self.n_tensile})"
+            f"n_bonds={self.n_bonds}, n_tensile={self.n_tensile}"
+            + (f", geometry='generic', perturbation={self.perturbation})"
+               if self._spos is not None else ")")
         )

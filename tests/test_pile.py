@@ -300,7 +300,7 @@ def test_repr_and_frozen():
     (dict(H=4, overconstraint=-0.1), InvalidNetworkError),
     (dict(H=4, weight=-1.0), InvalidNetworkError),
     (dict(H=4, weight=np.ones(3)), InvalidNetworkError),
-    (dict(H=4, geometry="generic"), RigidityError),
+    (dict(H=4, geometry="generic", perturbation=0.5), RigidityError),
     (dict(H=4, geometry="square"), InvalidNetworkError),
 ])
 def test_validation(kwargs, exc):

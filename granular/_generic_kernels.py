@@ -1,0 +1,193 @@
+"""Numba kernels of the triangular pile at *actual* (generic) geometry.
+
+Same site, bond and buffer conventions as :mod:`granular._pile_kernels`, but
+the bond vectors come from the site positions ``P`` (shape ``(n_sites, 2)``,
+pile sites then floor) in scaled coordinates ``X = x / (sqrt(3)/2)``,
+``Y = y``, periodic in ``X`` with period ``W``.  The scaled unit vector of a
+bond from ``i`` down to ``j`` is ``a = (dX, dY) / |d|`` with the physical
+length ``|d| = sqrt(3/4 dX^2 + dY^2)``.  It serves twice:
+
+* forces, in scaled force units ``G = (F_x / (sqrt(3)/2), F_y)``: a bond of
+  force ``f`` (compression positive) pushes its lower end by ``f a``;
+* displacements, in scaled units ``U = ((sqrt(3)/2) u_x, u_y)``: the
+  stretch of the bond is ``-a . (U_i - U_j)``.
+
+On the perfect lattice ``a`` is exactly ``(0, -1)`` or ``(+-1, -1/2)``
+(``|d| = sqrt(1.0) = 1``) and every determinant is exactly 1, so these
+kernels then reproduce :mod:`granular._pile_kernels` bit for bit while the
+values stay below 2^53.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rigidity._numba import jit
+
+from ._pile_kernels import bond_slot, lower_site
+
+
+@jit
+def unit_down(P, i, j, W):
+    """Scaled unit vector from site ``i`` to its lower neighbour ``j``."""
+    dX = P[j, 0] - P[i, 0]
+    if dX > 0.5 * W:
+        dX -= W
+    elif dX < -0.5 * W:
+        dX += W
+    dY = P[j, 1] - P[i, 1]
+    n = math.sqrt(0.75 * dX * dX + dY * dY)
+    return dX / n, dY / n
+
+
+@jit
+def _supports(cfg):
+    if cfg == 0:
+        return 1, 2
+    if cfg == 1:
+        return 0, 2
+    return 0, 1
+
+
+@jit
+def build_generic_kernel(H, W, P, u, p_S, extra, first_bond, weight, config, forces,
+                         floor_load):
+    """Top-down S/R/L construction with 2x2 force solves at the actual bond
+    vectors.  Arguments as :func:`granular._pile_kernels.build_kernel` plus
+    ``P``.  The choice uses the sign of the scaled load ``G_x`` (same sign as
+    the physical one).  Returns the number of tensile (negative) forces."""
+    buf = np.zeros((2, W, 2))
+    has_extra = extra.shape[0] > 0
+    per_site_w = weight.shape[0] > 1
+    coin = p_S + 0.5 * (1.0 - p_S)
+    n_tensile = 0
+    for t in range(2 * H - 1, -1, -1):
+        k = t // 2
+        row = k % 2
+        low = (k + 1) % 2
+        for c in range(t % 2, W, 2):
+            i = k * W + c
+            w = weight[i] if per_site_w else weight[0]
+            gx = buf[row, c, 0]
+            gy = buf[row, c, 1] - w
+            if u[i] < p_S:
+                cfg = 0
+            elif gx > 0.0:
+                cfg = 1
+            elif gx < 0.0:
+                cfg = 2
+            else:
+                cfg = 1 if u[i] < coin else 2
+            config[i] = cfg
+            d1, d2 = _supports(cfg)
+            a1x, a1y = unit_down(P, i, lower_site(i, d1, H, W), W)
+            a2x, a2y = unit_down(P, i, lower_site(i, d2, H, W), W)
+            det = a1x * a2y - a2x * a1y
+            f1 = (gx * a2y - a2x * gy) / det
+            f2 = (a1x * gy - gx * a1y) / det
+            ex = has_extra and extra[i]
+            b0 = first_bond[i] if first_bond.shape[0] > 0 else 2 * i
+            rll = row if c % 2 == 1 else low
+            cl = c - 1 if c > 0 else W - 1
+            cr = c + 1 if c < W - 1 else 0
+            if ex:
+                forces[b0 + (3 - d1 - d2)] = 0.0
+            for q in range(2):
+                d = d1 if q == 0 else d2
+                f = f1 if q == 0 else f2
+                ax = a1x if q == 0 else a2x
+                ay = a1y if q == 0 else a2y
+                forces[b0 + bond_slot(cfg, ex, d)] = f
+                if f < 0.0:
+                    n_tensile += 1
+                if d == 0:
+                    br, bc = low, c
+                elif d == 1:
+                    br, bc = rll, cl
+                else:
+                    br, bc = rll, cr
+                buf[br, bc, 0] += f * ax
+                buf[br, bc, 1] += f * ay
+        if t % 2 == 0 and k > 0:
+            buf[row, :, :] = 0.0
+    floor_load[:, :] = buf[1, :, :]
+    return n_tensile
+
+
+@jit
+def response_generic_kernel(H, W, P, config, site, direction, dl, scaled, full, MX, MY,
+                            exponent, lsum_y, lsum, lmax_y):
+    """Bottom-up induced displacements of an isostatic pile at the actual
+    geometry: each site's two support bonds give ``E . (U_i - U_j) = dl_b``
+    with ``E = -a`` (upward scaled unit vector), a 2x2 solve per site.
+    Scaling, outputs and the rolling layers as
+    :func:`granular._pile_kernels.response_kernel` (``lsum`` uses the
+    physical ``|du|^2 = 4/3 X^2 + Y^2``)."""
+    prev = np.zeros((W, 2))
+    cur = np.zeros((W, 2))
+    k0 = site // W
+    e = 0
+    for k in range(H):
+        if k < k0:
+            exponent[k] = 0
+            lsum_y[k] = 0.0
+            lsum[k] = 0.0
+            lmax_y[k] = 0.0
+            continue
+        for half in range(2):
+            lowbuf = prev if half == 0 else cur
+            for c in range(half, W, 2):
+                i = k * W + c
+                cfg = config[i]
+                d1, d2 = _supports(cfg)
+                r1 = 0.0
+                r2 = 0.0
+                E1x = E1y = E2x = E2y = 0.0
+                for q in range(2):
+                    d = d1 if q == 0 else d2
+                    j = lower_site(i, d, H, W)
+                    ax, ay = unit_down(P, i, j, W)
+                    if d == 0:
+                        ux, uy = prev[c, 0], prev[c, 1]
+                    else:
+                        cc = (c - 1 + W) % W if d == 1 else (c + 1) % W
+                        ux, uy = lowbuf[cc, 0], lowbuf[cc, 1]
+                    r = -ax * ux - ay * uy
+                    if i == site and d == direction:
+                        r += dl
+                    if q == 0:
+                        E1x, E1y, r1 = -ax, -ay, r
+                    else:
+                        E2x, E2y, r2 = -ax, -ay, r
+                det = E1x * E2y - E1y * E2x
+                cur[c, 0] = (r1 * E2y - E1y * r2) / det
+                cur[c, 1] = (E1x * r2 - E2x * r1) / det
+        m = 0.0
+        for c in range(W):
+            m = max(m, abs(cur[c, 0]), abs(cur[c, 1]))
+        if scaled and m > 0.0:
+            sh = math.frexp(m)[1]
+            for c in range(W):
+                cur[c, 0] = math.ldexp(cur[c, 0], -sh)
+                cur[c, 1] = math.ldexp(cur[c, 1], -sh)
+            e += sh
+        exponent[k] = e
+        sy = 0.0
+        sd = 0.0
+        my = 0.0
+        for c in range(W):
+            x = cur[c, 0]
+            y = cur[c, 1]
+            sy += y * y
+            sd += (4.0 / 3.0) * x * x + y * y
+            my = max(my, abs(y))
+            if full:
+                MX[k * W + c] = x
+                MY[k * W + c] = y
+        lsum_y[k] = sy
+        lsum[k] = sd
+        lmax_y[k] = my
+        prev, cur = cur, prev
+    return e

@@ -1,0 +1,177 @@
+"""The result of an induced-displacement computation on a triangular pile
+(:class:`Response`), and the wrapper that runs a bottom-up propagation kernel
+(lattice or actual geometry, full or streaming) and summarises it
+(:func:`propagated_response`).  Used by :mod:`granular.pile` and
+:mod:`granular.lean`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _generic_kernels, _pile_kernels
+
+__all__ = ["Response", "propagated_response"]
+
+_HALF_SQRT3 = math.sqrt(3.0) / 2.0
+_LN2 = math.log(2.0)
+
+
+def _ro(a):
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+def _log_or_ninf(a):
+    a = np.asarray(a, dtype=float)
+    out = np.full(a.shape, -np.inf)
+    pos = a > 0
+    out[pos] = np.log(a[pos])
+    return out
+
+
+def _logsum(logs):
+    logs = np.asarray(logs, dtype=float)
+    finite = logs[logs > -np.inf]
+    if finite.size == 0:
+        return -np.inf
+    top = float(finite.max())
+    if not np.isfinite(top):
+        return top
+    return top + math.log(float(np.exp(finite - top).sum()))
+
+
+def _log_fraction(q):
+    if q == 0:
+        return -math.inf
+    return math.log(q.numerator) - math.log(q.denominator)
+
+
+def _fraction_to_float(q):
+    try:
+        return float(q)
+    except OverflowError:
+        return math.copysign(math.inf, q)
+
+
+def _grows(log_top_max, grow_threshold, dl):
+    if dl == 0:
+        return False
+    return bool(log_top_max > math.log(grow_threshold * abs(dl)))
+
+
+# ------------------------------------------------------------------- result
+@dataclass(frozen=True, repr=False, eq=False)
+class Response:
+    """Displacements induced by stretching one bond by ``dl`` (arrays read-only).
+
+    Attributes
+    ----------
+    bond : int
+        The stretched bond.
+    precision : str
+        ``"float"`` (float64 with a power-of-two scale per layer),
+        ``"unscaled"`` (plain float64, overflows near H ~ 4500), ``"exact"``
+        (rationals) or ``"elastic"`` (sparse elastic solve, O_v > 0).
+    streaming : bool
+        True when the field was not kept (``dy`` and ``dx`` are None).
+    dy, dx : ndarray, shape ((H + 1) W,), or None
+        Physical displacement components of every site (0 on the floor and
+        below the perturbation).  Entries beyond float64 become +-inf; the
+        exact per-layer representation is ``dy_mantissa * 2**exponent[layer]``.
+    dy_mantissa, dx_mantissa : ndarray or None
+        Mantissas (``"float"`` and ``"unscaled"``, full mode), in scaled
+        x units (``dx = dx_mantissa * 2**e / (sqrt(3)/2)``).
+    exponent : ndarray of int, shape (H,)
+        Power-of-two scale of each layer (all 0 except for ``"float"``).
+    log_Dy, log_D : float
+        Natural logs of ``D_y = sum_i dy_i^2`` and ``D = sum_i |du_i|^2``
+        (-inf when zero), accumulated layer by layer from the scaled values.
+    log_max_dy : float
+        ``ln max_i |dy_i|`` (-inf when all zero).
+    layer_log_Dy, layer_log_max_dy : ndarray, shape (H,)
+        The same per layer.
+    grows : bool
+        Whether the response grows: the largest ``|dy|`` in the top layer
+        exceeds ``grow_threshold * |dl|`` (default 0.5, i.e. the response
+        reaches the top layer; dying responses are exactly 0 there).  See
+        :meth:`TriangularPile.response`.
+    exact : tuple or None
+        ``"exact"`` only: the scaled displacements ``(X, Y)`` as object
+        arrays of :class:`fractions.Fraction`.
+    """
+
+    bond: int
+    precision: str
+    streaming: bool
+    dy: np.ndarray | None
+    dx: np.ndarray | None
+    dy_mantissa: np.ndarray | None
+    dx_mantissa: np.ndarray | None
+    exponent: np.ndarray
+    log_Dy: float
+    log_D: float
+    log_max_dy: float
+    layer_log_Dy: np.ndarray
+    layer_log_max_dy: np.ndarray
+    grows: bool
+    exact: tuple | None = None
+
+    def __repr__(self):
+        return (
+            f"Response(bond={self.bond}, precision={self.precision!r}, "
+            f"streaming={self.streaming}, log_Dy={self.log_Dy:.6g}, "
+            f"log_D={self.log_D:.6g}, log_max_dy={self.log_max_dy:.6g}, grows={self.grows})"
+        )
+
+
+def propagated_response(H, W, config, bond, site, direction, dl, precision, streaming,
+                        grow_threshold, positions=None):
+    """Run the bottom-up propagation of an isostatic pile and wrap it.
+
+    ``config`` (>= H W,) S/R/L codes; ``(site, direction)`` the stretched
+    bond (index ``bond``); ``precision`` ``"float"`` (scaled) or
+    ``"unscaled"``; ``positions`` the scaled site positions (``(H + 1) W, 2``)
+    for the actual-geometry kernel, None for the perfect lattice.  Memory:
+    O(W) plus O(H) summaries when ``streaming``; otherwise two floats per site.
+    """
+    n_sites = (H + 1) * W
+    full = not streaming
+    MX = np.zeros(n_sites if full else 0)
+    MY = np.zeros(n_sites if full else 0)
+    expo = np.zeros(H, dtype=np.int64)
+    lsy, ls, lmy = np.zeros(H), np.zeros(H), np.zeros(H)
+    scaled = precision == "float"
+    if positions is None:
+        _pile_kernels.response_kernel(H, W, config, site, direction, float(dl), scaled, full,
+                                      MX, MY, expo, lsy, ls, lmy)
+    else:
+        _generic_kernels.response_generic_kernel(H, W, positions, config, site, direction,
+                                                 float(dl), scaled, full, MX, MY, expo,
+                                                 lsy, ls, lmy)
+    two_e = expo * (2 * _LN2)
+    l_dy = _log_or_ninf(lsy) + two_e
+    l_d = _log_or_ninf(ls) + two_e
+    l_my = _log_or_ninf(lmy) + expo * _LN2
+    dy = dx = None
+    if full:
+        HW = H * W
+        dy = np.zeros(n_sites)
+        dx = np.zeros(n_sites)
+        with np.errstate(over="ignore"):
+            np.ldexp(MY[:HW].reshape(H, W), expo[:, None], out=dy[:HW].reshape(H, W))
+            np.ldexp(MX[:HW].reshape(H, W), expo[:, None], out=dx[:HW].reshape(H, W))
+            dx /= _HALF_SQRT3
+        dy, dx = _ro(dy), _ro(dx)
+        MX, MY = _ro(MX), _ro(MY)
+    else:
+        MX = MY = None
+    return Response(bond=bond, precision=precision, streaming=bool(streaming), dy=dy, dx=dx,
+                    dy_mantissa=MY, dx_mantissa=MX, exponent=_ro(expo),
+                    log_Dy=_logsum(l_dy), log_D=_logsum(l_d),
+                    log_max_dy=float(l_my.max()), layer_log_Dy=_ro(l_dy),
+                    layer_log_max_dy=_ro(l_my), grows=_grows(l_my[-1], grow_threshold, dl))

@@ -1,0 +1,142 @@
+""":class:`granular.TriangularPile` with ``geometry="generic"`` (perturbed
+lattice), checked against independent references: the rigidity matrix of
+the actual network (equilibrium), :func:`rigidity.solve_elastic` (forces and
+mismatch response) and a sparse solve of ``R u = e_b`` (propagation).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse.linalg as spla
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from granular import TriangularPile
+from granular.testing import pile_parameters
+from rigidity import decompose, rigidity_matrix, solve_elastic
+from rigidity.exceptions import InvalidNetworkError, RigidityError
+from rigidity.testing.strategies import budget
+
+amplitudes = st.one_of(st.sampled_from([0.0, 0.01, 0.1]), st.floats(0.0, 0.19))
+
+
+def generic(params, a):
+    return TriangularPile(**params, geometry="generic", perturbation=a)
+
+
+def loads_of(pile):
+    F = np.zeros((pile.n_sites, 2))
+    F[:, 1] = -pile.weight
+    return F
+
+
+@settings(max_examples=budget(40))
+@given(pile_parameters(max_H=8, max_width=10), amplitudes)
+def test_forces_in_equilibrium_at_actual_positions(params, a):
+    pile = generic(params, a)
+    net = pile.network()
+    np.testing.assert_allclose(net.positions, pile.positions())
+    f = pile.forces
+    R, free = rigidity_matrix(net)
+    resid = R.T @ f + loads_of(pile)[free].reshape(-1)
+    assert np.abs(resid).max() <= 1e-10 * max(1.0, np.abs(f).max())
+    assert np.isclose(-pile.floor_load[:, 1].sum(), pile.weight.sum(), rtol=1e-10)
+    # tensile bonds: reported, counted consistently with the signs
+    assert pile.tensile.dtype == bool and pile.tensile.shape == (pile.n_bonds,)
+    assert np.array_equal(pile.tensile, f < 0)
+    assert pile.n_tensile == int((f < 0).sum())
+    # still isostatic with the floor pinned
+    d = decompose(net)
+    assert d.n_redundant == 0 and d.dof == 0
+
+
+@settings(max_examples=budget(25))
+@given(pile_parameters(max_H=6, max_width=8), amplitudes)
+def test_forces_equal_elastic_solution(params, a):
+    pile = generic(params, a)
+    sol = solve_elastic(pile.network(), 1.0, loads=loads_of(pile))
+    np.testing.assert_allclose(pile.forces, sol.forces, rtol=0,
+                               atol=1e-8 * max(1.0, np.abs(sol.forces).max()))
+
+
+@settings(max_examples=budget(30))
+@given(pile_parameters(max_H=7, max_width=8), amplitudes, st.data())
+def test_response_equals_sparse_solve(params, a, data):
+    pile = generic(params, a)
+    b = data.draw(st.integers(0, pile.n_bonds - 1))
+    r = pile.response(b)
+    R, free = rigidity_matrix(pile.network())
+    rhs = np.zeros(R.shape[0])
+    rhs[b] = 1.0
+    u = np.zeros((pile.n_sites, 2))
+    u[free] = spla.spsolve(R.tocsc(), rhs).reshape(-1, 2)
+    scale = max(1.0, np.abs(u).max())
+    np.testing.assert_allclose(r.dy, u[:, 1], rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(r.dx, u[:, 0], rtol=0, atol=1e-9 * scale)
+    # scaled == unscaled (power-of-two rescaling is exact); streaming summaries equal
+    un = pile.response(b, precision="unscaled")
+    np.testing.assert_array_equal(un.dy, r.dy)
+    st_ = pile.response(b, streaming=True)
+    assert st_.dy is None and st_.log_Dy == r.log_Dy
+    np.testing.assert_array_equal(st_.layer_log_max_dy, r.layer_log_max_dy)
+    with np.errstate(divide="ignore"):
+        assert np.isclose(r.log_Dy, np.log((r.dy ** 2).sum()), rtol=1e-12) or r.log_Dy == -np.inf
+
+
+@settings(max_examples=budget(30))
+@given(pile_parameters(max_H=10, max_width=10), st.data())
+def test_zero_perturbation_reproduces_lattice(params, data):
+    lat = TriangularPile(**params)
+    gen = generic(params, 0.0)
+    np.testing.assert_array_equal(gen.config, lat.config)
+    np.testing.assert_array_equal(gen.forces, lat.forces)
+    np.testing.assert_array_equal(gen.floor_load, lat.floor_load)
+    np.testing.assert_array_equal(gen.positions(), lat.positions())
+    assert gen.n_tensile == lat.n_tensile == 0
+    b = int(data.draw(st.sampled_from(lat.bottom_bonds().tolist())))
+    rg, rl = gen.response(b), lat.response(b)
+    np.testing.assert_array_equal(rg.dy, rl.dy)
+    np.testing.assert_array_equal(rg.dx, rl.dx)
+    assert rg.log_Dy == rl.log_Dy and rg.grows == rl.grows
+
+
+def test_tensile_bonds_appear_and_lattice_draws_unchanged():
+    lat = TriangularPile(16, seed=7)
+    counts = []
+    for a in (0.0, 0.01, 0.05, 0.15):
+        p = TriangularPile(16, seed=7, geometry="generic", perturbation=a)
+        counts.append(p.n_tensile)
+        assert p.n_tensile == int((p.forces < 0).sum()) == int(p.tensile.sum())
+        # same S/R/L uniforms (spawned position stream): S iff u < p_S, so the
+        # S sites coincide; R/L may differ where the load's sign changed
+        assert np.array_equal(p.config == 0, lat.config == 0)
+    assert counts[0] == 0 and counts[-1] > 0
+    # positions depend on the seed (a separate, spawned stream)
+    p1 = TriangularPile(4, seed=1, geometry="generic")
+    p2 = TriangularPile(4, seed=2, geometry="generic")
+    assert not np.array_equal(p1.positions(), p2.positions())
+    assert np.array_equal(p1.positions(),
+                          TriangularPile(4, seed=1, geometry="generic").positions())
+    assert p1.perturbation == 0.01
+    assert "geometry='generic'" in repr(p1)
+
+
+def test_overconstrained_generic_local_equals_full():
+    p = TriangularPile(6, seed=3, overconstraint=0.3, geometry="generic", perturbation=0.05)
+    b = int(p.bottom_bonds()[0])
+    np.testing.assert_allclose(p.response(b).dy, p.response(b, method="full").dy,
+                               rtol=0, atol=1e-9)
+
+
+def test_errors():
+    p = TriangularPile(4, seed=0, geometry="generic")
+    with pytest.raises(RigidityError, match="perfect lattice"):
+        p.response(0, precision="exact")
+    with pytest.raises(RigidityError, match="perfect lattice"):
+        p.exact_forces()
+    with pytest.raises(InvalidNetworkError, match="perturbation"):
+        TriangularPile(4, perturbation=0.01)
+    for bad in (-0.1, 0.2, float("nan"), "x", True):
+        with pytest.raises(InvalidNetworkError, match="perturbation"):
+            TriangularPile(4, geometry="generic", perturbation=bad)
