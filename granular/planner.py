@@ -1,0 +1,195 @@
+"""The planner: the computation steps a scene's observables need, and no other.
+
+:func:`plan` turns a :class:`~granular.scenes.Scene` into a :class:`Plan`,
+one :class:`PointPlan` per sweep point (the steps can differ between points,
+e.g. an isostatic and an overconstrained point of one sweep).  The runner
+(:mod:`granular.run`) executes exactly these steps.
+
+Steps (:data:`STEPS`, in execution order)
+-----------------------------------------
+``build_pile``
+    Always: :class:`~granular.TriangularPile` (configuration and the top-down
+    forces, which are exact for isostatic piles).
+``network``
+    :meth:`~granular.TriangularPile.network`: only for a decomposition or an
+    elastic solve (``overconstraint > 0``).
+``decompose``
+    The pebble game (:func:`rigidity.decompose`): only if
+    ``decomposition_summary`` is asked, or the local elastic solver needs it
+    (overconstrained point, responses, ``method = "local"``; then the solver's
+    decomposition is the one reported).
+``local_solver``
+    :class:`~granular.overconstrained.LocalSolver`: overconstrained point with
+    responses and ``method = "local"``.
+``elastic_forces``
+    :func:`rigidity.solve_elastic` of the loads: only for
+    ``stress_distribution`` on an overconstrained point.
+``response_streaming``
+    The O(N) propagation keeping two layers and no field: isostatic point,
+    float precision, responses asked and none needs the field.
+``response_field``
+    Responses keeping the field: ``P_h``, ``streaming = false``, exact
+    precision, or an overconstrained point (elastic response).
+``P_h_histogram``, ``stress_histogram``, ``response_identity``,
+``response_summary`` (``D_y``, ``D``, ``growth_statistics``),
+``decomposition_summary``
+    One per observable asked.
+
+Examples
+--------
+>>> from granular.scenes import parse_scene
+>>> from granular.planner import plan
+>>> p = plan(parse_scene('[model]\\nH = 8\\n[observables]\\ncompute = ["D_y"]'))
+>>> p.points[0].steps
+('build_pile', 'response_streaming', 'response_summary')
+>>> p.runs("decompose"), p.runs("response_field")
+(False, False)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .scenes import Scene
+
+__all__ = ["Plan", "PointPlan", "plan", "STEPS", "RESPONSE_OBSERVABLES"]
+
+STEPS = ("build_pile", "network", "decompose", "local_solver", "elastic_forces",
+         "response_streaming", "response_field", "P_h_histogram", "stress_histogram",
+         "response_identity", "response_summary", "decomposition_summary")
+#: Observables computed from the responses of the perturbed bottom bonds.
+RESPONSE_OBSERVABLES = ("D_y", "D", "growth_statistics", "P_h")
+
+
+@dataclass(frozen=True)
+class PointPlan:
+    """The steps of one sweep point.
+
+    Attributes
+    ----------
+    index : int
+        Position of the point in :attr:`Scene.points` (part of every seed).
+    H, width : int
+    overconstraint : float
+    steps : tuple of str
+        Steps in execution order (a subset of :data:`STEPS`).
+    reasons : tuple of str
+        Why each step runs (same length as ``steps``).
+    """
+
+    index: int
+    H: int
+    width: int
+    overconstraint: float
+    steps: tuple
+    reasons: tuple
+
+    def runs(self, step) -> bool:
+        """Whether ``step`` is part of this point's plan."""
+        return step in self.steps
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The plan of a scene: one :class:`PointPlan` per sweep point."""
+
+    scene: Scene
+    points: tuple
+
+    @property
+    def n_samples(self) -> int:
+        """Total number of samples (points times samples per point)."""
+        return len(self.points) * self.scene.samples
+
+    def runs(self, step) -> bool:
+        """Whether ``step`` runs at any point."""
+        return any(p.runs(step) for p in self.points)
+
+    def describe(self) -> str:
+        """Human-readable plan (what ``granular plan SCENE`` prints)."""
+        s = self.scene
+        lines = [f"scene {s.source or '<scene>'}" + (f": {s.title}" if s.title else ""),
+                 f"observables: {', '.join(s.observables)}",
+                 f"{len(self.points)} point(s) x {s.samples} sample(s) = {self.n_samples} "
+                 f"samples, base seed {s.seed}"]
+        groups = {}
+        for p in self.points:
+            groups.setdefault((p.steps, p.reasons), []).append(p)
+        for (steps, reasons), pts in groups.items():
+            where = ", ".join(f"H={p.H} W={p.width} O_v={p.overconstraint:g}" for p in pts)
+            lines.append(f"points [{where}]:")
+            for i, (st, why) in enumerate(zip(steps, reasons), 1):
+                lines.append(f"  {i}. {st:<22} {why}")
+            skipped = [x for x in STEPS if x not in steps]
+            lines.append(f"  skipped: {', '.join(skipped) if skipped else 'none'}")
+        return "\n".join(lines)
+
+
+def _point_steps(scene, H, ov):
+    obs = set(scene.observables)
+    over = ov > 0
+    resp = bool(obs & set(RESPONSE_OBSERVABLES))
+    field = "P_h" in obs or scene.streaming is False or scene.precision == "exact" or over
+    local = over and resp and scene.method == "local"
+    out = [("build_pile", "TriangularPile: S/R/L configuration and top-down forces")]
+    if "decomposition_summary" in obs or over:
+        need = [n for n, c in (("decompose", "decomposition_summary" in obs),
+                               ("elastic solves", over and (resp or "stress_distribution" in obs)))
+                if c]
+        if need:
+            out.append(("network", "rigidity.Network for " + " and ".join(need)))
+    if "decomposition_summary" in obs or local:
+        why = ("pebble game, shared by decomposition_summary and the local solver"
+               if local and "decomposition_summary" in obs else
+               "pebble game for the local solver" if local else "pebble game for "
+               "decomposition_summary")
+        out.append(("decompose", why))
+    if local:
+        out.append(("local_solver", "elastic solves on each bond's overconstrained region"))
+    if over and "stress_distribution" in obs:
+        out.append(("elastic_forces", "solve_elastic of the gravity loads (O_v > 0)"))
+    if resp:
+        if field:
+            why = ("P_h needs the field" if "P_h" in obs else
+                   "overconstrained: elastic response" if over else
+                   "exact precision" if scene.precision == "exact" else "streaming = false")
+            kind = (f"elastic ({scene.method})" if over else scene.precision)
+            out.append(("response_field", f"{kind} response per bond, field kept: {why}"))
+        else:
+            out.append(("response_streaming",
+                        f"{scene.precision} propagation per bond, memory O(W), no field"))
+    if "P_h" in obs:
+        out.append(("P_h_histogram", f"log-binned dy at heights {list(scene.heights)}"))
+    if "stress_distribution" in obs:
+        out.append(("stress_histogram", "forces over their layer mean, per depth"))
+    if "response_identity" in obs:
+        prec = "exact" if scene.precision == "exact" else "float"
+        out.append(("response_identity", f"f_b = sum_i W_i dy_i per bond ({prec})"))
+    rs = [n for n in ("D_y", "D", "growth_statistics") if n in obs]
+    if rs:
+        out.append(("response_summary", ", ".join(rs) + " from the responses"))
+    if "decomposition_summary" in obs:
+        out.append(("decomposition_summary", "counts of the decomposition"))
+    return tuple(s for s, _ in out), tuple(r for _, r in out)
+
+
+def plan(scene) -> Plan:
+    """The :class:`Plan` of ``scene``: per point, only the steps its
+    observables need (see the module docstring for the rules).
+
+    Examples
+    --------
+    >>> from granular.scenes import parse_scene
+    >>> s = parse_scene('[observables]\\ncompute = ["stress_distribution"]\\n'
+    ...                 '[sweep]\\nH = [8]\\noverconstraint = [0.0, 0.1]')
+    >>> [p.runs("elastic_forces") for p in plan(s).points]
+    [False, True]
+    """
+    if not isinstance(scene, Scene):
+        from rigidity.exceptions import InvalidNetworkTypeError
+        raise InvalidNetworkTypeError(f"expected a Scene; got {type(scene).__name__}")
+    pts = []
+    for i, (H, ov) in enumerate(scene.points):
+        steps, reasons = _point_steps(scene, H, ov)
+        pts.append(PointPlan(i, H, scene.width_of(H), ov, steps, reasons))
+    return Plan(scene, tuple(pts))

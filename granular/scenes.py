@@ -1,0 +1,355 @@
+"""Scene files: a study of the triangular pile described once, as data (TOML).
+
+A scene names the model, the effects, the observables and the sweep.  It is
+read with :mod:`tomllib` and validated completely before anything runs:
+unknown tables or keys, wrong types and impossible combinations raise
+:class:`~granular.exceptions.SceneError` naming the key and its line.  A scene
+is data only: no value is ever evaluated or imported.
+
+Schema (every key optional unless marked)
+-----------------------------------------
+``title``, ``description`` : str (top level).
+
+``[model]``
+    ``name = "triangular_pile"`` (the only model so far); ``H`` int >= 1
+    (or ``[sweep] H``, not both; one of them required); ``width`` even int
+    >= 4 (default: the pile's ``H x H`` default); ``p_S`` in [0, 1] (0.5);
+    ``weight`` > 0 (1.0); ``overconstraint`` in [0, 1] (0.0; or ``[sweep]
+    overconstraint``, not both); ``stiffness`` > 0 (1.0).
+``[effects]``
+    ``gravity = true`` (``false`` is rejected: the S/R/L construction is
+    defined by the gravity loads); ``overconstraints`` bool (default: true
+    iff some ``overconstraint > 0``; must agree with it);
+    ``perturbation = "bond_stretch"`` (``"point_overload"`` is not
+    implemented yet and rejected).
+``[observables]``
+    ``compute`` (required): non-empty list among :data:`OBSERVABLES`;
+    ``heights``: list of int (required by ``"P_h"``, each < every H);
+    ``bonds``: ``"all"`` (every bottom bond, default) or an int n (n bottom
+    bonds drawn from the sample's seed); ``log_bins = [min, max, width]``
+    edges in ``ln |dy|`` for P_h (default ``[-50, 1000, 0.5]``);
+    ``stress_bins = [min, max, n]`` (default ``[0, 10, 40]``).
+``[numerics]``
+    ``precision``: ``"float"`` (default), ``"unscaled"`` or ``"exact"``;
+    ``streaming``: ``"auto"`` (default: stream when no observable needs the
+    field), true or false; ``method``: ``"local"`` (default) or ``"full"``
+    elastic solves for ``overconstraint > 0``.
+``[sweep]``
+    ``H``, ``overconstraint``: lists (the points are their product, H outer);
+    ``samples`` int >= 1 (1); ``seed`` int >= 0 (0), the base seed.
+
+Impossible combinations rejected: ``response_identity`` with
+``overconstraint > 0``; ``P_h`` with ``streaming = true``; streaming or
+exact precision with ``overconstraint > 0``; streaming with exact
+precision; ``P_h`` heights at or above the smallest H; ``bonds`` above the
+number of bottom bonds ``2 W``.
+
+Examples
+--------
+>>> from granular.scenes import parse_scene
+>>> s = parse_scene('''
+... [model]
+... width = 8
+... [observables]
+... compute = ["D_y"]
+... [sweep]
+... H = [4, 8]
+... samples = 2
+... ''')
+>>> s.points, s.samples, s.streaming
+(((4, 0.0), (8, 0.0)), 2, 'auto')
+>>> parse_scene('[model]\\nH = 4\\nheigth = 3\\n[observables]\\ncompute = ["D"]')
+Traceback (most recent call last):
+...
+granular.exceptions.SceneError: <scene>:3: model.heigth: unknown key (known: name, H, ...
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .exceptions import SceneError
+
+__all__ = ["Scene", "parse_scene", "load_scene", "OBSERVABLES", "SCHEMA"]
+
+#: Observable names a scene may ask for.
+OBSERVABLES = ("decomposition_summary", "D_y", "D", "P_h", "stress_distribution",
+               "response_identity", "growth_statistics")
+
+_INT, _NUM, _BOOL, _STR = "integer", "number", "boolean", "string"
+_INTS, _NUMS, _STRS = "list of integers", "list of numbers", "list of strings"
+
+#: Tables, their keys and expected kinds.
+SCHEMA = {
+    "model": {"name": _STR, "H": _INT, "width": _INT, "p_S": _NUM, "weight": _NUM,
+              "overconstraint": _NUM, "stiffness": _NUM},
+    "effects": {"gravity": _BOOL, "overconstraints": _BOOL, "perturbation": _STR},
+    "observables": {"compute": _STRS, "heights": _INTS, "bonds": "'all' or integer",
+                    "log_bins": _NUMS, "stress_bins": _NUMS},
+    "numerics": {"precision": _STR, "streaming": "'auto' or boolean", "method": _STR},
+    "sweep": {"H": _INTS, "overconstraint": _NUMS, "samples": _INT, "seed": _INT},
+}
+_TOP = {"title": _STR, "description": _STR}
+
+
+def _is_int(v):
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_num(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+_CHECK = {
+    _INT: _is_int, _NUM: _is_num, _BOOL: lambda v: isinstance(v, bool),
+    _STR: lambda v: isinstance(v, str),
+    _INTS: lambda v: isinstance(v, list) and all(_is_int(x) for x in v),
+    _NUMS: lambda v: isinstance(v, list) and all(_is_num(x) for x in v),
+    _STRS: lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v),
+    "'all' or integer": lambda v: v == "all" or _is_int(v),
+    "'auto' or boolean": lambda v: v == "auto" or isinstance(v, bool),
+}
+
+_HEADER = re.compile(r"^\s*\[\s*([^\[\]]+?)\s*\]")
+
+
+def _line_of(text, table, key=None):
+    """1-based line of ``key`` inside ``[table]`` (or of the header when
+    ``key`` is None; top-level keys with ``table`` None); None if not found."""
+    current = None
+    pat = None if key is None else re.compile(
+        r"^\s*(?:" + re.escape(key) + r'|"' + re.escape(key) + r'")\s*=')
+    for n, line in enumerate(text.splitlines(), 1):
+        m = _HEADER.match(line)
+        if m:
+            current = m.group(1).strip().strip('"')
+            if key is None and current == table:
+                return n
+            continue
+        if pat is not None and current == table and pat.match(line):
+            return n
+    return None
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated scene (see the module docstring for the schema).
+
+    ``points`` is the tuple of sweep points ``(H, overconstraint)``, H outer;
+    ``digest`` the SHA-256 of the file text (a resumed run checks it).
+    """
+
+    H: tuple
+    overconstraint: tuple
+    observables: tuple
+    model: str = "triangular_pile"
+    width: int | None = None
+    p_S: float = 0.5
+    weight: float = 1.0
+    stiffness: float = 1.0
+    gravity: bool = True
+    overconstraints: bool = False
+    perturbation: str = "bond_stretch"
+    heights: tuple = ()
+    bonds: object = "all"
+    log_bins: tuple = (-50.0, 1000.0, 0.5)
+    stress_bins: tuple = (0.0, 10.0, 40)
+    precision: str = "float"
+    streaming: object = "auto"
+    method: str = "local"
+    samples: int = 1
+    seed: int = 0
+    title: str = ""
+    source: str | None = None
+    digest: str = ""
+    text: str = field(default="", repr=False)
+
+    @property
+    def points(self):
+        """Sweep points ``(H, overconstraint)``: the product, H outer."""
+        return tuple(itertools.product(self.H, self.overconstraint))
+
+    def width_of(self, H):
+        """Number of columns of the pile of height ``H``."""
+        return self.width if self.width is not None else max(4, H + (H % 2))
+
+
+def load_scene(path) -> Scene:
+    """Read and validate the scene file ``path`` (see :func:`parse_scene`).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "s.toml"
+    >>> _ = p.write_text('[model]\\nH = 6\\n[observables]\\ncompute = ["D_y"]\\n')
+    >>> load_scene(p).H
+    (6,)
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SceneError(f"cannot read the scene: {exc}", source=str(p)) from exc
+    return parse_scene(text, source=str(p))
+
+
+def parse_scene(text, source=None) -> Scene:
+    """Validate the TOML ``text`` of a scene and return the :class:`Scene`.
+
+    Raises
+    ------
+    SceneError
+        Invalid TOML, unknown table or key, wrong type or value, or an
+        impossible combination; the message names the key and its line.
+    """
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"invalid TOML: {exc}", source=source) from exc
+
+    def fail(msg, table=None, key=None):
+        line = _line_of(text, table, key) if (table or key) else None
+        dotted = ".".join(x for x in (table, key) if x) or None
+        raise SceneError(msg, key=dotted, line=line, source=source)
+
+    for name, value in raw.items():
+        if name in _TOP:
+            if not _CHECK[_TOP[name]](value):
+                fail(f"must be a {_TOP[name]}; got {value!r}", None, name)
+            continue
+        if name not in SCHEMA:
+            fail(f"unknown table (known: {', '.join(SCHEMA)})", name)
+        if not isinstance(value, dict):
+            fail("must be a table [" + name + "]", None, name)
+        for key, v in value.items():
+            kind = SCHEMA[name].get(key)
+            if kind is None:
+                fail(f"unknown key (known: {', '.join(SCHEMA[name])})", name, key)
+            if not _CHECK[kind](v):
+                fail(f"must be a {kind}; got {v!r}", name, key)
+    model = raw.get("model", {})
+    eff = raw.get("effects", {})
+    obs = raw.get("observables", {})
+    num = raw.get("numerics", {})
+    sweep = raw.get("sweep", {})
+
+    if model.get("name", "triangular_pile") != "triangular_pile":
+        fail(f'unknown model {model["name"]!r} (known: "triangular_pile")', "model", "name")
+    for key in ("H", "overconstraint"):
+        if key in model and key in sweep:
+            fail(f"given both here and in [model] (line {_line_of(text, 'model', key)})",
+                 "sweep", key)
+    if "H" in sweep:
+        Hs, H_where = tuple(sweep["H"]), ("sweep", "H")
+    elif "H" in model:
+        Hs, H_where = (model["H"],), ("model", "H")
+    else:
+        fail("H is required, in [model] or as a list in [sweep]", "model")
+    if not Hs or any(h < 1 for h in Hs):
+        fail(f"H must be a non-empty list of integers >= 1; got {list(Hs)}", *H_where)
+    if "overconstraint" in sweep:
+        Ov, O_where = tuple(float(x) for x in sweep["overconstraint"]), ("sweep", "overconstraint")
+    else:
+        Ov, O_where = (float(model.get("overconstraint", 0.0)),), ("model", "overconstraint")
+    if not Ov or any(not 0 <= x <= 1 for x in Ov):
+        fail(f"overconstraint must be in [0, 1]; got {list(Ov)}", *O_where)
+    width = model.get("width")
+    if width is not None and (width < 4 or width % 2):
+        fail(f"width must be even and >= 4 (periodic sides); got {width}", "model", "width")
+    p_S = float(model.get("p_S", 0.5))
+    if not 0 <= p_S <= 1:
+        fail(f"must be in [0, 1]; got {p_S}", "model", "p_S")
+    for key in ("weight", "stiffness"):
+        v = float(model.get(key, 1.0))
+        if not (v > 0 and v < float("inf")):
+            fail(f"must be finite and > 0; got {v}", "model", key)
+
+    if not eff.get("gravity", True):
+        fail("gravity = false is not supported: the S/R/L construction of the pile is "
+             "defined by its gravity loads", "effects", "gravity")
+    over = any(x > 0 for x in Ov)
+    if "overconstraints" in eff and eff["overconstraints"] != over:
+        fail(f"overconstraints = {str(eff['overconstraints']).lower()} contradicts "
+             f"overconstraint = {list(Ov)}", "effects", "overconstraints")
+    pert = eff.get("perturbation", "bond_stretch")
+    if pert != "bond_stretch":
+        msg = ("is not implemented yet" if pert == "point_overload"
+               else 'must be "bond_stretch" (or, later, "point_overload")')
+        fail(f"perturbation {pert!r} {msg}", "effects", "perturbation")
+
+    if "compute" not in obs:
+        fail("compute = [...] (the observables wanted) is required", "observables")
+    names = tuple(obs["compute"])
+    if not names:
+        fail("must name at least one observable", "observables", "compute")
+    for n in names:
+        if n not in OBSERVABLES:
+            fail(f"unknown observable {n!r} (known: {', '.join(OBSERVABLES)})",
+                 "observables", "compute")
+    if len(set(names)) != len(names):
+        fail("lists an observable twice", "observables", "compute")
+    heights = tuple(obs.get("heights", ()))
+    if "P_h" in names:
+        if not heights:
+            fail('"P_h" needs heights = [...]', "observables", "compute")
+        if any(h < 0 or h >= min(Hs) for h in heights):
+            fail(f"heights must be in [0, {min(Hs)}) (the smallest H); got {list(heights)}",
+                 "observables", "heights")
+    elif heights:
+        fail('heights is only for the "P_h" observable', "observables", "heights")
+    bonds = obs.get("bonds", "all")
+    if bonds != "all":
+        n_bottom = 2 * min(w if (w := width) is not None else max(4, h + h % 2) for h in Hs)
+        if not 1 <= bonds <= n_bottom:
+            fail(f"must be in [1, {n_bottom}] (the bottom bonds of the smallest pile) or "
+                 f'"all"; got {bonds}', "observables", "bonds")
+    log_bins = tuple(float(x) for x in obs.get("log_bins", (-50.0, 1000.0, 0.5)))
+    if len(log_bins) != 3 or not (log_bins[0] < log_bins[1] and log_bins[2] > 0):
+        fail("must be [min, max, width] with min < max, width > 0", "observables", "log_bins")
+    sb = obs.get("stress_bins", (0.0, 10.0, 40))
+    if len(sb) != 3 or not (sb[0] < sb[1] and _is_int(sb[2]) and sb[2] >= 1):
+        fail("must be [min, max, n] with min < max and an integer n >= 1",
+             "observables", "stress_bins")
+
+    precision = num.get("precision", "float")
+    if precision not in ("float", "unscaled", "exact"):
+        fail(f'must be "float", "unscaled" or "exact"; got {precision!r}', "numerics",
+             "precision")
+    method = num.get("method", "local")
+    if method not in ("local", "full"):
+        fail(f'must be "local" or "full"; got {method!r}', "numerics", "method")
+    streaming = num.get("streaming", "auto")
+    if streaming is True and "P_h" in names:
+        fail('streaming = true keeps no displacement field, which "P_h" needs',
+             "numerics", "streaming")
+    if streaming is True and precision == "exact":
+        fail('streaming = true needs precision "float" or "unscaled"', "numerics", "streaming")
+    if over:
+        if "response_identity" in names:
+            fail("response_identity holds for isostatic piles only; overconstraint must be 0",
+                 *O_where)
+        if streaming is True:
+            fail("overconstrained piles (overconstraint > 0) have no streaming response",
+                 "numerics", "streaming")
+        if precision != "float":
+            fail('overconstrained piles (overconstraint > 0) need precision "float"',
+                 "numerics", "precision")
+
+    samples, seed = sweep.get("samples", 1), sweep.get("seed", 0)
+    if samples < 1:
+        fail(f"must be >= 1; got {samples}", "sweep", "samples")
+    if seed < 0:
+        fail(f"must be >= 0; got {seed}", "sweep", "seed")
+    return Scene(
+        H=Hs, overconstraint=Ov, observables=names, width=width, p_S=p_S,
+        weight=float(model.get("weight", 1.0)), stiffness=float(model.get("stiffness", 1.0)),
+        overconstraints=over, perturbation=pert, heights=heights, bonds=bonds,
+        log_bins=log_bins, stress_bins=(float(sb[0]), float(sb[1]), int(sb[2])),
+        precision=precision, streaming=streaming, method=method, samples=samples, seed=seed,
+        title=raw.get("title", ""), source=source,
+        digest=hashlib.sha256(text.encode()).hexdigest(), text=text)

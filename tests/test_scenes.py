@@ -1,0 +1,287 @@
+"""Scene validation (errors name the key and its line) and the planner
+(which steps run, and that the runner really runs only those)."""
+
+import sys
+
+import numpy as np
+import pytest
+
+import granular.overconstrained as oc
+import granular.pile as pile_mod
+import granular.run as run_mod
+from granular import TriangularPile
+from granular.exceptions import SceneError
+from granular.observables import DisplacementHistogramEnsemble
+from granular.planner import STEPS, plan
+from granular.scenes import OBSERVABLES, SCHEMA, load_scene, parse_scene
+from rigidity.exceptions import RigidityError
+
+
+def _line_marked(text):
+    """1-based line carrying the ``# <-`` marker."""
+    for n, line in enumerate(text.splitlines(), 1):
+        if "# <-" in line:
+            return n
+    raise AssertionError("no marker")
+
+
+BAD = {
+    "unknown key": ("model.heigth", """
+[model]
+H = 8
+heigth = 3   # <-
+[observables]
+compute = ["D_y"]
+"""),
+    "unknown table": ("modle", """
+[modle]   # <-
+H = 8
+[observables]
+compute = ["D_y"]
+"""),
+    "wrong type": ("model.H", """
+[model]
+H = "8"   # <-
+[observables]
+compute = ["D_y"]
+"""),
+    "wrong list type": ("sweep.H", """
+[observables]
+compute = ["D_y"]
+[sweep]
+samples = 2
+H = [8, 16.5]   # <-
+"""),
+    "unknown observable": ("observables.compute", """
+[model]
+H = 8
+[observables]
+compute = ["D_y", "Dy"]   # <-
+"""),
+    "identity of an overconstrained pile": ("sweep.overconstraint", """
+[model]
+H = 8
+[observables]
+compute = ["response_identity"]
+[sweep]
+overconstraint = [0.0, 0.1]   # <-
+"""),
+    "P_h with streaming": ("numerics.streaming", """
+[model]
+H = 8
+[observables]
+compute = ["P_h"]
+heights = [1]
+[numerics]
+streaming = true   # <-
+"""),
+    "heights beyond H": ("observables.heights", """
+[observables]
+compute = ["P_h"]
+heights = [0, 8]   # <-
+[sweep]
+H = [8, 16]
+"""),
+    "H twice": ("sweep.H", """
+[model]
+H = 8
+[observables]
+compute = ["D"]
+[sweep]
+H = [4, 8]   # <-
+"""),
+    "gravity off": ("effects.gravity", """
+[model]
+H = 8
+[effects]
+gravity = false   # <-
+[observables]
+compute = ["D"]
+"""),
+    "point overload": ("effects.perturbation", """
+[model]
+H = 8
+[effects]
+perturbation = "point_overload"   # <-
+[observables]
+compute = ["D"]
+"""),
+    "overconstraints flag contradicts": ("effects.overconstraints", """
+[model]
+H = 8
+[effects]
+overconstraints = true   # <-
+[observables]
+compute = ["D"]
+"""),
+    "exact precision when overconstrained": ("numerics.precision", """
+[model]
+H = 8
+overconstraint = 0.1
+[observables]
+compute = ["D_y"]
+[numerics]
+precision = "exact"   # <-
+"""),
+    "odd width": ("model.width", """
+[model]
+H = 8
+width = 7   # <-
+[observables]
+compute = ["D"]
+"""),
+    "too many bonds": ("observables.bonds", """
+[model]
+H = 8
+width = 4
+[observables]
+compute = ["D"]
+bonds = 9   # <-
+"""),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_invalid_scene_names_key_and_line(case):
+    key, text = BAD[case]
+    with pytest.raises(SceneError) as info:
+        parse_scene(text, source="bad.toml")
+    err = info.value
+    line = _line_marked(text)
+    assert err.key == key
+    assert err.line == line
+    assert f"bad.toml:{line}:" in str(err) and key in str(err)
+    assert isinstance(err, ValueError) and isinstance(err, RigidityError)
+
+
+def test_missing_required_and_toml_syntax():
+    with pytest.raises(SceneError, match="H is required"):
+        parse_scene('[observables]\ncompute = ["D"]')
+    with pytest.raises(SceneError, match="compute"):
+        parse_scene("[model]\nH = 4")
+    with pytest.raises(SceneError, match="invalid TOML.*line 2"):
+        parse_scene('[model]\nH = = 4\n')
+
+
+def test_scenes_are_data_only(tmp_path):
+    marker = tmp_path / "executed"
+    text = (f'[model]\nH = "__import__(\'os\').system(\'touch {marker}\')"\n'
+            '[observables]\ncompute = ["D"]\n')
+    with pytest.raises(SceneError, match="must be a integer"):
+        parse_scene(text)
+    assert not marker.exists()
+
+
+def test_schema_and_builtin_scenes_load():
+    from pathlib import Path
+    scenes = sorted((Path(__file__).parents[1] / "examples" / "scenes").glob("*.toml"))
+    assert len(scenes) >= 4
+    for p in scenes:
+        s = load_scene(p)
+        assert set(s.observables) <= set(OBSERVABLES)
+        assert plan(s).n_samples == len(s.points) * s.samples
+    assert "compute" in SCHEMA["observables"]
+
+
+def _scene(compute, extra="", H=8, over=0.0, numerics=""):
+    return parse_scene(f"[model]\nH = {H}\nwidth = 6\noverconstraint = {over}\n"
+                       f"[observables]\ncompute = {compute!r}\n{extra}\n"
+                       f"[numerics]\n{numerics}\n[sweep]\nseed = 5\n".replace("'", '"'))
+
+
+SCENES = {
+    "D_y isostatic": _scene(["D_y"]),
+    "D and growth": _scene(["D", "growth_statistics"], "bonds = 5"),
+    "P_h": _scene(["P_h", "D_y"], "heights = [0, 7]\nlog_bins = [-20.0, 40.0, 1.0]"),
+    "no streaming": _scene(["D_y"], numerics="streaming = false"),
+    "exact": _scene(["D_y"], numerics='precision = "exact"'),
+    "decomposition": _scene(["decomposition_summary"]),
+    "stress isostatic": _scene(["stress_distribution"]),
+    "stress overconstrained": _scene(["stress_distribution"], over=0.2),
+    "D_y overconstrained local": _scene(["D_y"], over=0.2),
+    "D_y overconstrained full": _scene(["D_y", "decomposition_summary"], over=0.2,
+                                       numerics='method = "full"'),
+    "identity": _scene(["response_identity"], "bonds = 3"),
+}
+
+
+def test_plan_steps():
+    steps = {k: plan(s).points[0].steps for k, s in SCENES.items()}
+    assert steps["D_y isostatic"] == ("build_pile", "response_streaming", "response_summary")
+    assert "response_field" in steps["P_h"] and "response_streaming" not in steps["P_h"]
+    assert "response_field" in steps["no streaming"]
+    assert "response_field" in steps["exact"]
+    for k, st in steps.items():
+        assert st[0] == "build_pile"
+        assert list(st) == sorted(st, key=STEPS.index)      # execution order
+        want_dec = k in ("decomposition", "D_y overconstrained local",
+                         "D_y overconstrained full")
+        assert ("decompose" in st) == want_dec, k
+        assert ("stress_histogram" in st) == k.startswith("stress"), k
+        assert ("elastic_forces" in st) == (k == "stress overconstrained"), k
+        assert ("local_solver" in st) == (k == "D_y overconstrained local"), k
+        assert ("P_h_histogram" in st) == (k == "P_h"), k
+    for k in ("decomposition", "stress isostatic", "stress overconstrained", "identity"):
+        assert not {"response_streaming", "response_field"} & set(steps[k]), k
+    assert "network" not in steps["stress isostatic"]
+    text = plan(SCENES["D_y isostatic"]).describe()
+    assert "response_streaming" in text and "skipped:" in text and "decompose" in text
+
+
+@pytest.fixture
+def counters(monkeypatch):
+    """Count, per planner step, the calls the runner really makes."""
+    c = dict.fromkeys(STEPS, 0)
+
+    def wrap(obj, name, step, pred=None):
+        orig = getattr(obj, name)
+
+        def f(*a, **k):
+            if pred is None or pred(a, k):
+                c[step] += 1
+            return orig(*a, **k)
+        monkeypatch.setattr(obj, name, f)
+
+    wrap(TriangularPile, "network", "network")
+    wrap(run_mod, "decompose", "decompose")
+    wrap(oc, "decompose", "decompose")
+    wrap(oc.LocalSolver, "__init__", "local_solver")
+    wrap(pile_mod, "solve_elastic", "elastic_forces", lambda a, k: k.get("loads") is not None)
+    orig_response = TriangularPile.response
+
+    def response(self, *a, **k):
+        if sys._getframe(1).f_code.co_name == "compute_sample":   # the runner's own calls
+            c["response_streaming" if k.get("streaming") else "response_field"] += 1
+        return orig_response(self, *a, **k)
+    monkeypatch.setattr(TriangularPile, "response", response)
+    wrap(DisplacementHistogramEnsemble, "add", "P_h_histogram")
+    wrap(run_mod, "stress_distribution", "stress_histogram")
+    wrap(run_mod, "response_identities", "response_identity")
+    return c
+
+
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_runner_runs_only_planned_steps(name, counters):
+    scene = SCENES[name]
+    pp = plan(scene).points[0]
+    rec = run_mod.compute_sample(scene, pp, 0)
+    for step in ("network", "decompose", "local_solver", "elastic_forces",
+                 "response_streaming", "response_field", "P_h_histogram",
+                 "stress_histogram", "response_identity"):
+        assert (counters[step] > 0) == pp.runs(step), (name, step, counters)
+    n_resp = counters["response_streaming"] + counters["response_field"]
+    if n_resp:
+        assert n_resp == len(rec["bonds"]) == len(rec["log_Dy"])
+    assert ("decomposition" in rec) == pp.runs("decomposition_summary")
+    assert ("P_h" in rec) == pp.runs("P_h_histogram")
+
+
+def test_sample_independent_of_order():
+    scene = parse_scene('[model]\nH = 8\n[observables]\ncompute = ["D_y"]\nbonds = 4\n'
+                        "[sweep]\nsamples = 3\nseed = 9\n")
+    pp = plan(scene).points[0]
+    fwd = [run_mod.compute_sample(scene, pp, s) for s in range(3)]
+    back = [run_mod.compute_sample(scene, pp, s) for s in reversed(range(3))][::-1]
+    assert fwd == back
+    assert fwd[0]["log_Dy"] != fwd[1]["log_Dy"] or fwd[0]["bonds"] != fwd[1]["bonds"]
+    assert np.isfinite([x for x in fwd[0]["log_Dy"] if x != -np.inf]).all()
