@@ -2,7 +2,15 @@
 
 With no arguments, decomposes the built-in default network, a bond-diluted
 periodic triangular lattice (L = 256, p = 0.66, seed 0), and prints the
-summary and timings.
+summary and timings (``lattice`` sets its size, probability and seed).
+
+``rigidity decompose FILE`` decomposes a user's own network: an NPZ or CSV
+file of positions and bonds, or a LAMMPS text dump of disks whose contacts
+are found by overlap (formats: :mod:`rigidity.io`).  It prints the summary
+and writes the per-bond labels (``bond,i,j,independent,overconstrained,
+cluster,region``) to ``--out`` (default ``FILE`` without its extension plus
+``.labels.csv``).  Bad input exits with status 2 and a message naming the
+file and line.
 """
 
 from __future__ import annotations
@@ -22,7 +30,25 @@ def main(argv=None) -> int:
         p.add_argument("-p", type=float, default=0.66, help="bond probability (default 0.66)")
         p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
         p.add_argument("--open", action="store_true", help="open instead of periodic boundaries")
+    dec_p = sub.add_parser("decompose", help="decompose a network read from a file")
+    dec_p.add_argument("file", help="NPZ, CSV (positions) or LAMMPS text dump")
+    dec_p.add_argument("--bonds", help="CSV input: the bonds file (columns i,j)")
+    dec_p.add_argument("--format", choices=("npz", "csv", "lammps"),
+                       help="input format (default: from the file name)")
+    dec_p.add_argument("--margin", type=float, default=0.0,
+                       help="LAMMPS: largest gap counted as a contact (default 0)")
+    dec_p.add_argument("--timestep", type=int, help="LAMMPS: snapshot (default: the last)")
+    pin = dec_p.add_mutually_exclusive_group()
+    pin.add_argument("--pinned-below", type=float, metavar="Y",
+                     help="pin the sites with y < Y (replaces pinned sites of the file)")
+    pin.add_argument("--pinned", metavar="IDS",
+                     help="pin these 0-based site indices, comma separated (replaces pinned "
+                          "sites of the file; LAMMPS sites are in atom id order)")
+    dec_p.add_argument("--out", help="labels file, .csv or .npz "
+                                     "(default: FILE stem + .labels.csv)")
     args = parser.parse_args(argv)
+    if args.command == "decompose":
+        return _decompose_file(args, dec_p)
 
     from . import decompose, triangular_lattice
 
@@ -37,6 +63,45 @@ def main(argv=None) -> int:
     print(f"floppy modes per site F/N = {dec.dof / max(net.n_sites, 1):.5f}")
     print(f"time: build {t1 - t0:.3f} s, decompose {t2 - t1:.3f} s "
           "(includes numba compilation or cache load on the first run)")
+    return 0
+
+
+def _decompose_file(args, parser) -> int:
+    from pathlib import Path
+
+    import numpy as np
+
+    from . import decompose
+    from .exceptions import RigidityError
+    from .io import read_network, write_labels
+
+    pinned = None
+    if args.pinned is not None:
+        try:
+            pinned = np.array([int(t) for t in args.pinned.split(",") if t.strip()],
+                              dtype=np.int64)
+        except ValueError:
+            parser.error(f"--pinned: expected comma-separated integers; got {args.pinned!r}")
+    out = args.out if args.out is not None else str(Path(args.file).with_suffix("")) + ".labels.csv"
+    try:
+        net = read_network(args.file, format=args.format, margin=args.margin,
+                           pinned=pinned, bonds=args.bonds, timestep=args.timestep)
+        if args.pinned_below is not None:
+            from .network import Network
+
+            box = None if net.box is None else [None if np.isnan(v) else v for v in net.box]
+            net = Network(net.positions, net.bonds, net.positions[:, 1] < args.pinned_below,
+                          box)
+        t0 = time.perf_counter()
+        dec = decompose(net)
+        t1 = time.perf_counter()
+        write_labels(out, dec, net)
+    except (RigidityError, OSError) as e:
+        print(f"rigidity decompose: error: {e}", file=sys.stderr)
+        return 2
+    print(f"{args.file}: {net!r}")
+    print(dec.summary())
+    print(f"labels written to {out} (decompose {t1 - t0:.3f} s)")
     return 0
 
 
