@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._numba import jit
-from ._pebble_kernels import _first_free, _gather, _n_free, _uf_find
+from ._pebble_kernels import _first_free, _gather, _n_free, _reverse_path, _uf_find
 
 
 @jit
@@ -87,17 +87,7 @@ def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, ps
         if move and fs >= 0:
             # bring the pebble to x: it stays reachable from every site that
             # reached it (marks stay valid) and sits next to the cluster
-            y = found
-            ys = fs
-            while y != x:
-                p = par[y]
-                ps = pslot[y]
-                slot_site[ys] = p
-                slot_elem[ys] = slot_elem[ps]
-                y = p
-                ys = ps
-            slot_site[ys] = -1
-            slot_elem[ys] = -1
+            _reverse_path(x, found, fs, slot_site, slot_elem, par, pslot)
         return nsites
     for i in range(tail):
         v = queue[i]

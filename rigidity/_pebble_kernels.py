@@ -54,6 +54,23 @@ def _n_free(slot_site, k, v):
 
 
 @jit
+def _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot):
+    """Move the free pebble in slot ``fs`` of site ``w`` to ``root`` along the
+    search tree (``par``, ``pslot``), reversing every edge of the path."""
+    x = w
+    xs = fs
+    while x != root:
+        p = par[x]
+        ps = pslot[x]
+        slot_site[xs] = p
+        slot_elem[xs] = slot_elem[ps]
+        x = p
+        xs = ps
+    slot_site[xs] = -1
+    slot_elem[xs] = -1
+
+
+@jit
 def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
     """Breadth-first search from ``root`` for a free pebble on a site other
     than ``a`` and ``b``; if one is found, reverse the path so the pebble
@@ -79,17 +96,7 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, 
             if w != a and w != b:
                 fs = _first_free(slot_site, k, w)
                 if fs >= 0:
-                    x = w
-                    xs = fs
-                    while x != root:
-                        p = par[x]
-                        ps = pslot[x]
-                        slot_site[xs] = p
-                        slot_elem[xs] = slot_elem[ps]
-                        x = p
-                        xs = ps
-                    slot_site[xs] = -1
-                    slot_elem[xs] = -1
+                    _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot)
                     return True
             queue[tail] = w
             tail += 1
