@@ -26,7 +26,7 @@ import numpy as np
 
 from rigidity._numba import jit
 
-from ._pile_kernels import bond_slot, lower_site
+from ._pile_kernels import bond_slot, finish_layer, lower_site, srl_choice
 
 
 @jit
@@ -72,14 +72,7 @@ def build_generic_kernel(H, W, P, u, p_S, extra, first_bond, weight, config, for
             w = weight[i] if per_site_w else weight[0]
             gx = buf[row, c, 0]
             gy = buf[row, c, 1] - w
-            if u[i] < p_S:
-                cfg = 0
-            elif gx > 0.0:
-                cfg = 1
-            elif gx < 0.0:
-                cfg = 2
-            else:
-                cfg = 1 if u[i] < coin else 2
+            cfg = srl_choice(u[i], gx, p_S, coin)
             config[i] = cfg
             d1, d2 = _supports(cfg)
             a1x, a1y = unit_down(P, i, lower_site(i, d1, H, W), W)
@@ -164,30 +157,6 @@ def response_generic_kernel(H, W, P, config, site, direction, dl, scaled, full, 
                 det = E1x * E2y - E1y * E2x
                 cur[c, 0] = (r1 * E2y - E1y * r2) / det
                 cur[c, 1] = (E1x * r2 - E2x * r1) / det
-        m = 0.0
-        for c in range(W):
-            m = max(m, abs(cur[c, 0]), abs(cur[c, 1]))
-        if scaled and m > 0.0:
-            sh = math.frexp(m)[1]
-            for c in range(W):
-                cur[c, 0] = math.ldexp(cur[c, 0], -sh)
-                cur[c, 1] = math.ldexp(cur[c, 1], -sh)
-            e += sh
-        exponent[k] = e
-        sy = 0.0
-        sd = 0.0
-        my = 0.0
-        for c in range(W):
-            x = cur[c, 0]
-            y = cur[c, 1]
-            sy += y * y
-            sd += (4.0 / 3.0) * x * x + y * y
-            my = max(my, abs(y))
-            if full:
-                MX[k * W + c] = x
-                MY[k * W + c] = y
-        lsum_y[k] = sy
-        lsum[k] = sd
-        lmax_y[k] = my
+        e = finish_layer(cur, k, W, e, scaled, full, MX, MY, exponent, lsum_y, lsum, lmax_y)
         prev, cur = cur, prev
     return e

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from rigidity._numba import jit
 
+from ._pile_kernels import srl_choice
+
 
 @jit
 def lean_build_block(k_hi, k_lo, W, u, p_S, weight, config, buf):
@@ -34,15 +36,7 @@ def lean_build_block(k_hi, k_lo, W, u, p_S, weight, config, buf):
         for c in range(t % 2, W, 2):
             gx = buf[row, c, 0]
             gy = buf[row, c, 1] - w
-            ui = u[base + c]
-            if ui < p_S:
-                cfg = 0
-            elif gx > 0.0:
-                cfg = 1
-            elif gx < 0.0:
-                cfg = 2
-            else:
-                cfg = 1 if ui < coin else 2
+            cfg = srl_choice(u[base + c], gx, p_S, coin)
             config[k * W + c] = cfg
             rll = row if c % 2 == 1 else low
             cl = c - 1 if c > 0 else W - 1

@@ -50,6 +50,20 @@ def bond_slot(cfg, is_extra, d):
 
 
 @jit
+def srl_choice(u, gx, p_S, coin):
+    """The S/R/L rule for one site: S (0) if ``u < p_S``, else R (1) if the
+    load's ``gx > 0``, L (2) if ``gx < 0``, and on a tie R if ``u < coin``
+    (``coin = p_S + (1 - p_S) / 2``), else L."""
+    if u < p_S:
+        return 0
+    if gx > 0.0:
+        return 1
+    if gx < 0.0:
+        return 2
+    return 1 if u < coin else 2
+
+
+@jit
 def build_kernel(H, W, u, p_S, extra, first_bond, weight, config, forces, floor_load):
     """Top-down S/R/L construction and the 2x2 force solves.
 
@@ -76,14 +90,7 @@ def build_kernel(H, W, u, p_S, extra, first_bond, weight, config, forces, floor_
             w = weight[i] if per_site_w else weight[0]
             gx = buf[row, c, 0]
             gy = buf[row, c, 1] - w
-            if u[i] < p_S:
-                cfg = 0
-            elif gx > 0.0:
-                cfg = 1
-            elif gx < 0.0:
-                cfg = 2
-            else:
-                cfg = 1 if u[i] < coin else 2
+            cfg = srl_choice(u[i], gx, p_S, coin)
             config[i] = cfg
             fv = 0.0
             fll = 0.0
@@ -155,6 +162,40 @@ def _solve_site(cfg, xv, yv, xl, yl, xr, yr, dlv, dll, dlr):
 
 
 @jit
+def finish_layer(cur, k, W, e, scaled, full, MX, MY, exponent, lsum_y, lsum, lmax_y):
+    """Close layer ``k`` of a bottom-up response: rescale ``cur`` by the power
+    of two that brings its largest entry into [0.5, 1) (if ``scaled``), record
+    the layer's exponent and its sums (``sum Y^2``, ``sum 4/3 X^2 + Y^2``,
+    ``max |Y|``), store the field if ``full``.  Returns the new exponent."""
+    m = 0.0
+    for c in range(W):
+        m = max(m, abs(cur[c, 0]), abs(cur[c, 1]))
+    if scaled and m > 0.0:
+        sh = math.frexp(m)[1]
+        for c in range(W):
+            cur[c, 0] = math.ldexp(cur[c, 0], -sh)
+            cur[c, 1] = math.ldexp(cur[c, 1], -sh)
+        e += sh
+    exponent[k] = e
+    sy = 0.0
+    sd = 0.0
+    my = 0.0
+    for c in range(W):
+        x = cur[c, 0]
+        y = cur[c, 1]
+        sy += y * y
+        sd += (4.0 / 3.0) * x * x + y * y
+        my = max(my, abs(y))
+        if full:
+            MX[k * W + c] = x
+            MY[k * W + c] = y
+    lsum_y[k] = sy
+    lsum[k] = sd
+    lmax_y[k] = my
+    return e
+
+
+@jit
 def response_kernel(H, W, config, site, direction, dl, scaled, full, MX, MY, exponent,
                     lsum_y, lsum, lmax_y):
     """Bottom-up induced displacements of an isostatic pile (O(N) time).
@@ -210,30 +251,6 @@ def response_kernel(H, W, config, site, direction, dl, scaled, full, MX, MY, exp
                                    low[cr, 0], low[cr, 1], dlv, dll, dlr)
                 cur[c, 0] = X
                 cur[c, 1] = Y
-        m = 0.0
-        for c in range(W):
-            m = max(m, abs(cur[c, 0]), abs(cur[c, 1]))
-        if scaled and m > 0.0:
-            sh = math.frexp(m)[1]
-            for c in range(W):
-                cur[c, 0] = math.ldexp(cur[c, 0], -sh)
-                cur[c, 1] = math.ldexp(cur[c, 1], -sh)
-            e += sh
-        exponent[k] = e
-        sy = 0.0
-        sd = 0.0
-        my = 0.0
-        for c in range(W):
-            x = cur[c, 0]
-            y = cur[c, 1]
-            sy += y * y
-            sd += (4.0 / 3.0) * x * x + y * y
-            my = max(my, abs(y))
-            if full:
-                MX[k * W + c] = x
-                MY[k * W + c] = y
-        lsum_y[k] = sy
-        lsum[k] = sd
-        lmax_y[k] = my
+        e = finish_layer(cur, k, W, e, scaled, full, MX, MY, exponent, lsum_y, lsum, lmax_y)
         prev, cur = cur, prev
     return e
