@@ -30,6 +30,7 @@ import numpy as np
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
 
 from . import _lean_kernels, _pile_kernels
+from .pile import check_pile_size
 from .response import Response, _ro, propagated_response
 
 __all__ = ["LeanPile"]
@@ -86,18 +87,7 @@ class LeanPile:
 
     def __init__(self, H, width=None, p_S=0.5, weight=1.0, seed=None, *,
                  block_sites=2 ** 17):
-        if not isinstance(H, (int, np.integer)) or isinstance(H, bool) or H < 1:
-            raise InvalidNetworkError(f"H must be an integer >= 1; got {H!r}")
-        H = int(H)
-        if width is None:
-            W = max(4, H + (H % 2))
-        else:
-            if not isinstance(width, (int, np.integer)) or isinstance(width, bool):
-                raise InvalidNetworkTypeError(f"width must be an integer; got {width!r}")
-            W = int(width)
-            if W < 4 or W % 2:
-                raise InvalidNetworkError(
-                    f"width must be even and >= 4 (periodic sides); got {W}")
+        H, W = check_pile_size(H, width)
         if not isinstance(p_S, (int, float, np.floating, np.integer)) or not 0 <= p_S <= 1:
             raise InvalidNetworkError(f"p_S must be a number in [0, 1]; got {p_S!r}")
         if (not isinstance(weight, (int, float, np.floating, np.integer))

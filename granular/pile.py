@@ -65,6 +65,24 @@ _METHODS = ("local", "full")
 
 
 # --------------------------------------------------------------------- pile
+def check_pile_size(H, width):
+    """Validate the pile height and width; return ``(H, W)`` as ints.
+
+    ``width=None`` gives ``W = H`` rounded up to even, at least 4 (periodic
+    sides need an even width and LL != LR)."""
+    if not isinstance(H, (int, np.integer)) or isinstance(H, bool) or H < 1:
+        raise InvalidNetworkError(f"H must be an integer >= 1; got {H!r}")
+    H = int(H)
+    if width is None:
+        return H, max(4, H + (H % 2))
+    if not isinstance(width, (int, np.integer)) or isinstance(width, bool):
+        raise InvalidNetworkTypeError(f"width must be an integer; got {width!r}")
+    W = int(width)
+    if W < 4 or W % 2:
+        raise InvalidNetworkError(f"width must be even and >= 4 (periodic sides); got {W}")
+    return H, W
+
+
 class TriangularPile:
     """A triangular pile of ``H`` layers built top-down by the S/R/L rule.
 
@@ -140,18 +158,7 @@ class TriangularPile:
 
     def __init__(self, H, width=None, overconstraint=0.0, p_S=0.5, weight=1.0,
                  geometry="lattice", seed=None, *, stiffness=1.0, perturbation=None):
-        if not isinstance(H, (int, np.integer)) or isinstance(H, bool) or H < 1:
-            raise InvalidNetworkError(f"H must be an integer >= 1; got {H!r}")
-        H = int(H)
-        if width is None:
-            W = max(4, H + (H % 2))
-        else:
-            if not isinstance(width, (int, np.integer)) or isinstance(width, bool):
-                raise InvalidNetworkTypeError(f"width must be an integer; got {width!r}")
-            W = int(width)
-            if W < 4 or W % 2:
-                raise InvalidNetworkError(
-                    f"width must be even and >= 4 (periodic sides); got {W}")
+        H, W = check_pile_size(H, width)
         for name, v in (("overconstraint", overconstraint), ("p_S", p_S)):
             if not isinstance(v, (int, float, np.floating, np.integer)) or not 0 <= v <= 1:
                 raise InvalidNetworkError(f"{name} must be a number in [0, 1]; got {v!r}")
