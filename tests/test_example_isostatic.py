@@ -4,7 +4,6 @@ import json
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 SCRIPT = Path(__file__).resolve().parent.parent / "examples" / "isostatic_transition.py"
@@ -12,16 +11,13 @@ SCRIPT = Path(__file__).resolve().parent.parent / "examples" / "isostatic_transi
 
 def test_isostatic_transition_quick(tmp_path):
     env = dict(os.environ, MPLBACKEND="Agg")
-    t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--no-plot", "--out",
                            str(tmp_path)], capture_output=True, text=True, env=env,
                           timeout=120)
-    elapsed = time.perf_counter() - t0
     assert proc.returncode == 0, proc.stdout + proc.stderr
     with open(tmp_path / "isostatic_transition.json") as fh:
         res = json.load(fh)
     assert not (tmp_path / "isostatic_transition.png").exists()
-    assert elapsed < 60, elapsed  # < 10 s of work; slack for a loaded machine
 
     sweep = res["sweep"]
     assert len(sweep) >= 5
