@@ -25,6 +25,7 @@ __all__ = [
     "check_bond_lengths",
     "validate_stiffness",
     "validate_mismatch",
+    "validate_elastic_inputs",
     "validate_loads",
     "check_elastic_range",
     "validate_scale",
@@ -244,21 +245,37 @@ def _first_bad(arr, bad, name, what, unit="bond"):
     raise InvalidNetworkError(f"{name} must be {what}; {unit} {i} has {val}")
 
 
+def _per_bond(value, n_bonds, name) -> np.ndarray:
+    """A real scalar (applied to every bond) or array of shape (n_bonds,), as
+    a C-contiguous float64 array."""
+    arr = _real_array(value, name)
+    if arr.ndim == 0:
+        arr = np.full(n_bonds, float(arr))
+    if arr.shape != (n_bonds,):
+        raise InvalidNetworkError(
+            f"{name} must be a scalar or have shape ({n_bonds},) (one per bond); "
+            f"got shape {arr.shape}"
+        )
+    return np.ascontiguousarray(arr)
+
+
+def validate_elastic_inputs(stiffness, mismatch, loads, n_bonds: int, n_sites: int):
+    """Validate stiffness, mismatch and loads of an elastic problem together
+    (including the float64 range check); return ``(k, eps, F)``."""
+    k = validate_stiffness(stiffness, n_bonds)
+    eps = validate_mismatch(mismatch, n_bonds)
+    F = validate_loads(loads, n_sites)
+    check_elastic_range(k, eps, F)
+    return k, eps, F
+
+
 def validate_stiffness(stiffness, n_bonds: int) -> np.ndarray:
     """Return bond stiffnesses as a float64 array of shape (n_bonds,).
 
     A scalar applies to every bond.  Every value must be finite and > 0, and
     ``max / min`` at most :data:`STIFFNESS_RATIO_MAX`.
     """
-    arr = _real_array(stiffness, "stiffness")
-    if arr.ndim == 0:
-        arr = np.full(n_bonds, float(arr))
-    if arr.shape != (n_bonds,):
-        raise InvalidNetworkError(
-            f"stiffness must be a scalar or have shape ({n_bonds},) (one per bond); "
-            f"got shape {arr.shape}"
-        )
-    arr = np.ascontiguousarray(arr)
+    arr = _per_bond(stiffness, n_bonds, "stiffness")
     if arr.size:
         bad = ~np.isfinite(arr)
         if bad.any():
@@ -289,15 +306,7 @@ def validate_mismatch(mismatch, n_bonds: int) -> np.ndarray:
     """
     if mismatch is None:
         return np.zeros(n_bonds)
-    arr = _real_array(mismatch, "mismatch")
-    if arr.ndim == 0:
-        arr = np.full(n_bonds, float(arr))
-    if arr.shape != (n_bonds,):
-        raise InvalidNetworkError(
-            f"mismatch must be a scalar or have shape ({n_bonds},) (one per bond); "
-            f"got shape {arr.shape}"
-        )
-    arr = np.ascontiguousarray(arr)
+    arr = _per_bond(mismatch, n_bonds, "mismatch")
     bad = ~np.isfinite(arr)
     if bad.any():
         _first_bad(arr, bad, "mismatch", "finite")

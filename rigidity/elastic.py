@@ -63,11 +63,8 @@ from ._elastic_linalg import (  # noqa: F401
     _unwrapped,
 )
 from ._validation import (
-    check_elastic_range,
+    validate_elastic_inputs,
     validate_elastic_decomposition,
-    validate_loads,
-    validate_mismatch,
-    validate_stiffness,
 )
 from .decomposition import decompose
 from .exceptions import (
@@ -418,10 +415,7 @@ def solve_elastic(network, stiffness, mismatch=None, loads=None, *, method="dire
     if method not in _METHODS:
         raise InvalidNetworkError(f"method must be one of {_METHODS}; got {method!r}")
     m, n = network.n_bonds, network.n_sites
-    k = validate_stiffness(stiffness, m)
-    eps = validate_mismatch(mismatch, m)
-    F_all = validate_loads(loads, n)
-    check_elastic_range(k, eps, F_all)
+    k, eps, F_all = validate_elastic_inputs(stiffness, mismatch, loads, m, n)
     for name, v in (("rtol", rtol), ("check_rtol", check_rtol)):
         if not (isinstance(v, (int, float)) and 0 < v < 1):
             raise InvalidNetworkError(f"{name} must be a number in (0, 1); got {v!r}")

@@ -31,12 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._validation import (
-    check_elastic_range,
+    validate_elastic_inputs,
     validate_elastic_decomposition,
-    validate_loads,
-    validate_mismatch,
     validate_scale,
-    validate_stiffness,
 )
 from .decomposition import Decomposition, decompose
 from ._elastic_linalg import (
@@ -348,10 +345,7 @@ def stiffness_scaling(network, stiffness, mismatch=None, loads=None, *, decompos
     if not (isinstance(zero_rtol, (int, float)) and 0 <= zero_rtol < 1):
         raise InvalidNetworkError(f"zero_rtol must be a number in [0, 1); got {zero_rtol!r}")
     m, n = network.n_bonds, network.n_sites
-    k = validate_stiffness(stiffness, m)
-    eps = validate_mismatch(mismatch, m)
-    F = validate_loads(loads, n)
-    check_elastic_range(k, eps, F)
+    k, eps, F = validate_elastic_inputs(stiffness, mismatch, loads, m, n)
     if decomposition is None:
         d = decompose(network)
     else:
