@@ -38,6 +38,7 @@ from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, Ri
 from .pile import Response, TriangularPile
 from .responses import (ResponseIdentity, ResponseStatistics, response_identities,
                         response_identity, response_statistics)
+from rigidity._arrays import readonly as _ro
 
 __all__ = [
     "DEFAULT_LOG_BINS", "DisplacementHistogram", "DisplacementHistogramEnsemble",
@@ -52,12 +53,6 @@ DEFAULT_LOG_BINS = np.arange(-50.0, 1000.0 + 0.25, 0.5)
 DEFAULT_LOG_BINS.setflags(write=False)
 _DEFAULT_STRESS_BINS = np.linspace(0.0, 10.0, 41)
 _DEFAULT_STRESS_BINS.setflags(write=False)
-
-
-def _ro(a):
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
 
 
 def _check_edges(bins, name="bins"):

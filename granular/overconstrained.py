@@ -77,17 +77,12 @@ import scipy.sparse.linalg as spla
 
 from rigidity import Network, decompose, rigidity_matrix, solve_elastic
 from rigidity.exceptions import InvalidNetworkError, RigidityError
+from rigidity._arrays import readonly as _ro
 
 __all__ = ["LocalResponse", "LocalSolver", "CHECK_RTOL"]
 
 CHECK_RTOL = 1e-8
 """Relative tolerance of the check ``R u = ext`` (scale: ``max(|dl|, max|u|)``)."""
-
-
-def _ro(a):
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, repr=False, eq=False)

@@ -13,17 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _generic_kernels, _pile_kernels
+from rigidity._arrays import readonly as _ro
 
 __all__ = ["Response", "propagated_response"]
 
 _HALF_SQRT3 = math.sqrt(3.0) / 2.0
 _LN2 = math.log(2.0)
-
-
-def _ro(a):
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
 
 
 def _log_or_ninf(a):

@@ -18,17 +18,12 @@ import numpy as np
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
 
 from .pile import TriangularPile
+from rigidity._arrays import readonly as _ro
 
 __all__ = ["ResponseStatistics", "response_statistics", "ResponseIdentity",
            "response_identity", "response_identities"]
 
 _LN2 = math.log(2.0)
-
-
-def _ro(a):
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
 
 
 # --------------------------------------------------------- growing vs dying

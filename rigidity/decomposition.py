@@ -18,14 +18,9 @@ from .exceptions import InvalidNetworkError, InvalidNetworkTypeError
 from .network import Network
 from .ordering import bond_order
 from .pebble import PebbleGame
+from ._arrays import readonly as _ro
 
 __all__ = ["Decomposition", "decompose"]
-
-
-def _ro(a):
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, repr=False, eq=False)

@@ -74,17 +74,12 @@ from .exceptions import (
     InvalidNetworkTypeError,
 )
 from .network import Network
+from ._arrays import readonly as _ro
 
 __all__ = ["rigidity_matrix", "solve_elastic", "ElasticSolution"]
 
 
 _METHODS = ("direct", "minres")  # "shifted" is the floppy branch of "direct"
-
-
-def _ro(a):
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
 
 
 def _check_network(network):
