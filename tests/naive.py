@@ -61,6 +61,23 @@ FLOAT_RTOL = 1e-9
 
 
 # ---------------------------------------------------------------- helpers
+def rel_err(a, exact, floor=None) -> float:
+    """max |a - exact| relative to max |exact|, the error measure of the elastic tests.
+
+    Without ``floor`` the exact value must not vanish (asserted).  With
+    ``floor`` (a force scale such as max |k eps|, for an exact value that may
+    vanish) the denominator is ``max(max |exact|, floor)``; a zero
+    denominator then gives the absolute error."""
+    exact = np.asarray(exact, dtype=float)
+    scale = float(np.abs(exact).max(initial=0))
+    if floor is None:
+        assert scale > 0, "rel_err: the exact value is zero (pass a floor)"
+    else:
+        scale = max(scale, float(floor))
+    err = float(np.abs(np.asarray(a) - exact).max(initial=0))
+    return err / scale if scale else err
+
+
 def as_bonds(bonds) -> np.ndarray:
     """Bonds as an int64 array of shape (m, 2)."""
     b = np.asarray(bonds, dtype=np.int64)

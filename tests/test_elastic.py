@@ -19,6 +19,7 @@ import pytest
 from hypothesis import given, settings
 
 import naive
+from naive import rel_err
 from rigidity import (
     ElasticSolution,
     FloppyNetworkError,
@@ -33,13 +34,6 @@ from rigidity.testing.strategies import budget, elastic_problems
 
 EPS = np.finfo(np.float64).eps
 C = 100.0
-
-
-def rel_err(a, exact):
-    """max |a - exact| relative to max |exact| (every case here has exact != 0)."""
-    scale = float(np.abs(exact).max())
-    assert scale > 0
-    return float(np.abs(np.asarray(a) - exact).max()) / scale
 
 
 def oracle(net, k, eps=None, F=None, mode="auto"):

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import naive
+from naive import rel_err
 from rigidity import Network, rigidity_matrix, solve_elastic, stiffness_scaling
 from rigidity._validation import STIFFNESS_RATIO_MAX
 from rigidity.exceptions import InvalidNetworkError
@@ -20,12 +21,6 @@ from rigidity.lattices import triangular_lattice
 
 EPS = np.finfo(np.float64).eps
 C = 100.0
-
-
-def rel_err(a, exact):
-    scale = float(np.abs(exact).max())
-    assert scale > 0
-    return float(np.abs(np.asarray(a) - exact).max()) / scale
 
 
 def pinned_lattice(L, seed, jitter=0.05):

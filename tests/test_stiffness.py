@@ -15,6 +15,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import naive
+from naive import rel_err
 from rigidity import (
     Network,
     StiffnessScaling,
@@ -30,13 +31,6 @@ from rigidity.testing.strategies import budget, elastic_problems
 EPS = np.finfo(np.float64).eps
 C = 100.0
 
-
-def rel_err(a, exact, floor=0.0):
-    """max |a - exact| relative to max(max |exact|, floor) (floor: a force
-    scale such as max |k eps| for an exact value that may vanish)."""
-    scale = max(float(np.abs(exact).max(initial=0)), floor)
-    err = float(np.abs(np.asarray(a) - exact).max(initial=0))
-    return err / scale if scale else err
 
 
 def mode_of(net):
