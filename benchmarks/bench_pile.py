@@ -21,12 +21,17 @@ What is measured (one core, wall time, median of ``--repeats`` after a warm-up):
   tiny pile; "after import" is the peak before the build).
   ``TriangularPile`` stores per-site arrays (one uniform, one configuration
   byte, two forces per site), so its streaming H = 10^4 run uses W = 2000;
-* lean streaming (``granular.lean.LeanPile``: one configuration byte per
-  site, uniforms regenerated per block, no forces): H = W = 10^4 (10^8
-  sites), build + one streamed response, time and peak RSS in a fresh
-  subprocess (target: 30 s and 200 MB; the peak includes the interpreter,
-  numpy, scipy and numba loaded by ``import granular``, reported as "after
-  import").  ``--lean-H`` changes the size (W = H).
+* lean streaming (``granular.lean.LeanPile``, uniforms regenerated per
+  block, no forces), ``store="codes"`` (one configuration byte per site)
+  and ``store="checkpoints"`` (a load row every ``4 sqrt(H)`` layers, codes
+  regenerated block by block during each response): H = W = 10^4 (10^8
+  sites), build + one streamed response with P_h at heights 0, H/4, H/2,
+  H-1 binned inside the propagation (bottom bonds 0, 1, ... are tried until
+  one grows; the time is that of the growing one), time and peak RSS in a
+  fresh subprocess (target: 30 s and 200 MB; the peak includes the
+  interpreter, numpy, scipy and numba loaded by ``import granular`` and a
+  first kernel call, reported as "after import").  ``--lean-H`` changes the
+  size (W = H; 0 skips it).
 """
 
 from __future__ import annotations
@@ -110,22 +115,34 @@ def child(H, W, streaming):
                           maxrss_MB=peak_mb())))
 
 
-def lean_child(H, W):
-    """Subprocess body: lean build + one streamed response."""
-    LeanPile(4, seed=0).response(0)   # cache load, not timed
+def lean_child(H, W, store):
+    """Subprocess body: lean build + streamed responses with P_h at 4 heights,
+    bottom bonds 0, 1, ... until one grows (at most 4 tried; each timed)."""
+    heights = sorted({0, H // 4, H // 2, H - 1})
+    LeanPile(4, seed=0, store=store).response(0, heights=[0, 3])   # cache load, not timed
     base = peak_mb()
     t0 = time.perf_counter()
-    pile = LeanPile(H, W, seed=0)
+    pile = LeanPile(H, W, seed=0, store=store)
     t1 = time.perf_counter()
-    r = pile.response(int(pile.bottom_bonds()[0]))
-    t2 = time.perf_counter()
-    print(json.dumps(dict(H=H, W=W, streaming="lean", build=t1 - t0, response=t2 - t1,
-                          log_Dy=r.log_Dy, base_MB=base, maxrss_MB=peak_mb())))
+    times, r = [], None
+    for b in range(4):
+        t = time.perf_counter()
+        r = pile.response(b, heights=heights)
+        times.append(time.perf_counter() - t)
+        if r.grows:
+            break
+    h = r.histogram
+    print(json.dumps(dict(H=H, W=W, streaming="lean-" + store, build=t1 - t0,
+                          response=times[-1], responses_tried=len(times), bond=b,
+                          grows=r.grows, log_Dy=r.log_Dy, heights=heights,
+                          P_h_total=h.total.tolist(), P_h_zeros=h.zeros.tolist(),
+                          stored_MB=pile.stored_bytes / 2 ** 20,
+                          base_MB=base, maxrss_MB=peak_mb())))
 
 
 def memory(H, W, streaming):
-    if streaming == "lean":
-        base = [sys.executable, __file__, "--_lean_child", str(H), str(W)]
+    if isinstance(streaming, str):
+        base = [sys.executable, __file__, "--_lean_child", str(H), str(W), streaming[5:]]
         p = subprocess.run(base, capture_output=True, text=True, check=True)
         return json.loads(p.stdout.strip().splitlines()[-1])
     base = [sys.executable, __file__, "--_child", str(H), str(W), str(int(streaming))]
@@ -142,12 +159,12 @@ def main(argv=None):
     ap.add_argument("--lean-H", type=int, default=10000,
                     help="size of the lean streaming run (W = H; 0 skips it)")
     ap.add_argument("--_child", nargs=3, type=int, help=argparse.SUPPRESS)
-    ap.add_argument("--_lean_child", nargs=2, type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--_lean_child", nargs=3, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a._child:
         return child(a._child[0], a._child[1], bool(a._child[2]))
     if a._lean_child:
-        return lean_child(*a._lean_child)
+        return lean_child(int(a._lean_child[0]), int(a._lean_child[1]), a._lean_child[2])
     res = {"warm_up_s": warm_up(), "sizes": [], "memory": []}
     print(f"warm-up (compile or cache load, 8x8 pile): {res['warm_up_s']:.3f} s")
     print(f"median of {a.repeats} repeats, one sample per repeat, W = H; seconds")
@@ -175,16 +192,19 @@ def main(argv=None):
                   f"{m['response']:>9.3f} {m['maxrss_MB']:>10.0f} {m['base_MB']:>14.0f}")
         print("note: TriangularPile keeps per-site arrays (~30 B/site), so its H = 10^4 run "
               "uses W = 2000; the lean pile below stores 1 B/site.")
-        if a.lean_H:
-            m = memory(a.lean_H, a.lean_H, "lean")
+        for store in ("codes", "checkpoints") if a.lean_H else ():
+            m = memory(a.lean_H, a.lean_H, "lean-" + store)
             res["memory"].append(m)
             tot = m["build"] + m["response"]
-            print(f"{m['H']:>6} {m['W']:>6} {'lean':>10} {m['build']:>8.3f} "
+            print(f"{m['H']:>6} {m['W']:>6} {'lean-' + store[:5]:>10} {m['build']:>8.3f} "
                   f"{m['response']:>9.3f} {m['maxrss_MB']:>10.0f} {m['base_MB']:>14.0f}")
-            print(f"lean H = W = {a.lean_H}: build + streamed response {tot:.2f} s "
+            print(f"  store={store!r}: build + one streamed response with P_h at "
+                  f"{len(m['heights'])} heights (bond {m['bond']}, grows={m['grows']}, "
+                  f"{m['responses_tried']} tried) {tot:.2f} s "
                   f"(target 30 s: {'met' if tot < 30 else 'NOT met'}), peak {m['maxrss_MB']:.0f} MB"
                   f" (target 200 MB: {'met' if m['maxrss_MB'] < 200 else 'NOT met'}; "
-                  f"{m['maxrss_MB'] - m['base_MB']:.0f} MB above the import baseline)")
+                  f"{m['maxrss_MB'] - m['base_MB']:.0f} MB above the import baseline; "
+                  f"{m['stored_MB']:.1f} MB stored)")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(res, f, indent=1)

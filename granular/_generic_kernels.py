@@ -26,7 +26,7 @@ import numpy as np
 
 from rigidity._numba import jit
 
-from ._pile_kernels import bond_slot, finish_layer, lower_site, srl_choice
+from ._pile_kernels import bin_chosen, bond_slot, finish_layer, lower_site, srl_choice
 
 
 @jit
@@ -111,13 +111,15 @@ def build_generic_kernel(H, W, P, u, p_S, extra, first_bond, weight, config, for
 
 @jit
 def response_generic_kernel(H, W, P, config, site, direction, dl, scaled, full, MX, MY,
-                            exponent, lsum_y, lsum, lmax_y):
+                            exponent, lsum_y, lsum, lmax_y, hist_layer, edges, hpos, hneg,
+                            hmisc):
     """Bottom-up induced displacements of an isostatic pile at the actual
     geometry: each site's two support bonds give ``E . (U_i - U_j) = dl_b``
     with ``E = -a`` (upward scaled unit vector), a 2x2 solve per site.
     Scaling, outputs and the rolling layers as
     :func:`granular._pile_kernels.response_kernel` (``lsum`` uses the
-    physical ``|du|^2 = 4/3 X^2 + Y^2``)."""
+    physical ``|du|^2 = 4/3 X^2 + Y^2``), P_h of the layers ``hist_layer``
+    binned on the fly (:func:`granular._pile_kernels.bin_layer`)."""
     prev = np.zeros((W, 2))
     cur = np.zeros((W, 2))
     k0 = site // W
@@ -128,6 +130,9 @@ def response_generic_kernel(H, W, P, config, site, direction, dl, scaled, full, 
             lsum_y[k] = 0.0
             lsum[k] = 0.0
             lmax_y[k] = 0.0
+            for j in range(hist_layer.shape[0]):
+                if hist_layer[j] == k:
+                    hmisc[j, 0] += W
             continue
         for half in range(2):
             lowbuf = prev if half == 0 else cur
@@ -158,5 +163,6 @@ def response_generic_kernel(H, W, P, config, site, direction, dl, scaled, full, 
                 cur[c, 0] = (r1 * E2y - E1y * r2) / det
                 cur[c, 1] = (E1x * r2 - E2x * r1) / det
         e = finish_layer(cur, k, W, e, scaled, full, MX, MY, exponent, lsum_y, lsum, lmax_y)
+        bin_chosen(cur, k, W, e, hist_layer, edges, hpos, hneg, hmisc)
         prev, cur = cur, prev
     return e

@@ -15,12 +15,13 @@ from ._pile_kernels import srl_choice
 
 
 @jit
-def lean_build_block(k_hi, k_lo, W, u, p_S, weight, config, buf):
+def lean_build_block(k_hi, k_lo, W, u, p_S, weight, config, cfg_off, buf):
     """Layers ``k_hi - 1`` down to ``k_lo``, top-down.
 
     ``u`` holds the uniforms of layers ``k_lo .. k_hi - 1`` (site ``k W + c``
     at ``u[(k - k_lo) W + c]``); ``weight`` (1,) is the site weight;
-    ``config`` (H W,) receives the codes; ``buf`` (2, W, 2) is the rolling
+    ``config`` receives the codes (site ``i`` at ``config[i - cfg_off]``: the
+    whole pile with ``cfg_off = 0``, or a block of layers); ``buf`` (2, W, 2) is the rolling
     load buffer, carried from the block above (zero for the top block; after
     the block with ``k_lo = 0``, ``buf[1]`` holds the scaled floor loads).
     Returns the number of tensile forces of the block.
@@ -37,7 +38,7 @@ def lean_build_block(k_hi, k_lo, W, u, p_S, weight, config, buf):
             gx = buf[row, c, 0]
             gy = buf[row, c, 1] - w
             cfg = srl_choice(u[base + c], gx, p_S, coin)
-            config[k * W + c] = cfg
+            config[k * W + c - cfg_off] = cfg
             rll = row if c % 2 == 1 else low
             cl = c - 1 if c > 0 else W - 1
             cr = c + 1 if c < W - 1 else 0

@@ -196,8 +196,137 @@ def finish_layer(cur, k, W, e, scaled, full, MX, MY, exponent, lsum_y, lsum, lma
 
 
 @jit
+def bin_layer(m, e, edges, j, hpos, hneg, hmisc):
+    """Add the values ``m[c] * 2**e`` (``m`` the mantissas of one layer) to
+    row ``j`` of a histogram log-binned in ``ln |dy|``.
+
+    ``ln |dy|`` is ``log(|ldexp(m, e)|)`` when ``-1000 < e < 1000`` (exact
+    and finite), else ``log(|m|) + e ln 2``.  Bins of ``edges`` are
+    half-open ``[a, b)`` except the last, ``[a, b]``.  ``hpos``/``hneg``
+    (n_h, n_bins) count ``dy > 0``/``dy < 0``; ``hmisc`` (n_h, 6) counts
+    exact zeros, below the first edge (+, -), above the last edge (+, -) and
+    non-finite values (NaN, +-inf, or ``ln |dy| = +inf``).
+    """
+    nb = edges.shape[0] - 1
+    lo = edges[0]
+    hi = edges[nb]
+    small = -1000 < e < 1000
+    ln2e = e * math.log(2.0)
+    for c in range(m.shape[0]):
+        x = m[c]
+        if not math.isfinite(x):
+            hmisc[j, 5] += 1
+            continue
+        if x == 0.0:
+            hmisc[j, 0] += 1
+            continue
+        if small:
+            v = abs(math.ldexp(x, e))
+            lg = math.log(v) if v > 0.0 else -math.inf
+        else:
+            lg = math.log(abs(x)) + ln2e
+        if lg == math.inf:
+            hmisc[j, 5] += 1
+            continue
+        col = 0 if x > 0.0 else 1
+        if lg < lo:
+            hmisc[j, 1 + col] += 1
+        elif lg > hi:
+            hmisc[j, 3 + col] += 1
+        else:
+            if lg == hi:
+                b = nb - 1
+            else:   # the last edge <= lg: numpy.searchsorted(edges, lg, "right") - 1
+                a = 0
+                z = nb
+                while z - a > 1:
+                    mid = (a + z) // 2
+                    if edges[mid] <= lg:
+                        a = mid
+                    else:
+                        z = mid
+                b = a
+            if col == 0:
+                hpos[j, b] += 1
+            else:
+                hneg[j, b] += 1
+
+
+@jit
+def bin_chosen(cur, k, W, e, hist_layer, edges, hpos, hneg, hmisc):
+    """Bin ``cur[:, 1]`` (layer ``k``, exponent ``e``) into every histogram row
+    ``j`` with ``hist_layer[j] == k``."""
+    for j in range(hist_layer.shape[0]):
+        if hist_layer[j] == k:
+            bin_layer(cur[:, 1], e, edges, j, hpos, hneg, hmisc)
+
+
+@jit
+def lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur):
+    """Scaled displacements of layer ``k`` (into ``cur``) from those of layer
+    ``k - 1`` (``prev``) on the perfect lattice; ``config[i - cfg_off]`` is
+    the code of site ``i``."""
+    for half in range(2):
+        low = prev if half == 0 else cur  # holder of the LL/LR neighbours
+        for c in range(half, W, 2):
+            i = k * W + c
+            cl = c - 1 if c > 0 else W - 1
+            cr = c + 1 if c < W - 1 else 0
+            dlv = dll = dlr = 0.0
+            if i == site:
+                if direction == 0:
+                    dlv = dl
+                elif direction == 1:
+                    dll = dl
+                else:
+                    dlr = dl
+            X, Y = _solve_site(config[i - cfg_off], prev[c, 0], prev[c, 1], low[cl, 0],
+                               low[cl, 1], low[cr, 0], low[cr, 1], dlv, dll, dlr)
+            cur[c, 0] = X
+            cur[c, 1] = Y
+
+
+@jit
+def response_layers(k_lo, k_hi, W, config, cfg_off, site, direction, dl, scaled, full, MX, MY,
+                    prev, cur, e, exponent, lsum_y, lsum, lmax_y, hist_layer, edges, hpos,
+                    hneg, hmisc):
+    """Layers ``k_lo .. k_hi - 1`` of the bottom-up response of an isostatic
+    perfect-lattice pile (see :func:`response_kernel`).
+
+    ``prev`` (W, 2) holds layer ``k_lo - 1`` in the frame of exponent ``e``
+    (zeros for the floor) and, on return, layer ``k_hi - 1``; ``cur`` is
+    scratch.  ``config[i - cfg_off]`` is the code of site ``i`` (a block of
+    codes).  Layers in ``hist_layer`` are binned into ``hpos``, ``hneg``,
+    ``hmisc`` (:func:`bin_layer`; layers below the perturbation are zeros).
+    Returns the exponent of layer ``k_hi - 1``.
+    """
+    k0 = site // W
+    p_in = prev
+    n = 0
+    for k in range(k_lo, k_hi):
+        if k < k0:
+            exponent[k] = 0
+            lsum_y[k] = 0.0
+            lsum[k] = 0.0
+            lmax_y[k] = 0.0
+            for j in range(hist_layer.shape[0]):
+                if hist_layer[j] == k:
+                    hmisc[j, 0] += W
+            continue
+        # the floor and the layers below the perturbation are 0: prev is then 0
+        lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur)
+        e = finish_layer(cur, k, W, e, scaled, full, MX, MY, exponent, lsum_y, lsum, lmax_y)
+        bin_chosen(cur, k, W, e, hist_layer, edges, hpos, hneg, hmisc)
+        prev, cur = cur, prev
+        n += 1
+    if n % 2 == 1:
+        p_in[:, :] = prev
+    return e
+
+
+@jit
 def response_kernel(H, W, config, site, direction, dl, scaled, full, MX, MY, exponent,
-                    lsum_y, lsum, lmax_y):
+                    lsum_y, lsum, lmax_y, hist_layer, edges, hpos, hneg, hmisc):
     """Bottom-up induced displacements of an isostatic pile (O(N) time).
 
     Bond ``(site, direction)`` is stretched by ``dl``.  Each site's two
@@ -219,38 +348,11 @@ def response_kernel(H, W, config, site, direction, dl, scaled, full, MX, MY, exp
     rolling layers of width W are kept.  Per layer ``k`` (always): ``lsum_y[k]
     = sum MY^2``, ``lsum[k] = sum (4/3 MX^2 + MY^2)`` (physical ``|du|^2``:
     ``dx = X / (sqrt(3)/2)``) and ``lmax_y[k] = max |MY|``, all in the layer's
-    own frame.
+    own frame.  P_h: the layers ``hist_layer`` (n_h,) are binned on the fly
+    (:func:`bin_layer`, ``edges`` in ``ln |dy|``; empty arrays: none).
     """
     prev = np.zeros((W, 2))
     cur = np.zeros((W, 2))
-    k0 = site // W
-    e = 0
-    for k in range(H):
-        if k < k0:
-            exponent[k] = 0
-            lsum_y[k] = 0.0
-            lsum[k] = 0.0
-            lmax_y[k] = 0.0
-            continue
-        # the floor and the layers below the perturbation are 0: prev is then 0
-        for half in range(2):
-            low = prev if half == 0 else cur  # holder of the LL/LR neighbours
-            for c in range(half, W, 2):
-                i = k * W + c
-                cl = c - 1 if c > 0 else W - 1
-                cr = c + 1 if c < W - 1 else 0
-                dlv = dll = dlr = 0.0
-                if i == site:
-                    if direction == 0:
-                        dlv = dl
-                    elif direction == 1:
-                        dll = dl
-                    else:
-                        dlr = dl
-                X, Y = _solve_site(config[i], prev[c, 0], prev[c, 1], low[cl, 0], low[cl, 1],
-                                   low[cr, 0], low[cr, 1], dlv, dll, dlr)
-                cur[c, 0] = X
-                cur[c, 1] = Y
-        e = finish_layer(cur, k, W, e, scaled, full, MX, MY, exponent, lsum_y, lsum, lmax_y)
-        prev, cur = cur, prev
-    return e
+    return response_layers(0, H, W, config, 0, site, direction, dl, scaled, full, MX, MY,
+                           prev, cur, 0, exponent, lsum_y, lsum, lmax_y, hist_layer, edges,
+                           hpos, hneg, hmisc)

@@ -23,7 +23,9 @@ Conventions (shared/reference/pile-model.md; each is a parameter or stated here)
   averaged: means are over the finite values and the zeros are counted.
 
 :func:`response_statistics` and :func:`response_identity` live in
-:mod:`granular.responses` and are re-exported here.
+:mod:`granular.responses`, P_h (:func:`displacement_histogram`, also
+accumulated inside streaming propagations) in :mod:`granular.histogram`;
+both are re-exported here.
 """
 
 from __future__ import annotations
@@ -35,7 +37,9 @@ import numpy as np
 
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
 
-from .pile import Response, TriangularPile
+from .histogram import (DEFAULT_LOG_BINS, DisplacementHistogram,
+                        DisplacementHistogramEnsemble, check_edges, displacement_histogram)
+from .pile import TriangularPile
 from .responses import (ResponseIdentity, ResponseStatistics, response_identities,
                         response_identity, response_statistics)
 from rigidity._arrays import readonly as _ro
@@ -47,234 +51,8 @@ __all__ = [
     "ResponseIdentity", "response_identity", "response_identities",
 ]
 
-_LN2 = math.log(2.0)
-#: Default edges in ``ln |dy|``: width 0.5 from -50 to 1000 (|dy| up to e^1000).
-DEFAULT_LOG_BINS = np.arange(-50.0, 1000.0 + 0.25, 0.5)
-DEFAULT_LOG_BINS.setflags(write=False)
 _DEFAULT_STRESS_BINS = np.linspace(0.0, 10.0, 41)
 _DEFAULT_STRESS_BINS.setflags(write=False)
-
-
-def _check_edges(bins, name="bins"):
-    e = np.asarray(bins, dtype=float)
-    if e.ndim != 1 or e.size < 2:
-        raise InvalidNetworkError(f"{name} must be a 1-d array of at least 2 edges")
-    if not np.all(np.isfinite(e)) or not np.all(np.diff(e) > 0):
-        raise InvalidNetworkError(f"{name} must be finite and strictly increasing")
-    return _ro(e)
-
-
-def _bin_counts(values, edges):
-    """Counts of finite ``values`` in ``edges`` (numpy.histogram rules) plus
-    the numbers below the first and above the last edge."""
-    nb = edges.size - 1
-    idx = np.searchsorted(edges, values, side="right") - 1
-    idx[values == edges[-1]] = nb - 1
-    below = int(np.count_nonzero(idx < 0))
-    above = int(np.count_nonzero(idx >= nb))
-    ok = (idx >= 0) & (idx < nb)
-    return np.bincount(idx[ok], minlength=nb), below, above
-
-
-# ------------------------------------------------------------------- P_h(dy)
-@dataclass(frozen=True, repr=False, eq=False)
-class DisplacementHistogram:
-    """Log-binned distribution of ``dy`` at chosen heights (arrays read-only).
-
-    Attributes
-    ----------
-    heights : ndarray of int, shape (n_h,)
-    edges : ndarray, shape (n_bins + 1,)
-        Bin edges in ``ln |dy|``.
-    positive, negative : ndarray of int, shape (n_h, n_bins)
-        Counts of ``dy > 0`` and ``dy < 0`` by bin of ``ln |dy|``.
-    zeros : ndarray of int, shape (n_h,)
-        Exact zeros.
-    below, above : ndarray of int, shape (n_h, 2)
-        Nonzero values with ``ln |dy|`` below the first / above the last edge,
-        column 0 for ``dy > 0``, column 1 for ``dy < 0``.
-    nonfinite : ndarray of int, shape (n_h,)
-        NaN or infinite entries (none for the scaled propagation).
-    n_samples : int
-        Number of responses accumulated.
-    """
-
-    heights: np.ndarray
-    edges: np.ndarray
-    positive: np.ndarray
-    negative: np.ndarray
-    zeros: np.ndarray
-    below: np.ndarray
-    above: np.ndarray
-    nonfinite: np.ndarray
-    n_samples: int
-
-    @property
-    def total(self) -> np.ndarray:
-        """Number of sites counted at each height (``n_samples * W``)."""
-        return (self.positive.sum(axis=1) + self.negative.sum(axis=1) + self.zeros
-                + self.below.sum(axis=1) + self.above.sum(axis=1) + self.nonfinite)
-
-    def density(self):
-        """``(positive, negative)`` normalised by the total count of each height
-        and the bin width in ``ln |dy|`` (probability per unit ``ln |dy|``)."""
-        norm = np.maximum(self.total, 1)[:, None] * np.diff(self.edges)[None, :]
-        return self.positive / norm, self.negative / norm
-
-    def __add__(self, other):
-        if not isinstance(other, DisplacementHistogram):
-            return NotImplemented
-        if not (np.array_equal(self.heights, other.heights)
-                and np.array_equal(self.edges, other.edges)):
-            raise InvalidNetworkError("histograms with different heights or edges cannot be added")
-        return DisplacementHistogram(
-            self.heights, self.edges, *(_ro(getattr(self, f) + getattr(other, f)) for f in
-                                        ("positive", "negative", "zeros", "below", "above",
-                                         "nonfinite")),
-            n_samples=self.n_samples + other.n_samples)
-
-    def __repr__(self):
-        return (f"DisplacementHistogram(heights={self.heights.tolist()}, "
-                f"n_bins={self.edges.size - 1}, n_samples={self.n_samples}, "
-                f"total={self.total.tolist()}, zeros={self.zeros.tolist()})")
-
-
-def _layer_sign_log(response, k, W):
-    """``(sign, ln|dy|)`` of the ``W`` sites of layer ``k`` of ``response``
-    (sign 0 with ln = -inf for zeros, NaN for non-finite entries)."""
-    sl = slice(k * W, (k + 1) * W)
-    if response.exact is not None:
-        Y = response.exact[1][sl]
-        sign = np.array([(y > 0) - (y < 0) for y in Y], dtype=np.int8)
-        logs = np.array([math.log(abs(y.numerator)) - math.log(y.denominator) if y else -math.inf
-                         for y in Y])
-        return sign, logs
-    if response.dy_mantissa is not None:
-        m = np.asarray(response.dy_mantissa[sl])
-        e = int(response.exponent[k])
-    else:
-        m, e = np.asarray(response.dy[sl], dtype=float), 0
-    sign = (m > 0).astype(np.int8) - (m < 0).astype(np.int8)   # NaN -> 0, flagged below
-    with np.errstate(divide="ignore", invalid="ignore"):
-        if -1000 < e < 1000:   # ldexp exact and finite: identical to log |dy|
-            logs = np.log(np.abs(np.ldexp(m, e)))
-        else:
-            logs = np.log(np.abs(m)) + e * _LN2
-    logs[~np.isfinite(m)] = np.nan
-    return sign, logs
-
-
-class DisplacementHistogramEnsemble:
-    """Accumulator of :func:`displacement_histogram` over many responses
-    (counts add; :attr:`histogram` is a frozen snapshot).
-
-    Examples
-    --------
-    >>> from granular import TriangularPile
-    >>> from granular.observables import DisplacementHistogramEnsemble
-    >>> pile = TriangularPile(10, seed=2)
-    >>> ens = DisplacementHistogramEnsemble(heights=[0, 5, 9])
-    >>> for b in pile.bottom_bonds():
-    ...     _ = ens.add(pile.response(int(b)))
-    >>> h = ens.histogram
-    >>> h.n_samples, h.total.tolist()
-    (20, [200, 200, 200])
-    """
-
-    def __init__(self, heights, bins=DEFAULT_LOG_BINS, *, base_layer=0):
-        self.edges = _check_edges(bins)
-        h = np.asarray(heights)
-        if h.ndim != 1 or h.size == 0 or h.dtype.kind not in "iu":
-            raise InvalidNetworkTypeError("heights must be a non-empty 1-d array of integers")
-        if np.any(h < 0):
-            raise InvalidNetworkError("heights must be >= 0")
-        if not isinstance(base_layer, (int, np.integer)) or base_layer < 0:
-            raise InvalidNetworkError(f"base_layer must be an integer >= 0; got {base_layer!r}")
-        self.heights = _ro(h.astype(np.int64))
-        self.base_layer = int(base_layer)
-        n_h, nb = self.heights.size, self.edges.size - 1
-        self._pos = np.zeros((n_h, nb), np.int64)
-        self._neg = np.zeros((n_h, nb), np.int64)
-        self._zeros = np.zeros(n_h, np.int64)
-        self._below = np.zeros((n_h, 2), np.int64)
-        self._above = np.zeros((n_h, 2), np.int64)
-        self._nonfinite = np.zeros(n_h, np.int64)
-        self.n_samples = 0
-
-    def add(self, response):
-        """Add the sites of ``response`` (a full-field :class:`Response`)."""
-        if not isinstance(response, Response):
-            raise InvalidNetworkTypeError(f"expected a Response; got {type(response).__name__}")
-        if response.streaming:
-            raise RigidityError("P_h needs the full field: use response(..., streaming=False)")
-        H = response.exponent.size
-        n = response.dy.size
-        W = n // (H + 1)
-        layers = self.heights + self.base_layer
-        if np.any(layers >= H):
-            raise InvalidNetworkError(
-                f"heights {self.heights.tolist()} above layer {self.base_layer} exceed the "
-                f"pile's {H} layers")
-        for j, k in enumerate(layers.tolist()):
-            sign, logs = _layer_sign_log(response, k, W)
-            bad = np.isnan(logs) | np.isposinf(logs)
-            self._nonfinite[j] += int(np.count_nonzero(bad))
-            self._zeros[j] += int(np.count_nonzero((sign == 0) & ~bad))
-            for col, s, out in ((0, 1, self._pos), (1, -1, self._neg)):
-                c, lo, hi = _bin_counts(logs[(sign == s) & ~bad], self.edges)
-                out[j] += c
-                self._below[j, col] += lo
-                self._above[j, col] += hi
-        self.n_samples += 1
-        return self
-
-    def __repr__(self):
-        return (f"DisplacementHistogramEnsemble(heights={self.heights.tolist()}, "
-                f"n_bins={self.edges.size - 1}, n_samples={self.n_samples})")
-
-    @property
-    def histogram(self) -> DisplacementHistogram:
-        """The counts so far (a frozen :class:`DisplacementHistogram`)."""
-        return DisplacementHistogram(
-            self.heights, self.edges, _ro(self._pos.copy()), _ro(self._neg.copy()),
-            _ro(self._zeros.copy()), _ro(self._below.copy()), _ro(self._above.copy()),
-            _ro(self._nonfinite.copy()), self.n_samples)
-
-
-def displacement_histogram(response, heights, bins=DEFAULT_LOG_BINS, *, base_layer=0):
-    """P_h(dy): the distribution of ``dy`` over the sites ``h`` layers above
-    the perturbation, both signs, log-binned in ``|dy|``.
-
-    Parameters
-    ----------
-    response : Response
-        A full-field response (any precision; ``"float"`` responses are binned
-        from their mantissas and per-layer exponents, so ``|dy|`` beyond
-        float64 is fine).
-    heights : array_like of int
-        Heights ``h >= 0``; the layer binned is ``base_layer + h``.
-    bins : array_like, default :data:`DEFAULT_LOG_BINS`
-        Increasing edges in ``ln |dy|``.
-    base_layer : int, default 0
-        Layer of the perturbed bond's upper site (0 for bottom bonds).
-
-    Returns
-    -------
-    DisplacementHistogram
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from granular import TriangularPile
-    >>> from granular.observables import displacement_histogram
-    >>> pile = TriangularPile(12, seed=4)
-    >>> r = pile.response(int(pile.bottom_bonds()[1]))
-    >>> h = displacement_histogram(r, [0, 11], bins=np.linspace(-10, 20, 61))
-    >>> h.total.tolist()
-    [12, 12]
-    """
-    return DisplacementHistogramEnsemble(heights, bins, base_layer=base_layer).add(
-        response).histogram
 
 
 # -------------------------------------------------------------------- stress
@@ -349,7 +127,7 @@ def stress_distribution(pile, depths=None, bins=_DEFAULT_STRESS_BINS):
     """
     if not isinstance(pile, TriangularPile):
         raise InvalidNetworkTypeError(f"expected a TriangularPile; got {type(pile).__name__}")
-    edges = _check_edges(bins)
+    edges = check_edges(bins)
     H = pile.H
     d = np.arange(H, dtype=np.int64) if depths is None else np.asarray(depths)
     if d.ndim != 1 or d.dtype.kind not in "iu":

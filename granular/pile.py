@@ -43,6 +43,7 @@ Conventions (shared/reference/pile-model.md; each is a parameter or stated here)
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from fractions import Fraction
 
 import numpy as np
@@ -52,7 +53,7 @@ from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, Ri
 
 from . import _generic_kernels, _pile_exact, _pile_kernels
 from .response import (Response, _fraction_to_float, _grows, _log_fraction, _log_or_ninf,
-                       _logsum, _ro, propagated_response)
+                       _logsum, _ro, histogram_arrays, propagated_response)
 
 __all__ = ["TriangularPile", "Response", "CONFIG_NAMES", "DIRECTIONS"]
 
@@ -354,7 +355,7 @@ class TriangularPile:
 
     # --------------------------------------------------------------- response
     def response(self, bond, precision="float", streaming=False, *, dl=1.0,
-                 grow_threshold=0.5, method="local") -> Response:
+                 grow_threshold=0.5, method="local", heights=None, bins=None) -> Response:
         """Displacements induced by stretching ``bond`` by ``dl`` (linear response).
 
         Parameters
@@ -391,6 +392,18 @@ class TriangularPile:
             rest kinematically (:mod:`granular.overconstrained`; the
             decomposition and factors are cached on the pile); ``"full"``
             solves the whole network with :func:`rigidity.solve_elastic`.
+        heights : array_like of int, optional
+            P_h: heights ``h >= 0`` above the layer of the bond's upper site
+            (``h`` = the layer for the bottom bonds) at which ``dy`` is
+            histogrammed into :attr:`Response.histogram`.  ``"float"`` and
+            ``"unscaled"`` (full or streaming) bin inside the propagation
+            (cost O(W log n_bins) per height, no extra memory); ``"exact"``
+            and elastic responses bin the full field afterwards.  The counts
+            equal :func:`granular.observables.displacement_histogram` of the
+            full field with ``base_layer`` = that layer.
+        bins : array_like, optional
+            Edges in ``ln |dy|`` (default
+            :data:`granular.observables.DEFAULT_LOG_BINS`); needs ``heights``.
 
         Returns
         -------
@@ -417,8 +430,9 @@ class TriangularPile:
         >>> b = pile.response(0, precision="exact")
         >>> bool(abs(a.log_Dy - b.log_Dy) < 1e-12)
         True
-        >>> pile.response(0, streaming=True).dy is None
-        True
+        >>> s = pile.response(0, streaming=True, heights=[0, 5])
+        >>> s.dy is None, s.histogram.total.tolist()
+        (True, [6, 6])
         """
         b = self._check_bond(bond)
         if precision not in _PRECISIONS:
@@ -431,17 +445,26 @@ class TriangularPile:
             raise InvalidNetworkError('streaming=True needs precision "float" or "unscaled"')
         if method not in _METHODS:
             raise InvalidNetworkError(f"method must be one of {_METHODS}; got {method!r}")
-        if self.overconstraint > 0:
-            return self._elastic_response(b, precision, streaming, dl, grow_threshold, method)
         site, d = self.bond_site_direction(b)
-        if precision == "exact":
+        hist = histogram_arrays(heights, bins, site // self.width, self.H)   # validation
+        if self.overconstraint > 0:
+            r = self._elastic_response(b, precision, streaming, dl, grow_threshold, method)
+        elif precision == "exact":
             if self._spos is not None:
                 raise RigidityError(
                     'precision="exact" needs the perfect lattice (dyadic bond vectors); '
-                    'geometry="generic" has irrational ones: use "float" or "unscaled"')
-            return self._exact_response(b, site, d, dl, grow_threshold)
-        return propagated_response(self.H, self.width, self._config, b, site, d, dl, precision,
-                                   streaming, grow_threshold, self._spos)
+                    f'geometry="{self.geometry}" has irrational ones: use "float" or "unscaled"')
+            r = self._exact_response(b, site, d, dl, grow_threshold)
+        else:
+            return propagated_response(self.H, self.width, self._config, b, site, d, dl,
+                                       precision, streaming, grow_threshold, self._spos,
+                                       heights, bins)
+        if hist[0] is not None:
+            from .histogram import displacement_histogram
+            r = replace(r, histogram=displacement_histogram(r, hist[0], hist[1],
+                                                            base_layer=site // self.width),
+                        histogram_base_layer=site // self.width)
+        return r
 
     def _summaries(self, dy, d2):
         H, W = self.H, self.width

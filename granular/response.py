@@ -12,8 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _generic_kernels, _pile_kernels
 from rigidity._arrays import readonly as _ro
+from rigidity.exceptions import InvalidNetworkError
+
+from . import _generic_kernels, _pile_kernels
 
 __all__ = ["Response", "propagated_response"]
 
@@ -98,6 +100,13 @@ class Response:
     exact : tuple or None
         ``"exact"`` only: the scaled displacements ``(X, Y)`` as object
         arrays of :class:`fractions.Fraction`.
+    histogram : DisplacementHistogram or None
+        P_h accumulated inside the propagation when ``heights`` were asked
+        for (:class:`granular.histogram.DisplacementHistogram`, one sample;
+        the same counts as :func:`granular.observables.displacement_histogram`
+        of the full field with ``base_layer = histogram_base_layer``).
+    histogram_base_layer : int or None
+        Layer of the perturbed bond's upper site, the origin of the heights.
     """
 
     bond: int
@@ -115,6 +124,8 @@ class Response:
     layer_log_max_dy: np.ndarray
     grows: bool
     exact: tuple | None = None
+    histogram: object = None
+    histogram_base_layer: int | None = None
 
     def __repr__(self):
         return (
@@ -124,36 +135,39 @@ class Response:
         )
 
 
-def propagated_response(H, W, config, bond, site, direction, dl, precision, streaming,
-                        grow_threshold, positions=None):
-    """Run the bottom-up propagation of an isostatic pile and wrap it.
+def histogram_arrays(heights, bins, base_layer, H):
+    """Validated inputs and zeroed count arrays of an in-propagation P_h:
+    ``(heights, edges, layers, hpos, hneg, hmisc)``; ``heights=None`` gives
+    empty arrays (no histogram)."""
+    if heights is None:
+        if bins is not None:
+            raise InvalidNetworkError("bins given without heights")
+        z = np.zeros((0, 1), np.int64)
+        return None, np.array([0.0, 1.0]), np.zeros(0, np.int64), z, z, np.zeros((0, 6),
+                                                                                np.int64)
+    from .histogram import DEFAULT_LOG_BINS, check_edges, check_heights
+    h = check_heights(heights)
+    edges = check_edges(DEFAULT_LOG_BINS if bins is None else bins)
+    layers = h + base_layer
+    if np.any(layers >= H):
+        raise InvalidNetworkError(
+            f"heights {h.tolist()} above layer {base_layer} (the perturbed bond's) exceed "
+            f"the pile's {H} layers")
+    nb = edges.size - 1
+    return (h, edges, np.ascontiguousarray(layers), np.zeros((h.size, nb), np.int64),
+            np.zeros((h.size, nb), np.int64), np.zeros((h.size, 6), np.int64))
 
-    ``config`` (>= H W,) S/R/L codes; ``(site, direction)`` the stretched
-    bond (index ``bond``); ``precision`` ``"float"`` (scaled) or
-    ``"unscaled"``; ``positions`` the scaled site positions (``(H + 1) W, 2``)
-    for the actual-geometry kernel, None for the perfect lattice.  Memory:
-    O(W) plus O(H) summaries when ``streaming``; otherwise two floats per site.
-    """
-    n_sites = (H + 1) * W
-    full = not streaming
-    MX = np.zeros(n_sites if full else 0)
-    MY = np.zeros(n_sites if full else 0)
-    expo = np.zeros(H, dtype=np.int64)
-    lsy, ls, lmy = np.zeros(H), np.zeros(H), np.zeros(H)
-    scaled = precision == "float"
-    if positions is None:
-        _pile_kernels.response_kernel(H, W, config, site, direction, float(dl), scaled, full,
-                                      MX, MY, expo, lsy, ls, lmy)
-    else:
-        _generic_kernels.response_generic_kernel(H, W, positions, config, site, direction,
-                                                 float(dl), scaled, full, MX, MY, expo,
-                                                 lsy, ls, lmy)
+
+def summarise(H, W, bond, precision, streaming, grow_threshold, dl, expo, lsy, ls, lmy,
+              MX=None, MY=None, hist=None, base_layer=None):
+    """Wrap the outputs of a propagation kernel into a :class:`Response`."""
     two_e = expo * (2 * _LN2)
     l_dy = _log_or_ninf(lsy) + two_e
     l_d = _log_or_ninf(ls) + two_e
     l_my = _log_or_ninf(lmy) + expo * _LN2
     dy = dx = None
-    if full:
+    if not streaming:
+        n_sites = (H + 1) * W
         HW = H * W
         dy = np.zeros(n_sites)
         dx = np.zeros(n_sites)
@@ -165,8 +179,50 @@ def propagated_response(H, W, config, bond, site, direction, dl, precision, stre
         MX, MY = _ro(MX), _ro(MY)
     else:
         MX = MY = None
+    histogram = None
+    if hist is not None and hist[0] is not None:
+        from .histogram import DisplacementHistogram
+        h, edges, _, hpos, hneg, hmisc = hist
+        histogram = DisplacementHistogram._from_kernel(h, edges, hpos, hneg, hmisc)
     return Response(bond=bond, precision=precision, streaming=bool(streaming), dy=dy, dx=dx,
                     dy_mantissa=MY, dx_mantissa=MX, exponent=_ro(expo),
                     log_Dy=_logsum(l_dy), log_D=_logsum(l_d),
                     log_max_dy=float(l_my.max()), layer_log_Dy=_ro(l_dy),
-                    layer_log_max_dy=_ro(l_my), grows=_grows(l_my[-1], grow_threshold, dl))
+                    layer_log_max_dy=_ro(l_my), grows=_grows(l_my[-1], grow_threshold, dl),
+                    histogram=histogram,
+                    histogram_base_layer=None if histogram is None else int(base_layer))
+
+
+def propagated_response(H, W, config, bond, site, direction, dl, precision, streaming,
+                        grow_threshold, positions=None, heights=None, bins=None):
+    """Run the bottom-up propagation of an isostatic pile and wrap it.
+
+    ``config`` (>= H W,) S/R/L codes; ``(site, direction)`` the stretched
+    bond (index ``bond``); ``precision`` ``"float"`` (scaled) or
+    ``"unscaled"``; ``positions`` the scaled site positions (``(H + 1) W, 2``)
+    for the actual-geometry kernel, None for the perfect lattice;
+    ``heights``/``bins``: P_h binned inside the propagation (heights above
+    the layer of ``site``).  Memory: O(W) plus O(H) summaries when
+    ``streaming``; otherwise two floats per site.
+    """
+    n_sites = (H + 1) * W
+    full = not streaming
+    hist = histogram_arrays(heights, bins, site // W, H)
+    _, edges, layers, hpos, hneg, hmisc = hist
+    edges = np.array(edges)   # writable: one kernel specialisation
+    MX = np.zeros(n_sites if full else 0)
+    MY = np.zeros(n_sites if full else 0)
+    expo = np.zeros(H, dtype=np.int64)
+    lsy, ls, lmy = np.zeros(H), np.zeros(H), np.zeros(H)
+    scaled = precision == "float"
+    if positions is None:
+        _pile_kernels.response_kernel(H, W, config, site, direction, float(dl), scaled, full,
+                                      MX, MY, expo, lsy, ls, lmy, layers, edges, hpos, hneg,
+                                      hmisc)
+    else:
+        _generic_kernels.response_generic_kernel(H, W, positions, config, site, direction,
+                                                 float(dl), scaled, full, MX, MY, expo,
+                                                 lsy, ls, lmy, layers, edges, hpos, hneg,
+                                                 hmisc)
+    return summarise(H, W, bond, precision, streaming, grow_threshold, dl, expo, lsy, ls, lmy,
+                     MX, MY, hist, site // W)
