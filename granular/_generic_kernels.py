@@ -166,3 +166,84 @@ def response_generic_kernel(H, W, P, config, site, direction, dl, scaled, full, 
         bin_chosen(cur, k, W, e, hist_layer, edges, hpos, hneg, hmisc)
         prev, cur = cur, prev
     return e
+
+
+@jit
+def polydisperse_positions_kernel(H, W, R, n_iter, P):
+    """Bottom-up placement of disks of radii ``R`` ((H + 1) W,) on the
+    triangular-lattice topology; physical positions into ``P`` ((H + 1) W, 2).
+
+    The floor disks of half-level ``t = -2`` (even columns) sit at their
+    lattice points ``(c sqrt(3)/2, -1)``.  Then, half-level by half-level
+    (``t = -1, 0, .., 2H - 1``), each disk goes where the distances to its
+    lower neighbours (LL and LR at ``t - 1``; V at ``t - 2`` when ``t >= 0``)
+    best match the sums of radii: least squares ``min sum_j (|x - x_j| -
+    R_i - R_j)^2`` (the energy of unit springs of rest length ``R_i + R_j``),
+    by Gauss-Newton steps (at most ``n_iter``; until a step is below 1e-15
+    relative) from the mean of ``x_j + (R_i + R_j) e_j`` (``e_j`` the
+    lattice unit vector from ``j`` up).  Two neighbours
+    (floor half-level ``t = -1``): the exact touching position.  Columns are
+    periodic (period ``W sqrt(3)/2``; x is not wrapped).  Returns -1, or the
+    first site whose normal matrix is singular.
+    """
+    half = math.sqrt(3.0) / 2.0
+    period = W * half
+    HW = H * W
+    X = np.empty((3, 2))
+    Lr = np.empty(3)
+    for c in range(0, W, 2):
+        P[HW + c, 0] = c * half
+        P[HW + c, 1] = -1.0
+    for t in range(-1, 2 * H):
+        for c in range(t % 2, W, 2):
+            i = (t // 2) * W + c if t >= 0 else HW + c
+            tl = t - 1
+            cl = (c - 1 + W) % W
+            cr = (c + 1) % W
+            il = (tl // 2) * W + cl if tl >= 0 else HW + cl
+            ir = (tl // 2) * W + cr if tl >= 0 else HW + cr
+            X[0, 0] = P[il, 0] - (period if c == 0 else 0.0)
+            X[0, 1] = P[il, 1]
+            X[1, 0] = P[ir, 0] + (period if c == W - 1 else 0.0)
+            X[1, 1] = P[ir, 1]
+            Lr[0] = R[i] + R[il]
+            Lr[1] = R[i] + R[ir]
+            n = 2
+            if t >= 0:
+                iv = i - W if t >= 2 else HW + c
+                X[2, 0] = P[iv, 0]
+                X[2, 1] = P[iv, 1]
+                Lr[2] = R[i] + R[iv]
+                n = 3
+            # start: mean of x_j + L_j e_j (lattice directions LL -> i, LR -> i, V -> i)
+            x = (X[0, 0] + Lr[0] * half + X[1, 0] - Lr[1] * half) / 2.0
+            y = (X[0, 1] + 0.5 * Lr[0] + X[1, 1] + 0.5 * Lr[1]) / 2.0
+            if n == 3:
+                x = (2.0 * x + X[2, 0]) / 3.0
+                y = (2.0 * y + X[2, 1] + Lr[2]) / 3.0
+            for _ in range(n_iter):
+                a11 = a12 = a22 = g1 = g2 = 0.0
+                for j in range(n):
+                    dx = x - X[j, 0]
+                    dy = y - X[j, 1]
+                    d = math.sqrt(dx * dx + dy * dy)
+                    jx = dx / d
+                    jy = dy / d
+                    r = d - Lr[j]
+                    a11 += jx * jx
+                    a12 += jx * jy
+                    a22 += jy * jy
+                    g1 += jx * r
+                    g2 += jy * r
+                det = a11 * a22 - a12 * a12
+                if not abs(det) > 1e-14:
+                    return i
+                sx = (a22 * g1 - a12 * g2) / det
+                sy = (a11 * g2 - a12 * g1) / det
+                x -= sx
+                y -= sy
+                if abs(sx) + abs(sy) <= 1e-15 * (1.0 + abs(x) + abs(y)):
+                    break
+            P[i, 0] = x
+            P[i, 1] = y
+    return -1

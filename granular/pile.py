@@ -52,6 +52,7 @@ from rigidity import Network, solve_elastic
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
 
 from . import _generic_kernels, _pile_exact, _pile_kernels
+from .generic import site_geometry
 from .response import (Response, _fraction_to_float, _grows, _log_fraction, _log_or_ninf,
                        _logsum, _ro, histogram_arrays, propagated_response)
 
@@ -60,7 +61,7 @@ __all__ = ["TriangularPile", "Response", "CONFIG_NAMES", "DIRECTIONS"]
 CONFIG_NAMES = ("S", "R", "L")
 DIRECTIONS = ("V", "LL", "LR")
 _HALF_SQRT3 = math.sqrt(3.0) / 2.0
-_GEOMETRIES = ("lattice", "generic")
+_GEOMETRIES = ("lattice", "generic", "polydisperse")
 _PRECISIONS = ("float", "unscaled", "exact")
 _METHODS = ("local", "full")
 
@@ -100,12 +101,15 @@ class TriangularPile:
         Probability of the symmetric configuration S.
     weight : float or array_like, shape (H W,), default 1.0
         Weight of each pile site (finite, > 0).
-    geometry : {"lattice", "generic"}, default "lattice"
+    geometry : {"lattice", "generic", "polydisperse"}, default "lattice"
         ``"generic"``: every site (floor included) is displaced from its
         lattice point by ``perturbation`` times an independent uniform in
-        ``[-1, 1]`` per coordinate (:mod:`granular.generic`); forces,
-        :meth:`network` and :meth:`response` then use the actual bond
-        vectors, and tensile bonds may appear (:attr:`n_tensile`,
+        ``[-1, 1]`` per coordinate.  ``"polydisperse"``: disks of radii
+        :attr:`radii` (diameters uniform in ``[1 - a, 1 + a]``, or given)
+        placed bottom-up where their distances to the three lower
+        neighbours best match the sums of radii (:mod:`granular.generic`).
+        Forces, :meth:`network` and :meth:`response` then use the actual
+        bond vectors, and tensile bonds may appear (:attr:`n_tensile`,
         :attr:`tensile`).
     seed : int or numpy.random.Generator, optional
         Source of the random choices (see the module conventions).
@@ -116,6 +120,14 @@ class TriangularPile:
         < 0.2; default 0.01).  Drawn from a stream spawned from ``seed``
         (:meth:`numpy.random.Generator.spawn`), so the S/R/L uniforms are
         the same as for the lattice pile with the same seed.
+    polydispersity : float, optional
+        ``geometry="polydisperse"`` only: ``a`` (``0 <= a < 0.2``, default
+        0.05; diameters uniform in ``[1 - a, 1 + a]``, drawn from a spawned
+        stream like ``perturbation``).  Tall piles at large ``a`` may break
+        the lattice topology, which raises (``a = 0.1`` works to H = 3000).
+    radii : array_like, shape ((H + 1) W,), optional
+        ``geometry="polydisperse"`` only, instead of ``polydispersity``: the
+        radii of the pile sites, then the floor.
 
     Attributes
     ----------
@@ -135,6 +147,9 @@ class TriangularPile:
         Per-bond mask ``choice_forces < 0``.
     floor_load : ndarray, shape (W, 2)
         Physical load the pile puts on each floor site.
+    radii : ndarray, shape (n_sites,)
+        Disk radii (0.5 unless ``geometry="polydisperse"``; the perturbed
+        ``"generic"`` lattice is not a packing, 0.5 is nominal there).
 
     Notes
     -----
@@ -158,15 +173,14 @@ class TriangularPile:
     """
 
     def __init__(self, H, width=None, overconstraint=0.0, p_S=0.5, weight=1.0,
-                 geometry="lattice", seed=None, *, stiffness=1.0, perturbation=None):
+                 geometry="lattice", seed=None, *, stiffness=1.0, perturbation=None,
+                 polydispersity=None, radii=None):
         H, W = check_pile_size(H, width)
         for name, v in (("overconstraint", overconstraint), ("p_S", p_S)):
             if not isinstance(v, (int, float, np.floating, np.integer)) or not 0 <= v <= 1:
                 raise InvalidNetworkError(f"{name} must be a number in [0, 1]; got {v!r}")
         if geometry not in _GEOMETRIES:
             raise InvalidNetworkError(f"geometry must be one of {_GEOMETRIES}; got {geometry!r}")
-        if geometry == "lattice" and perturbation is not None:
-            raise InvalidNetworkError('perturbation is only used with geometry="generic"')
         if not (isinstance(stiffness, (int, float)) and math.isfinite(stiffness)
                 and stiffness > 0):
             raise InvalidNetworkError(f"stiffness must be a finite number > 0; got {stiffness!r}")
@@ -184,14 +198,8 @@ class TriangularPile:
         self.geometry, self.stiffness = geometry, float(stiffness)
         self._weight = _ro(w)
         rng = np.random.default_rng(seed)
-        self._spos = None
-        self.perturbation = 0.0
-        if geometry == "generic":
-            from .generic import check_perturbation, perturbed_scaled_positions
-            self.perturbation = check_perturbation(0.01 if perturbation is None
-                                                   else perturbation)
-            self._spos = _ro(perturbed_scaled_positions(H, W, self.perturbation,
-                                                        rng.spawn(1)[0]))
+        self._spos, self.radii, self.perturbation, self.polydispersity = site_geometry(
+            geometry, H, W, rng, perturbation, polydispersity, radii)
         u = rng.random(N)
         if self.overconstraint > 0:
             extra = rng.random(N) < self.overconstraint
@@ -258,9 +266,20 @@ class TriangularPile:
         """Per-bond mask of the tensile top-down forces (``choice_forces < 0``)."""
         return _ro(self.choice_forces < 0)
 
+    def contact_mismatch(self) -> np.ndarray:
+        """``R_i + R_j - |x_i - x_j|`` of every pile site ``i`` and its V, LL,
+        LR lower neighbours ``j`` (:func:`granular.generic.lower_neighbours`),
+        shape (H W, 3), from :attr:`radii` and :meth:`positions` (minimum
+        image in x): > 0 overlap, < 0 gap; 0 up to rounding on the lattice."""
+        from .generic import contact_mismatch
+        return _ro(contact_mismatch(self._scaled_positions(), self.radii, self.H, self.width))
+
+    def _scaled_positions(self):
+        return self._spos if self._spos is not None else self.positions() / [_HALF_SQRT3, 1.0]
+
     def positions(self) -> np.ndarray:
         """Site coordinates, shape (n_sites, 2): ``(c sqrt(3)/2, t/2)`` on the
-        lattice, the perturbed positions for ``geometry="generic"``."""
+        lattice, the actual positions for the other geometries."""
         if self._spos is not None:
             return self._spos * np.array([_HALF_SQRT3, 1.0])
         W, H = self.width, self.H
@@ -368,10 +387,10 @@ class TriangularPile:
             exact, so it equals ``"unscaled"`` wherever that does not
             overflow).  ``"unscaled"``: the same without scaling (a check).
             ``"exact"``: rationals (pure Python, O(N H) bit operations: use
-            small H, e.g. H <= 64); perfect lattice only (``geometry=
-            "generic"`` raises :class:`rigidity.exceptions.RigidityError`).
-            ``geometry="generic"``: the same propagation with a 2x2 solve
-            at the actual bond vectors of each site.
+            small H, e.g. H <= 64); perfect lattice only (other geometries
+            raise :class:`rigidity.exceptions.RigidityError`).
+            Other geometries: the same propagation with a 2x2 solve at the
+            actual bond vectors of each site.
         streaming : bool, default False
             Keep only two layers (memory O(W) plus O(H) per-layer summaries);
             ``dy`` and ``dx`` are then None.  ``"float"``/``"unscaled"`` only.
@@ -543,5 +562,7 @@ class TriangularPile:
             f"overconstraint={self.overconstraint}, p_S={self.p_S}, "
             f"n_bonds={self.n_bonds}, n_tensile={self.n_tensile}"
             + (f", geometry='generic', perturbation={self.perturbation})"
-               if self._spos is not None else ")")
+               if self.geometry == "generic" else
+               f", geometry='polydisperse', polydispersity={self.polydispersity})"
+               if self.geometry == "polydisperse" else ")")
         )
