@@ -201,7 +201,8 @@ def main(argv=None):
             print(f"  store={store!r}: build + one streamed response with P_h at "
                   f"{len(m['heights'])} heights (bond {m['bond']}, grows={m['grows']}, "
                   f"{m['responses_tried']} tried) {tot:.2f} s "
-                  f"(target 30 s: {'met' if tot < 30 else 'NOT met'}), peak {m['maxrss_MB']:.0f} MB"
+                  f"(target 30 s: {'met' if tot < 30 else 'NOT met'}), "
+                  f"peak {m['maxrss_MB']:.0f} MB"
                   f" (target 200 MB: {'met' if m['maxrss_MB'] < 200 else 'NOT met'}; "
                   f"{m['maxrss_MB'] - m['base_MB']:.0f} MB above the import baseline; "
                   f"{m['stored_MB']:.1f} MB stored)")

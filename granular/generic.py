@@ -39,8 +39,10 @@ hidden).  At ``a = 0`` this is the lattice up to rounding (not bit for bit).
 
 Why not "each disk touches its two supports exactly": that construction is
 the isostatic propagation itself: a deviation of one radius is amplified
-layer after layer (the growing responses of the model), and already at
-``a = 0.05``, ``H = 300`` some disk finds no rest on its supports.  The
+layer after layer (the growing responses of the model); in a trial (one
+seed, ``a = 0.05``) some disk found no rest on its supports before
+``H = 300``, whether the supports were always LL and LR or any two of the
+three not overlapping the third.  The
 least-squares placement uses all three lower neighbours (like ``O_v = 1``),
 which screens the deviations.  Very tall piles at large ``a`` can still
 break the lattice topology; that raises (:func:`check_topology`).

@@ -132,7 +132,8 @@ def test_errors():
     for bad in (-0.1, 0.2, float("nan"), "x", True):
         with pytest.raises(InvalidNetworkError, match="polydispersity"):
             TriangularPile(4, geometry="polydisperse", polydispersity=bad)
-    for radii in (np.full(19, 0.5), np.r_[np.full(19, 0.5), -1.0], np.r_[np.full(19, 0.5), np.nan]):
+    for radii in (np.full(19, 0.5), np.r_[np.full(19, 0.5), -1.0],
+                  np.r_[np.full(19, 0.5), np.nan]):
         with pytest.raises(InvalidNetworkError, match="radii"):
             TriangularPile(4, geometry="polydisperse", radii=radii)
     big = np.full(20, 0.5)
