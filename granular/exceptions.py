@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from rigidity.exceptions import RigidityError
 
-__all__ = ["SceneError"]
+__all__ = ["SceneError", "SweepError"]
 
 
 class SceneError(RigidityError, ValueError):
@@ -35,3 +35,15 @@ class SceneError(RigidityError, ValueError):
             where += f":{line}"
         text = f"{where}: {key}: {message}" if key else f"{where}: {message}"
         super().__init__(text)
+
+
+class SweepError(RigidityError, RuntimeError):
+    """A sweep could not finish (e.g. its worker processes kept dying).
+
+    Finished samples stay on disk; the message says how to resume.
+
+    Examples
+    --------
+    >>> isinstance(SweepError("x"), RuntimeError)
+    True
+    """

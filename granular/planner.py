@@ -23,7 +23,21 @@ Steps (:data:`STEPS`, in execution order)
     responses and ``method = "local"``.
 ``elastic_forces``
     :func:`rigidity.solve_elastic` of the loads: only for
-    ``stress_distribution`` on an overconstrained point.
+    ``stress_distribution`` or ``overload_response`` (contacts opened by the
+    overload) on an overconstrained point.
+``stiffness_scaling``
+    :func:`rigidity.stiffness_scaling` of the gravity loads and the
+    polydispersity mismatches (shares the decomposition): ``critical_scale``.
+``overload_forces``
+    The extra bond forces of a point overload: exact top-down propagation
+    (:func:`granular._pile_exact.exact_forces` of the configuration with the
+    overload as the only weight; forces are linear in the weights at fixed
+    configuration) on an isostatic point, the elastic solve on an
+    overconstrained one.
+``overload_displacements``
+    :func:`rigidity.solve_elastic` of the overload alone (stiffness
+    ``stiffness``): displacements (and, on an isostatic point, a float check
+    of the exact forces).
 ``response_streaming``
     The O(N) propagation keeping two layers and no field: isostatic point,
     float precision, responses asked and none needs the field.
@@ -32,8 +46,21 @@ Steps (:data:`STEPS`, in execution order)
     precision, or an overconstrained point (elastic response).
 ``P_h_histogram``, ``stress_histogram``, ``response_identity``,
 ``response_summary`` (``D_y``, ``D``, ``growth_statistics``),
+``pantograph_motifs`` (:func:`granular.pantograph.amplifying_motifs`),
 ``decomposition_summary``
     One per observable asked.
+
+After the sweep (:attr:`Plan.after`, :data:`AFTER_STEPS`)
+---------------------------------------------------------
+``network_picture``
+    Only if ``network_picture`` is asked: the pile of sample 0 at the point
+    with the smallest H (largest O_v among those) is rebuilt from its seed,
+    decomposed, and its response (perturbed bond of largest D_y, or the
+    overload) computed once, for the picture.
+``figures``
+    PNGs of the observables that have one (``D_y`` over several H, ``P_h``,
+    ``stress_distribution``, ``network_picture``); skipped, with a message,
+    without matplotlib or with ``figures=False``.
 
 Examples
 --------
@@ -52,11 +79,15 @@ from dataclasses import dataclass
 
 from .scenes import Scene
 
-__all__ = ["Plan", "PointPlan", "plan", "STEPS", "RESPONSE_OBSERVABLES"]
+__all__ = ["Plan", "PointPlan", "plan", "STEPS", "AFTER_STEPS", "RESPONSE_OBSERVABLES",
+           "figures_of"]
 
 STEPS = ("build_pile", "network", "decompose", "local_solver", "elastic_forces",
+         "stiffness_scaling", "overload_forces", "overload_displacements",
          "response_streaming", "response_field", "P_h_histogram", "stress_histogram",
-         "response_identity", "response_summary", "decomposition_summary")
+         "response_identity", "response_summary", "pantograph_motifs",
+         "decomposition_summary")
+AFTER_STEPS = ("network_picture", "figures")
 #: Observables computed from the responses of the perturbed bottom bonds.
 RESPONSE_OBSERVABLES = ("D_y", "D", "growth_statistics", "P_h")
 
@@ -91,10 +122,17 @@ class PointPlan:
 
 @dataclass(frozen=True)
 class Plan:
-    """The plan of a scene: one :class:`PointPlan` per sweep point."""
+    """The plan of a scene: one :class:`PointPlan` per sweep point, and the
+    steps run once after the sweep (``after``: pairs ``(step, reason)``)."""
 
     scene: Scene
     points: tuple
+    after: tuple = ()
+
+    @property
+    def after_steps(self) -> tuple:
+        """Names of the steps run after the sweep."""
+        return tuple(s for s, _ in self.after)
 
     @property
     def n_samples(self) -> int:
@@ -102,8 +140,8 @@ class Plan:
         return len(self.points) * self.scene.samples
 
     def runs(self, step) -> bool:
-        """Whether ``step`` runs at any point."""
-        return any(p.runs(step) for p in self.points)
+        """Whether ``step`` runs at any point (or after the sweep)."""
+        return any(p.runs(step) for p in self.points) or step in self.after_steps
 
     def describe(self) -> str:
         """Human-readable plan (what ``granular plan SCENE`` prints)."""
@@ -122,7 +160,25 @@ class Plan:
                 lines.append(f"  {i}. {st:<22} {why}")
             skipped = [x for x in STEPS if x not in steps]
             lines.append(f"  skipped: {', '.join(skipped) if skipped else 'none'}")
+        lines.append("after the sweep:" + ("" if self.after else " nothing"))
+        for st, why in self.after:
+            lines.append(f"  - {st:<22} {why}")
         return "\n".join(lines)
+
+
+def figures_of(scene) -> tuple:
+    """Names of the figures ``granular run`` draws for ``scene``."""
+    obs = set(scene.observables)
+    out = []
+    if "D_y" in obs and len(set(scene.H)) > 1:
+        out.append("D_y_vs_H")
+    if "P_h" in obs:
+        out.append("P_h")
+    if "stress_distribution" in obs:
+        out.append("stress")
+    if "network_picture" in obs:
+        out.append("network")
+    return tuple(out)
 
 
 def _point_steps(scene, H, ov):
@@ -131,23 +187,34 @@ def _point_steps(scene, H, ov):
     resp = bool(obs & set(RESPONSE_OBSERVABLES))
     field = "P_h" in obs or scene.streaming is False or scene.precision == "exact" or over
     local = over and resp and scene.method == "local"
+    crit = "critical_scale" in obs
+    load = "overload_response" in obs
     out = [("build_pile", "TriangularPile: S/R/L configuration and top-down forces")]
-    if "decomposition_summary" in obs or over:
-        need = [n for n, c in (("decompose", "decomposition_summary" in obs),
-                               ("elastic solves", over and (resp or "stress_distribution" in obs)))
-                if c]
-        if need:
-            out.append(("network", "rigidity.Network for " + " and ".join(need)))
-    if "decomposition_summary" in obs or local:
-        why = ("pebble game, shared by decomposition_summary and the local solver"
-               if local and "decomposition_summary" in obs else
-               "pebble game for the local solver" if local else "pebble game for "
-               "decomposition_summary")
+    need = [n for n, c in (("decompose", "decomposition_summary" in obs or crit),
+                           ("elastic solves", over and (resp or "stress_distribution" in obs)),
+                           ("stiffness_scaling", crit), ("the overload solve", load)) if c]
+    if need:
+        out.append(("network", "rigidity.Network for " + " and ".join(need)))
+    users = [n for n, c in (("decomposition_summary", "decomposition_summary" in obs),
+                            ("the local solver", local), ("stiffness_scaling", crit)) if c]
+    if users:
+        why = "pebble game for " + (users[0] if len(users) == 1 else
+                                    "(shared) " + ", ".join(users))
         out.append(("decompose", why))
     if local:
         out.append(("local_solver", "elastic solves on each bond's overconstrained region"))
-    if over and "stress_distribution" in obs:
-        out.append(("elastic_forces", "solve_elastic of the gravity loads (O_v > 0)"))
+    if over and ("stress_distribution" in obs or load):
+        users = " and ".join(n for n, c in (("stress_distribution", "stress_distribution" in obs),
+                                            ("the opened contacts", load)) if c)
+        out.append(("elastic_forces", f"solve_elastic of the gravity loads (O_v > 0) for {users}"))
+    if crit:
+        out.append(("stiffness_scaling", f"f_load + lambda f_self with mismatches from "
+                    f"polydispersity {scene.polydispersity:g}: lambda*, I"))
+    if load:
+        out.append(("overload_forces", "elastic solve of the overload (O_v > 0)" if over else
+                    "exact top-down propagation of the overload (isostatic)"))
+        out.append(("overload_displacements", "solve_elastic of the overload: displacements"
+                    + ("" if over else ", float check of the exact forces")))
     if resp:
         if field:
             why = ("P_h needs the field" if "P_h" in obs else
@@ -168,9 +235,28 @@ def _point_steps(scene, H, ov):
     rs = [n for n in ("D_y", "D", "growth_statistics") if n in obs]
     if rs:
         out.append(("response_summary", ", ".join(rs) + " from the responses"))
+    if "pantograph_density" in obs:
+        out.append(("pantograph_motifs", "amplifying_motifs: Fig. 3 motifs per layer"))
     if "decomposition_summary" in obs:
         out.append(("decomposition_summary", "counts of the decomposition"))
     return tuple(s for s, _ in out), tuple(r for _, r in out)
+
+
+def _after_steps(scene):
+    out = []
+    if "network_picture" in scene.observables:
+        H = min(scene.H)
+        what = ("the overload" if scene.perturbation == "point_overload"
+                else "its perturbed bond of largest D_y")
+        ov = max(o for h, o in scene.points if h == H)
+        out.append(("network_picture", f"sample 0 of the H={H} O_v={ov:g} point rebuilt from "
+                    "its seed: "
+                    f"pebble game and the response to {what}, once"))
+    figs = figures_of(scene)
+    if figs:
+        out.append(("figures", "PNG + JSON: " + ", ".join(figs)
+                    + " (matplotlib; skipped without it)"))
+    return tuple(out)
 
 
 def plan(scene) -> Plan:
@@ -192,4 +278,4 @@ def plan(scene) -> Plan:
     for i, (H, ov) in enumerate(scene.points):
         steps, reasons = _point_steps(scene, H, ov)
         pts.append(PointPlan(i, H, scene.width_of(H), ov, steps, reasons))
-    return Plan(scene, tuple(pts))
+    return Plan(scene, tuple(pts), _after_steps(scene))

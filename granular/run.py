@@ -3,46 +3,57 @@ sample by sample, reproducibly and resumably.
 
 * **Seeds**: sample ``s`` of point ``p`` uses
   ``numpy.random.SeedSequence([seed, p, s])`` (``seed`` the scene's base
-  seed), spawned into one stream for the pile and one for the choice of
-  perturbed bonds.  A sample's result depends on nothing else, so it is the
-  same whatever the number of workers and the order of execution.
-* **Storage**: each finished sample is written at once, by the worker that
-  computed it, to ``OUT/samples/p{p:03d}_s{s:05d}.json`` (temporary file, then
-  :func:`os.replace`, so a file on disk is always complete).  ``resume=True``
-  skips the samples already on disk; ``OUT/run.json`` holds the scene text,
-  its digest (a resume of another scene is refused), versions and seeds.
+  seed), spawned into one stream for the pile, one for the choice of
+  perturbed bonds and one for the polydispersity mismatches.  A sample's
+  result depends on nothing else, so it is the same whatever the number of
+  workers, the backend and the order of execution.
+* **Storage**: each finished sample is written at once to
+  ``OUT/samples/p{p:03d}_s{s:05d}.json`` (temporary file in the same
+  directory, then :func:`os.replace`, so a file on disk is always complete),
+  by the worker process (local pool) or by this process as the record
+  arrives (dask).  ``OUT/run.log`` gets one line per sample computed;
+  ``OUT/run.json`` holds the scene text, its digest (a resume of another
+  scene is refused), versions, seeds and the status (``running``,
+  ``interrupted``, ``failed``, ``complete``).
+* **Resume** (``resume=True``): samples already on disk are skipped, after a
+  check that each file parses and carries its own seed; a file that does not
+  (written by something else, or damaged) is renamed ``*.bad`` and the
+  sample recomputed; leftover temporary files of a killed run are removed.
 * **Results**: at the end ``OUT/results.csv`` (one row per point),
-  ``OUT/results.npz`` (summed P_h and stress histograms) and a summary table.
-* **Parallelism**: ``workers > 1`` uses a
-  :class:`concurrent.futures.ProcessPoolExecutor`.  dask is not supported yet.
+  ``OUT/results.npz`` (summed P_h and stress histograms), figures under
+  ``OUT/figures/`` (:mod:`granular.figures`) and a summary table.
+* **Parallelism**: ``workers > 1`` uses a process pool that survives killed
+  workers; ``client=`` a :class:`dask.distributed.Client` (see
+  :mod:`granular._backends`).
+* **Ctrl-C**: the run stops, workers are terminated, finished samples stay,
+  ``run.json`` says ``interrupted``; :class:`KeyboardInterrupt` propagates.
 """
 
 from __future__ import annotations
 
-import csv
 import json
-import math
 import os
 import platform
-import sys
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
-from rigidity import decompose
+from rigidity import decompose, solve_elastic, stiffness_scaling
 
+from . import _backends
 from .exceptions import SceneError
-from .observables import (DisplacementHistogramEnsemble, exponential_tail_slope,
-                          response_identities, stress_distribution)
+from .overload import overload_forces
+from .observables import DisplacementHistogramEnsemble, response_identities, stress_distribution
+from .pantograph import amplifying_motifs
 from .pile import TriangularPile
 from .planner import plan
+from .results import log_edges, summarise, table, write_results
 
-__all__ = ["RunResult", "run_scene", "compute_sample", "sample_seed", "sample_path"]
+__all__ = ["RunResult", "run_scene", "compute_sample", "sample_seed", "sample_path",
+           "sample_pile", "write_sample"]
 
 
 @dataclass(frozen=True)
@@ -56,12 +67,21 @@ class RunResult:
         Samples computed by this call / found on disk (``resume``).
     rows : tuple of dict
         One summary row per point (the lines of ``results.csv``).
+    figures : tuple of str
+        PNG files written (empty when skipped).
+    n_bad : int
+        Files on disk that failed the resume check (renamed ``*.bad``, recomputed).
+    pool_restarts : int
+        Times the local pool was restarted after a worker died.
     """
 
     out: Path
     n_computed: int
     n_skipped: int
     rows: tuple
+    figures: tuple = ()
+    n_bad: int = 0
+    pool_restarts: int = 0
 
 
 def sample_seed(scene, point, sample):
@@ -82,11 +102,6 @@ def sample_path(out, point, sample):
     return Path(out) / "samples" / f"p{point:03d}_s{sample:05d}.json"
 
 
-def _edges(lo, hi, width):
-    n = max(1, int(round((hi - lo) / width)))
-    return np.linspace(lo, lo + n * width, n + 1)
-
-
 def _clean(x):
     if isinstance(x, dict):
         return {k: _clean(v) for k, v in x.items()}
@@ -99,6 +114,39 @@ def _clean(x):
     if isinstance(x, (float, np.floating)):
         return float(x)
     return x
+
+
+def sample_pile(scene, point_plan, sample):
+    """The pile of one sample, its seed sequence and its perturbed bonds
+    (``bonds``: every bottom bond, or ``scene.bonds`` of them drawn from the
+    sample's seed), exactly as :func:`compute_sample` builds them."""
+    pp = point_plan
+    ss = sample_seed(scene, pp.index, sample)
+    pile_ss, bond_ss, _ = ss.spawn(3)
+    pile = TriangularPile(pp.H, scene.width, pp.overconstraint, scene.p_S, scene.weight,
+                          seed=np.random.default_rng(pile_ss), stiffness=scene.stiffness)
+    bonds = pile.bottom_bonds()
+    if scene.bonds != "all":
+        pick = np.random.default_rng(bond_ss).choice(bonds.size, scene.bonds, replace=False)
+        bonds = bonds[np.sort(pick)]
+    return pile, ss, bonds
+
+
+def _gravity(pile):
+    F = np.zeros((pile.n_sites, 2))
+    F[:, 1] = -pile.weight
+    return F
+
+
+def _mismatch(scene, pile, ss):
+    """Bond mismatches ``eps_b = dR_i + dR_j`` of radius deviations uniform in
+    ``[-dR, dR]`` (pile sites; the floor has none), from the third stream."""
+    N = pile.H * pile.width
+    dr = np.zeros(pile.n_sites)
+    dr[:N] = np.random.default_rng(ss.spawn(3)[2]).uniform(
+        -scene.polydispersity, scene.polydispersity, N)
+    b = pile.bonds()
+    return dr[b[:, 0]] + dr[b[:, 1]]
 
 
 def compute_sample(scene, point_plan, sample) -> dict:
@@ -115,18 +163,13 @@ def compute_sample(scene, point_plan, sample) -> dict:
     (12, [0, 0, 0])
     """
     pp, steps = point_plan, set(point_plan.steps)
-    ss = sample_seed(scene, pp.index, sample)
-    pile_ss, bond_ss = ss.spawn(2)
-    pile = TriangularPile(pp.H, scene.width, pp.overconstraint, scene.p_S, scene.weight,
-                          seed=np.random.default_rng(pile_ss), stiffness=scene.stiffness)
+    pile, ss, bonds = sample_pile(scene, pp, sample)
     rec = {"point": pp.index, "sample": sample, "H": pp.H, "width": pile.width,
            "overconstraint": pp.overconstraint, "seed": [int(x) for x in ss.entropy],
            "n_bonds": pile.n_bonds, "n_tensile": pile.n_tensile}
-    bonds = pile.bottom_bonds()
-    if scene.bonds != "all":
-        pick = np.random.default_rng(bond_ss).choice(bonds.size, scene.bonds, replace=False)
-        bonds = bonds[np.sort(pick)]
-    rec["bonds"] = bonds
+    if scene.perturbation == "bond_stretch":
+        rec["bonds"] = bonds
+    dec = None
     if "decompose" in steps:
         dec = (pile.local_solver().decomposition if "local_solver" in steps
                else decompose(pile.network()))
@@ -136,12 +179,41 @@ def compute_sample(scene, point_plan, sample) -> dict:
                 "n_clusters": dec.n_clusters, "n_regions": dec.n_regions,
                 "overconstrained_bonds": int(dec.overconstrained.sum()),
                 "is_isostatic": dec.is_isostatic}
+    if "stiffness_scaling" in steps:
+        sc = stiffness_scaling(pile.network(), scene.stiffness, _mismatch(scene, pile, ss),
+                               loads=_gravity(pile), decomposition=dec)
+        rec["critical"] = {"critical_scale": sc.critical_scale,
+                           "critical_bond": sc.critical_bond,
+                           "isostaticity": sc.isostaticity,
+                           "n_tensile_limit": int(sc.tensile_limit.sum()),
+                           "self_stress_residual": sc.self_stress_residual}
+    if "overload_forces" in steps:
+        site = scene.overload_site_of(pp.H)
+        df, floor = overload_forces(pile, site, scene.overload)
+        F = np.zeros((pile.n_sites, 2))
+        F[site, 1] = -scene.overload
+        sol = solve_elastic(pile.network(), scene.stiffness, loads=F)
+        u = np.asarray(sol.displacements)
+        f0 = np.asarray(pile.forces)     # gravity forces (an elastic solve if O_v > 0)
+        scale = float(np.abs(df).max())
+        with np.errstate(divide="ignore"):
+            rec["overload"] = {
+                "site": site, "force": scene.overload,
+                "n_loaded_bonds": int((np.abs(df) > 1e-12 * scale).sum()),
+                "max_force": scale / scene.overload,
+                "floor_total": float(floor.sum()),
+                "floor_participation": float(floor.sum() ** 2 / (floor ** 2).sum()),
+                "n_opened": int(((f0 >= 0) & (f0 + df < 0)).sum()),
+                "log_Dy": float(np.log(np.sum(u[:, 1] ** 2))),
+                "log_D": float(np.log(np.sum(u ** 2))),
+                "relative_residual": sol.relative_residual,
+                "force_check": float(np.abs(np.asarray(sol.forces) - df).max() / scale)}
     streaming = "response_streaming" in steps
     if streaming or "response_field" in steps:
         ens = None
         if "P_h_histogram" in steps:
             ens = DisplacementHistogramEnsemble(np.asarray(scene.heights, dtype=np.int64),
-                                                _edges(*scene.log_bins))
+                                                log_edges(*scene.log_bins))
         logs, logd, grows = [], [], []
         for b in bonds.tolist():
             r = pile.response(b, precision=scene.precision, streaming=streaming,
@@ -167,6 +239,9 @@ def compute_sample(scene, point_plan, sample) -> dict:
         rec["identity"] = {"relative_error": [i.relative_error for i in ids],
                            "log_cancellation": [i.log_cancellation for i in ids],
                            "holds": [i.holds for i in ids]}
+    if "pantograph_motifs" in steps:
+        m = amplifying_motifs(pile)
+        rec["pantograph"] = {"density": m.density, "count": int(m.per_layer.sum())}
     return _clean(rec)
 
 
@@ -183,9 +258,13 @@ def _write_atomic(path, text):
         raise
 
 
+def write_sample(out, point, sample, rec):
+    """Write one sample record atomically (temporary file, then rename)."""
+    _write_atomic(sample_path(out, point, sample), json.dumps(rec, sort_keys=True))
+
+
 def _task(scene, point_plan, sample, out):
-    rec = compute_sample(scene, point_plan, sample)
-    _write_atomic(sample_path(out, point_plan.index, sample), json.dumps(rec, sort_keys=True))
+    write_sample(out, point_plan.index, sample, compute_sample(scene, point_plan, sample))
     return point_plan.index, sample
 
 
@@ -201,80 +280,30 @@ def _versions():
             "scipy": scipy.__version__, "numba": numba.__version__}
 
 
-def _finite_mean(a):
-    a = np.asarray(a, dtype=float)
-    a = a[np.isfinite(a)]
-    return (float(a.mean()) if a.size else math.nan,
-            float(a.std(ddof=1) / math.sqrt(a.size)) if a.size > 1 else math.nan)
+def _valid(scene, path, point, sample):
+    """Whether ``path`` holds the complete record of this very sample."""
+    try:
+        rec = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return (isinstance(rec, dict) and rec.get("point") == point
+            and rec.get("sample") == sample and rec.get("seed") == [scene.seed, point, sample])
 
 
-def _summarise(scene, pp, recs, arrays):
-    row = {"point": pp.index, "H": pp.H, "width": pp.width,
-           "overconstraint": pp.overconstraint, "samples": len(recs)}
-    obs = scene.observables
-    if "log_Dy" in recs[0]:
-        logs = np.concatenate([np.asarray(r["log_Dy"], float) for r in recs])
-        grows = np.concatenate([np.asarray(r["grows"], bool) for r in recs])
-        if "D_y" in obs:
-            row["mean_log_Dy"], row["sem_log_Dy"] = _finite_mean(logs)
-            row["n_zero_Dy"] = int(np.isneginf(logs).sum())
-        if "D" in obs:
-            row["mean_log_D"], row["sem_log_D"] = _finite_mean(
-                np.concatenate([np.asarray(r["log_D"], float) for r in recs]))
-        if "growth_statistics" in obs:
-            row["fraction_growing"] = float(grows.mean()) if grows.size else math.nan
-            row["mean_log_Dy_growing"] = _finite_mean(logs[grows])[0]
-    if "P_h" in obs:
-        for k in ("positive", "negative", "zeros", "below", "above", "nonfinite"):
-            arrays[f"p{pp.index}_P_h_{k}"] = sum(np.asarray(r["P_h"][k]) for r in recs)
-        arrays[f"p{pp.index}_P_h_edges"] = _edges(*scene.log_bins)
-        arrays[f"p{pp.index}_P_h_heights"] = np.asarray(scene.heights)
-        row["P_h_sites"] = int(arrays[f"p{pp.index}_P_h_zeros"].sum()
-                               + arrays[f"p{pp.index}_P_h_positive"].sum()
-                               + arrays[f"p{pp.index}_P_h_negative"].sum())
-    if "stress_distribution" in obs:
-        lo, hi, n = scene.stress_bins
-        counts = sum(np.asarray(r["stress"]["counts"]) for r in recs)
-        edges = np.linspace(lo, hi, n + 1)
-        arrays[f"p{pp.index}_stress_counts"] = counts
-        arrays[f"p{pp.index}_stress_edges"] = edges
-        row["stress_bonds"] = int(sum(np.sum(r["stress"]["n_bonds"]) for r in recs))
-        row["stress_tail_slope"] = exponential_tail_slope(
-            SimpleNamespace(counts=counts, edges=edges))
-    if "response_identity" in obs:
-        rel = np.concatenate([np.asarray(r["identity"]["relative_error"], float) for r in recs])
-        row["identity_max_rel_error"] = float(rel.max()) if rel.size else math.nan
-        h = [x for r in recs for x in r["identity"]["holds"] if x is not None]
-        row["identity_fraction_exact"] = float(np.mean(h)) if h else math.nan
-    if "decomposition_summary" in obs:
-        for k in ("n_redundant", "n_regions", "n_clusters", "overconstrained_bonds"):
-            row[f"mean_{k}"] = float(np.mean([r["decomposition"][k] for r in recs]))
-        row["fraction_isostatic"] = float(np.mean([r["decomposition"]["is_isostatic"]
-                                                   for r in recs]))
-    return row
+def _progress(total, quiet):
+    if quiet or total == 0:
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    import sys
+    return tqdm(total=total, unit="sample", desc="samples", file=sys.stderr,
+                disable=None)     # disable=None: no bar when stderr is not a terminal
 
 
-def _table(rows):
-    keys = list(dict.fromkeys(k for r in rows for k in r))
-    fmt = [[f"{r.get(k, ''):.6g}" if isinstance(r.get(k), float) else str(r.get(k, ''))
-            for k in keys] for r in rows]
-    w = [max(len(k), *(len(f[i]) for f in fmt)) for i, k in enumerate(keys)]
-    lines = ["  ".join(k.rjust(w[i]) for i, k in enumerate(keys))]
-    lines += ["  ".join(c.rjust(w[i]) for i, c in enumerate(f)) for f in fmt]
-    return "\n".join(lines)
-
-
-def _progress(total):
-    if sys.stdout.isatty():
-        try:
-            from tqdm import tqdm
-            return tqdm(total=total, unit="sample")
-        except ImportError:
-            pass
-    return None
-
-
-def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=False):
+def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=False,
+              client=None, figures=True):
     """Run every sample of ``scene`` into directory ``out``.
 
     Parameters
@@ -282,22 +311,49 @@ def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=Fals
     scene : Scene
     out : path
     workers : int, default 1
-        ``1``: in this process; more: a process pool of that size.
+        ``1``: in this process; more: a process pool of that size (restarted,
+        up to 3 times, when a worker process dies).
     resume : bool, default False
-        Skip samples already on disk.  Without it, a directory that already
-        holds samples is refused (nothing is overwritten).
+        Skip the samples already on disk (after checking each file).  Without
+        it, a directory that already holds samples is refused.
     on_sample : callable, optional
         Called as ``on_sample(point, sample)`` after each sample is written
         (an exception from it stops the run; finished samples stay on disk).
     quiet : bool, default False
-        Do not print the summary table.
+        No progress bar and no summary table.
+    client : dask.distributed.Client, optional
+        Run the samples as futures on this client's cluster (``workers`` is
+        then ignored); records are written here as they arrive.
+    figures : bool, default True
+        Draw the scene's figures (:mod:`granular.figures`) into
+        ``out/figures`` when matplotlib is installed (else a message).
 
     Returns
     -------
     RunResult
+
+    Raises
+    ------
+    SceneError
+        Bad ``workers``/``client``, ``out`` holding another scene's run, or
+        samples on disk without ``resume``.
+    SweepError
+        The local pool kept losing its workers.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from granular.scenes import parse_scene
+    >>> s = parse_scene('[model]\\nH = 4\\n[observables]\\ncompute = ["D_y"]\\n'
+    ...                 '[sweep]\\nsamples = 2')
+    >>> r = run_scene(s, tempfile.mkdtemp(), quiet=True)
+    >>> r.n_computed, r.rows[0]["samples"]
+    (2, 2)
     """
-    if not isinstance(workers, int) or workers < 1:
+    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise SceneError(f"workers must be an integer >= 1; got {workers!r}")
+    if client is not None and not callable(getattr(client, "submit", None)):
+        raise SceneError(f"client must be a dask.distributed.Client; got {type(client).__name__}")
     p = plan(scene)
     out = Path(out)
     (out / "samples").mkdir(parents=True, exist_ok=True)
@@ -308,69 +364,93 @@ def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=Fals
             raise SceneError(f"{out} holds a run of another scene "
                              f"({old.get('scene_source')}); use a fresh --out directory")
     todo = [(pp, s) for pp in p.points for s in range(scene.samples)]
-    done = [t for t in todo if sample_path(out, t[0].index, t[1]).exists()]
-    if done and not resume:
-        raise SceneError(f"{out} already holds {len(done)} sample(s): pass resume=True "
+    present = [t for t in todo if sample_path(out, t[0].index, t[1]).exists()]
+    if present and not resume:
+        raise SceneError(f"{out} already holds {len(present)} sample(s): pass resume=True "
                          "(--resume) to continue that run, or use a fresh directory")
+    for tmp in (out / "samples").glob("*.tmp"):      # half-written files of a killed run
+        tmp.unlink()
+    n_bad = 0
+    for pp, s in present:
+        path = sample_path(out, pp.index, s)
+        if not _valid(scene, path, pp.index, s):
+            os.replace(path, path.with_suffix(".json.bad"))
+            n_bad += 1
     todo = [t for t in todo if not sample_path(out, t[0].index, t[1]).exists()]
+    n_skipped = scene.samples * len(p.points) - len(todo)
+    backend = "dask" if client is not None else "pool" if workers > 1 else "serial"
     meta = {"scene_source": scene.source, "scene_digest": scene.digest, "scene": scene.text,
             "versions": _versions(), "seed_rule": "SeedSequence([seed, point, sample])",
             "base_seed": scene.seed, "samples_per_point": scene.samples,
             "points": [{"index": pp.index, "H": pp.H, "width": pp.width,
                         "overconstraint": pp.overconstraint, "steps": list(pp.steps)}
                        for pp in p.points],
-            "workers": workers, "status": "running"}
+            "after": list(p.after_steps), "backend": backend,
+            "workers": workers if backend == "pool" else 1, "status": "running"}
     _write_atomic(meta_path, json.dumps(meta, indent=1))
+    if not quiet:
+        print(f"{len(todo)} sample(s) to compute, {n_skipped} on disk"
+              + (f" ({n_bad} damaged file(s) renamed *.bad, recomputed)" if n_bad else "")
+              + f"; backend {backend}" + (f" ({workers} workers)" if backend == "pool" else ""),
+              flush=True)
     t0 = time.perf_counter()
-    bar = None if quiet else _progress(len(todo))
+    bar = _progress(len(todo), quiet)
     n = 0
+    restarts = []
 
-    def finished(point, sample):
-        nonlocal n
-        n += 1
-        if bar is not None:
-            bar.update(1)
-        if on_sample is not None:
-            on_sample(point, sample)
+    def is_done(point, sample):
+        return sample_path(out, point, sample).exists()
 
+    if client is not None:
+        it = _backends.dask(compute_sample, lambda pt, sm, rec: write_sample(out, pt, sm, rec),
+                            scene, todo, client)
+    elif workers > 1:
+        it = _backends.pool(_task, scene, todo, out, is_done, workers,
+                            on_restart=restarts.append)
+    else:
+        it = _backends.serial(_task, scene, todo, out, is_done)
+    status = "failed"
     try:
-        if workers == 1:
-            for pp, s in todo:
-                finished(*_task(scene, pp, s, out))
-        else:
-            with ProcessPoolExecutor(max_workers=workers) as ex:
-                futs = [ex.submit(_task, scene, pp, s, str(out)) for pp, s in todo]
-                try:
-                    for f in as_completed(futs):
-                        finished(*f.result())
-                except BaseException:
-                    for f in futs:
-                        f.cancel()
-                    raise
+        with open(out / "run.log", "a", encoding="utf-8") as log:
+            for point, sample in it:
+                n += 1
+                log.write(f"computed p{point} s{sample}\n")
+                log.flush()
+                if bar is not None:
+                    bar.update(1)
+                if on_sample is not None:
+                    on_sample(point, sample)
+        status = "complete"
+    except KeyboardInterrupt:
+        status = "interrupted"
+        raise
     finally:
+        if hasattr(it, "close"):
+            it.close()
         if bar is not None:
             bar.close()
+        if status != "complete":
+            meta.update(status=status, computed_this_call=n, skipped=n_skipped,
+                        pool_restarts=len(restarts))
+            _write_atomic(meta_path, json.dumps(meta, indent=1))
     rows, arrays = [], {}
     for pp in p.points:
         recs = [json.loads(sample_path(out, pp.index, s).read_text(encoding="utf-8"))
                 for s in range(scene.samples)]
-        rows.append(_summarise(scene, pp, recs, arrays))
-    keys = list(dict.fromkeys(k for r in rows for k in r))
-    tmp = out / "results.csv.tmp"
-    with open(tmp, "w", newline="", encoding="utf-8") as f:
-        w = csv.DictWriter(f, fieldnames=keys)
-        w.writeheader()
-        w.writerows({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()}
-                    for r in rows)
-    os.replace(tmp, out / "results.csv")
-    if arrays:
-        tmp = out / "results.tmp.npz"
-        np.savez(tmp, **arrays)
-        os.replace(tmp, out / "results.npz")
-    meta.update(status="complete", computed_this_call=n, skipped=len(done),
+        rows.append(summarise(scene, pp, recs, arrays))
+    write_results(out, rows, arrays)
+    figs, fig_note = (), "figures: off"
+    if figures and p.after:
+        from .figures import draw_figures
+        figs, fig_note = draw_figures(scene, p, rows, arrays, out / "figures")
+    meta.update(status="complete", computed_this_call=n, skipped=n_skipped, bad_files=n_bad,
+                pool_restarts=len(restarts), figures=[str(f) for f in figs],
                 seconds_this_call=round(time.perf_counter() - t0, 3))
     _write_atomic(meta_path, json.dumps(meta, indent=1))
     if not quiet:
-        print(_table(rows))
-        print(f"{n} sample(s) computed, {len(done)} found on disk; results in {out}")
-    return RunResult(out, n, len(done), tuple(rows))
+        print(table(rows))
+        print(f"{n} sample(s) computed, {n_skipped} found on disk; results in {out}")
+        if p.after:
+            print(fig_note)
+    return RunResult(out, n, n_skipped, tuple(rows), tuple(str(f) for f in figs), n_bad,
+                     len(restarts))

@@ -20,10 +20,20 @@ Schema (every key optional unless marked)
     ``gravity = true`` (``false`` is rejected: the S/R/L construction is
     defined by the gravity loads); ``overconstraints`` bool (default: true
     iff some ``overconstraint > 0``; must agree with it);
-    ``perturbation = "bond_stretch"`` (``"point_overload"`` is not
-    implemented yet and rejected).
+    ``perturbation``: ``"bond_stretch"`` (default; the bond-response
+    observables) or ``"point_overload"`` (an extra vertical force
+    ``overload`` > 0 (1.0, in units of one site weight) on the site
+    ``overload_site = [depth, column]``, depth 0 = the top layer, default
+    ``[0, W // 2]``; the observable ``overload_response``);
+    ``polydispersity`` >= 0 (0.0): radius deviations ``dR_i`` uniform in
+    ``[-polydispersity, polydispersity]`` per pile site (diameters as unit),
+    giving the bond mismatches ``eps_b = dR_i + dR_j`` used by
+    ``critical_scale`` (the only observable that uses mismatches so far, so
+    ``polydispersity > 0`` needs it).
 ``[observables]``
-    ``compute`` (required): non-empty list among :data:`OBSERVABLES`;
+    ``compute`` (required): non-empty list among :data:`OBSERVABLES`
+    (names in :data:`PLANNED_OBSERVABLES` are reserved and rejected with the
+    reason);
     ``heights``: list of int (required by ``"P_h"``, each < every H);
     ``bonds``: ``"all"`` (every bottom bond, default) or an int n (n bottom
     bonds drawn from the sample's seed); ``log_bins = [min, max, width]``
@@ -39,7 +49,12 @@ Schema (every key optional unless marked)
     ``samples`` int >= 1 (1); ``seed`` int >= 0 (0), the base seed.
 
 Impossible combinations rejected: ``response_identity`` with
-``overconstraint > 0``; ``P_h`` with ``streaming = true``; streaming or
+``overconstraint > 0``; the bond-response observables (``D_y``, ``D``,
+``growth_statistics``, ``P_h``, ``response_identity``) with ``perturbation =
+"point_overload"`` and ``overload_response`` without it;
+``critical_scale`` unless ``polydispersity > 0`` and ``overconstraint > 0``
+at every point (without mismatches or redundant bonds there is no self
+stress and lambda* is trivially infinite); ``P_h`` with ``streaming = true``; streaming or
 exact precision with ``overconstraint > 0``; streaming with exact
 precision; ``P_h`` heights at or above the smallest H; ``bonds`` above the
 number of bottom bonds ``2 W``.
@@ -75,11 +90,24 @@ from pathlib import Path
 
 from .exceptions import SceneError
 
-__all__ = ["Scene", "parse_scene", "load_scene", "OBSERVABLES", "SCHEMA"]
+__all__ = ["Scene", "parse_scene", "load_scene", "OBSERVABLES", "PLANNED_OBSERVABLES",
+           "BOND_RESPONSE_OBSERVABLES", "SCHEMA"]
 
 #: Observable names a scene may ask for.
 OBSERVABLES = ("decomposition_summary", "D_y", "D", "P_h", "stress_distribution",
-               "response_identity", "growth_statistics")
+               "response_identity", "growth_statistics", "overload_response",
+               "critical_scale", "pantograph_density", "network_picture")
+#: Observables defined by the response to one stretched bond.
+BOND_RESPONSE_OBSERVABLES = ("D_y", "D", "growth_statistics", "P_h", "response_identity")
+#: Reserved names, not wired yet: asking for one is an error giving the reason.
+#: Extension point: to wire one, add it to OBSERVABLES, give it a step in
+#: granular.planner (STEPS and _point_steps), compute it in
+#: granular.run.compute_sample and summarise it in granular.results.summarise.
+PLANNED_OBSERVABLES = {
+    "O_v_of_I": "planned, not wired yet: the density of overconstraints O_v(I) of a stiff "
+                "polydisperse pile (granular.stiff_pile.overconstraint_density(H, width, I, "
+                "dR, seed), another module) will get a step once that module exists",
+}
 
 _INT, _NUM, _BOOL, _STR = "integer", "number", "boolean", "string"
 _INTS, _NUMS, _STRS = "list of integers", "list of numbers", "list of strings"
@@ -88,7 +116,8 @@ _INTS, _NUMS, _STRS = "list of integers", "list of numbers", "list of strings"
 SCHEMA = {
     "model": {"name": _STR, "H": _INT, "width": _INT, "p_S": _NUM, "weight": _NUM,
               "overconstraint": _NUM, "stiffness": _NUM},
-    "effects": {"gravity": _BOOL, "overconstraints": _BOOL, "perturbation": _STR},
+    "effects": {"gravity": _BOOL, "overconstraints": _BOOL, "perturbation": _STR,
+                "overload": _NUM, "overload_site": _INTS, "polydispersity": _NUM},
     "observables": {"compute": _STRS, "heights": _INTS, "bonds": "'all' or integer",
                     "log_bins": _NUMS, "stress_bins": _NUMS},
     "numerics": {"precision": _STR, "streaming": "'auto' or boolean", "method": _STR},
@@ -155,6 +184,9 @@ class Scene:
     gravity: bool = True
     overconstraints: bool = False
     perturbation: str = "bond_stretch"
+    overload: float = 1.0
+    overload_site: tuple | None = None
+    polydispersity: float = 0.0
     heights: tuple = ()
     bonds: object = "all"
     log_bins: tuple = (-50.0, 1000.0, 0.5)
@@ -177,6 +209,14 @@ class Scene:
     def width_of(self, H):
         """Number of columns of the pile of height ``H``."""
         return self.width if self.width is not None else max(4, H + (H % 2))
+
+    def overload_site_of(self, H):
+        """Site index of the point overload in the pile of height ``H``:
+        ``overload_site = [depth, column]`` (depth 0 = top layer; default
+        ``[0, W // 2]``), i.e. layer ``H - 1 - depth``."""
+        W = self.width_of(H)
+        depth, col = self.overload_site if self.overload_site is not None else (0, W // 2)
+        return (H - 1 - depth) * W + col
 
 
 def load_scene(path) -> Scene:
@@ -277,10 +317,26 @@ def parse_scene(text, source=None) -> Scene:
         fail(f"overconstraints = {str(eff['overconstraints']).lower()} contradicts "
              f"overconstraint = {list(Ov)}", "effects", "overconstraints")
     pert = eff.get("perturbation", "bond_stretch")
-    if pert != "bond_stretch":
-        msg = ("is not implemented yet" if pert == "point_overload"
-               else 'must be "bond_stretch" (or, later, "point_overload")')
-        fail(f"perturbation {pert!r} {msg}", "effects", "perturbation")
+    if pert not in ("bond_stretch", "point_overload"):
+        fail(f'perturbation {pert!r}: must be "bond_stretch" or "point_overload"',
+             "effects", "perturbation")
+    overload = float(eff.get("overload", 1.0))
+    if not (0 < overload < float("inf")):
+        fail(f"must be finite and > 0; got {overload}", "effects", "overload")
+    site = eff.get("overload_site")
+    min_w = min(width if width is not None else max(4, h + h % 2) for h in Hs)
+    if site is not None:
+        if len(site) != 2 or not (0 <= site[0] < min(Hs) and 0 <= site[1] < min_w):
+            fail(f"must be [depth, column] with 0 <= depth < {min(Hs)} (the smallest H) and "
+                 f"0 <= column < {min_w}; got {site}", "effects", "overload_site")
+        site = tuple(site)
+    for key in ("overload", "overload_site"):
+        if key in eff and pert != "point_overload":
+            fail('is only for perturbation = "point_overload"', "effects", key)
+    poly = float(eff.get("polydispersity", 0.0))
+    if not (0 <= poly < 0.5):
+        fail(f"must be in [0, 0.5) (radius deviation, diameters as unit); got {poly}",
+             "effects", "polydispersity")
 
     if "compute" not in obs:
         fail("compute = [...] (the observables wanted) is required", "observables")
@@ -288,11 +344,32 @@ def parse_scene(text, source=None) -> Scene:
     if not names:
         fail("must name at least one observable", "observables", "compute")
     for n in names:
+        if n in PLANNED_OBSERVABLES:
+            fail(f"{n!r} is {PLANNED_OBSERVABLES[n]}", "observables", "compute")
         if n not in OBSERVABLES:
             fail(f"unknown observable {n!r} (known: {', '.join(OBSERVABLES)})",
                  "observables", "compute")
     if len(set(names)) != len(names):
         fail("lists an observable twice", "observables", "compute")
+    if pert == "point_overload":
+        bad = [n for n in names if n in BOND_RESPONSE_OBSERVABLES]
+        if bad:
+            fail(f"{', '.join(bad)} need perturbation = \"bond_stretch\" (the response to "
+                 'one stretched bond); with "point_overload" ask for overload_response',
+                 "effects", "perturbation")
+    elif "overload_response" in names:
+        fail('overload_response needs perturbation = "point_overload" in [effects]',
+             "observables", "compute")
+    if "critical_scale" in names:
+        if poly <= 0:
+            fail("critical_scale needs polydispersity > 0 in [effects] (mismatches cause the "
+                 "self stresses whose scale lambda* is)", "observables", "compute")
+        if any(x <= 0 for x in Ov):
+            fail("critical_scale needs overconstraint > 0 at every point (an isostatic pile "
+                 f"has no self stress); got {list(Ov)}", *O_where)
+    elif poly > 0:
+        fail("polydispersity is used only by critical_scale so far; add it to compute or "
+             "remove polydispersity", "effects", "polydispersity")
     heights = tuple(obs.get("heights", ()))
     if "P_h" in names:
         if not heights:
@@ -348,7 +425,8 @@ def parse_scene(text, source=None) -> Scene:
     return Scene(
         H=Hs, overconstraint=Ov, observables=names, width=width, p_S=p_S,
         weight=float(model.get("weight", 1.0)), stiffness=float(model.get("stiffness", 1.0)),
-        overconstraints=over, perturbation=pert, heights=heights, bonds=bonds,
+        overconstraints=over, perturbation=pert, overload=overload, overload_site=site,
+        polydispersity=poly, heights=heights, bonds=bonds,
         log_bins=log_bins, stress_bins=(float(sb[0]), float(sb[1]), int(sb[2])),
         precision=precision, streaming=streaming, method=method, samples=samples, seed=seed,
         title=raw.get("title", ""), source=source,

@@ -142,5 +142,27 @@ def test_cli_resume_and_scheduler(scene_file, tmp_path):
     r = _cli("run", scene_file, "--out", out, "--resume")
     assert r.returncode == 0 and "0 sample(s) computed" in r.stdout
     assert _samples(out) == before
-    r = _cli("run", scene_file, "--out", tmp_path / "d", "--scheduler", "tcp://x:1")
-    assert r.returncode == 2 and "not supported" in r.stderr
+    r = _cli("run", scene_file, "--out", tmp_path / "d", "--scheduler", "tcp://x:1",
+             "--workers", "2")
+    assert r.returncode == 2 and "not both" in r.stderr and not (tmp_path / "d").exists()
+
+
+def test_default_scene_without_arguments(tmp_path, monkeypatch, capsys):
+    """`python -m granular` with no arguments runs the packaged default scene
+    into ./granular-output (in-process here: the same main()), then resumes it."""
+    from granular.cli import DEFAULT_OUT, DEFAULT_SCENE, main
+    monkeypatch.chdir(tmp_path)
+    assert main([]) == 0
+    text = capsys.readouterr().out
+    scene = load_scene(DEFAULT_SCENE)
+    out = tmp_path / DEFAULT_OUT
+    assert "after the sweep:" in text and "mean_log_Dy" in text        # plan and table
+    assert len(_samples(out)) == len(scene.points) * scene.samples
+    with (out / "results.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    logs = [float(r["mean_log_Dy"]) for r in rows]
+    assert logs == sorted(logs) and logs[-1] > logs[0] + 2     # D_y grows with H
+    before = _samples(out)
+    assert main([]) == 0                                    # again: resumes, computes nothing
+    assert "0 sample(s) computed" in capsys.readouterr().out
+    assert _samples(out) == before

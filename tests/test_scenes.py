@@ -13,7 +13,7 @@ from granular import TriangularPile
 from granular.exceptions import SceneError
 from granular.observables import DisplacementHistogramEnsemble
 from granular.planner import STEPS, plan
-from granular.scenes import OBSERVABLES, SCHEMA, load_scene, parse_scene
+from granular.scenes import OBSERVABLES, PLANNED_OBSERVABLES, SCHEMA, load_scene, parse_scene
 from rigidity.exceptions import RigidityError
 
 
@@ -98,13 +98,76 @@ gravity = false   # <-
 [observables]
 compute = ["D"]
 """),
-    "point overload": ("effects.perturbation", """
+    "bond response with a point overload": ("effects.perturbation", """
 [model]
 H = 8
 [effects]
 perturbation = "point_overload"   # <-
 [observables]
 compute = ["D"]
+"""),
+    "overload response without the overload": ("observables.compute", """
+[model]
+H = 8
+[observables]
+compute = ["overload_response"]   # <-
+"""),
+    "overload site outside the smallest pile": ("effects.overload_site", """
+[effects]
+perturbation = "point_overload"
+overload_site = [8, 0]   # <-
+[observables]
+compute = ["overload_response"]
+[sweep]
+H = [8, 16]
+"""),
+    "overload key with a bond stretch": ("effects.overload", """
+[model]
+H = 8
+[effects]
+overload = 2.0   # <-
+[observables]
+compute = ["D_y"]
+"""),
+    "unknown perturbation": ("effects.perturbation", """
+[model]
+H = 8
+[effects]
+perturbation = "shear"   # <-
+[observables]
+compute = ["D_y"]
+"""),
+    "critical scale without mismatches": ("observables.compute", """
+[model]
+H = 8
+overconstraint = 0.1
+[observables]
+compute = ["critical_scale"]   # <-
+"""),
+    "critical scale of an isostatic point": ("sweep.overconstraint", """
+[model]
+H = 8
+[effects]
+polydispersity = 0.001
+[observables]
+compute = ["critical_scale"]
+[sweep]
+overconstraint = [0.0, 0.1]   # <-
+"""),
+    "polydispersity unused": ("effects.polydispersity", """
+[model]
+H = 8
+overconstraint = 0.1
+[effects]
+polydispersity = 0.001   # <-
+[observables]
+compute = ["D_y"]
+"""),
+    "planned observable": ("observables.compute", """
+[model]
+H = 8
+[observables]
+compute = ["O_v_of_I"]   # <-
 """),
     "overconstraints flag contradicts": ("effects.overconstraints", """
 [model]
@@ -172,19 +235,38 @@ def test_scenes_are_data_only(tmp_path):
     assert not marker.exists()
 
 
+def test_planned_observable_gives_its_reason():
+    with pytest.raises(SceneError, match="planned, not wired yet.*overconstraint_density"):
+        parse_scene('[model]\nH = 8\n[observables]\ncompute = ["O_v_of_I"]')
+    assert not set(PLANNED_OBSERVABLES) & set(OBSERVABLES)
+
+
 def test_schema_and_builtin_scenes_load():
     from pathlib import Path
-    scenes = sorted((Path(__file__).parents[1] / "examples" / "scenes").glob("*.toml"))
-    assert len(scenes) >= 4
+
+    from granular.cli import DEFAULT_SCENE
+    here = Path(__file__).parents[1] / "examples" / "scenes"
+    scenes = sorted(here.glob("*.toml"))
+    names = {p.stem for p in scenes}
+    assert {"default", "fig2a_Dy_vs_H", "fig2b_Ph", "stress", "identity", "pantograph",
+            "point_overload", "critical_scale"} <= names
+    asked = set()
     for p in scenes:
         s = load_scene(p)
+        asked |= set(s.observables)
         assert set(s.observables) <= set(OBSERVABLES)
         assert plan(s).n_samples == len(s.points) * s.samples
+    assert asked == set(OBSERVABLES)          # every observable has a built-in scene
     assert "compute" in SCHEMA["observables"]
+    # the packaged default scene (what `python -m granular` runs) is the example file
+    assert DEFAULT_SCENE.read_text() == (here / "default.toml").read_text()
+    fig2a = load_scene(here / "fig2a_Dy_vs_H.toml")
+    assert len(fig2a.overconstraint) > 1 and 0.0 in fig2a.overconstraint
 
 
-def _scene(compute, extra="", H=8, over=0.0, numerics=""):
+def _scene(compute, extra="", H=8, over=0.0, numerics="", effects=""):
     return parse_scene(f"[model]\nH = {H}\nwidth = 6\noverconstraint = {over}\n"
+                       f"[effects]\n{effects}\n"
                        f"[observables]\ncompute = {compute!r}\n{extra}\n"
                        f"[numerics]\n{numerics}\n[sweep]\nseed = 5\n".replace("'", '"'))
 
@@ -202,6 +284,14 @@ SCENES = {
     "D_y overconstrained full": _scene(["D_y", "decomposition_summary"], over=0.2,
                                        numerics='method = "full"'),
     "identity": _scene(["response_identity"], "bonds = 3"),
+    "overload isostatic": _scene(["overload_response"], effects='perturbation = "point_overload"'),
+    "overload overconstrained": _scene(["overload_response"], over=0.2,
+                                       effects='perturbation = "point_overload"'),
+    "critical scale": _scene(["critical_scale"], over=0.2, effects="polydispersity = 0.001"),
+    "critical scale and decomposition": _scene(["critical_scale", "decomposition_summary"],
+                                               over=0.2, effects="polydispersity = 0.001"),
+    "pantograph": _scene(["pantograph_density"]),
+    "picture": _scene(["network_picture"]),
 }
 
 
@@ -211,21 +301,39 @@ def test_plan_steps():
     assert "response_field" in steps["P_h"] and "response_streaming" not in steps["P_h"]
     assert "response_field" in steps["no streaming"]
     assert "response_field" in steps["exact"]
+    assert steps["pantograph"] == ("build_pile", "pantograph_motifs")
+    assert steps["picture"] == ("build_pile",)      # the picture is drawn once, after the sweep
+    assert steps["overload isostatic"] == ("build_pile", "network", "overload_forces",
+                                           "overload_displacements")
+    assert steps["critical scale"] == ("build_pile", "network", "decompose",
+                                       "stiffness_scaling")
     for k, st in steps.items():
         assert st[0] == "build_pile"
         assert list(st) == sorted(st, key=STEPS.index)      # execution order
         want_dec = k in ("decomposition", "D_y overconstrained local",
-                         "D_y overconstrained full")
+                         "D_y overconstrained full") or k.startswith("critical")
         assert ("decompose" in st) == want_dec, k
         assert ("stress_histogram" in st) == k.startswith("stress"), k
-        assert ("elastic_forces" in st) == (k == "stress overconstrained"), k
+        assert ("elastic_forces" in st) == (k in ("stress overconstrained",
+                                                  "overload overconstrained")), k
         assert ("local_solver" in st) == (k == "D_y overconstrained local"), k
         assert ("P_h_histogram" in st) == (k == "P_h"), k
-    for k in ("decomposition", "stress isostatic", "stress overconstrained", "identity"):
+        assert ("stiffness_scaling" in st) == k.startswith("critical"), k
+        assert ("overload_forces" in st) == k.startswith("overload"), k
+        assert ("pantograph_motifs" in st) == (k == "pantograph"), k
+    for k in ("decomposition", "stress isostatic", "stress overconstrained", "identity",
+              "overload isostatic", "critical scale", "pantograph", "picture"):
         assert not {"response_streaming", "response_field"} & set(steps[k]), k
     assert "network" not in steps["stress isostatic"]
     text = plan(SCENES["D_y isostatic"]).describe()
     assert "response_streaming" in text and "skipped:" in text and "decompose" in text
+    assert "after the sweep: nothing" in text
+    after = {k: plan(s).after_steps for k, s in SCENES.items()}
+    assert after["picture"] == ("network_picture", "figures")
+    assert after["P_h"] == ("figures",) and after["stress isostatic"] == ("figures",)
+    assert after["D_y isostatic"] == ()         # a single H: no D_y-vs-H figure
+    assert plan(SCENES["picture"]).runs("network_picture")
+    assert not plan(SCENES["D_y isostatic"]).runs("network_picture")
 
 
 @pytest.fixture
@@ -255,6 +363,10 @@ def counters(monkeypatch):
         return orig_response(self, *a, **k)
     monkeypatch.setattr(TriangularPile, "response", response)
     wrap(DisplacementHistogramEnsemble, "add", "P_h_histogram")
+    wrap(run_mod, "stiffness_scaling", "stiffness_scaling")
+    wrap(run_mod, "overload_forces", "overload_forces")
+    wrap(run_mod, "solve_elastic", "overload_displacements")
+    wrap(run_mod, "amplifying_motifs", "pantograph_motifs")
     wrap(run_mod, "stress_distribution", "stress_histogram")
     wrap(run_mod, "response_identities", "response_identity")
     return c
@@ -266,14 +378,21 @@ def test_runner_runs_only_planned_steps(name, counters):
     pp = plan(scene).points[0]
     rec = run_mod.compute_sample(scene, pp, 0)
     for step in ("network", "decompose", "local_solver", "elastic_forces",
+                 "stiffness_scaling", "overload_forces", "overload_displacements",
                  "response_streaming", "response_field", "P_h_histogram",
-                 "stress_histogram", "response_identity"):
+                 "stress_histogram", "response_identity", "pantograph_motifs"):
         assert (counters[step] > 0) == pp.runs(step), (name, step, counters)
     n_resp = counters["response_streaming"] + counters["response_field"]
     if n_resp:
         assert n_resp == len(rec["bonds"]) == len(rec["log_Dy"])
     assert ("decomposition" in rec) == pp.runs("decomposition_summary")
     assert ("P_h" in rec) == pp.runs("P_h_histogram")
+    assert ("critical" in rec) == pp.runs("stiffness_scaling")
+    assert ("overload" in rec) == pp.runs("overload_forces")
+    assert ("pantograph" in rec) == pp.runs("pantograph_motifs")
+    if name.startswith("critical"):            # one pebble game, shared
+        assert counters["decompose"] == 1
+    assert counters["elastic_forces"] <= 1
 
 
 def test_sample_independent_of_order():

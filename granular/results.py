@@ -1,0 +1,143 @@
+"""Per-point summaries of a sweep and the result files (CSV, NPZ, table).
+
+:func:`summarise` turns the sample records of one point (the JSON files of
+:func:`granular.run.compute_sample`) into one row of ``results.csv`` and the
+summed histograms of ``results.npz``; :func:`write_results` writes both
+atomically; :func:`table` formats the rows as the summary table printed at
+the end of ``granular run``.  Means over samples report their standard error
+(``sem_...``, ``nan`` below two values); ``ln D_y = -inf`` (a response that
+vanishes exactly) is excluded from the mean and counted in ``n_zero_Dy``,
+never dropped silently.
+
+Examples
+--------
+>>> print(table([{"H": 8, "mean_log_Dy": 1.234567891}, {"H": 16, "mean_log_Dy": 2.5}]))
+ H  mean_log_Dy
+ 8      1.23457
+16          2.5
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+from .observables import exponential_tail_slope
+
+__all__ = ["summarise", "table", "write_results", "log_edges"]
+
+
+def log_edges(lo, hi, width):
+    """Bin edges ``lo, lo + width, ...`` covering ``[lo, hi]`` (P_h bins in ``ln |dy|``)."""
+    n = max(1, int(round((hi - lo) / width)))
+    return np.linspace(lo, lo + n * width, n + 1)
+
+
+def _finite_mean(a):
+    a = np.asarray(a, dtype=float)
+    a = a[np.isfinite(a)]
+    return (float(a.mean()) if a.size else math.nan,
+            float(a.std(ddof=1) / math.sqrt(a.size)) if a.size > 1 else math.nan)
+
+
+def summarise(scene, pp, recs, arrays):
+    """One summary row of point ``pp`` from its sample records ``recs``;
+    histograms are added to the dict ``arrays`` (keys ``p{index}_...``)."""
+    row = {"point": pp.index, "H": pp.H, "width": pp.width,
+           "overconstraint": pp.overconstraint, "samples": len(recs)}
+    obs = scene.observables
+    if "log_Dy" in recs[0]:
+        logs = np.concatenate([np.asarray(r["log_Dy"], float) for r in recs])
+        grows = np.concatenate([np.asarray(r["grows"], bool) for r in recs])
+        if "D_y" in obs:
+            row["mean_log_Dy"], row["sem_log_Dy"] = _finite_mean(logs)
+            row["n_zero_Dy"] = int(np.isneginf(logs).sum())
+        if "D" in obs:
+            row["mean_log_D"], row["sem_log_D"] = _finite_mean(
+                np.concatenate([np.asarray(r["log_D"], float) for r in recs]))
+        if "growth_statistics" in obs:
+            row["fraction_growing"] = float(grows.mean()) if grows.size else math.nan
+            row["mean_log_Dy_growing"] = _finite_mean(logs[grows])[0]
+    if "P_h" in obs:
+        for k in ("positive", "negative", "zeros", "below", "above", "nonfinite"):
+            arrays[f"p{pp.index}_P_h_{k}"] = sum(np.asarray(r["P_h"][k]) for r in recs)
+        arrays[f"p{pp.index}_P_h_edges"] = log_edges(*scene.log_bins)
+        arrays[f"p{pp.index}_P_h_heights"] = np.asarray(scene.heights)
+        row["P_h_sites"] = int(arrays[f"p{pp.index}_P_h_zeros"].sum()
+                               + arrays[f"p{pp.index}_P_h_positive"].sum()
+                               + arrays[f"p{pp.index}_P_h_negative"].sum())
+    if "stress_distribution" in obs:
+        lo, hi, n = scene.stress_bins
+        counts = sum(np.asarray(r["stress"]["counts"]) for r in recs)
+        edges = np.linspace(lo, hi, n + 1)
+        arrays[f"p{pp.index}_stress_counts"] = counts
+        arrays[f"p{pp.index}_stress_edges"] = edges
+        row["stress_bonds"] = int(sum(np.sum(r["stress"]["n_bonds"]) for r in recs))
+        row["stress_tail_slope"] = exponential_tail_slope(
+            SimpleNamespace(counts=counts, edges=edges))
+    if "response_identity" in obs:
+        rel = np.concatenate([np.asarray(r["identity"]["relative_error"], float) for r in recs])
+        row["identity_max_rel_error"] = float(rel.max()) if rel.size else math.nan
+        h = [x for r in recs for x in r["identity"]["holds"] if x is not None]
+        row["identity_fraction_exact"] = float(np.mean(h)) if h else math.nan
+    if "critical_scale" in obs:
+        lam = np.array([r["critical"]["critical_scale"] for r in recs], float)
+        fin = np.isfinite(lam)
+        row["median_critical_scale"] = float(np.median(lam))
+        row["mean_log_critical_scale"], row["sem_log_critical_scale"] = _finite_mean(
+            np.log(lam[fin]))
+        row["n_infinite_critical_scale"] = int((~fin).sum())
+        row["mean_isostaticity"] = _finite_mean([r["critical"]["isostaticity"]
+                                                 for r in recs])[0]
+    if "overload_response" in obs:
+        o = [r["overload"] for r in recs]
+        for k in ("log_Dy", "floor_participation", "max_force"):
+            row[f"mean_overload_{k}"], row[f"sem_overload_{k}"] = _finite_mean(
+                [x[k] for x in o])
+        row["mean_overload_loaded_bonds"] = float(np.mean([x["n_loaded_bonds"] for x in o]))
+        row["overload_opened_contacts"] = int(sum(x["n_opened"] for x in o))
+        row["max_overload_force_check"] = float(np.nanmax([x["force_check"] for x in o]))
+    if "pantograph_density" in obs:
+        row["mean_pantograph_density"], row["sem_pantograph_density"] = _finite_mean(
+            [r["pantograph"]["density"] for r in recs])
+    if "decomposition_summary" in obs:
+        for k in ("n_redundant", "n_regions", "n_clusters", "overconstrained_bonds"):
+            row[f"mean_{k}"] = float(np.mean([r["decomposition"][k] for r in recs]))
+        row["fraction_isostatic"] = float(np.mean([r["decomposition"]["is_isostatic"]
+                                                   for r in recs]))
+    return row
+
+
+def table(rows):
+    """The rows as a right-aligned text table (floats to 6 significant digits)."""
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    fmt = [[f"{r.get(k, ''):.6g}" if isinstance(r.get(k), float) else str(r.get(k, ''))
+            for k in keys] for r in rows]
+    w = [max(len(k), *(len(f[i]) for f in fmt)) for i, k in enumerate(keys)]
+    lines = ["  ".join(k.rjust(w[i]) for i, k in enumerate(keys))]
+    lines += ["  ".join(c.rjust(w[i]) for i, c in enumerate(f)) for f in fmt]
+    return "\n".join(lines)
+
+
+def write_results(out, rows, arrays):
+    """Write ``out/results.csv`` (floats as ``repr``, so they round-trip) and,
+    if there are histograms, ``out/results.npz``; each via a temporary file
+    and :func:`os.replace`."""
+    out = Path(out)
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    tmp = out / "results.csv.tmp"
+    with open(tmp, "w", newline="", encoding="utf-8") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()}
+                    for r in rows)
+    os.replace(tmp, out / "results.csv")
+    if arrays:
+        tmp = out / "results.tmp.npz"
+        np.savez(tmp, **arrays)
+        os.replace(tmp, out / "results.npz")
