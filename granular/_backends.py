@@ -6,9 +6,10 @@ Each backend is a generator over the samples still to do, yielding
 
 * :func:`serial` - in this process;
 * :func:`pool` - a :class:`concurrent.futures.ProcessPoolExecutor`
-  (forkserver start method) whose workers compute and write their samples.  Workers ignore SIGINT (Ctrl-C
-  is handled once, by the parent, which then terminates them).  A worker
-  killed from outside (OOM killer, ``kill -9``) breaks the pool: the samples
+  (forkserver start method) whose workers compute and write their samples.
+  Workers ignore SIGINT (Ctrl-C is handled once, by the parent, which then
+  terminates them).  A worker killed from outside (OOM killer,
+  ``kill -9``) breaks the pool: the samples
   already on disk are kept, a new pool is started for the rest, at most
   ``max_restarts`` times, then :class:`~granular.exceptions.SweepError`;
 * :func:`dask` - futures on a :class:`dask.distributed.Client`, one per

@@ -142,9 +142,10 @@ def _stress(plt, scene, rows, arrays):
 def network_picture_data(scene, pp):
     """What the network picture shows, computed for sample 0 of point ``pp``:
     a dict with ``positions``, ``bonds``, ``bond_cluster``, ``overconstrained``
-    (from :func:`rigidity.decompose`) and ``displacements`` (float response to
+    (from :func:`rigidity.decompose`), ``displacements`` (float response to
     the perturbed bond of largest ``D_y``, or to the point overload via
-    :func:`rigidity.solve_elastic`)."""
+    :func:`rigidity.solve_elastic`) and ``stretched_bond`` (None for the
+    overload)."""
     from rigidity import decompose, solve_elastic
 
     from .run import sample_pile
@@ -155,6 +156,7 @@ def network_picture_data(scene, pp):
         F[scene.overload_site_of(pp.H), 1] = -scene.overload
         u = np.asarray(solve_elastic(pile.network(), scene.stiffness, loads=F).displacements)
         what = f"point overload on site {scene.overload_site_of(pp.H)}"
+        mark = None
     else:
         # the perturbed bond of largest D_y (a dying response shows almost nothing)
         logs = [pile.response(int(b), streaming=pp.overconstraint == 0,
@@ -163,11 +165,12 @@ def network_picture_data(scene, pp):
         r = pile.response(b, method=scene.method)
         u = np.column_stack([np.asarray(r.dx), np.asarray(r.dy)])
         what = f"stretch of bond {b}"
+        mark = b
     return {"positions": np.asarray(pile.positions()), "bonds": np.asarray(pile.bonds()),
             "bond_cluster": np.asarray(dec.bond_cluster),
             "overconstrained": np.asarray(dec.overconstrained), "displacements": u,
-            "width": pile.width, "what": what, "n_clusters": dec.n_clusters,
-            "n_regions": dec.n_regions}
+            "width": pile.width, "what": what, "stretched_bond": mark,
+            "n_clusters": dec.n_clusters, "n_regions": dec.n_regions}
 
 
 def _network(plt, scene, plan):
@@ -187,6 +190,10 @@ def _network(plt, scene, plan):
     if oc.any():
         ax.add_collection(LineCollection(np.stack([a[oc], b[oc]], 1), colors="k",
                                          linewidths=2.6, label="overconstrained"))
+    if d["stretched_bond"] is not None:
+        sb = d["stretched_bond"]
+        ax.plot([a[sb, 0], b[sb, 0]], [a[sb, 1], b[sb, 1]], color="tab:orange", lw=4,
+                label="stretched bond")
     u = d["displacements"]
     mag = np.hypot(u[:, 0], u[:, 1])
     ok = (mag > 0) & np.isfinite(mag)
@@ -195,7 +202,8 @@ def _network(plt, scene, plan):
         length = np.log10(1 + mag / umin)
         length *= 0.45 / max(length.max(), 1e-300)
         with np.errstate(invalid="ignore", divide="ignore"):
-            ux, uy = np.where(ok, u[:, 0] / mag * length, 0), np.where(ok, u[:, 1] / mag * length, 0)
+            ux = np.where(ok, u[:, 0] / mag * length, 0)
+            uy = np.where(ok, u[:, 1] / mag * length, 0)
         ax.quiver(pos[ok, 0], pos[ok, 1], ux[ok], uy[ok], angles="xy", scale_units="xy",
                   scale=1, color="tab:red", width=0.003, label="displacement (log length)")
     ax.set_xlim(-1, Lx + 0.5)
@@ -204,7 +212,7 @@ def _network(plt, scene, plan):
     ax.set_title(f"H={pp.H} W={pp.width} O_v={pp.overconstraint:g}: {d['n_clusters']} rigid "
                  f"cluster(s), {d['n_regions']} overconstrained region(s); {d['what']}",
                  fontsize=8)
-    if oc.any() or ok.any():
+    if oc.any() or ok.any() or d["stretched_bond"] is not None:
         ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     data = {"H": pp.H, "width": pp.width, "overconstraint": pp.overconstraint, "sample": 0,

@@ -19,7 +19,7 @@ from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
 
 from ._pile_exact import exact_forces
 
-__all__ = ["overload_forces"]
+__all__ = ["overload_forces", "floor_reactions"]
 
 #: Directions (V = 0, LL = 1, LR = 2) of the two bonds of an S, R, L site.
 _SRL_DIRS = np.array([[1, 2], [0, 2], [0, 1]])
@@ -88,10 +88,28 @@ def overload_forces(pile, site, force=1.0):
         names = ("V", "LL", "LR")
         df = np.array([float(f[names[d]]) for i, f in enumerate(per_site)
                        for d in _SRL_DIRS[cfg[i]]])
+    return df, floor_reactions(pile, df)
+
+
+def floor_reactions(pile, df):
+    """Vertical reaction of each floor site to the bond forces ``df``
+    (compression positive) of a lattice pile: shape (width,).
+
+    Examples
+    --------
+    >>> from granular import TriangularPile
+    >>> p = TriangularPile(4, seed=0)
+    >>> float(floor_reactions(p, p.forces).sum())      # the pile's weight
+    16.0
+    """
+    N = pile.H * pile.width
+    df = np.asarray(df, dtype=float)
+    if df.shape != (pile.n_bonds,):
+        raise InvalidNetworkError(f"df must have shape ({pile.n_bonds},); got {df.shape}")
     ends = pile.bonds()
     on_floor = ends[:, 1] >= N
     pos = pile.positions()
     uy = pos[ends[:, 0], 1] - pos[ends[:, 1], 1]     # unit bonds: the vertical component
-    floor = np.zeros(W)
+    floor = np.zeros(pile.width)
     np.add.at(floor, ends[on_floor, 1] - N, df[on_floor] * uy[on_floor])
-    return df, floor
+    return floor

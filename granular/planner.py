@@ -32,8 +32,8 @@ Steps (:data:`STEPS`, in execution order)
     The extra bond forces of a point overload: exact top-down propagation
     (:func:`granular._pile_exact.exact_forces` of the configuration with the
     overload as the only weight; forces are linear in the weights at fixed
-    configuration) on an isostatic point, the elastic solve on an
-    overconstrained one.
+    configuration) on an isostatic point; on an overconstrained one, the
+    forces of the elastic solve below (one solve).
 ``overload_displacements``
     :func:`rigidity.solve_elastic` of the overload alone (stiffness
     ``stiffness``): displacements (and, on an isostatic point, a float check
@@ -211,7 +211,8 @@ def _point_steps(scene, H, ov):
         out.append(("stiffness_scaling", f"f_load + lambda f_self with mismatches from "
                     f"polydispersity {scene.polydispersity:g}: lambda*, I"))
     if load:
-        out.append(("overload_forces", "elastic solve of the overload (O_v > 0)" if over else
+        out.append(("overload_forces",
+                    "from the elastic solve of the overload (O_v > 0)" if over else
                     "exact top-down propagation of the overload (isostatic)"))
         out.append(("overload_displacements", "solve_elastic of the overload: displacements"
                     + ("" if over else ", float check of the exact forces")))

@@ -96,12 +96,14 @@ def summarise(scene, pp, recs, arrays):
                                                  for r in recs])[0]
     if "overload_response" in obs:
         o = [r["overload"] for r in recs]
-        for k in ("log_Dy", "floor_participation", "max_force"):
+        for k in ("log_Dy", "floor_participation", "floor_pull", "max_force"):
             row[f"mean_overload_{k}"], row[f"sem_overload_{k}"] = _finite_mean(
                 [x[k] for x in o])
         row["mean_overload_loaded_bonds"] = float(np.mean([x["n_loaded_bonds"] for x in o]))
         row["overload_opened_contacts"] = int(sum(x["n_opened"] for x in o))
-        row["max_overload_force_check"] = float(np.nanmax([x["force_check"] for x in o]))
+        fc = np.array([x["force_check"] for x in o], float)
+        row["max_overload_force_check"] = (float(fc[~np.isnan(fc)].max())
+                                           if (~np.isnan(fc)).any() else math.nan)
     if "pantograph_density" in obs:
         row["mean_pantograph_density"], row["sem_pantograph_density"] = _finite_mean(
             [r["pantograph"]["density"] for r in recs])

@@ -45,7 +45,7 @@ from rigidity import decompose, solve_elastic, stiffness_scaling
 
 from . import _backends
 from .exceptions import SceneError
-from .overload import overload_forces
+from .overload import floor_reactions, overload_forces
 from .observables import DisplacementHistogramEnsemble, response_identities, stress_distribution
 from .pantograph import amplifying_motifs
 from .pile import TriangularPile
@@ -153,6 +153,32 @@ def compute_sample(scene, point_plan, sample) -> dict:
     """Run the steps of ``point_plan`` for one sample; returns its record
     (JSON-ready; nothing depends on time or on the worker).
 
+    Keys beyond the bond responses (``log_Dy``, ``log_D``, ``grows``, ``P_h``,
+    ``stress``, ``identity``, ``decomposition``):
+
+    ``critical`` (``critical_scale``)
+        ``critical_scale`` lambda* and ``critical_bond`` of
+        :func:`rigidity.stiffness_scaling` (mismatches ``eps_b = dR_i + dR_j``,
+        gravity loads; ``inf`` if no bond turns tensile), ``isostaticity`` I,
+        ``n_tensile_limit`` (bonds tensile as lambda -> inf),
+        ``self_stress_residual``.  Float64, direct sparse solves.
+    ``overload`` (``overload_response``)
+        ``site``, ``force``; ``n_loaded_bonds`` (``|df| > 1e-12 max|df|``),
+        ``max_force`` (``max|df| / force``), ``floor_total`` (= 1 up to
+        rounding), ``floor_participation`` ``(sum|r|)^2 / sum r^2`` of the
+        floor reactions ``r`` (how many floor sites carry it), ``floor_pull``
+        (the floor's pulling reactions over ``force``: isostatic piles
+        spread a point load with both signs), ``n_opened`` (contacts
+        compressive under gravity and tensile with the overload), ``log_Dy``
+        and ``log_D`` of the elastic displacements (stiffness ``stiffness``),
+        ``relative_residual`` of that solve and ``force_check``
+        (``max|f_elastic - df| / max|df|``: the elastic solve against the
+        exact top-down forces on isostatic points; NaN on overconstrained
+        ones, where that solve is the only one).
+    ``pantograph`` (``pantograph_density``)
+        ``density`` (motifs per layer) and ``count`` of
+        :func:`granular.pantograph.amplifying_motifs`.
+
     Examples
     --------
     >>> from granular.scenes import parse_scene
@@ -189,10 +215,14 @@ def compute_sample(scene, point_plan, sample) -> dict:
                            "self_stress_residual": sc.self_stress_residual}
     if "overload_forces" in steps:
         site = scene.overload_site_of(pp.H)
-        df, floor = overload_forces(pile, site, scene.overload)
         F = np.zeros((pile.n_sites, 2))
         F[site, 1] = -scene.overload
         sol = solve_elastic(pile.network(), scene.stiffness, loads=F)
+        if pp.overconstraint > 0:        # the elastic solve is the overload's forces
+            df = np.asarray(sol.forces)
+            floor = floor_reactions(pile, df)
+        else:                            # exact top-down propagation
+            df, floor = overload_forces(pile, site, scene.overload)
         u = np.asarray(sol.displacements)
         f0 = np.asarray(pile.forces)     # gravity forces (an elastic solve if O_v > 0)
         scale = float(np.abs(df).max())
@@ -202,12 +232,14 @@ def compute_sample(scene, point_plan, sample) -> dict:
                 "n_loaded_bonds": int((np.abs(df) > 1e-12 * scale).sum()),
                 "max_force": scale / scene.overload,
                 "floor_total": float(floor.sum()),
-                "floor_participation": float(floor.sum() ** 2 / (floor ** 2).sum()),
+                "floor_participation": float(np.abs(floor).sum() ** 2 / (floor ** 2).sum()),
+                "floor_pull": float(-floor[floor < 0].sum() / scene.overload),
                 "n_opened": int(((f0 >= 0) & (f0 + df < 0)).sum()),
                 "log_Dy": float(np.log(np.sum(u[:, 1] ** 2))),
                 "log_D": float(np.log(np.sum(u ** 2))),
                 "relative_residual": sol.relative_residual,
-                "force_check": float(np.abs(np.asarray(sol.forces) - df).max() / scale)}
+                "force_check": (float(np.abs(np.asarray(sol.forces) - df).max() / scale)
+                                if pp.overconstraint == 0 else float("nan"))}
     streaming = "response_streaming" in steps
     if streaming or "response_field" in steps:
         ens = None
@@ -412,6 +444,9 @@ def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=Fals
     status = "failed"
     try:
         with open(out / "run.log", "a", encoding="utf-8") as log:
+            log.write(f"# run {time.strftime('%Y-%m-%dT%H:%M:%S')} backend={backend} "
+                      f"to_compute={len(todo)} on_disk={n_skipped}\n")
+            log.flush()
             for point, sample in it:
                 n += 1
                 log.write(f"computed p{point} s{sample}\n")

@@ -365,6 +365,7 @@ def counters(monkeypatch):
     wrap(DisplacementHistogramEnsemble, "add", "P_h_histogram")
     wrap(run_mod, "stiffness_scaling", "stiffness_scaling")
     wrap(run_mod, "overload_forces", "overload_forces")
+    wrap(run_mod, "floor_reactions", "overload_forces")
     wrap(run_mod, "solve_elastic", "overload_displacements")
     wrap(run_mod, "amplifying_motifs", "pantograph_motifs")
     wrap(run_mod, "stress_distribution", "stress_histogram")
