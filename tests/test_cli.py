@@ -166,3 +166,14 @@ def test_default_scene_without_arguments(tmp_path, monkeypatch, capsys):
     assert main([]) == 0                                    # again: resumes, computes nothing
     assert "0 sample(s) computed" in capsys.readouterr().out
     assert _samples(out) == before
+
+
+def test_cli_default_plan_and_scene_list(capsys):
+    from granular.cli import DEFAULT_SCENE, main
+    assert main(["plan"]) == 0
+    text = capsys.readouterr().out
+    assert str(DEFAULT_SCENE) in text and "network_picture" in text
+    assert main(["scenes"]) == 0
+    text = capsys.readouterr().out
+    for name in ("default", "fig2a_Dy_vs_H", "point_overload", "critical_scale"):
+        assert f"{name}.toml" in text
