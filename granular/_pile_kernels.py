@@ -50,25 +50,29 @@ def bond_slot(cfg, is_extra, d):
 
 
 @jit
-def srl_choice(u, gx, p_S, coin):
+def srl_choice(u, gx, p_S, coin, tie=0):
     """The S/R/L rule for one site: S (0) if ``u < p_S``, else R (1) if the
-    load's ``gx > 0``, L (2) if ``gx < 0``, and on a tie R if ``u < coin``
-    (``coin = p_S + (1 - p_S) / 2``), else L."""
+    load's ``gx > 0``, L (2) if ``gx < 0``, and on a tie (``gx == 0``) by
+    ``tie``: 0 = fair coin (R if ``u < coin``, ``coin = p_S + (1 - p_S) / 2``,
+    else L), 1 = always R, 2 = always L, 3 = always S."""
     if u < p_S:
         return 0
     if gx > 0.0:
         return 1
     if gx < 0.0:
         return 2
-    return 1 if u < coin else 2
+    if tie == 0:
+        return 1 if u < coin else 2
+    return 0 if tie == 3 else tie
 
 
 @jit
-def build_kernel(H, W, u, p_S, extra, first_bond, weight, config, forces, floor_load):
+def build_kernel(H, W, u, p_S, extra, first_bond, weight, config, forces, floor_load, tie=0):
     """Top-down S/R/L construction and the 2x2 force solves.
 
     ``u`` (N,): one uniform per site (S if ``u < p_S``; otherwise the fair
-    coin of a tie is R if ``u < p_S + (1 - p_S) / 2``).  ``extra`` (N,) bool or
+    coin of a tie is R if ``u < p_S + (1 - p_S) / 2``); ``tie`` the rule of a
+    tie ``F_x == 0`` (see :func:`srl_choice`; 0, the coin, by default).  ``extra`` (N,) bool or
     empty (no third bonds); ``first_bond`` (N,) or empty (then ``2 i``).
     ``weight`` (N,) or (1,).  Writes ``config`` (N,), ``forces`` (M,) (the
     third bond of an extra site gets 0: the forces that decide the choice are
@@ -90,7 +94,7 @@ def build_kernel(H, W, u, p_S, extra, first_bond, weight, config, forces, floor_
             w = weight[i] if per_site_w else weight[0]
             gx = buf[row, c, 0]
             gy = buf[row, c, 1] - w
-            cfg = srl_choice(u[i], gx, p_S, coin)
+            cfg = srl_choice(u[i], gx, p_S, coin, tie)
             config[i] = cfg
             fv = 0.0
             fll = 0.0

@@ -62,6 +62,7 @@ _HALF_SQRT3 = math.sqrt(3.0) / 2.0
 _GEOMETRIES = ("lattice", "generic")
 _PRECISIONS = ("float", "unscaled", "exact")
 _METHODS = ("local", "full")
+_TIES = ("coin", "R", "L", "S")   # codes 0..3 of _pile_kernels.srl_choice
 
 
 # --------------------------------------------------------------------- pile
@@ -115,6 +116,14 @@ class TriangularPile:
         < 0.2; default 0.01).  Drawn from a stream spawned from ``seed``
         (:meth:`numpy.random.Generator.spawn`), so the S/R/L uniforms are
         the same as for the lattice pile with the same seed.
+    tie : {"coin", "R", "L", "S"}, default "coin"
+        The S/R/L rule when the load's ``F_x == 0`` exactly (and S was not
+        drawn): ``"coin"`` a fair coin (the module conventions), or always R,
+        always L, always S (*convention* studies: every top-layer site and
+        about a tenth of the deep sites of the perfect lattice are ties).
+        On the perfect lattice ``"S"`` makes every site S: symmetric loads
+        keep ``F_x == 0`` all the way down.  ``geometry="lattice"`` only
+        (the generic build and :class:`granular.LeanPile` use the coin).
 
     Attributes
     ----------
@@ -157,8 +166,13 @@ class TriangularPile:
     """
 
     def __init__(self, H, width=None, overconstraint=0.0, p_S=0.5, weight=1.0,
-                 geometry="lattice", seed=None, *, stiffness=1.0, perturbation=None):
+                 geometry="lattice", seed=None, *, stiffness=1.0, perturbation=None,
+                 tie="coin"):
         H, W = check_pile_size(H, width)
+        if tie not in _TIES:
+            raise InvalidNetworkError(f"tie must be one of {_TIES}; got {tie!r}")
+        if tie != "coin" and geometry != "lattice":
+            raise InvalidNetworkError('tie other than "coin" needs geometry="lattice"')
         for name, v in (("overconstraint", overconstraint), ("p_S", p_S)):
             if not isinstance(v, (int, float, np.floating, np.integer)) or not 0 <= v <= 1:
                 raise InvalidNetworkError(f"{name} must be a number in [0, 1]; got {v!r}")
@@ -181,6 +195,7 @@ class TriangularPile:
         self.H, self.width = H, W
         self.overconstraint, self.p_S = float(overconstraint), float(p_S)
         self.geometry, self.stiffness = geometry, float(stiffness)
+        self.tie = tie
         self._weight = _ro(w)
         rng = np.random.default_rng(seed)
         self._spos = None
@@ -206,7 +221,7 @@ class TriangularPile:
         floor = np.empty((W, 2))
         if self._spos is None:
             self.n_tensile = int(_pile_kernels.build_kernel(
-                H, W, u, self.p_S, extra, first, w, config, forces, floor))
+                H, W, u, self.p_S, extra, first, w, config, forces, floor, _TIES.index(tie)))
         else:
             self.n_tensile = int(_generic_kernels.build_generic_kernel(
                 H, W, self._spos, u, self.p_S, extra, first, w, config, forces, floor))

@@ -116,12 +116,13 @@ def test_forces_equal_elastic_solution(pile):
 
 
 @settings(max_examples=budget(30))
-@given(pile_parameters(max_H=10, max_width=10), st.booleans())
-def test_forces_exact_and_rule(params, integer_weights):
+@given(pile_parameters(max_H=10, max_width=10), st.booleans(),
+       st.sampled_from(["coin", "R", "L", "S"]))
+def test_forces_exact_and_rule(params, integer_weights, tie):
     if integer_weights:
         rng = np.random.default_rng(params["seed"])
         params["weight"] = rng.integers(1, 5, params["H"] * params["width"]).astype(float)
-    pile = TriangularPile(**params)
+    pile = TriangularPile(**params, tie=tie)
     exact, gx = pile.exact_forces()
     # float64 is exact on the lattice at these sizes (dyadic arithmetic)
     assert [Fraction(x) for x in pile.forces.tolist()] == list(exact)
@@ -134,8 +135,33 @@ def test_forces_exact_and_rule(params, integer_weights):
             assert c == 1
         elif g < 0:
             assert c == 2
-        else:
+        elif tie == "coin":
             assert c == (1 if u[i] < pile.p_S + (1 - pile.p_S) / 2 else 2)
+        else:
+            assert c == "SRL".index(tie)
+
+
+def test_tie_default_is_the_coin():
+    """The default build is the coin rule, bit for bit (the rule itself is
+    checked against exact loads in test_forces_exact_and_rule)."""
+    for kw in (dict(H=33, seed=4), dict(H=20, width=8, overconstraint=0.1, seed=2)):
+        a, b = TriangularPile(**kw), TriangularPile(**kw, tie="coin")
+        assert a.tie == "coin"
+        for name in ("config", "choice_forces", "floor_load", "extra"):
+            assert np.array_equal(getattr(a, name), getattr(b, name))
+
+
+def test_tie_rules_differ_only_through_ties():
+    # the sites of the top half-level (odd columns of layer H - 1) carry no
+    # load from above: all ties, so R/L/S fix their choice
+    H, W = 12, 12
+    top = slice((H - 1) * W + 1, H * W, 2)
+    u = np.random.default_rng(7).random(H * W)[top]
+    for tie, code in (("R", 1), ("L", 2), ("S", 0)):
+        cfg = TriangularPile(H, width=W, seed=7, tie=tie).config[top]
+        assert np.array_equal(cfg, np.where(u < 0.5, 0, code))
+    # on the perfect lattice, "S" keeps every load vertical: an all-S pile
+    assert np.all(TriangularPile(H, seed=7, tie="S").config[: H * H] == 0)
 
 
 @settings(max_examples=budget(15))
@@ -302,6 +328,8 @@ def test_repr_and_frozen():
     (dict(H=4, weight=np.ones(3)), InvalidNetworkError),
     (dict(H=4, geometry="generic", perturbation=0.5), RigidityError),
     (dict(H=4, geometry="square"), InvalidNetworkError),
+    (dict(H=4, tie="coin flip"), InvalidNetworkError),
+    (dict(H=4, tie="R", geometry="generic"), InvalidNetworkError),
 ])
 def test_validation(kwargs, exc):
     with pytest.raises(exc):
