@@ -1,0 +1,187 @@
+"""Fig. 2a of Moukarzel (PRL 80, 1634, 1998): the susceptibility D_y vs H.
+
+``D_y = sum_i dy_i^2`` over the ``H x W`` sites (``W = H``, the paper's
+``H x H`` packing) of the response to one bottom bond stretched by 1, on
+triangular piles with a density ``O_v`` of overconstraints
+(:class:`granular.TriangularPile`, conventions of
+``shared/reference/pile-model.md``).
+
+* **Samples**: at each ``(O_v, H)``, ``--piles`` independent piles and on each
+  a random subset of ``--bonds`` of its bottom bonds (bonds whose upper site
+  is in layer 0), drawn without replacement (all of them if fewer).
+  Isostatic piles (``O_v = 0``): the O(N) propagation in float64 with a
+  power-of-two scale per layer (streaming; exact rescaling).  ``O_v > 0``:
+  the elastic response (unit stiffness) from the local solver
+  (:mod:`granular.overconstrained`; its residual is checked on every bond).
+* **Averages**: on the perfect lattice about half of the responses die out
+  (pile-model.md), so three averages are reported and none drops a
+  sample: ``<ln D_y>`` over all samples (the figure; responses with
+  ``D_y = 0`` exactly -- a stretched inclined bond of an R/L site whose
+  vertical bond keeps it at its height, and nothing above moves vertically --
+  have ``ln D_y = -inf``: they are counted in ``n_zero`` and left out of the
+  means of ``ln D_y``, but not of the fraction growing), the fraction growing
+  (``Response.grows``), ``<ln D_y>`` over the growing ones, and
+  ``ln <D_y>``.  Error bars: bootstrap over piles (``--boot`` replicas; bonds
+  of one pile are correlated).
+* **Fit**: ``O_v = 0``: OLS slope of each average vs ``H`` for
+  ``H >= --fit-min``; error = std of the slopes refitted on the bootstrap
+  replicas (regression error also stored).  ``O_v > 0``: the same slope over
+  ``H >= --fit-min-ov`` (saturation: consistent with 0).
+
+Writes ``fig2a_Dy_vs_H.png`` and ``fig2a_Dy_vs_H.json`` (every per-sample
+``ln D_y``, seeds, versions, command) in ``--out``.  Run from the repository
+root::
+
+    nice python examples/fig2a_Dy_vs_H.py            # ~10 min on 2 shared cores
+    python examples/fig2a_Dy_vs_H.py --quick --out /tmp/f2a
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import _paper_a as pa  # noqa: E402
+
+
+def run(args):
+    t0 = time.time()
+    brng = np.random.default_rng([args.seed, 99])
+    series = []
+    for ov in args.ov:
+        Hs = args.H0 if ov == 0 else args.Hov
+        piles = args.piles0 if ov == 0 else args.piles_ov
+        nb = args.bonds0 if ov == 0 else args.bonds_ov
+        rows = []
+        for H in Hs:
+            t = time.time()
+            pp = pa.study_piles("fig2a", H, piles, args.seed, nb, overconstraint=ov)
+            vals, errs, reps = pa.per_height_statistics([(p[0], p[1]) for p in pp],
+                                                        args.boot, brng)
+            n = int(sum(p[0].size for p in pp))
+            rows.append({"H": H, "n_piles": piles, "n_samples": n, "values": vals,
+                         "errors": errs, "_reps": reps,
+                         "n_zero": int(sum(np.isneginf(p[0]).sum() for p in pp)),
+                         "n_nonfinite": int(sum((~np.isfinite(p[0]) & ~np.isneginf(p[0])).sum()
+                                                for p in pp)),
+                         "samples": [{"bonds": p[2], "log_Dy": p[0], "grows": p[1]}
+                                     for p in pp],
+                         "seconds": round(time.time() - t, 2)})
+            pa.log(f"O_v={ov:<5} H={H:<5} n={n:<4} <lnDy>={vals['mean_all']:9.3f} "
+                   f"± {errs['mean_all']:.3f}  growing {vals['fraction_growing']:.3f}  "
+                   f"<lnDy>_grow={vals['mean_growing']:9.3f}  D_y=0: {rows[-1]['n_zero']}  "
+                   f"({time.time() - t:.1f} s)")
+        fmin = args.fit_min if ov == 0 else args.fit_min_ov
+        fits = {}
+        sel = [r for r in rows if r["H"] >= fmin]
+        for k in ("mean_all", "mean_growing", "log_mean"):
+            if len(sel) >= 2:
+                x = [r["H"] for r in sel]
+                fits[k] = pa.fit_slope(x, [r["values"][k] for r in sel],
+                                       np.column_stack([r["_reps"][k] for r in sel]))
+        for r in rows:
+            del r["_reps"]
+        series.append({"O_v": ov, "rows": rows, "fit_min": fmin, "fits": fits})
+    return {"figure": "Fig. 2a", "series": series, "bond_choice": (
+        "per pile a random subset (without replacement) of --bonds bottom bonds; "
+        "errors: bootstrap over piles"), **pa.meta(args, t0)}
+
+
+MARKERS = {0.0: ("o", "none"), 0.01: ("s", None), 0.02: ("D", None), 0.05: ("^", None),
+           1.0: ("o", None)}
+
+
+def plot(res, png):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4.2))
+    for s in res["series"]:
+        H = np.array([r["H"] for r in s["rows"]])
+        y = np.array([r["values"]["mean_all"] for r in s["rows"]])
+        e = np.array([r["errors"]["mean_all"] for r in s["rows"]])
+        m, fc = MARKERS.get(s["O_v"], ("x", None))
+        kw = {"mfc": fc} if fc else {}
+        a.errorbar(H, y, e, marker=m, ls="-", lw=0.8, ms=5, capsize=2,
+                   label=f"$O_v$ = {s['O_v']:.2f}", **kw)
+        if s["O_v"] == 0:
+            for k, lab, c in (("mean_all", r"$\langle\ln D_y\rangle$ all", "C0"),
+                              ("mean_growing", r"$\langle\ln D_y\rangle$ growing", "C3"),
+                              ("log_mean", r"$\ln\langle D_y\rangle$", "C2")):
+                yy = np.array([r["values"][k] for r in s["rows"]])
+                ee = np.array([r["errors"][k] for r in s["rows"]])
+                b.errorbar(H, yy, ee, marker="o", ms=3, ls="none", color=c, capsize=2, label=lab)
+                f = s["fits"].get(k)
+                if f and math.isfinite(f["slope"]):
+                    xx = np.array([f["x_min"], f["x_max"]])
+                    b.plot(xx, f["slope"] * xx + f["intercept"], color=c, lw=0.8,
+                           label=f"slope {f['slope']:.4f} ± {f.get('slope_err', math.nan):.4f}")
+    a.set_xscale("log")
+    a.set_xlabel("H (layers)")
+    a.set_ylabel(r"$\langle \ln D_y \rangle$")
+    a.set_title(r"Fig. 2a: $\ln D_y$ vs H (W = H)")
+    a.legend(fontsize=8)
+    b.set_xlabel("H (layers)")
+    b.set_ylabel(r"$\ln D_y$")
+    b.set_title(r"$O_v = 0$: averages and fits")
+    b.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(png, dpi=90)
+    plt.close(fig)
+
+
+def summary(res):
+    for s in res["series"]:
+        for k, f in s["fits"].items():
+            pa.log(f"O_v={s['O_v']}: slope of {k} per layer (H >= {s['fit_min']}) = "
+                   f"{pa.fmt_pm(f['slope'], f.get('slope_err', math.nan), 5)}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--ov", type=float, nargs="+", default=[0.0, 0.01, 0.02, 0.05, 1.0])
+    ap.add_argument("--H0", type=int, nargs="+",
+                    default=[16, 32, 64, 128, 256, 512, 1000, 1500, 2000],
+                    help="heights at O_v = 0")
+    ap.add_argument("--Hov", type=int, nargs="+", default=[8, 16, 32, 64, 128, 256],
+                    help="heights at O_v > 0")
+    ap.add_argument("--piles0", type=int, default=24)
+    ap.add_argument("--bonds0", type=int, default=32)
+    ap.add_argument("--piles-ov", dest="piles_ov", type=int, default=10)
+    ap.add_argument("--bonds-ov", dest="bonds_ov", type=int, default=48)
+    ap.add_argument("--fit-min", dest="fit_min", type=int, default=128)
+    ap.add_argument("--fit-min-ov", dest="fit_min_ov", type=int, default=64)
+    ap.add_argument("--boot", type=int, default=400)
+    ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--out", default=os.path.join("examples", "figures"))
+    ap.add_argument("--quick", action="store_true", help="tiny run (seconds)")
+    ap.add_argument("--no-plot", action="store_true")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.H0, args.Hov = [8, 16, 24, 32], [8, 16, 24]
+        args.ov = [0.0, 0.05, 1.0]
+        args.piles0, args.bonds0, args.piles_ov, args.bonds_ov = 4, 6, 3, 4
+        args.fit_min, args.fit_min_ov, args.boot = 16, 8, 30
+    pa.ensure_out(args.out)
+    res = run(args)
+    path = os.path.join(args.out, "fig2a_Dy_vs_H.json")
+    with open(path, "w") as fh:
+        json.dump(pa.jsonable(res), fh, indent=None, separators=(",", ":"))
+    pa.log(f"wrote {path}")
+    if not args.no_plot:
+        png = os.path.join(args.out, "fig2a_Dy_vs_H.png")
+        plot(res, png)
+        pa.log(f"wrote {png}")
+    summary(res)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
