@@ -100,8 +100,8 @@ def logmeanexp(a):
     return top + math.log(float(np.mean(np.exp(a - top))))
 
 
-def _stats(logs, grows):
-    fin = np.isfinite(logs)
+def _stats(logs, grows, floor=-math.inf):
+    fin = np.isfinite(logs) & (logs >= floor)
     g = fin & grows
     return {
         "mean_all": float(np.mean(logs[fin])) if fin.any() else math.nan,
@@ -114,21 +114,23 @@ def _stats(logs, grows):
 STAT_NAMES = ("mean_all", "mean_growing", "log_mean", "fraction_growing")
 
 
-def per_height_statistics(per_pile, n_boot, rng):
+def per_height_statistics(per_pile, n_boot, rng, floor=-math.inf):
     """Statistics of one height from ``per_pile`` = list of ``(logs, grows)``
-    (one entry per pile), with bootstrap-over-piles errors.
+    (one entry per pile), with bootstrap-over-piles errors.  Samples with
+    ``ln D_y < floor`` (or ``-inf``) count as zero responses: left out of the
+    means of ``ln D_y``, kept in the fraction growing.
 
     Returns ``(values, errors, replicas)``: dicts keyed by :data:`STAT_NAMES`;
     ``replicas[name]`` has ``n_boot`` entries (for slope errors)."""
     logs = np.concatenate([p[0] for p in per_pile])
     grows = np.concatenate([p[1] for p in per_pile])
-    values = _stats(logs, grows)
+    values = _stats(logs, grows, floor)
     n = len(per_pile)
     reps = {k: np.empty(n_boot) for k in STAT_NAMES}
     for r in range(n_boot):
         pick = rng.integers(0, n, n)
         s = _stats(np.concatenate([per_pile[i][0] for i in pick]),
-                   np.concatenate([per_pile[i][1] for i in pick]))
+                   np.concatenate([per_pile[i][1] for i in pick]), floor)
         for k in STAT_NAMES:
             reps[k][r] = s[k]
     errors = {}
@@ -136,6 +138,17 @@ def per_height_statistics(per_pile, n_boot, rng):
         fin = reps[k][np.isfinite(reps[k])]
         errors[k] = float(np.std(fin, ddof=1)) if n > 1 and fin.size > 1 else math.nan
     return values, errors, reps
+
+
+def replica_std(reps):
+    """Std (ddof 1) over axis 0 of bootstrap replicas, skipping NaN; NaN
+    where fewer than two replicas are finite."""
+    R = np.asarray(reps, dtype=float)
+    ok = np.isfinite(R)
+    n = ok.sum(axis=0)
+    mean = np.where(ok, R, 0).sum(axis=0) / np.maximum(n, 1)
+    var = np.where(ok, (R - mean) ** 2, 0).sum(axis=0) / np.maximum(n - 1, 1)
+    return np.where(n > 1, np.sqrt(var), np.nan)
 
 
 def fit_slope(x, y, replicas=None):

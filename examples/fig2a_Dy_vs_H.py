@@ -18,8 +18,11 @@ triangular piles with a density ``O_v`` of overconstraints
   sample: ``<ln D_y>`` over all samples (the figure; responses with
   ``D_y = 0`` exactly -- a stretched inclined bond of an R/L site whose
   vertical bond keeps it at its height, and nothing above moves vertically --
-  have ``ln D_y = -inf``: they are counted in ``n_zero`` and left out of the
-  means of ``ln D_y``, but not of the fraction growing), the fraction growing
+  have ``ln D_y = -inf``; the elastic solves (``O_v > 0``) leave roundoff
+  ``|dy| ~ 1e-15`` (``ln D_y ~ -70``) where the response is 0, so ``ln D_y <
+  --zero-floor`` (-40) counts as zero too; zeros are counted in ``n_zero``
+  and left out of the means of ``ln D_y``, not of the fraction growing;
+  nothing lies between -40 and -3 in the default run), the fraction growing
   (``Response.grows``), ``<ln D_y>`` over the growing ones, and
   ``ln <D_y>``.  Error bars: bootstrap over piles (``--boot`` replicas; bonds
   of one pile are correlated).
@@ -34,6 +37,7 @@ root::
 
     nice python examples/fig2a_Dy_vs_H.py            # ~10 min on 2 shared cores
     python examples/fig2a_Dy_vs_H.py --quick --out /tmp/f2a
+    python examples/fig2a_Dy_vs_H.py --reanalyse examples/figures/fig2a_Dy_vs_H.json
 """
 
 from __future__ import annotations
@@ -51,10 +55,9 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import _paper_a as pa  # noqa: E402
 
 
-def run(args):
-    t0 = time.time()
-    brng = np.random.default_rng([args.seed, 99])
-    series = []
+def sample(args):
+    """Every response: per O_v a list of rows (one per H) of per-pile samples."""
+    raw = []
     for ov in args.ov:
         Hs = args.H0 if ov == 0 else args.Hov
         piles = args.piles0 if ov == 0 else args.piles_ov
@@ -63,21 +66,38 @@ def run(args):
         for H in Hs:
             t = time.time()
             pp = pa.study_piles("fig2a", H, piles, args.seed, nb, overconstraint=ov)
-            vals, errs, reps = pa.per_height_statistics([(p[0], p[1]) for p in pp],
-                                                        args.boot, brng)
-            n = int(sum(p[0].size for p in pp))
-            rows.append({"H": H, "n_piles": piles, "n_samples": n, "values": vals,
-                         "errors": errs, "_reps": reps,
-                         "n_zero": int(sum(np.isneginf(p[0]).sum() for p in pp)),
-                         "n_nonfinite": int(sum((~np.isfinite(p[0]) & ~np.isneginf(p[0])).sum()
-                                                for p in pp)),
+            rows.append({"H": H, "n_piles": piles,
                          "samples": [{"bonds": p[2], "log_Dy": p[0], "grows": p[1]}
                                      for p in pp],
                          "seconds": round(time.time() - t, 2)})
-            pa.log(f"O_v={ov:<5} H={H:<5} n={n:<4} <lnDy>={vals['mean_all']:9.3f} "
-                   f"± {errs['mean_all']:.3f}  growing {vals['fraction_growing']:.3f}  "
-                   f"<lnDy>_grow={vals['mean_growing']:9.3f}  D_y=0: {rows[-1]['n_zero']}  "
+            pa.log(f"O_v={ov:<5} H={H:<5} {sum(p[0].size for p in pp)} responses "
                    f"({time.time() - t:.1f} s)")
+        raw.append({"O_v": ov, "rows": rows})
+    return raw
+
+
+def _logs(smp):
+    return np.array([-np.inf if x is None else x for x in smp["log_Dy"]], dtype=float)
+
+
+def analyse(raw, args):
+    """Statistics per (O_v, H) and the slope fits, from the samples."""
+    brng = np.random.default_rng([args.seed, 99])
+    series = []
+    for s in raw:
+        ov, rows = s["O_v"], []
+        for r in s["rows"]:
+            pp = [(_logs(m), np.asarray(m["grows"], dtype=bool)) for m in r["samples"]]
+            vals, errs, reps = pa.per_height_statistics(pp, args.boot, brng, args.zero_floor)
+            logs = np.concatenate([p[0] for p in pp])
+            rows.append({**r, "n_samples": int(logs.size), "values": vals, "errors": errs,
+                         "_reps": reps, "n_exact_zero": int(np.isneginf(logs).sum()),
+                         "n_zero": int((np.isneginf(logs) | (logs < args.zero_floor)).sum()),
+                         "n_nonfinite": int((np.isnan(logs) | np.isposinf(logs)).sum())})
+            pa.log(f"O_v={ov:<5} H={r['H']:<5} n={logs.size:<4} <lnDy>={vals['mean_all']:9.3f} "
+                   f"± {errs['mean_all']:.3f}  growing {vals['fraction_growing']:.3f}  "
+                   f"<lnDy>_grow={vals['mean_growing']:9.3f}  zero: {rows[-1]['n_zero']} "
+                   f"(exact {rows[-1]['n_exact_zero']})")
         fmin = args.fit_min if ov == 0 else args.fit_min_ov
         fits = {}
         sel = [r for r in rows if r["H"] >= fmin]
@@ -89,9 +109,29 @@ def run(args):
         for r in rows:
             del r["_reps"]
         series.append({"O_v": ov, "rows": rows, "fit_min": fmin, "fits": fits})
-    return {"figure": "Fig. 2a", "series": series, "bond_choice": (
-        "per pile a random subset (without replacement) of --bonds bottom bonds; "
-        "errors: bootstrap over piles"), **pa.meta(args, t0)}
+    return series
+
+
+def run(args):
+    t0 = time.time()
+    extra = {}
+    if args.reanalyse:
+        with open(args.reanalyse) as fh:
+            old = json.load(fh)
+        raw = [{"O_v": s["O_v"], "rows": [{k: r[k] for k in ("H", "n_piles", "samples",
+                                                              "seconds")} for r in s["rows"]]}
+               for s in old["series"]]
+        for k in ("ov", "H0", "Hov", "piles0", "bonds0", "piles_ov", "bonds_ov", "seed"):
+            setattr(args, k, old["args"][k])
+        extra = {"sampled_by": old.get("sampled_by", old["command"]),
+                 "sampling_runtime_s": old.get("sampling_runtime_s", old["runtime_s"])}
+    else:
+        raw = sample(args)
+    series = analyse(raw, args)
+    return {"figure": "Fig. 2a", "series": series, "zero_floor": args.zero_floor,
+            "bond_choice": ("per pile a random subset (without replacement) of --bonds "
+                            "bottom bonds; errors: bootstrap over piles"),
+            **pa.meta(args, t0), **extra}
 
 
 MARKERS = {0.0: ("o", "none"), 0.01: ("s", None), 0.02: ("D", None), 0.05: ("^", None),
@@ -124,6 +164,13 @@ def plot(res, png):
                     b.plot(xx, f["slope"] * xx + f["intercept"], color=c, lw=0.8,
                            label=f"slope {f['slope']:.4f} ± {f.get('slope_err', math.nan):.4f}")
     a.set_xscale("log")
+    hov = [r for s in res["series"] if s["O_v"] > 0 for r in s["rows"]]
+    if hov:   # zoom on the O_v > 0 range; O_v = 0 continues in the right panel
+        s0 = [r for s in res["series"] if s["O_v"] == 0 for r in s["rows"]
+              if r["H"] <= max(r2["H"] for r2 in hov)]
+        top = max([r["values"]["mean_all"] + r["errors"]["mean_all"] for r in s0 + hov])
+        bot = min(r["values"]["mean_all"] - r["errors"]["mean_all"] for r in hov)
+        a.set_ylim(bot - 1, top + 2)
     a.set_xlabel("H (layers)")
     a.set_ylabel(r"$\langle \ln D_y \rangle$")
     a.set_title(r"Fig. 2a: $\ln D_y$ vs H (W = H)")
@@ -159,6 +206,13 @@ def main(argv=None):
     ap.add_argument("--fit-min", dest="fit_min", type=int, default=128)
     ap.add_argument("--fit-min-ov", dest="fit_min_ov", type=int, default=64)
     ap.add_argument("--boot", type=int, default=400)
+    ap.add_argument("--zero-floor", dest="zero_floor", type=float, default=-40.0,
+                    help="ln D_y below this counts as a zero response (default -40: the "
+                         "elastic solves leave ~1e-15 roundoff, ln D_y ~ -70, where the "
+                         "exact response is 0)")
+    ap.add_argument("--reanalyse", default=None, metavar="JSON",
+                    help="recompute statistics, fits and figure from the samples stored in "
+                         "a previous fig2a_Dy_vs_H.json (no new responses)")
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--out", default=os.path.join("examples", "figures"))
     ap.add_argument("--quick", action="store_true", help="tiny run (seconds)")

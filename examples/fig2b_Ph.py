@@ -5,7 +5,9 @@ sites ``h`` layers above a stretched bottom bond (``dl = 1``), for
 ``h = 200, 400, ..., 2000``, measured on isostatic piles of ``H = max(h) + 1``
 layers (``W = H`` rounded up to even), so ``h`` is the layer index
 (:mod:`granular.observables` conventions) and the pile is the paper's "systems
-with H = 2000" (its caption calls the heights H).  Each sample: a pile
+with H = 2000" (its caption calls the heights H).  ``--mode top``: the other
+reading of the caption, for each h its own piles of ``H = h + 1`` layers (``W
+= H`` rounded up to even) and P at their top layer (layer h).  Each sample: a pile
 (``--piles``) and ``--bonds`` of its bottom bonds drawn without replacement;
 full-field float64 responses with a power-of-two scale per layer (exact
 rescaling: ``|dy|`` up to ``e^1000`` is binned from mantissas and exponents).
@@ -25,7 +27,10 @@ rescaling: ``|dy|`` up to ``e^1000`` is binned from mantissas and exponents).
   fitted vs the half-level index.
 * **Power law**: ``theta`` of ``P ~ |dy|^-theta`` from an OLS fit of the log
   density per unit ``ln |dy|`` (slope ``1 - theta``) over ``0 <= ln |dy| <=
-  --theta-frac`` times the cutoff, both signs pooled.
+  --theta-frac`` times the cutoff, both signs pooled (NaN when fewer than 3
+  non-empty bins there).  Also per height: the fraction of exact zeros (sites
+  outside the response's cone, and dead responses) and the mean and std of
+  the nonzero ``ln |dy|``.
 
 Writes ``fig2b_Ph.png`` and ``fig2b_Ph.json`` in ``--out``.  Run::
 
@@ -70,39 +75,54 @@ def quantile_from_counts(counts, n_zero, q, edges=FINE):
     return float(edges[min(j + 1, edges.size - 1)])
 
 
+def _add_response(rec, r, i, k, W, ens):
+    """Bin layer ``k`` of response ``r`` into height ``i`` of ``rec``."""
+    ens.add(r)
+    for part, cols in ((0, slice(0, None, 2)), (1, slice(1, None, 2))):
+        la = layer_log_abs(r, k, W, cols)
+        z = np.isneginf(la)
+        c, _ = np.histogram(la[~z], FINE)
+        rec["out_of_range"] += int((~z).sum() - c.sum())
+        rec["half"][2 * i + part] += c
+        rec["half_zero"][2 * i + part] += z.sum()
+        rec["layer"][i] += c
+        rec["layer_zero"][i] += z.sum()
+
+
 def run(args):
     t0 = time.time()
     hs = np.asarray(args.heights, dtype=np.int64)
+    top = args.mode == "top"
     Hp = int(hs.max()) + 1
     n_h = hs.size
-    ens = DisplacementHistogramEnsemble(hs)
-    piles = []   # per pile: fine counts per layer / half-level, zeros, max logs
+    # one ensemble per height; in "top" mode each height has its own piles
+    ens = [DisplacementHistogramEnsemble([0 if top else int(h)], base_layer=int(h) if top else 0)
+           for h in hs]
+    piles = []   # per replica: fine counts per layer / half-level, zeros, max logs
     for j in range(args.piles):
         t = time.time()
-        prng, brng = pa.pile_seeds(args.seed, "fig2b", Hp, j)
-        pile = TriangularPile(Hp, seed=prng)
-        W = pile.width
-        bonds = pa.choose_bonds(pile.bottom_bonds(), args.bonds, brng)
         rec = {"layer": np.zeros((n_h, FINE.size - 1), np.int64), "layer_zero": np.zeros(n_h),
                "half": np.zeros((2 * n_h, FINE.size - 1), np.int64),
                "half_zero": np.zeros(2 * n_h), "max_log": [], "out_of_range": 0}
-        for b in bonds.tolist():
-            r = pile.response(b)
-            ens.add(r)
-            rec["max_log"].append(np.asarray(r.layer_log_max_dy)[hs])
-            for i, k in enumerate(hs.tolist()):
-                for part, cols in ((0, slice(0, None, 2)), (1, slice(1, None, 2))):
-                    la = layer_log_abs(r, k, W, cols)
-                    z = np.isneginf(la)
-                    c, _ = np.histogram(la[~z], FINE)
-                    rec["out_of_range"] += int((~z).sum() - c.sum())
-                    rec["half"][2 * i + part] += c
-                    rec["half_zero"][2 * i + part] += z.sum()
-                    rec["layer"][i] += c
-                    rec["layer_zero"][i] += z.sum()
-        rec["max_log"] = np.array(rec["max_log"])
+        for H in ([int(h) + 1 for h in hs] if top else [Hp]):
+            prng, brng = pa.pile_seeds(args.seed, "fig2b", H, j)
+            pile = TriangularPile(H, seed=prng)
+            W = pile.width
+            bonds = pa.choose_bonds(pile.bottom_bonds(), args.bonds, brng)
+            which = [int(np.flatnonzero(hs == H - 1)[0])] if top else range(n_h)
+            for b in bonds.tolist():
+                r = pile.response(b)
+                for i in which:
+                    _add_response(rec, r, i, int(hs[i]), W, ens[i])
+                if top:
+                    rec["max_log"].append(float(r.layer_log_max_dy[H - 1]))
+                else:
+                    rec["max_log"].append(np.asarray(r.layer_log_max_dy)[hs])
+        M = np.array(rec["max_log"])
+        rec["max_log"] = M.reshape(n_h, -1).T if top else M
         piles.append(rec)
-        pa.log(f"pile {j + 1}/{args.piles}: H = {Hp}, {bonds.size} bonds ({time.time() - t:.1f} s)")
+        pa.log(f"replica {j + 1}/{args.piles}: {'top layers of H = h + 1' if top else Hp}, "
+               f"{bonds.size} bonds per pile ({time.time() - t:.1f} s)")
     brng = np.random.default_rng([args.seed, 97])
 
     def measures(sel):
@@ -121,7 +141,7 @@ def run(args):
 
     q, qh, mm, alive = measures(range(len(piles)))
     reps = [measures(brng.integers(0, len(piles), len(piles))) for _ in range(args.boot)]
-    err = [np.std([rp[m] for rp in reps], axis=0, ddof=1) for m in range(4)]
+    err = [pa.replica_std([rp[m] for rp in reps]) for m in range(4)]
     t_half = np.ravel(np.column_stack([2 * hs, 2 * hs + 1]))
     fits = {
         "quantile_cutoff_per_layer": pa.fit_slope(hs, q, np.array([rp[0] for rp in reps])),
@@ -132,30 +152,44 @@ def run(args):
     for part, name in ((0, "even"), (1, "odd")):
         fits[f"quantile_cutoff_per_half_level_{name}_only"] = pa.fit_slope(
             t_half[part::2], qh[part::2], np.array([rp[1][part::2] for rp in reps]))
-    hist = ens.histogram
-    pos, neg = hist.density()
-    centres = 0.5 * (hist.edges[1:] + hist.edges[:-1])
+    hh = [e.histogram for e in ens]
+    hist = {k: np.concatenate([getattr(x, k) for x in hh]) for k in
+            ("positive", "negative", "zeros", "below", "above", "total")}
+    edges = hh[0].edges
+    norm = np.maximum(hist["total"], 1)[:, None] * np.diff(edges)[None, :]
+    pos, neg = hist["positive"] / norm, hist["negative"] / norm
+    centres = 0.5 * (edges[1:] + edges[:-1])
     theta = []
     for i in range(n_h):
         dens = (pos[i] + neg[i]) / 2
         ok = (centres >= 0) & (centres <= args.theta_frac * q[i]) & (dens > 0)
         theta.append(1.0 - float(np.polyfit(centres[ok], np.log(dens[ok]), 1)[0])
                      if ok.sum() >= 3 else math.nan)
-    n_pos = hist.positive.sum(axis=1) + hist.above[:, 0] + hist.below[:, 0]
-    n_neg = hist.negative.sum(axis=1) + hist.above[:, 1] + hist.below[:, 1]
+    # spread of the nonzero values at each height (0.5-wide bins: +-0.15 in std)
+    nz = hist["positive"] + hist["negative"]
+    nz_mean = (nz * centres).sum(axis=1) / np.maximum(nz.sum(axis=1), 1)
+    nz_std = np.sqrt((nz * (centres - nz_mean[:, None]) ** 2).sum(axis=1)
+                     / np.maximum(nz.sum(axis=1), 1))
+    n_pos = hist["positive"].sum(axis=1) + hist["above"][:, 0] + hist["below"][:, 0]
+    n_neg = hist["negative"].sum(axis=1) + hist["above"][:, 1] + hist["below"][:, 1]
     return {
-        "figure": "Fig. 2b", "H_pile": Hp, "heights": hs, "quantile": args.quantile,
-        "n_responses": hist.n_samples, "n_piles": len(piles),
+        "figure": "Fig. 2b", "mode": args.mode,
+        "H_pile": [int(h) + 1 for h in hs] if top else Hp, "widths": [
+            max(4, int(h) + 1 + (int(h) + 1) % 2) for h in hs] if top else None,
+        "heights": hs, "quantile": args.quantile,
+        "n_responses": [x.n_samples for x in hh], "n_piles": len(piles),
         "cutoff_quantile": q, "cutoff_quantile_err": err[0],
         "cutoff_quantile_half_levels": qh, "cutoff_quantile_half_levels_err": err[1],
         "half_levels": t_half, "mean_max_log": mm, "mean_max_log_err": err[2],
         "fraction_alive": alive, "fits": fits, "theta": theta,
         "theta_fit_range": f"0 <= ln|dy| <= {args.theta_frac} * cutoff",
-        "positive": n_pos, "negative": n_neg, "zeros": hist.zeros,
+        "positive": n_pos, "negative": n_neg, "zeros": hist["zeros"],
+        "zero_fraction": hist["zeros"] / hist["total"], "nonzero_log_mean": nz_mean,
+        "nonzero_log_std": nz_std,
         "out_of_range_fine_bins": int(sum(p["out_of_range"] for p in piles)),
-        "hist_edges": hist.edges, "hist_positive": hist.positive,
-        "hist_negative": hist.negative, "hist_total": hist.total,
-        "hist_below": hist.below, "hist_above": hist.above,
+        "hist_edges": edges, "hist_positive": hist["positive"],
+        "hist_negative": hist["negative"], "hist_total": hist["total"],
+        "hist_below": hist["below"], "hist_above": hist["above"],
         **pa.meta(args, t0)}
 
 
@@ -181,7 +215,8 @@ def plot(res, png):
                    label=f"h = {h}" if ls == "-" else None)
     a.set_xlabel(r"$\log_{10} |\delta y|$")
     a.set_ylabel(r"$\log_{10} P_h(\delta y)$")
-    a.set_title(f"Fig. 2b: isostatic, H = {res['H_pile']} (solid +, dashed −)")
+    a.set_title("Fig. 2b: isostatic, " + (f"H = {res['H_pile']}" if res["mode"] == "height"
+                 else "top layer of H = h + 1") + " (solid +, dashed −)")
     a.legend(fontsize=6, ncol=2)
     q = np.asarray(res["cutoff_quantile"], dtype=float)
     b.errorbar(hs, q, res["cutoff_quantile_err"], marker="o", ls="none", capsize=2,
@@ -207,6 +242,10 @@ def main(argv=None):
     ap.add_argument("--heights", type=int, nargs="+", default=list(range(200, 2001, 200)))
     ap.add_argument("--piles", type=int, default=16)
     ap.add_argument("--bonds", type=int, default=24)
+    ap.add_argument("--mode", choices=("height", "top"), default="height",
+                    help="height: one pile of H = max(h) + 1 layers, P at layer h (default); "
+                         "top: for each h its own piles of H = h + 1 layers, P at their top "
+                         "layer (outputs fig2b_Ph_top.*)")
     ap.add_argument("--quantile", type=float, default=0.99)
     ap.add_argument("--theta-frac", dest="theta_frac", type=float, default=0.5)
     ap.add_argument("--boot", type=int, default=300)
@@ -219,17 +258,20 @@ def main(argv=None):
         args.heights, args.piles, args.bonds, args.boot = [10, 20, 30, 40], 3, 6, 20
     pa.ensure_out(args.out)
     res = run(args)
-    path = os.path.join(args.out, "fig2b_Ph.json")
+    stem = "fig2b_Ph" if args.mode == "height" else "fig2b_Ph_top"
+    path = os.path.join(args.out, f"{stem}.json")
     with open(path, "w") as fh:
         json.dump(pa.jsonable(res), fh, separators=(",", ":"))
     pa.log(f"wrote {path}")
     if not args.no_plot:
-        png = os.path.join(args.out, "fig2b_Ph.png")
+        png = os.path.join(args.out, f"{stem}.png")
         plot(res, png)
         pa.log(f"wrote {png}")
     for k, f in res["fits"].items():
         pa.log(f"{k}: {pa.fmt_pm(f['slope'], f.get('slope_err', math.nan), 5)}")
     pa.log("theta per height: " + ", ".join(f"{t:.2f}" for t in res["theta"]))
+    pa.log("zero fraction: " + ", ".join(f"{z:.3f}" for z in res["zero_fraction"]))
+    pa.log("std of nonzero ln|dy|: " + ", ".join(f"{z:.2f}" for z in res["nonzero_log_std"]))
     return 0
 
 

@@ -17,7 +17,8 @@ estimators on the same histogram (bins of width ``--bin``):
   full ones);
 * ``mle``: maximum likelihood of a discretised exponential above ``x_min``
   (bin index ``k`` geometric: ``s = ln((1 + m) / m) / bin``, ``m`` the mean
-  ``k``), which weighs each force once.
+  ``k``), which weighs each force once; also above ``--x-min-far`` (a pure
+  exponential tail gives the same rate at both thresholds).
 
 Errors: bootstrap over piles.  Writes ``stress_tails.png`` and
 ``stress_tails.json`` in ``--out``.  Run::
@@ -78,18 +79,19 @@ def run(args):
 
     def rates(sel):
         C = sum(per_pile[i]["counts"] for i in sel)
-        out = np.empty((2, nb))
+        out = np.empty((3, nb))
         for i in range(nb):
             d = dataclasses.replace(dist, counts=C[i:i + 1])
             out[0, i] = exponential_tail_slope(d, x_min=args.x_min)
             out[1, i] = mle_rate(C[i], edges, args.x_min)
+            out[2, i] = mle_rate(C[i], edges, args.x_min_far)
         return out, C
 
     est, C = rates(range(args.piles))
     brng = np.random.default_rng([args.seed, 96])
     reps = np.array([rates(brng.integers(0, args.piles, args.piles))[0]
                      for _ in range(args.boot)])
-    err = np.nanstd(reps, axis=0, ddof=1)
+    err = pa.replica_std(reps)
     n = sum(p["n"] for p in per_pile)
     centres = 0.5 * (edges[1:] + edges[:-1])
     above_xmin = np.array([C[i][centres >= args.x_min].sum() for i in range(nb)])
@@ -101,6 +103,7 @@ def run(args):
         "n_tensile": int(sum(p["tensile"] for p in per_pile)),
         "x_min": args.x_min, "n_above_x_min": above_xmin,
         "rate_lsq": est[0], "rate_lsq_err": err[0], "rate_mle": est[1], "rate_mle_err": err[1],
+        "x_min_far": args.x_min_far, "rate_mle_far": est[2], "rate_mle_far_err": err[2],
         **pa.meta(args, t0)}
 
 
@@ -109,22 +112,27 @@ def plot(res, png):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6.5, 4.3))
+    lo, xmax = 1.0, 0.0
     e = np.asarray(res["edges"])
     c = 0.5 * (e[1:] + e[:-1])
     for i, (d0, d1) in enumerate(res["bands"]):
         C = np.asarray(res["counts"][i], dtype=float)
         dens = C / (res["n_bonds"][i] * np.diff(e))
         ok = dens > 0
+        lo, xmax = min(lo, dens[ok].min()), max(xmax, c[ok].max())
         line, = ax.semilogy(c[ok], dens[ok], ".", ms=3,
                             label=f"depth {d0}-{d1}: s = {res['rate_mle'][i]:.3f} "
                                   f"± {res['rate_mle_err'][i]:.3f} (mle)")
-        x = c[c >= res["x_min"]]
+        sel = (c >= res["x_min"]) & (c <= c[ok].max())
+        x = c[sel]
         k = C[c >= res["x_min"]].sum() / res["n_bonds"][i]
         s = res["rate_mle"][i]
         if math.isfinite(s):
             # the MLE exponential, normalised to the mass above x_min
             ax.semilogy(x, k * s * np.exp(-s * (x - res["x_min"])), "-",
                         color=line.get_color(), lw=0.7)
+    ax.set_xlim(0, xmax + 0.5)
+    ax.set_ylim(lo / 3, None)
     ax.set_xlabel(r"$f / \langle f \rangle_{\rm layer}$")
     ax.set_ylabel("probability density")
     ax.set_title(f"Stress distribution, isostatic piles H = W = {res['H']}")
@@ -143,6 +151,8 @@ def main(argv=None):
     ap.add_argument("--bin", type=float, default=0.25)
     ap.add_argument("--x-max", dest="x_max", type=float, default=60.0)
     ap.add_argument("--x-min", dest="x_min", type=float, default=2.0)
+    ap.add_argument("--x-min-far", dest="x_min_far", type=float, default=5.0,
+                    help="second MLE threshold (a pure exponential gives the same rate)")
     ap.add_argument("--boot", type=int, default=300)
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--out", default=os.path.join("examples", "figures"))
@@ -164,7 +174,8 @@ def main(argv=None):
     for i, (d0, d1) in enumerate(res["bands"]):
         pa.log(f"depth {d0}-{d1}: tail rate (x >= {res['x_min']}) lsq "
                f"{pa.fmt_pm(res['rate_lsq'][i], res['rate_lsq_err'][i], 3)}, mle "
-               f"{pa.fmt_pm(res['rate_mle'][i], res['rate_mle_err'][i], 3)}; "
+               f"{pa.fmt_pm(res['rate_mle'][i], res['rate_mle_err'][i], 3)}, mle x >= "
+               f"{res['x_min_far']}: {pa.fmt_pm(res['rate_mle_far'][i], res['rate_mle_far_err'][i], 3)}; "
                f"{int(res['n_above_x_min'][i])} of {int(res['n_bonds'][i])} bonds above x_min, "
                f"{int(res['above_last_edge'][i])} beyond the last edge")
     return 0

@@ -29,21 +29,21 @@ def _has_matplotlib():
     return True
 
 
-def _run(script, tmp_path_factory):
+def _run(script, tmp_path_factory, *extra):
     out = tmp_path_factory.mktemp(script.replace(".py", ""))
-    cmd = [sys.executable, str(EXAMPLES / script), "--quick", "--out", str(out)]
+    cmd = [sys.executable, str(EXAMPLES / script), "--quick", "--out", str(out), *extra]
     plot = _has_matplotlib()
     if not plot:  # pragma: no cover
         cmd.append("--no-plot")
     env = dict(os.environ, MPLBACKEND="Agg")
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    stem = script.replace(".py", "")
+    stem = script.replace(".py", "") + ("_top" if "top" in extra else "")
     with open(out / f"{stem}.json") as fh:
         res = json.load(fh)
     if plot:
         assert (out / f"{stem}.png").stat().st_size > 1000
-    assert res["command"].endswith("--quick --out " + str(out))
+    assert res["command"].endswith(" ".join(["--quick", "--out", str(out), *extra]))
     assert "numpy" in res["versions"]
     return res, proc.stdout
 
@@ -61,6 +61,11 @@ def conv(tmp_path_factory):
 @pytest.fixture(scope="module")
 def fig2b(tmp_path_factory):
     return _run("fig2b_Ph.py", tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def fig2b_top(tmp_path_factory):
+    return _run("fig2b_Ph.py", tmp_path_factory, "--mode", "top")
 
 
 @pytest.fixture(scope="module")
@@ -86,8 +91,10 @@ def test_fig2a_statistics_from_its_samples(fig2a):
             assert logs.size == r["n_samples"] == r["n_piles"] * min(per, 2 * W)
             assert all(len(set(p["bonds"])) == len(p["bonds"]) for p in r["samples"])
             v = r["values"]
-            zero = np.isneginf(logs)   # D_y = 0 exactly: counted, not averaged
+            # D_y = 0 (exactly, or roundoff below the floor): counted, not averaged
+            zero = np.isneginf(logs) | (logs < res["zero_floor"])
             assert r["n_zero"] == zero.sum() and r["n_nonfinite"] == 0
+            assert r["n_exact_zero"] == np.isneginf(logs).sum()
             assert not np.any(grows & zero)
             fin, grows = logs[~zero], grows[~zero]
             assert v["mean_all"] == pytest.approx(fin.mean(), rel=1e-12)
@@ -106,6 +113,24 @@ def test_fig2a_statistics_from_its_samples(fig2a):
     s0 = next(s for s in res["series"] if s["O_v"] == 0)
     assert s0["fits"]["mean_growing"]["slope"] > 0   # exponential growth at O_v = 0
     assert "slope of mean_all" in stdout
+
+
+def test_fig2a_reanalyse_reproduces(fig2a, tmp_path):
+    """--reanalyse recomputes the same statistics from the stored samples."""
+    res, _ = fig2a
+    src = tmp_path / "in.json"
+    src.write_text(json.dumps(res))
+    out = tmp_path / "re"
+    cmd = [sys.executable, str(EXAMPLES / "fig2a_Dy_vs_H.py"), "--reanalyse", str(src),
+           "--boot", str(res["args"]["boot"]), "--fit-min", str(res["args"]["fit_min"]),
+           "--fit-min-ov", str(res["args"]["fit_min_ov"]), "--out", str(out), "--no-plot"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    again = json.loads((out / "fig2a_Dy_vs_H.json").read_text())
+    assert again["sampled_by"] == res["command"]
+    for a, b in zip(res["series"], again["series"]):
+        assert a["fits"] == b["fits"]
+        assert [r["values"] for r in a["rows"]] == [r["values"] for r in b["rows"]]
 
 
 def test_fig2a_samples_reproducible_from_seeds(fig2a):
@@ -150,7 +175,7 @@ def test_fig2b_counts_and_cutoff(fig2b):
     res, _ = fig2b
     W = res["H_pile"] + res["H_pile"] % 2
     tot = np.asarray(res["hist_total"])
-    assert np.all(tot == res["n_responses"] * W)
+    assert np.all(tot == np.asarray(res["n_responses"]) * W)
     assert np.all(np.asarray(res["positive"]) + res["negative"] + np.asarray(res["zeros"]) == tot)
     assert res["out_of_range_fine_bins"] == 0
     assert all(0 <= a <= 1 for a in res["fraction_alive"])
@@ -160,6 +185,17 @@ def test_fig2b_counts_and_cutoff(fig2b):
     # the same growth counted per half-level: about half the rate per layer
     ratio = f["quantile_cutoff_per_half_level"]["slope"] / f["quantile_cutoff_per_layer"]["slope"]
     assert 0.25 < ratio < 0.75
+
+
+def test_fig2b_top_layers(fig2b_top):
+    """--mode top: its own piles of H = h + 1 layers per height, P at the top."""
+    res, _ = fig2b_top
+    hs = np.asarray(res["heights"])
+    assert res["H_pile"] == (hs + 1).tolist()
+    W = np.asarray(res["widths"])
+    assert np.all(W == np.maximum(4, hs + 1 + (hs + 1) % 2))
+    assert np.all(np.asarray(res["hist_total"]) == np.asarray(res["n_responses"]) * W)
+    assert res["fits"]["quantile_cutoff_per_layer"]["slope"] > 0
 
 
 def test_stress_tails_counts(stress):
