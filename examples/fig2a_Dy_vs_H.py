@@ -35,7 +35,7 @@ Writes ``fig2a_Dy_vs_H.png`` and ``fig2a_Dy_vs_H.json`` (every per-sample
 ``ln D_y``, seeds, versions, command) in ``--out``.  Run from the repository
 root::
 
-    nice python examples/fig2a_Dy_vs_H.py            # ~10 min on 2 shared cores
+    nice python examples/fig2a_Dy_vs_H.py    # 29 min wall on 2 heavily shared cores
     python examples/fig2a_Dy_vs_H.py --quick --out /tmp/f2a
     python examples/fig2a_Dy_vs_H.py --reanalyse examples/figures/fig2a_Dy_vs_H.json
 """

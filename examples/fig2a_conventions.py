@@ -26,7 +26,7 @@ Conventions (one row each; the first is the package default):
 
 Writes ``fig2a_conventions.json`` (+ ``.png``) in ``--out``.  Run::
 
-    nice python examples/fig2a_conventions.py          # ~5 min on 2 shared cores
+    nice python examples/fig2a_conventions.py    # 15 min wall on 2 heavily shared cores
 """
 
 from __future__ import annotations

@@ -34,7 +34,7 @@ rescaling: ``|dy|`` up to ``e^1000`` is binned from mantissas and exponents).
 
 Writes ``fig2b_Ph.png`` and ``fig2b_Ph.json`` in ``--out``.  Run::
 
-    nice python examples/fig2b_Ph.py                 # ~3 min on 2 shared cores
+    nice python examples/fig2b_Ph.py     # 7 min wall on 2 heavily shared cores
 """
 
 from __future__ import annotations
