@@ -58,9 +58,9 @@ The solver checks ``R u = ext`` on every bond after the solve (the bonds
 outside ``B`` included) and raises :class:`rigidity.exceptions.RigidityError`
 if it fails, so a wrong premise cannot go unnoticed.
 
-Cost: the decomposition, the LU factor of ``R_B`` and the factor of each
-region's stiffness matrix are computed once per pile (the factors on first
-use) and shared by all responses; a response is then two back-substitutions
+Cost: the decomposition (one pebble game), the LU factor of ``R_B`` and the
+factor of each region's stiffness matrix are computed once per pile (the
+factors on first use) and shared by all responses; a response is then two back-substitutions
 and a few sparse products.  On the lattice at ``O_v = 0.05`` one region
 holds ~95% of the bonds at H >= 64, so the saving is the shared
 factorization rather than a smaller system (``benchmarks/``).
@@ -150,7 +150,9 @@ class LocalSolver:
     -----
     See the module docstring for the method and its justification.  Setup
     (decomposition, sparse LU of ``R_B``) is done here; each region's
-    stiffness matrix is factored on its first use.
+    stiffness matrix is factored on its first use.  The decomposition is the
+    only pebble game played: whether a region is held in place by the floor
+    follows from its rank in it (its independent bonds).
 
     Examples
     --------
@@ -196,6 +198,11 @@ class LocalSolver:
         start = int((reg < 0).sum())
         ptr = np.concatenate([[0], np.cumsum(counts)]) + start
         self._region_ptr, self._region_order = ptr, order
+        # rank of each region: the independent bonds of the game are a basis
+        # of the matroid, a direct sum of its components (the regions), so
+        # they hold a basis of every region
+        self._region_rank = np.bincount(reg[self.decomposition.independent & (reg >= 0)],
+                                        minlength=self.decomposition.n_regions)
         self._region_cache = {}
 
     def region_bonds(self, region) -> np.ndarray:
@@ -215,12 +222,10 @@ class LocalSolver:
             cols = np.flatnonzero(np.diff(RQ.indptr))
             RQ = RQ[:, cols].tocsr()
             sites = np.unique(net.bonds[bonds])
-            sub = decompose((sites.size, np.searchsorted(sites, net.bonds[bonds])),
-                            pinned=np.flatnonzero(net.is_pinned[sites]))
+            n_free = int(sites.size - net.is_pinned[sites].sum())
             lu = lu_out = None
             rows_out = cols_out = R_out_Q = None
-            if sub.n_floppy == 0 and sub.n_trivial == 0 and cols.size == 2 * (
-                    sites.size - sub.n_pinned):
+            if self._held_by_floor(q, sites, n_free) and cols.size == 2 * n_free:
                 A = (RQ.T @ sp.diags(self.stiffness[bonds]) @ RQ).tocsc()
                 lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                                options={"SymmetricMode": True})
@@ -235,6 +240,15 @@ class LocalSolver:
             self._region_cache[q] = (bonds, RQ, cols, lu, lu_out, rows_out, cols_out,
                                      R_out_Q, sites)
         return self._region_cache[q]
+
+    def _held_by_floor(self, q, sites, n_free):
+        """Whether region ``q`` alone (its bonds and ``sites``, the pinned
+        ones fixed) is rigid: it touches a pinned site and its rank is ``2
+        n_free``.  The rank of a set of bonds does not depend on the bonds
+        outside it, so the region's rank in the whole game is its rank as a
+        sub-network (:attr:`_region_rank`, no second pebble game); without a
+        pinned site the rank is at most ``2 n_free - 3``."""
+        return bool(self.network.is_pinned[sites].any()) and int(self._region_rank[q]) == 2 * n_free
 
     def _region_solve(self, q, b, dl):
         """Forces on region ``q`` and, when it is held by the floor, the

@@ -148,3 +148,77 @@ def test_isostatic_pile_ignores_method():
     pile = TriangularPile(6, seed=2)
     a, b = pile.response(0), pile.response(0, method="full")
     np.testing.assert_array_equal(a.dy, b.dy)
+
+
+def test_pebble_game_runs_once(monkeypatch):
+    """Setup and responses of a pile play one pebble game: the regions'
+    rigidity comes from the pile's decomposition, not from a second game."""
+    import rigidity
+    import rigidity.decomposition
+    import granular.overconstrained as oc
+
+    calls = []
+
+    def counting(*args, **kwargs):
+        calls.append(args)
+        return decompose(*args, **kwargs)
+
+    for mod in (rigidity, rigidity.decomposition, oc):
+        monkeypatch.setattr(mod, "decompose", counting)
+    pile = TriangularPile(12, overconstraint=0.1, seed=3)
+    solver = pile.local_solver()
+    reg = solver.decomposition.bond_region
+    bonds = [int(b) for b in pile.bottom_bonds()[::5]] + [int(np.flatnonzero(reg >= 0)[-1])]
+    for b in bonds:
+        pile.response(b)
+    assert (reg[bonds] >= 0).any() and solver._region_cache   # a region was solved
+    assert len(calls) == 1
+
+
+def _pinned_pivot_k4():
+    """A K4 with one pinned site (it can turn about it) held by one coloop."""
+    pos = [[0, 0], [1, 0.1], [0.2, 1], [1.1, 1.2], [2, -1]]
+    bonds = [[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3], [1, 4]]
+    return Network(pos, bonds, pinned=[0, 4]), [0, 1, 2, 3, 4, 6]
+
+
+def _region_held_by_a_sub_game(solver, q):
+    net = solver.network
+    bonds = solver.region_bonds(q)
+    sites = np.unique(net.bonds[bonds])
+    sub = decompose((sites.size, np.searchsorted(sites, net.bonds[bonds])),
+                    pinned=np.flatnonzero(net.is_pinned[sites]))
+    return sites, sub.n_sites - sub.n_pinned, sub.n_floppy == 0 and sub.n_trivial == 0
+
+
+@pytest.mark.parametrize("case", ["pivot", "piles"])
+def test_held_by_floor_agrees_with_a_sub_game(case):
+    """The shortcut (region rank from the whole game) against a pebble game
+    played on the region alone, on regions held and not held by the floor."""
+    if case == "pivot":
+        net, basis = _pinned_pivot_k4()
+        solvers = [LocalSolver(net, basis)]
+    else:
+        solvers = [TriangularPile(H, width=w, overconstraint=ov, seed=s).local_solver()
+                   for H, w, ov, s in [(6, None, 0.3, 0), (10, 8, 0.05, 1), (3, 4, 0.5, 2),
+                                       (12, None, 0.1, 3)]]
+    seen = set()
+    for solver in solvers:
+        for q in range(solver.decomposition.n_regions):
+            sites, n_free, held = _region_held_by_a_sub_game(solver, q)
+            assert solver._held_by_floor(q, sites, n_free) == held
+            seen.add(held)
+    assert seen == ({False} if case == "pivot" else {True})
+
+
+def test_pinned_pivot_region_falls_back_to_solve_elastic():
+    net, basis = _pinned_pivot_k4()
+    solver = LocalSolver(net, basis)
+    assert solver.decomposition.n_regions == 1
+    for b in range(net.n_bonds):
+        r = solver.solve(b, 0.7)
+        mask = np.zeros(net.n_bonds, dtype=bool)
+        mask[r.region_bonds] = True
+        assert_matches(r, reference(net, b, 0.7), mask)
+        assert (r.region == -1) == (b == 6)
+    assert solver._region_system(0)[3] is None
