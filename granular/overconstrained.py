@@ -248,7 +248,8 @@ class LocalSolver:
         outside it, so the region's rank in the whole game is its rank as a
         sub-network (:attr:`_region_rank`, no second pebble game); without a
         pinned site the rank is at most ``2 n_free - 3``."""
-        return bool(self.network.is_pinned[sites].any()) and int(self._region_rank[q]) == 2 * n_free
+        return (bool(self.network.is_pinned[sites].any())
+                and int(self._region_rank[q]) == 2 * n_free)
 
     def _region_solve(self, q, b, dl):
         """Forces on region ``q`` and, when it is held by the floor, the
