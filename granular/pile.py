@@ -43,8 +43,6 @@ Conventions (shared/reference/pile-model.md; each is a parameter or stated here)
 from __future__ import annotations
 
 import math
-from dataclasses import replace
-from fractions import Fraction
 
 import numpy as np
 
@@ -52,18 +50,15 @@ from rigidity import Network, solve_elastic
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
 
 from . import _generic_kernels, _pile_exact, _pile_kernels
+from ._pile_response import DIRECTIONS, pile_response
 from .generic import site_geometry
-from .response import (Response, _fraction_to_float, _grows, _log_fraction, _log_or_ninf,
-                       _logsum, _ro, histogram_arrays, propagated_response)
+from .response import Response, _ro
 
 __all__ = ["TriangularPile", "Response", "CONFIG_NAMES", "DIRECTIONS"]
 
 CONFIG_NAMES = ("S", "R", "L")
-DIRECTIONS = ("V", "LL", "LR")
 _HALF_SQRT3 = math.sqrt(3.0) / 2.0
 _GEOMETRIES = ("lattice", "generic", "polydisperse")
-_PRECISIONS = ("float", "unscaled", "exact")
-_METHODS = ("local", "full")
 _TIES = ("coin", "R", "L", "S")   # codes 0..3 of _pile_kernels.srl_choice
 
 
@@ -468,88 +463,8 @@ class TriangularPile:
         >>> s.dy is None, s.histogram.total.tolist()
         (True, [6, 6])
         """
-        b = self._check_bond(bond)
-        if precision not in _PRECISIONS:
-            raise InvalidNetworkError(f"precision must be one of {_PRECISIONS}; got {precision!r}")
-        if not (isinstance(dl, (int, float)) and math.isfinite(dl)):
-            raise InvalidNetworkError(f"dl must be a finite number; got {dl!r}")
-        if not (isinstance(grow_threshold, (int, float)) and grow_threshold > 0):
-            raise InvalidNetworkError(f"grow_threshold must be > 0; got {grow_threshold!r}")
-        if streaming and precision == "exact":
-            raise InvalidNetworkError('streaming=True needs precision "float" or "unscaled"')
-        if method not in _METHODS:
-            raise InvalidNetworkError(f"method must be one of {_METHODS}; got {method!r}")
-        site, d = self.bond_site_direction(b)
-        hist = histogram_arrays(heights, bins, site // self.width, self.H)   # validation
-        if self.overconstraint > 0:
-            r = self._elastic_response(b, precision, streaming, dl, grow_threshold, method)
-        elif precision == "exact":
-            if self._spos is not None:
-                raise RigidityError(
-                    'precision="exact" needs the perfect lattice (dyadic bond vectors); '
-                    f'geometry="{self.geometry}" has irrational ones: use "float" or "unscaled"')
-            r = self._exact_response(b, site, d, dl, grow_threshold)
-        else:
-            return propagated_response(self.H, self.width, self._config, b, site, d, dl,
-                                       precision, streaming, grow_threshold, self._spos,
-                                       heights, bins)
-        if hist[0] is not None:
-            from .histogram import displacement_histogram
-            r = replace(r, histogram=displacement_histogram(r, hist[0], hist[1],
-                                                            base_layer=site // self.width),
-                        histogram_base_layer=site // self.width)
-        return r
-
-    def _summaries(self, dy, d2):
-        H, W = self.H, self.width
-        y = np.asarray(dy[: H * W], dtype=float).reshape(H, W)
-        s = np.asarray(d2[: H * W], dtype=float).reshape(H, W)
-        l_dy = _log_or_ninf((y * y).sum(axis=1))
-        l_my = _log_or_ninf(np.abs(y).max(axis=1))
-        return l_dy, _log_or_ninf(s.sum(axis=1)), l_my
-
-    def _exact_response(self, b, site, d, dl, grow_threshold):
-        H, W = self.H, self.width
-        X, Y = _pile_exact.exact_response(H, W, self._config, site, DIRECTIONS[d])
-        q = Fraction(dl)
-        X = [x * q for x in X] + [Fraction(0)] * W
-        Y = [y * q for y in Y] + [Fraction(0)] * W
-        lay_y = [sum((Y[k * W + c] ** 2 for c in range(W)), Fraction(0)) for k in range(H)]
-        lay_d = [sum((Fraction(4, 3) * X[k * W + c] ** 2 + Y[k * W + c] ** 2
-                      for c in range(W)), Fraction(0)) for k in range(H)]
-        lay_m = [max(abs(Y[k * W + c]) for c in range(W)) for k in range(H)]
-        l_dy = np.array([_log_fraction(v) for v in lay_y])
-        l_my = np.array([_log_fraction(v) for v in lay_m])
-        dy = np.array([_fraction_to_float(v) for v in Y])
-        dx = np.array([_fraction_to_float(v) for v in X]) / _HALF_SQRT3
-        return Response(bond=b, precision="exact", streaming=False, dy=_ro(dy), dx=_ro(dx),
-                        dy_mantissa=None, dx_mantissa=None, exponent=_ro(np.zeros(H, np.int64)),
-                        log_Dy=_log_fraction(sum(lay_y, Fraction(0))),
-                        log_D=_log_fraction(sum(lay_d, Fraction(0))),
-                        log_max_dy=float(l_my.max()), layer_log_Dy=_ro(l_dy),
-                        layer_log_max_dy=_ro(l_my),
-                        grows=bool(lay_m[-1] > Fraction(grow_threshold) * abs(q)),
-                        exact=(_ro(np.array(X, dtype=object)), _ro(np.array(Y, dtype=object))))
-
-    def _elastic_response(self, b, precision, streaming, dl, grow_threshold, method):
-        if precision != "float" or streaming:
-            raise RigidityError(
-                "overconstrained piles (overconstraint > 0) have only the elastic response "
-                'so far: precision="float", streaming=False')
-        if method == "local":
-            u = self.local_solver().solve(b, dl).displacements
-        else:
-            eps = np.zeros(self.n_bonds)
-            eps[b] = dl
-            u = solve_elastic(self.network(), self.stiffness, mismatch=eps).displacements
-        dx, dy = u[:, 0].copy(), u[:, 1].copy()
-        l_dy, l_d, l_my = self._summaries(dy, dx * dx + dy * dy)
-        return Response(bond=b, precision="elastic", streaming=False, dy=_ro(dy), dx=_ro(dx),
-                        dy_mantissa=None, dx_mantissa=None,
-                        exponent=_ro(np.zeros(self.H, np.int64)),
-                        log_Dy=_logsum(l_dy), log_D=_logsum(l_d), log_max_dy=float(l_my.max()),
-                        layer_log_Dy=_ro(l_dy), layer_log_max_dy=_ro(l_my),
-                        grows=_grows(l_my[-1], grow_threshold, dl))
+        return pile_response(self, bond, precision, streaming, dl, grow_threshold, method,
+                             heights, bins)
 
     # ------------------------------------------------------------------ exact
     def exact_forces(self):

@@ -1,8 +1,8 @@
 """The result of an induced-displacement computation on a triangular pile
 (:class:`Response`), and the wrapper that runs a bottom-up propagation kernel
 (lattice or actual geometry, full or streaming) and summarises it
-(:func:`propagated_response`).  Used by :mod:`granular.pile` and
-:mod:`granular.lean`.
+(:func:`propagated_response`).  Used by :mod:`granular.pile` (through
+:mod:`granular._pile_response`) and :mod:`granular.lean`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from rigidity.exceptions import InvalidNetworkError
 
 from . import _generic_kernels, _pile_kernels
 
-__all__ = ["Response", "propagated_response"]
+__all__ = ["Response", "propagated_response", "check_response_args"]
 
 _HALF_SQRT3 = math.sqrt(3.0) / 2.0
 _LN2 = math.log(2.0)
@@ -133,6 +133,18 @@ class Response:
             f"streaming={self.streaming}, log_Dy={self.log_Dy:.6g}, "
             f"log_D={self.log_D:.6g}, log_max_dy={self.log_max_dy:.6g}, grows={self.grows})"
         )
+
+
+def check_response_args(precision, precisions, dl, grow_threshold):
+    """Validate the arguments every ``response`` method shares: ``precision``
+    one of ``precisions``, ``dl`` a finite number, ``grow_threshold > 0``
+    (:class:`rigidity.exceptions.InvalidNetworkError` otherwise)."""
+    if precision not in precisions:
+        raise InvalidNetworkError(f"precision must be one of {precisions}; got {precision!r}")
+    if not (isinstance(dl, (int, float)) and math.isfinite(dl)):
+        raise InvalidNetworkError(f"dl must be a finite number; got {dl!r}")
+    if not (isinstance(grow_threshold, (int, float)) and grow_threshold > 0):
+        raise InvalidNetworkError(f"grow_threshold must be > 0; got {grow_threshold!r}")
 
 
 def histogram_arrays(heights, bins, base_layer, H):
