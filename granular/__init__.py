@@ -3,12 +3,33 @@
 :class:`TriangularPile` builds isostatic (and overconstrained) triangular
 piles top-down by the S/R/L rule, with their forces under gravity, and
 computes the displacements induced by stretching one bond
-(:meth:`TriangularPile.response`, a :class:`Response`).  Observables
+(:meth:`TriangularPile.response`, a :class:`Response`); :class:`LeanPile`
+is its one-byte-per-site variant for very tall isostatic piles.  Observables
 (P_h(dy), stress distributions, growing vs dying statistics, the response
-identity) live in :mod:`granular.observables`.  Built on :mod:`rigidity`.
+identity) live in :mod:`granular.observables`; declarative studies are run
+by :func:`run_scene` (:mod:`granular.run`, imported on first use).  Built on
+:mod:`rigidity`.
 """
 
 from . import observables
+from .lean import LeanPile
+from .observables import (DisplacementHistogram, DisplacementHistogramEnsemble,
+                          displacement_histogram, exponential_tail_slope, response_identity,
+                          stress_distribution)
 from .pile import Response, TriangularPile
 
-__all__ = ["TriangularPile", "Response", "observables"]
+__all__ = ["TriangularPile", "LeanPile", "Response", "DisplacementHistogram",
+           "DisplacementHistogramEnsemble", "displacement_histogram", "stress_distribution",
+           "exponential_tail_slope", "response_identity", "run_scene", "observables"]
+
+
+def __getattr__(name):
+    # the scene runner (planner, scenes, backends) is loaded only when asked for
+    if name == "run_scene":
+        from .run import run_scene
+        return run_scene
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

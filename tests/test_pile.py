@@ -346,3 +346,25 @@ def test_response_validation():
         pile.response(0, precision="double")
     with pytest.raises(InvalidNetworkError):
         pile.response(0, precision="exact", streaming=True)
+
+
+def test_package_exports():
+    """Everything in ``granular.__all__`` is importable from the package and
+    is the object of its home module (the scene runner loaded on first use)."""
+    import importlib
+
+    import granular
+    homes = {"TriangularPile": "pile", "Response": "response", "LeanPile": "lean",
+             "DisplacementHistogram": "histogram", "DisplacementHistogramEnsemble": "histogram",
+             "displacement_histogram": "histogram", "stress_distribution": "observables",
+             "exponential_tail_slope": "observables", "response_identity": "observables",
+             "run_scene": "run"}
+    assert set(granular.__all__) == set(homes) | {"observables"}
+    for name, home in homes.items():
+        assert getattr(granular, name) is getattr(importlib.import_module(f"granular.{home}"),
+                                                  name)
+    namespace = {}
+    exec("from granular import *", namespace)
+    assert set(granular.__all__) <= set(namespace) and set(granular.__all__) <= set(dir(granular))
+    with pytest.raises(AttributeError):
+        getattr(granular, "no_such_name")
