@@ -60,8 +60,8 @@ if it fails, so a wrong premise cannot go unnoticed.
 
 Cost: the decomposition (one pebble game), the LU factor of ``R_B`` and the
 factor of each region's stiffness matrix are computed once per pile (the
-factors on first use) and shared by all responses; a response is then two back-substitutions
-and a few sparse products.  On the lattice at ``O_v = 0.05`` one region
+factors on first use) and shared by all responses; a response is then two
+back-substitutions and a few sparse products.  On the lattice at ``O_v = 0.05`` one region
 holds ~95% of the bonds at H >= 64, so the saving is the shared
 factorization rather than a smaller system (``benchmarks/``).
 """
