@@ -47,7 +47,7 @@ from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
 
 from . import _lean_kernels, _pile_kernels
 from .pile import check_pile_size
-from .response import _ro, histogram_arrays, summarise
+from .response import _ro, check_bond_index, check_response_args, histogram_arrays, summarise
 
 __all__ = ["LeanPile"]
 
@@ -244,11 +244,7 @@ class LeanPile:
 
     def bond_site_direction(self, bond):
         """``(upper site, direction)`` of a bond (site ``i`` owns ``2i, 2i + 1``)."""
-        if not isinstance(bond, (int, np.integer)) or isinstance(bond, bool):
-            raise InvalidNetworkTypeError(f"bond must be an integer; got {bond!r}")
-        if not 0 <= bond < self.n_bonds:
-            raise InvalidNetworkError(f"bond {bond} out of range [0, {self.n_bonds})")
-        i, slot = divmod(int(bond), 2)
+        i, slot = divmod(check_bond_index(bond, self.n_bonds), 2)
         cfg = self._code(i)
         for d in range(3):
             if _pile_kernels.bond_slot(cfg, False, d) == slot:
@@ -277,12 +273,7 @@ class LeanPile:
         ((6,), [6, 6])
         """
         site, d = self.bond_site_direction(bond)
-        if precision not in _PRECISIONS:
-            raise InvalidNetworkError(f"precision must be one of {_PRECISIONS}; got {precision!r}")
-        if not (isinstance(dl, (int, float)) and math.isfinite(dl)):
-            raise InvalidNetworkError(f"dl must be a finite number; got {dl!r}")
-        if not (isinstance(grow_threshold, (int, float)) and grow_threshold > 0):
-            raise InvalidNetworkError(f"grow_threshold must be > 0; got {grow_threshold!r}")
+        check_response_args(precision, _PRECISIONS, dl, grow_threshold)
         H, W = self.H, self.width
         hist = histogram_arrays(heights, bins, site // W, H)
         _, edges, layers, hpos, hneg, hmisc = hist

@@ -52,7 +52,7 @@ from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, Ri
 from . import _generic_kernels, _pile_exact, _pile_kernels
 from ._pile_response import DIRECTIONS, pile_response
 from .generic import site_geometry
-from .response import Response, _ro
+from .response import Response, _ro, check_bond_index
 
 __all__ = ["TriangularPile", "Response", "CONFIG_NAMES", "DIRECTIONS"]
 
@@ -329,11 +329,7 @@ class TriangularPile:
         raise AssertionError("inconsistent bond layout")  # pragma: no cover
 
     def _check_bond(self, bond):
-        if not isinstance(bond, (int, np.integer)) or isinstance(bond, bool):
-            raise InvalidNetworkTypeError(f"bond must be an integer; got {bond!r}")
-        if not 0 <= bond < self.n_bonds:
-            raise InvalidNetworkError(f"bond {bond} out of range [0, {self.n_bonds})")
-        return int(bond)
+        return check_bond_index(bond, self.n_bonds)
 
     def network(self) -> Network:
         """The contact network: positions, bonds, floor pinned, periodic in x."""

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rigidity._arrays import readonly as _ro
-from rigidity.exceptions import InvalidNetworkError
+from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
 
 from . import _generic_kernels, _pile_kernels
 
@@ -133,6 +133,17 @@ class Response:
             f"streaming={self.streaming}, log_Dy={self.log_Dy:.6g}, "
             f"log_D={self.log_D:.6g}, log_max_dy={self.log_max_dy:.6g}, grows={self.grows})"
         )
+
+
+def check_bond_index(bond, n_bonds):
+    """``bond`` as an int in ``[0, n_bonds)``
+    (:class:`~rigidity.exceptions.InvalidNetworkTypeError` for a non-integer,
+    :class:`~rigidity.exceptions.InvalidNetworkError` out of range)."""
+    if not isinstance(bond, (int, np.integer)) or isinstance(bond, bool):
+        raise InvalidNetworkTypeError(f"bond must be an integer; got {bond!r}")
+    if not 0 <= bond < n_bonds:
+        raise InvalidNetworkError(f"bond {bond} out of range [0, {n_bonds})")
+    return int(bond)
 
 
 def check_response_args(precision, precisions, dl, grow_threshold):
