@@ -57,9 +57,11 @@ from fractions import Fraction
 import numpy as np
 
 from rigidity import Network, decompose, solve_elastic
+from rigidity.exceptions import InvalidNetworkError
 
 __all__ = ["Pantograph", "PantographCheck", "pantograph", "pantograph_check",
-           "exact_displacements", "MOTIF", "MotifCounts", "amplifying_motifs"]
+           "exact_displacements", "MOTIF", "MotifCounts", "amplifying_motifs",
+           "MotifProfile", "motif_profile"]
 
 _H = math.sqrt(3.0) / 2.0
 _CONF = {"S": ("LL", "LR"), "R": ("V", "LR"), "L": ("V", "LL")}
@@ -289,20 +291,91 @@ def amplifying_motifs(pile=None, *, config=None, width=None) -> MotifCounts:
     mirror = {"S": 0, "R": 2, "L": 1}
     patterns = [(False, [(dt, dc, code[k]) for (dt, dc), k in MOTIF.items()]),
                 (True, [(dt, -dc, mirror[k]) for (dt, dc), k in MOTIF.items()])]
-    per_layer = np.zeros(H, dtype=np.int64)
+    # grid[t, c] = configuration of site (t, c), -1 where t != c (mod 2)
+    grid = np.full((2 * H, W), -1, dtype=np.int64)
+    cfg = config.reshape(H, W)
+    cols = np.arange(W)
+    for half in range(2):
+        grid[2 * np.arange(H)[:, None] + half, cols[half::2][None, :]] = cfg[:, half::2]
     found = []
-    for t in range(3, 2 * H):
-        for c in range(t % 2, W, 2):
-            for mir, pat in patterns:
-                ok = True
-                for dt, dc, k in pat:
-                    tt, cc = t + dt, (c + dc) % W
-                    if config[(tt // 2) * W + cc] != k:
-                        ok = False
-                        break
-                if ok:
-                    per_layer[t // 2] += 1
-                    found.append(((t // 2) * W + c, mir))
+    if H >= 2:
+        for mir, pat in patterns:
+            ok = np.ones((2 * H - 3, W), dtype=bool)      # anchors t = 3 .. 2H - 1
+            for dt, dc, k in pat:
+                ok &= np.roll(grid, -dc, axis=1)[3 + dt: 2 * H + dt] == k
+            t, c = np.nonzero(ok)
+            t = t + 3
+            found += [(int(i), mir) for i in ((t // 2) * W + c).tolist()]
     found.sort()
+    per_layer = np.bincount(np.array([a for a, _ in found], dtype=np.int64) // W,
+                            minlength=H).astype(np.int64)
     return MotifCounts(per_layer, tuple(a for a, _ in found), tuple(m for _, m in found),
                        float(per_layer.sum()) / H)
+
+
+@dataclass(frozen=True, repr=False)
+class MotifProfile:
+    """Density of the Fig. 3 motif per site of each layer, over samples.
+
+    Attributes
+    ----------
+    H, width, n_samples : int
+    p_S : float
+    depth : ndarray of int, shape (H,)
+        Layers counted from the top (``depth = H - 1 - layer``; the S/R/L
+        rule works top-down, so depth is its natural variable).
+    mean, stderr : ndarray, shape (H,)
+        Occurrences (anchor A in the layer) per site, mean over the samples
+        and its standard error (``std(ddof=1) / sqrt(n)``; NaN for one sample).
+    overall, overall_stderr : float
+        The mean per site over all layers that can hold an anchor (layers
+        ``>= 2``, i.e. depth ``<= H - 3``) and its standard error over
+        samples.
+    """
+
+    H: int
+    width: int
+    n_samples: int
+    p_S: float
+    depth: np.ndarray
+    mean: np.ndarray
+    stderr: np.ndarray
+    overall: float
+    overall_stderr: float
+
+    def __repr__(self):
+        return (f"MotifProfile(H={self.H}, width={self.width}, n_samples={self.n_samples}, "
+                f"p_S={self.p_S}, overall={self.overall:.4g} +- {self.overall_stderr:.2g})")
+
+
+def motif_profile(H, width=None, p_S=0.5, n_samples=10, seed=None) -> MotifProfile:
+    """Density of amplifying motifs per site and layer in random isostatic piles.
+
+    Counts :func:`amplifying_motifs` (both orientations) in ``n_samples``
+    independent :class:`~granular.TriangularPile` ``(H, width, p_S=p_S)``
+    (perfect lattice, unit weights), seeds spawned from ``seed``.  Exact
+    counts; cost O(n_samples H W) (vectorised; H = W = 128: ~10 ms per sample).
+
+    Examples
+    --------
+    >>> from granular.pantograph import motif_profile
+    >>> m = motif_profile(16, n_samples=3, seed=0)
+    >>> m.mean.shape, bool(m.overall > 0)
+    ((16,), True)
+    """
+    from .pile import TriangularPile, check_pile_size
+    H, W = check_pile_size(H, width)
+    if not (isinstance(n_samples, (int, np.integer)) and n_samples >= 1):
+        raise InvalidNetworkError(f"n_samples must be an integer >= 1; got {n_samples!r}")
+    seeds = np.random.SeedSequence(seed).spawn(int(n_samples))
+    per = np.empty((int(n_samples), H))
+    for j, sq in enumerate(seeds):
+        pile = TriangularPile(H, W, p_S=p_S, seed=np.random.default_rng(sq))
+        per[j] = amplifying_motifs(pile).per_layer / W
+    n = per.shape[0]
+    se = per.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.full(H, np.nan)
+    rows = per[:, 2:].mean(axis=1) if H > 2 else np.zeros(n)
+    ose = float(rows.std(ddof=1) / np.sqrt(n)) if n > 1 else math.nan
+    # reverse: index = depth from the top
+    return MotifProfile(H, W, n, float(p_S), np.arange(H), per.mean(axis=0)[::-1].copy(),
+                        se[::-1].copy(), float(rows.mean()), ose)
