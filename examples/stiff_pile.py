@@ -1,0 +1,117 @@
+"""The stiff limit on the triangular pile: the overconstraint density O_v(I) goes to 0 as I grows.
+
+:func:`granular.stiff_pile.overconstraint_sweep` on ``--samples`` piles of
+``--H`` x ``--H`` sites (all three lower contacts candidates, radii ``(1 +
+dR u)/2``, ``u ~ U[-1, 1]``, on the lattice positions; unit weights;
+push-only contacts of stiffness ``lambda``), swept over
+
+    I = lambda k dR / (W H)      (k = 1, W = 1 the site weight, H the height),
+
+plus the rigid limit (``I = inf``, :func:`rigidity.rigid_limit`).
+``O_v = n_redundant / N``: redundant active contacts (pebble game, floor
+pinned) per pile site; mean +- s.e. over samples.  Also ``(n_active - 2N)/N``
+and the floppy modes (sites left with one contact).
+
+Usage::
+
+    python examples/stiff_pile.py                  # H = 12, 4 samples, ~10 min (shared machine)
+    python examples/stiff_pile.py --quick --out /tmp/sp
+    python examples/stiff_pile.py --H 16 --samples 2 --dR 0.05
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+from granular.stiff_pile import overconstraint_sweep
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--H", type=int, default=12)
+    ap.add_argument("--samples", type=int, default=4)
+    ap.add_argument("--dR", type=float, default=0.1)
+    ap.add_argument("--I", type=float, nargs="+",
+                    default=[0.03, 0.1, 0.3, 1, 3, 10, 30, 100, 1000])
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                                  "figures"))
+    ap.add_argument("--no-plot", action="store_true")
+    argv = list(sys.argv[1:] if argv is None else argv)
+    a = ap.parse_args(argv)
+    if a.quick:
+        a.H, a.samples, a.I = 6, 2, [0.01, 1, 100]
+    Is = list(a.I) + [math.inf]
+    t0 = time.perf_counter()
+    runs = []
+    for s in range(a.samples):
+        t = time.perf_counter()
+        rs = overconstraint_sweep(a.H, Is, dR=a.dR, seed=[a.seed, s])
+        runs.append(rs)
+        print(f"sample {s}: " + " ".join(f"{r.O_v:.3f}" for r in rs)
+              + f"  ({time.perf_counter() - t:.0f} s)", flush=True)
+    O = np.array([[r.O_v for r in rs] for rs in runs])
+    ex = np.array([[r.excess for r in rs] for rs in runs])
+    fl = np.array([[r.n_floppy for r in rs] for rs in runs])
+    n = O.shape[0]
+    se = O.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.full(O.shape[1], np.nan)
+    rows = []
+    for j, I in enumerate(Is):
+        rows.append({"I": "inf" if math.isinf(I) else I,
+                     "scale": "inf" if math.isinf(I) else runs[0][j].scale,
+                     "O_v_mean": float(O[:, j].mean()),
+                     "O_v_stderr": None if n < 2 else float(se[j]),
+                     "O_v_samples": O[:, j].tolist(),
+                     "excess_mean": float(ex[:, j].mean()),
+                     "n_floppy_mean": float(fl[:, j].mean()),
+                     "n_active_mean": float(np.mean([rs[j].n_active for rs in runs])),
+                     "n_redundant_samples": [rs[j].n_redundant for rs in runs],
+                     "max_relative_residual": max(rs[j].relative_residual for rs in runs)})
+        print(f"I={I:g}: O_v = {O[:, j].mean():.4f} +- {se[j]:.4f}, "
+              f"(n_active-2N)/N = {ex[:, j].mean():.4f}, floppy {fl[:, j].mean():.1f}")
+    r0 = runs[0][0]
+    res = {"description": "overconstraint density O_v(I) of a polydisperse triangular pile "
+                          "with push-only contacts (granular.stiff_pile)",
+           "command": "python examples/stiff_pile.py " + " ".join(argv),
+           "definition": "I = lambda k dR / (W H), k = 1, W = 1; O_v = n_redundant / N "
+                         "(pebble game on the active contacts, floor pinned), N = H W sites",
+           "H": a.H, "width": r0.width, "n_sites": r0.n_sites, "n_candidates": r0.n_candidates,
+           "dR": a.dR, "n_samples": n, "rows": rows, "time_s": time.perf_counter() - t0}
+    os.makedirs(a.out, exist_ok=True)
+    with open(os.path.join(a.out, "stiff_pile.json"), "w") as fh:
+        json.dump(res, fh, indent=1)
+    if not a.no_plot:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(6, 4.2))
+        If = np.array(Is[:-1])
+        ax.errorbar(If, O[:, :-1].mean(axis=0), se[:-1], fmt="o-",
+                    label=r"$O_v$ = redundant active contacts / N")
+        ax.plot(If, ex[:, :-1].mean(axis=0), "s--", ms=4, label=r"$(n_{active} - 2N)/N$")
+        x_inf = If.max() * 10
+        ax.errorbar([x_inf], [O[:, -1].mean()], [se[-1]], fmt="k*", ms=10,
+                    label=r"rigid limit ($I = \infty$)")
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_xscale("log")
+        ax.set_xlabel(r"$I = \lambda k\, \delta R / (W H)$")
+        ax.set_ylabel("per site")
+        ax.set_title(f"H = W = {a.H}, dR = {a.dR}, {n} samples")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(os.path.join(a.out, "stiff_pile.png"), dpi=90)
+        plt.close(fig)
+    print("wrote", a.out)
+    return res
+
+
+if __name__ == "__main__":
+    main()
