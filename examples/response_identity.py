@@ -107,7 +107,7 @@ def plot(res, path):
     for r in res["runs"]:
         H = r["H"]
         lc = np.array(r["per_bond_log10_cancellation"])
-        a1.plot(np.full(lc.size, H) * np.exp(np.random.default_rng(0).normal(0, 0.03, lc.size)),
+        a1.plot(H + np.random.default_rng(0).normal(0, 15, lc.size),
                 10 ** lc, ".", ms=1.5, color="0.6", rasterized=True)
         rel = np.array(r["per_bond_float_relative_residual"])
         lcf = np.array(r["per_bond_float_log10_cancellation"])
@@ -117,12 +117,13 @@ def plot(res, path):
             a2.plot(10 ** lcf[~pos], np.full((~pos).sum(), 1e-18), "v", ms=3, color="k",
                     alpha=0.4)
     Hs = [r["H"] for r in res["runs"]]
-    a1.plot(Hs, [10 ** r["integer"]["log10_cancellation"]["median"] for r in res["runs"]],
-            "s-", label="median over bottom bonds")
-    a1.plot(Hs, [10 ** r["integer"]["log10_cancellation"]["max"] for r in res["runs"]],
-            "^-", label="max")
+    up = [np.array(r["per_bond_log10_cancellation"]) for r in res["runs"]]
+    a1.plot(Hs, [10 ** np.median(u[u > 3]) if (u > 3).any() else np.nan for u in up], "s-",
+            label="median over the bonds with cancellation > 10^3 (growing)")
+    a1.plot(Hs, [10 ** u.max() for u in up], "^-", label="max over bottom bonds")
     a1.axhline(2.0 ** 53, ls=":", color="k", label="2^53")
-    a1.set_xscale("log"); a1.set_yscale("log")
+    a1.set_yscale("log")
+    a1.set_xticks(Hs)
     a1.set_xlabel("H (= W)"); a1.set_ylabel(r"cancellation $\sum_i W_i|\delta y_i| / f_b$")
     a1.set_title("terms of the identity (exact)")
     a1.legend(fontsize=8)
@@ -133,7 +134,8 @@ def plot(res, path):
     a2.text(1.5, 2e-18, "float64 residual exactly 0 (triangles);\n"
             "integer method: exactly 0 for every bond", fontsize=7, va="bottom")
     a2.set_xscale("log"); a2.set_yscale("log")
-    a2.set_ylim(3e-19, 1e2)
+    top = max([max(r["per_bond_float_relative_residual"] or [1.0]) for r in res["runs"]])
+    a2.set_ylim(3e-19, max(1e2, 10 * top))
     a2.set_xlabel("cancellation factor"); a2.set_ylabel(r"$|f_b - \sum_i W_i \delta y_i| / f_b$")
     a2.set_title("residual of the identity")
     a2.legend(fontsize=7)

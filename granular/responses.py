@@ -269,9 +269,11 @@ def response_identity(pile, bond, precision="exact"):
         values need; overflow is detected and the bond rerun with twice the
         limbs), so the check is
         exact, ``holds`` is decided on integers and the residual is exactly
-        0 when it holds.  Cost: O(N) limb additions per bond (about 0.1 us
-        per site), stopping early for dying responses; H = 2000 (4e6
-        sites): about 0.5 s per growing bond.
+        0 when it holds.  Cost: O(N) limb additions per bond (5 limbs at
+        H = 2000, where ``|dy|`` reaches ~1e70), stopping early for dying
+        responses; measured on a shared 2-core machine: H = 1000, 0.19 s
+        and H = 2000 (4e6 sites), 0.36 s per bottom bond on average
+        (about half of them dying).
         ``"float"``: :attr:`~granular.TriangularPile.forces` and the scaled
         float64 response; the cancellation is reported as a log.
 
