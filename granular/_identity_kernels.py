@@ -25,8 +25,6 @@ result once it does not (the caller retries with more limbs).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from rigidity._numba import jit
@@ -229,5 +227,3 @@ def limbs_to_int(a, bits):
         out = (out << bits) + int(a[k])
     return out
 
-
-_LOG2 = math.log(2.0)

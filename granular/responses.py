@@ -241,7 +241,7 @@ def _identity_integer(pile, bonds, limbs=2, bits=_LIMB_BITS):
         diff = abs(f - rhs)
         rel = (0.0 if diff == 0 else math.inf) if f == 0 else float(Fraction(diff, abs(f)))
         if f == 0:
-            ratio = lr = (0.0 if absum == 0 else math.inf)
+            ratio = 0.0 if absum == 0 else math.inf
             lr = -math.inf if absum == 0 else math.inf
         else:
             ratio = absum / abs(f)

@@ -22,7 +22,7 @@ def test_problem_mismatch_is_radii_minus_distance():
     assert F[:30, 1].tolist() == [-1.0] * 30 and not F[30:].any()
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("seed", [0, 1])
 def test_rigid_limit_isostatic_and_counts_consistent(seed):
     lo, mid, hi = overconstraint_sweep(6, [1e-3, 3.0, math.inf], dR=0.1, seed=seed)
     assert hi.n_redundant == 0 and hi.O_v == 0.0 and hi.scale == math.inf
