@@ -29,6 +29,8 @@ def _parser():
     r.add_argument("--scheduler", default=None,
                    help="dask scheduler address (not supported yet: rejected)")
     r.add_argument("--quiet", action="store_true", help="no summary table")
+    from .accuracy import add_arguments
+    add_arguments(sub.add_parser("accuracy", help="accuracy vs time tables and Pareto plot"))
     return parser
 
 
@@ -47,6 +49,9 @@ def main(argv=None) -> int:
     0
     """
     args = _parser().parse_args(argv)
+    if args.command == "accuracy":
+        from .accuracy import main as accuracy_main
+        return accuracy_main(args)
     from .exceptions import SceneError
     from .planner import plan
     from .scenes import load_scene

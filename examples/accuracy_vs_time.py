@@ -1,0 +1,24 @@
+"""Accuracy costs time: error against wall time for the pile and its solvers.
+
+A thin wrapper around :func:`granular.accuracy.main` (the same as
+``granular accuracy``); by default it writes ``accuracy_vs_time.json`` and
+``accuracy_vs_time.png`` to ``examples/figures``.  Run from the repository
+root::
+
+    pip install -e ".[plot]" && python examples/accuracy_vs_time.py      # ~5-10 min
+    python examples/accuracy_vs_time.py --quick --out /tmp/acc           # seconds
+
+Options: ``--quick``, ``--out DIR``, ``--parts 1 2 3 4``, ``--max-H N``,
+``--no-plot`` (see :mod:`granular.accuracy`).
+"""
+
+import sys
+from pathlib import Path
+
+from granular.accuracy import main
+
+if __name__ == "__main__":
+    argv = sys.argv[1:]
+    if "--out" not in argv:
+        argv += ["--out", str(Path(__file__).resolve().parent / "figures")]
+    sys.exit(main(argv))

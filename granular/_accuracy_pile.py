@@ -1,0 +1,228 @@
+"""Parts 1 and 2 of :mod:`granular.accuracy`: the precision modes of the
+isostatic pile response, and the number of samples per point (private)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .pile import TriangularPile
+from .responses import response_identity
+from ._accuracy_common import AccuracyRow, check_int_list, check_repeats, timed
+
+__all__ = ["precision_modes", "samples_per_point", "growing_bottom_bond"]
+
+_EPS = float(np.finfo(float).eps)
+
+
+def growing_bottom_bond(pile):
+    """The first bottom bond whose (streaming float) response grows, or
+    ``(bottom bond 0, False)`` if none does."""
+    for b in pile.bottom_bonds().tolist():
+        if pile.response(b, streaming=True).grows:
+            return b, True
+    return int(pile.bottom_bonds()[0]), False
+
+
+def _dy_error(dy, ref):
+    """max |dy - ref| / max |ref| (0 if equal; inf where dy overflowed)."""
+    d = np.abs(np.asarray(dy) - np.asarray(ref))
+    top = float(np.abs(ref).max())
+    diff = float(d.max())
+    if diff == 0:
+        return 0.0
+    return diff / top if top > 0 else math.inf
+
+
+def _lndy_error(value, ref):
+    if value == ref:
+        return 0.0
+    if not math.isfinite(value):
+        return math.inf
+    return abs(value - ref)
+
+
+def _extrapolate(points, H):
+    """Time at ``H`` from ``t = a H^s`` through the last two ``(H, t)`` points."""
+    if len(points) < 2:
+        return None
+    (h0, t0), (h1, t1) = points[-2], points[-1]
+    s = math.log(t1 / t0) / math.log(h1 / h0) if t0 > 0 and t1 > 0 and h1 > h0 else 3.0
+    return t1 * (H / h1) ** s
+
+
+def precision_modes(heights, *, exact_max_H=512, full_max_H=2000, repeats=3, seed=1):
+    """Part 1: error and time of the precision modes of ``pile.response``.
+
+    For each ``H`` (``W = H``, O_v = 0, perfect lattice, ``seed``), the
+    first growing bottom bond is stretched (dying responses are O(1) and
+    easy) and ``ln D_y`` is computed in each mode: ``"float"`` (scaled;
+    full field and streaming), ``"unscaled"`` (full and streaming) and
+    ``"exact"`` (rationals, the reference) while ``H <= exact_max_H``;
+    above, exact is not run and its time is extrapolated (``t ~ H^s``
+    through the last two exact runs).  The full-field modes stop at
+    ``full_max_H`` (memory), the streaming ones do not.
+
+    Table ``"lnDy"``: error ``|ln D_y - ln D_y(exact)|`` (``inf`` when
+    ``D_y`` overflowed; None without an exact reference, the difference to
+    streaming float is then in ``extra["vs_float"]``), ``extra["field"]``
+    the normwise error of the full ``dy`` field.  Table ``"identity"``:
+    :func:`granular.responses.response_identity` in each mode, error =
+    its ``relative_error`` (the identity is exact, so this is the error of
+    the mode), with ``extra["bound"] = eps * cancellation``.  Times: median
+    of ``repeats`` (exact: one run); the pile build is in ``extra``.
+
+    Returns
+    -------
+    list of AccuracyRow
+    """
+    heights = check_int_list(heights, "heights")
+    exact_max_H = check_int_list([exact_max_H], "exact_max_H", 0)[0]
+    full_max_H = check_int_list([full_max_H], "full_max_H", 0)[0]
+    repeats = check_repeats(repeats)
+    rows, exact_times, exact_id_times = [], [], []
+    for H in heights:
+        t0 = time.perf_counter()
+        pile = TriangularPile(H, seed=seed)
+        t_build = time.perf_counter() - t0
+        b, grows = growing_bottom_bond(pile)
+        base = dict(bond=b, grows=grows, build_time=t_build, sites=H * pile.width)
+        ref = None
+        if H <= exact_max_H:
+            t, n, ref = timed(lambda: pile.response(b, precision="exact"), 1)
+            exact_times.append((H, t))
+            rows.append(AccuracyRow(1, "lnDy", "exact", H, None, 0.0, t, n,
+                                    dict(base, log_Dy=ref.log_Dy, field=0.0),
+                                    "reference"))
+        else:
+            t_x = _extrapolate(exact_times, H)
+            rows.append(AccuracyRow(1, "lnDy", "exact", H, None, None, None, 0,
+                                    dict(base, extrapolated_time=t_x),
+                                    f"not run: H > exact_max_H = {exact_max_H}"))
+        stream_float = None
+        for prec, streaming in (("float", False), ("float", True), ("unscaled", False),
+                                ("unscaled", True)):
+            method = prec + (" streaming" if streaming else "")
+            if not streaming and H > full_max_H:
+                rows.append(AccuracyRow(1, "lnDy", method, H, None, None, None, 0, dict(base),
+                                        f"not run: full field above H = {full_max_H}"))
+                continue
+            with np.errstate(over="ignore", invalid="ignore"):
+                t, n, r = timed(lambda: pile.response(b, precision=prec, streaming=streaming),
+                                repeats)
+            ex = dict(base, log_Dy=r.log_Dy, log10_max_dy=r.log_max_dy / math.log(10))
+            if prec == "float" and streaming:
+                stream_float = r.log_Dy
+            note = "" if math.isfinite(r.log_Dy) else "overflow: D_y not finite"
+            if ref is not None:
+                err = _lndy_error(r.log_Dy, ref.log_Dy)
+                if not streaming:
+                    ex["field"] = _dy_error(r.dy, ref.dy)
+            else:
+                err = math.inf if not math.isfinite(r.log_Dy) else None
+                if stream_float is not None and math.isfinite(r.log_Dy):
+                    ex["vs_float"] = abs(r.log_Dy - stream_float)
+                if err is None:
+                    note = note or "no exact reference"
+            rows.append(AccuracyRow(1, "lnDy", method, H, None, err, t, n, ex, note))
+        rows.extend(_identity_rows(pile, b, H, base, exact_max_H, full_max_H, repeats,
+                                   exact_id_times))
+    return rows
+
+
+def _identity_rows(pile, b, H, base, exact_max_H, full_max_H, repeats, exact_id_times):
+    rows = []
+    if H <= exact_max_H:
+        t, n, r = timed(lambda: response_identity(pile, b, "exact"), 1)
+        exact_id_times.append((H, t))
+        rows.append(AccuracyRow(1, "identity", "exact", H, None, r.relative_error, t, n,
+                                dict(base, holds=r.holds, log_cancellation=r.log_cancellation),
+                                "reference"))
+    else:
+        rows.append(AccuracyRow(1, "identity", "exact", H, None, None, None, 0,
+                                dict(base, extrapolated_time=_extrapolate(exact_id_times, H)),
+                                f"not run: H > exact_max_H = {exact_max_H}"))
+    for prec in ("float", "unscaled"):
+        if H > full_max_H:
+            rows.append(AccuracyRow(1, "identity", prec, H, None, None, None, 0, dict(base),
+                                    f"not run: full field above H = {full_max_H}"))
+            continue
+        with np.errstate(over="ignore", invalid="ignore"):
+            t, n, r = timed(lambda: response_identity(pile, b, prec), repeats)
+        bound = _EPS * math.exp(min(r.log_cancellation, 700.0))
+        rows.append(AccuracyRow(1, "identity", prec, H, None, r.relative_error, t, n,
+                                dict(base, log_cancellation=r.log_cancellation,
+                                     bound=bound),
+                                "eps * cancellation > 1: float cannot check it"
+                                if bound > 1 else ""))
+    return rows
+
+
+def _one_sample(H, ss):
+    """Build one pile from ``ss`` and stretch a uniform bottom bond
+    (streaming float); returns ``(ln D_y, grows, seconds)``."""
+    t0 = time.perf_counter()
+    pile_ss, bond_ss = ss.spawn(2)
+    pile = TriangularPile(H, seed=np.random.default_rng(pile_ss))
+    bottom = pile.bottom_bonds()
+    b = int(bottom[np.random.default_rng(bond_ss).integers(bottom.size)])
+    r = pile.response(b, streaming=True)
+    return r.log_Dy, r.grows, time.perf_counter() - t0
+
+
+def samples_per_point(heights, n_samples, *, pool=None, seed=2):
+    """Part 2: standard error of ``<ln D_y>`` against time, for ``n`` samples.
+
+    A sample is one pile (``W = H``, O_v = 0, its own seed
+    ``SeedSequence([seed, H, j])``) and one bottom bond drawn uniformly,
+    streaming float response; its time includes the build.  For each ``H``
+    a pool of ``pool`` samples (default ``4 max(n_samples)``) is drawn once
+    and cut into ``pool // n`` disjoint blocks of ``n``: error = the
+    standard deviation of the block means (the measured standard error;
+    None with fewer than 2 blocks), ``extra["se_formula"] = s / sqrt(n)``
+    with ``s`` the pool's standard deviation; time = median over blocks of
+    the summed sample times.  Samples with ``D_y = 0`` exactly (``ln D_y =
+    -inf``, a response that vanishes in every layer) are left out of the
+    means, as in :func:`granular.observables.response_statistics`, and
+    counted in ``extra["n_zero"]`` (a block of zeros only has no mean:
+    ``extra["n_blocks_all_zero"]``); nothing is dropped silently.
+
+    Returns
+    -------
+    list of AccuracyRow
+    """
+    heights = check_int_list(heights, "heights")
+    n_samples = check_int_list(n_samples, "n_samples")
+    pool = 4 * max(n_samples) if pool is None else check_int_list([pool], "pool")[0]
+    rows = []
+    for H in heights:
+        out = [_one_sample(H, np.random.SeedSequence([seed, H, j])) for j in range(pool)]
+        logs = np.array([o[0] for o in out])
+        grows = np.array([o[1] for o in out])
+        secs = np.array([o[2] for o in out])
+        fin = np.isfinite(logs)
+        s = float(np.std(logs[fin], ddof=1)) if fin.sum() > 1 else math.nan
+        for n in n_samples:
+            nb = pool // n
+            if nb == 0:
+                rows.append(AccuracyRow(2, f"H={H}", "samples", H, n, None, None, 0,
+                                        dict(pool=pool), f"not run: n > pool = {pool}"))
+                continue
+            blk = logs[: nb * n].reshape(nb, n)
+            means = np.array([np.mean(x[np.isfinite(x)]) if np.isfinite(x).any() else math.nan
+                              for x in blk])
+            t_blk = secs[: nb * n].reshape(nb, n).sum(axis=1)
+            ok = np.isfinite(means)
+            se = float(np.std(means[ok], ddof=1)) if ok.sum() >= 2 else None
+            rows.append(AccuracyRow(
+                2, f"H={H}", "samples", H, n, se, float(np.median(t_blk)), nb,
+                dict(pool=pool, n_blocks=nb, n_blocks_all_zero=int((~ok).sum()),
+                     se_formula=s / math.sqrt(n),
+                     mean_log_Dy=float(np.mean(logs[fin])), std_log_Dy=s,
+                     fraction_growing=float(grows.mean()), n_zero=int(np.isneginf(logs).sum()),
+                     n_nonfinite=int((np.isnan(logs) | np.isposinf(logs)).sum()),
+                     time_per_sample=float(np.median(secs))),
+                "" if nb >= 2 else "one block: no measured standard error"))
+    return rows
