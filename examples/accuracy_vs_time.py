@@ -10,12 +10,21 @@ root::
 
 Options: ``--quick``, ``--out DIR``, ``--parts 1 2 3 4``, ``--max-H N``,
 ``--no-plot`` (see :mod:`granular.accuracy`).
+
+BLAS runs on one thread (``OPENBLAS_NUM_THREADS=1`` etc. unless already
+set, before numpy is imported): on a shared machine a threaded BLAS made
+each CG iteration at H = 128 about 40 times slower (vector dot products of
+length 3 10^4 spread over busy cores).
 """
 
+import os
 import sys
 from pathlib import Path
 
-from granular.accuracy import main
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from granular.accuracy import main  # noqa: E402  (after the thread settings)
 
 if __name__ == "__main__":
     argv = sys.argv[1:]

@@ -101,9 +101,9 @@ def precision_modes(heights, *, exact_max_H=512, full_max_H=2000, repeats=3, see
             rows.append(AccuracyRow(1, "lnDy", "exact", H, None, None, None, 0,
                                     dict(base, extrapolated_time=t_x),
                                     f"not run: H > exact_max_H = {exact_max_H}"))
-        stream_float = None
-        for prec, streaming in (("float", False), ("float", True), ("unscaled", False),
-                                ("unscaled", True)):
+        stream_float = first = None
+        for prec, streaming in (("float", True), ("float", False), ("unscaled", True),
+                                ("unscaled", False)):
             method = prec + (" streaming" if streaming else "")
             if not streaming and H > full_max_H:
                 rows.append(AccuracyRow(1, "lnDy", method, H, None, None, None, 0, dict(base),
@@ -114,7 +114,7 @@ def precision_modes(heights, *, exact_max_H=512, full_max_H=2000, repeats=3, see
                                 repeats)
             ex = dict(base, log_Dy=r.log_Dy, log10_max_dy=r.log_max_dy / math.log(10))
             if prec == "float" and streaming:
-                stream_float = r.log_Dy
+                stream_float, first = r.log_Dy, r
             note = "" if math.isfinite(r.log_Dy) else "overflow: D_y not finite"
             if ref is not None:
                 err = _lndy_error(r.log_Dy, ref.log_Dy)
@@ -122,7 +122,7 @@ def precision_modes(heights, *, exact_max_H=512, full_max_H=2000, repeats=3, see
                     ex["field"] = _dy_error(r.dy, ref.dy)
             else:
                 err = math.inf if not math.isfinite(r.log_Dy) else None
-                if stream_float is not None and math.isfinite(r.log_Dy):
+                if stream_float is not None and math.isfinite(r.log_Dy) and r is not first:
                     ex["vs_float"] = abs(r.log_Dy - stream_float)
                 if err is None:
                     note = note or "no exact reference"

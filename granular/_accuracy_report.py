@@ -64,7 +64,10 @@ def format_tables(rows, parts=(1, 2, 3, 4)):
                     t = _g(r.time, ".3g")
                     if r.time is None and r.extra.get("extrapolated_time"):
                         t = f"~{r.extra['extrapolated_time']:.3g} (extrapolated)"
-                    lines.append([r.size, r.method, _g(r.error), col(r), t, r.note])
+                    note = r.note
+                    if r.error is None and "vs_float" in r.extra:
+                        note += f" (differs from float streaming by {_g(r.extra['vs_float'])})"
+                    lines.append([r.size, r.method, _g(r.error), col(r), t, note])
                 text.append(f"{tab}:\n\n" + _table(head, lines) + "\n")
         elif k == 2:
             lines = [[r.size, int(r.param),

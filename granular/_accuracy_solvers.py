@@ -48,7 +48,7 @@ def _field_error(u, ref):
 
 
 def overconstrained_solvers(heights, *, overconstraint=0.05, tolerances=(1e-4, 1e-8, 1e-12),
-                            n_bonds=3, repeats=3, seed=1):
+                            n_bonds=3, repeats=3, seed=1, time_limit=60.0):
     """Part 3: error of the response field of an overconstrained pile vs time.
 
     For each ``H`` (``W = H``, O_v = ``overconstraint``, ``seed``), up to
@@ -64,7 +64,9 @@ def overconstrained_solvers(heights, *, overconstraint=0.05, tolerances=(1e-4, 1
     * ``cg`` and ``minres`` -- scipy on ``(R^T K R) u = R^T K eps`` with a
       Jacobi preconditioner, ``rtol`` = each tolerance, ``maxiter = 10 *
       dim``; assembly of the matrix not timed (``extra["assembly_time"]``);
-      ``extra["converged"]`` is False when scipy reported no convergence.
+      ``extra["converged"]`` is False when scipy reported no convergence
+      or a solve passed ``time_limit`` seconds (it is then stopped and its
+      last iterate is the one measured).
 
     Error = ``max |u - u_ref| / max |u_ref|`` over all sites, the largest
     over the bonds; time = median over bonds of the median of ``repeats``
@@ -80,6 +82,8 @@ def overconstrained_solvers(heights, *, overconstraint=0.05, tolerances=(1e-4, 1
     tolerances = check_float_list(tolerances, "tolerances")
     n_bonds = check_int_list([n_bonds], "n_bonds")[0]
     repeats = check_repeats(repeats)
+    if not (isinstance(time_limit, (int, float)) and time_limit > 0):
+        raise InvalidNetworkError(f"time_limit must be a number > 0; got {time_limit!r}")
     rows = []
     for H in heights:
         pile = TriangularPile(H, overconstraint=overconstraint, seed=seed)
@@ -119,11 +123,16 @@ def overconstrained_solvers(heights, *, overconstraint=0.05, tolerances=(1e-4, 1
                                 "decomposition + factors included"))
         rows.append(AccuracyRow(3, "O_v", "local cached", H, None, e_loc,
                                 statistics.median(t_cached), repeats, dict(base)))
-        rows.extend(_iterative_rows(pile, net, bonds, refs, tolerances, repeats, H, base))
+        rows.extend(_iterative_rows(pile, net, bonds, refs, tolerances, repeats, H, base,
+                                    time_limit))
     return rows
 
 
-def _iterative_rows(pile, net, bonds, refs, tolerances, repeats, H, base):
+class _TimeLimit(Exception):
+    pass
+
+
+def _iterative_rows(pile, net, bonds, refs, tolerances, repeats, H, base, time_limit):
     t0 = time.perf_counter()
     R, free = rigidity_matrix(net)
     k = np.full(net.n_bonds, pile.stiffness)
@@ -133,31 +142,42 @@ def _iterative_rows(pile, net, bonds, refs, tolerances, repeats, H, base):
     rows = []
     for name, solver in (("cg", spla.cg), ("minres", spla.minres)):
         for tol in tolerances:
-            errs, ts, conv, iters = [], [], True, []
+            errs, ts, conv, iters, stopped = [], [], True, [], False
             for b in bonds:
                 eps = np.zeros(net.n_bonds)
                 eps[b] = 1.0
                 rhs = R.T @ (k * eps)
-                count = [0]
+                state = {}
 
                 def run():
-                    count[0] = 0
+                    state.update(count=0, x=np.zeros_like(rhs), stopped=False)
+                    start = time.perf_counter()
 
-                    def cb(_x):
-                        count[0] += 1
-                    return solver(A, rhs, rtol=tol, M=Minv, maxiter=10 * A.shape[0],
-                                  callback=cb)
+                    def cb(xk):
+                        state["count"] += 1
+                        if time.perf_counter() - start > time_limit:
+                            state["x"] = np.array(xk)
+                            raise _TimeLimit
+                    try:
+                        x, info = solver(A, rhs, rtol=tol, M=Minv, maxiter=10 * A.shape[0],
+                                         callback=cb)
+                    except _TimeLimit:
+                        state["stopped"] = True
+                        return state["x"], -1
+                    return x, info
                 t, _, (x, info) = timed(run, repeats)
                 u = np.zeros((net.n_sites, 2))
                 u[free] = x.reshape(-1, 2)
                 errs.append(_field_error(u, refs[b]))
                 ts.append(t)
                 conv = conv and info == 0
-                iters.append(count[0])
+                stopped = stopped or state["stopped"]
+                iters.append(state["count"])
+            note = "" if conv else (f"stopped at the time limit ({time_limit:g} s)" if stopped
+                                    else "not converged (maxiter)")
             rows.append(AccuracyRow(3, "O_v", name, H, tol, max(errs), statistics.median(ts),
                                     repeats, dict(base, assembly_time=t_asm, converged=conv,
-                                                  iterations=iters),
-                                    "" if conv else "not converged (maxiter)"))
+                                                  iterations=iters), note))
     return rows
 
 

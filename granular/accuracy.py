@@ -112,7 +112,11 @@ def _environment():
         load = None
     return dict(python=platform.python_version(), numpy=np.__version__,
                 scipy=scipy.__version__, numba=numba.__version__, cpus=os.cpu_count(),
-                load_average=load, sparseqr=_sparseqr_version())
+                load_average=load, sparseqr=_sparseqr_version(),
+                blas_threads={v: os.environ.get(v) for v in _THREAD_VARS})
+
+
+_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def _sparseqr_version():
@@ -167,7 +171,7 @@ def run_accuracy(parts=(1, 2, 3, 4), *, quick=False, max_H=None, progress=None):
     >>> rep
     AccuracyReport(parts=[1], n_rows=16)
     >>> [(r.method, r.error) for r in rep.part(1) if r.table == "lnDy" and r.size == 8][:2]
-    [('exact', 0.0), ('float', 0.0)]
+    [('exact', 0.0), ('float streaming', 0.0)]
     """
     from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
     try:
@@ -231,6 +235,10 @@ def main(args=None) -> int:
     if args.max_H is not None and args.max_H < 1:
         print("granular accuracy: --max-H must be >= 1", file=sys.stderr)
         return 2
+    if not any(os.environ.get(v) for v in _THREAD_VARS):
+        print("note: BLAS may use several threads (set OPENBLAS_NUM_THREADS=1 before "
+              "starting: on a shared machine threaded BLAS slows the iterative solvers "
+              "of part 3 by up to ~40x)", file=sys.stderr, flush=True)
     rep = run_accuracy(args.parts, quick=args.quick, max_H=args.max_H,
                        progress=lambda text: print(text, flush=True))
     if args.out is not None:

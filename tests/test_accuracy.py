@@ -12,8 +12,8 @@ import pytest
 
 from granular import accuracy
 from granular._accuracy_pile import _lndy_error, _one_sample
-from granular.accuracy import (numerical_ranks, precision_modes, rank_methods, run_accuracy,
-                               samples_per_point, sparse_qr_rank)
+from granular.accuracy import (numerical_ranks, overconstrained_solvers, precision_modes,
+                               rank_methods, run_accuracy, samples_per_point, sparse_qr_rank)
 from granular.cli import main as cli_main
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
 
@@ -122,6 +122,17 @@ def test_overconstrained_solvers(report):
             assert min(tight.extra["iterations"]) >= 1
 
 
+def test_iterative_time_limit_keeps_last_iterate():
+    rows = overconstrained_solvers([8], tolerances=[1e-12], n_bonds=1, repeats=1,
+                                   time_limit=1e-9)
+    it = [r for r in rows if r.method in ("cg", "minres")]
+    assert len(it) == 2
+    for r in it:
+        # stopped after its first iteration: flagged, measured, not hidden
+        assert r.extra["converged"] is False and "time limit" in r.note
+        assert r.extra["iterations"] == [1] and math.isfinite(r.error) and r.error > 0
+
+
 def test_rank_methods(report):
     for r in _rows(report, 4, "generic"):
         if r.method in ("pebble", "svd default", "svd gap"):
@@ -158,6 +169,8 @@ def test_validation():
         samples_per_point([], [1])
     with pytest.raises(InvalidNetworkError, match="jitter"):
         rank_methods([4], jitter=0.0)
+    with pytest.raises(InvalidNetworkError, match="time_limit"):
+        overconstrained_solvers([8], time_limit=0)
     with pytest.raises(InvalidNetworkError, match="parts"):
         run_accuracy([5], quick=True)
     with pytest.raises(InvalidNetworkError, match="max_H"):
