@@ -45,12 +45,15 @@ def _lndy_error(value, ref):
 
 
 def _extrapolate(points, H):
-    """Time at ``H`` from ``t = a H^s`` through the last two ``(H, t)`` points."""
-    if len(points) < 2:
+    """Time at ``H`` from a least-squares fit ``t = a H^s`` (log-log) through
+    the last three ``(H, t)`` points (two if there are only two)."""
+    pts = [(h, t) for h, t in points[-3:] if t > 0]
+    if len(pts) < 2 or len({h for h, _ in pts}) < 2:
         return None
-    (h0, t0), (h1, t1) = points[-2], points[-1]
-    s = math.log(t1 / t0) / math.log(h1 / h0) if t0 > 0 and t1 > 0 and h1 > h0 else 3.0
-    return t1 * (H / h1) ** s
+    x = np.log([h for h, _ in pts])
+    y = np.log([t for _, t in pts])
+    s, c = np.polyfit(x, y, 1)
+    return float(math.exp(c + s * math.log(H)))
 
 
 def precision_modes(heights, *, exact_max_H=512, full_max_H=2000, repeats=3, seed=1):
@@ -62,7 +65,7 @@ def precision_modes(heights, *, exact_max_H=512, full_max_H=2000, repeats=3, see
     full field and streaming), ``"unscaled"`` (full and streaming) and
     ``"exact"`` (rationals, the reference) while ``H <= exact_max_H``;
     above, exact is not run and its time is extrapolated (``t ~ H^s``
-    through the last two exact runs).  The full-field modes stop at
+    fitted to the last three exact runs).  The full-field modes stop at
     ``full_max_H`` (memory), the streaming ones do not.
 
     Table ``"lnDy"``: error ``|ln D_y - ln D_y(exact)|`` (``inf`` when

@@ -108,20 +108,22 @@ def pareto_front(points):
     return front
 
 
-def _panel(ax, groups, floor, title, ylabel, annotate):
+def _panel(ax, groups, floor, title, ylabel, annotate, annotate_nonzero_only=False):
     pts = []
     markers = "osD^v<>p*hX"
     for j, (label, rs) in enumerate(groups.items()):
         xs = [r.time for r in rs]
         ys = [max(r.error, floor) for r in rs]
         zero = [r.error == 0 for r in rs]
-        sc = ax.scatter(xs, ys, marker=markers[j % len(markers)], label=label, s=28,
-                        alpha=0.85)
+        color = f"C{j % 10}"
+        hollow = label.startswith("perfect")  # the non-generic geometry
+        ax.scatter(xs, ys, marker=markers[j % len(markers)], label=label, s=28, alpha=0.85,
+                   facecolors="none" if hollow else color, edgecolors=color)
         if any(zero):
             ax.scatter([x for x, z in zip(xs, zero) if z], [floor] * sum(zero),
-                       marker="_", s=120, color=sc.get_facecolor()[0])
+                       marker="_", s=120, color=color)
         for r, x, y in zip(rs, xs, ys):
-            if annotate:
+            if annotate and (r.error > 0 or not annotate_nonzero_only):
                 ax.annotate(annotate(r), (x, y), fontsize=6, xytext=(2, 2),
                             textcoords="offset points")
         pts += list(zip(xs, ys))
@@ -137,7 +139,10 @@ def _panel(ax, groups, floor, title, ylabel, annotate):
     ax.set_xlabel("time (s)")
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=6, loc="best")
+    if groups:
+        ax.legend(fontsize=6, loc="best")
+    else:
+        ax.text(0.5, 0.5, "not run", ha="center", va="center", transform=ax.transAxes)
 
 
 def _plottable(r):
@@ -163,7 +168,7 @@ def plot_pareto(report, path):
         groups.setdefault(f"{'ln D_y' if r.table == 'lnDy' else 'identity'}: {r.method}",
                           []).append(r)
     _panel(axes[0, 0], groups, 1e-17, "1: precision modes (error vs exact / identity)",
-           "error (0 on the floor)", lambda r: f"H={r.size}")
+           "error (0 on the floor)", lambda r: f"H={r.size}", True)
     groups = {}
     for r in report.part(2):
         if ok(r):
@@ -191,7 +196,7 @@ def plot_pareto(report, path):
         if ok(r) and r.method == "pebble":
             groups.setdefault(f"{r.table}: pebble", []).append(r)
     _panel(axes[1, 1], groups, 1e-2, "4: rank vs pebble game (generic rank)",
-           "mean |rank - generic rank| (0 on the floor)", lambda r: f"n={r.size}")
+           "mean |rank - generic rank| (0 on the floor)", lambda r: f"n={r.size}", True)
     fig.suptitle("Accuracy costs time (wall times of one run, shared machine)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)

@@ -191,6 +191,9 @@ def test_plot(report, tmp_path):
     pytest.importorskip("matplotlib")
     path = accuracy.plot_pareto(report, tmp_path / "a.png")
     assert Path(path).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # a report of one part leaves the other panels empty (and warns about nothing)
+    one = accuracy.AccuracyReport(tuple(report.part(2)), {}, {})
+    assert Path(accuracy.plot_pareto(one, tmp_path / "b.png")).stat().st_size > 0
 
 
 def test_example_script(tmp_path):
