@@ -77,9 +77,19 @@ def precision_modes(heights, *, exact_max_H=512, full_max_H=2000, repeats=3, see
     the mode), with ``extra["bound"] = eps * cancellation``.  Times: median
     of ``repeats`` (exact: one run); the pile build is in ``extra``.
 
+    Cost: the float modes are O(H W) (0.1 s at H = 2000); exact is pure
+    Python, ~20 s at H = 512 and growing like ~H^2-H^3, its identity about
+    1.5 times that.
+
     Returns
     -------
     list of AccuracyRow
+
+    Examples
+    --------
+    >>> rows = precision_modes([8], exact_max_H=8, repeats=1)
+    >>> [(r.table, r.method, r.error) for r in rows][:3]
+    [('lnDy', 'exact', 0.0), ('lnDy', 'float streaming', 0.0), ('lnDy', 'float', 0.0)]
     """
     heights = check_int_list(heights, "heights")
     exact_max_H = check_int_list([exact_max_H], "exact_max_H", 0)[0]
@@ -192,9 +202,18 @@ def samples_per_point(heights, n_samples, *, pool=None, seed=2):
     counted in ``extra["n_zero"]`` (a block of zeros only has no mean:
     ``extra["n_blocks_all_zero"]``); nothing is dropped silently.
 
+    Cost: ``pool`` samples per ``H``, ~0.005 s each at H = 256, ~0.07 s at
+    H = 1000.
+
     Returns
     -------
     list of AccuracyRow
+
+    Examples
+    --------
+    >>> rows = samples_per_point([8], [1, 4], pool=8)
+    >>> [(int(r.param), r.extra["n_blocks"]) for r in rows]
+    [(1, 8), (4, 2)]
     """
     heights = check_int_list(heights, "heights")
     n_samples = check_int_list(n_samples, "n_samples")

@@ -72,9 +72,18 @@ def overconstrained_solvers(heights, *, overconstraint=0.05, tolerances=(1e-4, 1
     over the bonds; time = median over bonds of the median of ``repeats``
     runs (one run when the first takes more than 2 s).
 
+    Cost: a few seconds per ``H`` up to 128 (CG / MINRES at 1e-12 dominate,
+    thousands of iterations; use single-threaded BLAS on a shared machine).
+
     Returns
     -------
     list of AccuracyRow
+
+    Examples
+    --------
+    >>> rows = overconstrained_solvers([8], tolerances=[1e-12], n_bonds=1, repeats=1)
+    >>> {r.method: r.error < 1e-8 for r in rows}
+    {'full': True, 'local first': True, 'local cached': True, 'cg': True, 'minres': True}
     """
     heights = check_int_list(heights, "heights", 2)
     if not (isinstance(overconstraint, (int, float)) and 0 < overconstraint <= 1):
@@ -188,7 +197,15 @@ def numerical_ranks(R, rel_tols=(1e-12, 1e-8, 1e-4)):
     ``"default"``: :func:`numpy.linalg.matrix_rank`'s rule ``s > s_max
     max(m, n) eps``; ``"rtol=x"``: ``s > x s_max``; ``"gap"``: the position
     of the largest ratio ``s_i / s_(i+1)`` of consecutive singular values.
-    Returns ``(dict of ranks, singular values)``.
+    Returns ``(dict of ranks, singular values)``.  Cost: one dense SVD,
+    O(m n min(m, n)) (6 s for 2000 x 2000 on a shared core).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ranks, s = numerical_ranks(np.outer([1.0, 2.0, 3.0], [1.0, 1.0]), rel_tols=(1e-8,))
+    >>> ranks
+    {'default': 1, 'rtol=1e-08': 1, 'gap': 1}
     """
     M = R.toarray() if sp.issparse(R) else np.asarray(R, dtype=float)
     s = np.linalg.svd(M, compute_uv=False)
@@ -210,7 +227,13 @@ def sparse_qr_rank(R):
     """Rank estimate of SuiteSparseQR (``sparseqr.rz`` with SPQR's default
     tolerance ``20 (m + n) eps max_j |A_j|``, i.e. ``tolerance=-2``: the
     wrapper's own default, 0, drops only exactly zero columns), or None when
-    the optional package ``sparseqr`` is not installed."""
+    the optional package ``sparseqr`` is not installed.
+
+    >>> import numpy as np
+    >>> r = sparse_qr_rank(np.outer([1.0, 2.0, 3.0], [1.0, 1.0]))
+    >>> r is None or r == 1
+    True
+    """
     try:
         import sparseqr
     except ImportError:
@@ -255,6 +278,14 @@ def rank_methods(sizes, *, p_values=(0.66, 1.0), samples=2, jitter=0.02, dense_m
     Returns
     -------
     list of AccuracyRow
+
+    Examples
+    --------
+    >>> rows = rank_methods([6], samples=1, repeats=1)
+    >>> [(r.table, r.method, r.extra["disagreements"]) for r in rows
+    ...  if r.method in ("pebble", "svd default")]      # doctest: +NORMALIZE_WHITESPACE
+    [('generic', 'pebble', 0), ('generic', 'svd default', 0),
+     ('perfect', 'pebble', 0), ('perfect', 'svd default', 0)]
     """
     sizes = check_int_list(sizes, "sizes", 2)
     p_values = check_float_list(p_values, "p_values", 0.0, 1.0 + 1e-12)
