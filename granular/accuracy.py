@@ -46,7 +46,7 @@ __all__ = ["AccuracyRow", "AccuracyReport", "precision_modes", "samples_per_poin
            "DEFAULTS", "QUICK"]
 
 DEFAULTS = {
-    1: dict(heights=[16, 64, 256, 512, 1000, 2000, 5000], exact_max_H=512, full_max_H=2000,
+    1: dict(heights=[16, 64, 256, 512, 1000, 2000, 5000], exact_max_H=1000, full_max_H=2000,
             repeats=3, seed=1),
     2: [dict(heights=[256], n_samples=[1, 4, 16, 64, 256], pool=1024, seed=2),
         dict(heights=[1000], n_samples=[1, 4, 16, 64], pool=256, seed=2)],
