@@ -9,6 +9,8 @@
   [--resume] [--no-figures] [--quiet]``; SCENE defaults to the default scene
   and DIR to ``./granular-output``.
 * ``granular scenes``: list the built-in scenes.
+* ``granular accuracy [--quick] [--out DIR] [--parts ...]``: accuracy vs time
+  tables and the Pareto plot (:mod:`granular.accuracy`).
 
 Errors in the scene (:class:`~granular.exceptions.SceneError`) are printed
 with the key and line, and the exit status is 2; nothing is computed.
@@ -55,7 +57,8 @@ def _parser():
     r.add_argument("--no-figures", action="store_true", help="do not draw figures")
     r.add_argument("--quiet", action="store_true", help="no plan, progress bar or table")
     sub.add_parser("scenes", help="list the built-in scenes (examples/scenes)")
-    # (room for `granular accuracy`: another subparser here and a branch in main)
+    from .accuracy import add_arguments
+    add_arguments(sub.add_parser("accuracy", help="accuracy vs time tables and Pareto plot"))
     return parser
 
 
@@ -118,6 +121,9 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     default_run = not argv
     args = _parser().parse_args(["run", "--resume"] if default_run else argv)
+    if args.command == "accuracy":
+        from .accuracy import main as accuracy_main
+        return accuracy_main(args)
     from .exceptions import SceneError, SweepError
     from .planner import plan
     from .scenes import load_scene
