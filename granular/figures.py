@@ -23,6 +23,11 @@ numbers behind it in a JSON file of the same name:
     and the displacement field of the first perturbed bond (or of the point
     overload) as arrows whose length is ``log10(1 + |u| / u_min)``-scaled
     (the field spans many decades), direction exact.
+``O_v_vs_I``
+    ``O_v(I)`` of the stiff pile (``O_v_of_I``): mean over samples (error bar
+    one standard error) against ``I`` on a log axis, one line per point; the
+    rigid limit ``I = inf`` cannot sit on a log axis and is given in the
+    legend (and in the JSON).
 
 Needs the ``plot`` extra (``pip install 'isostatic[plot]'``); without
 matplotlib :func:`draw_figures` draws nothing and says so.
@@ -139,6 +144,34 @@ def _stress(plt, scene, rows, arrays):
     return fig, data
 
 
+def _ov_vs_i(plt, scene, rows, arrays):
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    data = {}
+    for r in rows:
+        p = r["point"]
+        I = arrays[f"p{p}_O_v_of_I_I"]
+        ov = arrays[f"p{p}_O_v_of_I_O_v"]
+        m = ov.mean(axis=0)
+        e = (ov.std(axis=0, ddof=1) / math.sqrt(ov.shape[0]) if ov.shape[0] > 1
+             else np.full(I.size, math.nan))
+        fin = np.isfinite(I)
+        label = f"H={r['H']}"
+        if (~fin).any():
+            label += f" (I = inf: {m[~fin][0]:.3g})"
+        ax.errorbar(I[fin], m[fin], yerr=np.nan_to_num(e[fin]), marker="o", capsize=3,
+                    label=label)
+        data[f"point {p}"] = {"H": r["H"], "width": r["width"], "samples": int(ov.shape[0]),
+                              "dR": r.get("dR"), "I": [float(x) for x in I],
+                              "mean_O_v": m.tolist(), "sem_O_v": _nan_to_none(e.tolist())}
+    ax.set_xscale("log")
+    ax.set_xlabel(r"$I = \lambda k\, dR / (W H)$")
+    ax.set_ylabel(r"$O_v$ (redundant contacts per site)")
+    ax.set_title(f"stiff polydisperse pile, dR = {scene.dR:g}, push-only contacts", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig, data
+
+
 def network_picture_data(scene, pp):
     """What the network picture shows, computed for sample 0 of point ``pp``:
     a dict with ``positions``, ``bonds``, ``bond_cluster``, ``overconstrained``
@@ -244,6 +277,8 @@ def draw_figures(scene, plan, rows, arrays, figdir):
             fig, data = _ph(plt, scene, rows, arrays)
         elif name == "stress":
             fig, data = _stress(plt, scene, rows, arrays)
+        elif name == "O_v_vs_I":
+            fig, data = _ov_vs_i(plt, scene, rows, arrays)
         else:
             fig, data = _network(plt, scene, plan)
         out.append(_save(plt, fig, figdir, name, data))

@@ -8,8 +8,9 @@ e.g. an isostatic and an overconstrained point of one sweep).  The runner
 Steps (:data:`STEPS`, in execution order)
 -----------------------------------------
 ``build_pile``
-    Always: :class:`~granular.TriangularPile` (configuration and the top-down
-    forces, which are exact for isostatic piles).
+    :class:`~granular.TriangularPile` (configuration and the top-down
+    forces, which are exact for isostatic piles): for every observable but
+    ``O_v_of_I``, which builds its own pile.
 ``network``
     :meth:`~granular.TriangularPile.network`: only for a decomposition or an
     elastic solve (``overconstraint > 0``).
@@ -38,12 +39,20 @@ Steps (:data:`STEPS`, in execution order)
     :func:`rigidity.solve_elastic` of the overload alone (stiffness
     ``stiffness``): displacements (and, on an isostatic point, a float check
     of the exact forces).
+``stiff_pile``
+    :func:`granular.stiff_pile.overconstraint_sweep` (``O_v_of_I``): the
+    candidate network of the ``overconstraint = 1`` pile with radius spread
+    ``dR = 2 polydispersity``, push-only contacts solved at every ``I`` of
+    ``[sweep] I`` (:func:`rigidity.solve_unilateral`; ``inf``:
+    :func:`rigidity.rigid_limit`) and the pebble game of each active network
+    (inside that function: no other step touches that pile).
 ``response_streaming``
     The O(N) propagation keeping two layers and no field: isostatic point,
-    float precision, responses asked and none needs the field.
+    float precision, responses asked and ``streaming`` not false; ``P_h`` is
+    then binned inside the propagation.
 ``response_field``
-    Responses keeping the field: ``P_h``, ``streaming = false``, exact
-    precision, or an overconstrained point (elastic response).
+    Responses keeping the field: ``streaming = false``, exact precision, or
+    an overconstrained point (elastic response).
 ``P_h_histogram``, ``stress_histogram``, ``response_identity``,
 ``response_summary`` (``D_y``, ``D``, ``growth_statistics``),
 ``pantograph_motifs`` (:func:`granular.pantograph.amplifying_motifs`),
@@ -59,7 +68,7 @@ After the sweep (:attr:`Plan.after`, :data:`AFTER_STEPS`)
     overload) computed once, for the picture.
 ``figures``
     PNGs of the observables that have one (``D_y`` over several H, ``P_h``,
-    ``stress_distribution``, ``network_picture``); skipped, with a message,
+    ``stress_distribution``, ``network_picture``, ``O_v_of_I``); skipped, with a message,
     without matplotlib or with ``figures=False``.
 
 Examples
@@ -83,7 +92,7 @@ __all__ = ["Plan", "PointPlan", "plan", "STEPS", "AFTER_STEPS", "RESPONSE_OBSERV
            "figures_of"]
 
 STEPS = ("build_pile", "network", "decompose", "local_solver", "elastic_forces",
-         "stiffness_scaling", "overload_forces", "overload_displacements",
+         "stiffness_scaling", "overload_forces", "overload_displacements", "stiff_pile",
          "response_streaming", "response_field", "P_h_histogram", "stress_histogram",
          "response_identity", "response_summary", "pantograph_motifs",
          "decomposition_summary")
@@ -178,6 +187,8 @@ def figures_of(scene) -> tuple:
         out.append("stress")
     if "network_picture" in obs:
         out.append("network")
+    if "O_v_of_I" in obs:
+        out.append("O_v_vs_I")
     return tuple(out)
 
 
@@ -185,11 +196,13 @@ def _point_steps(scene, H, ov):
     obs = set(scene.observables)
     over = ov > 0
     resp = bool(obs & set(RESPONSE_OBSERVABLES))
-    field = "P_h" in obs or scene.streaming is False or scene.precision == "exact" or over
+    field = scene.streaming is False or scene.precision == "exact" or over
     local = over and resp and scene.method == "local"
     crit = "critical_scale" in obs
     load = "overload_response" in obs
-    out = [("build_pile", "TriangularPile: S/R/L configuration and top-down forces")]
+    out = []
+    if obs - {"O_v_of_I"}:
+        out.append(("build_pile", "TriangularPile: S/R/L configuration and top-down forces"))
     need = [n for n, c in (("decompose", "decomposition_summary" in obs or crit),
                            ("elastic solves", over and (resp or "stress_distribution" in obs)),
                            ("stiffness_scaling", crit), ("the overload solve", load)) if c]
@@ -216,23 +229,28 @@ def _point_steps(scene, H, ov):
                     "exact top-down propagation of the overload (isostatic)"))
         out.append(("overload_displacements", "solve_elastic of the overload: displacements"
                     + ("" if over else ", float check of the exact forces")))
+    if "O_v_of_I" in obs:
+        Is = ", ".join(f"{x:g}" for x in scene.I)
+        out.append(("stiff_pile", f"overconstraint_sweep: push-only contacts of the full "
+                    f"candidate pile, dR = {scene.dR:g}, I = [{Is}]; its own pebble games"))
     if resp:
         if field:
-            why = ("P_h needs the field" if "P_h" in obs else
-                   "overconstrained: elastic response" if over else
+            why = ("overconstrained: elastic response" if over else
                    "exact precision" if scene.precision == "exact" else "streaming = false")
             kind = (f"elastic ({scene.method})" if over else scene.precision)
             out.append(("response_field", f"{kind} response per bond, field kept: {why}"))
         else:
             out.append(("response_streaming",
-                        f"{scene.precision} propagation per bond, memory O(W), no field"))
+                        f"{scene.precision} propagation per bond, memory O(W), no field"
+                        + (" (P_h binned inside)" if "P_h" in obs else "")))
     if "P_h" in obs:
-        out.append(("P_h_histogram", f"log-binned dy at heights {list(scene.heights)}"))
+        out.append(("P_h_histogram", f"log-binned dy at heights {list(scene.heights)}"
+                    + (" (streamed)" if not field else " (from the field)")))
     if "stress_distribution" in obs:
         out.append(("stress_histogram", "forces over their layer mean, per depth"))
     if "response_identity" in obs:
-        prec = "exact" if scene.precision == "exact" else "float"
-        out.append(("response_identity", f"f_b = sum_i W_i dy_i per bond ({prec})"))
+        out.append(("response_identity",
+                    f"f_b = sum_i W_i dy_i per bond ({scene.identity_precision})"))
     rs = [n for n in ("D_y", "D", "growth_statistics") if n in obs]
     if rs:
         out.append(("response_summary", ", ".join(rs) + " from the responses"))

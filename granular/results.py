@@ -5,7 +5,8 @@
 summed histograms of ``results.npz``; :func:`write_results` writes both
 atomically; :func:`table` formats the rows as the summary table printed at
 the end of ``granular run``.  Means over samples report their standard error
-(``sem_...``, ``nan`` below two values); ``ln D_y = -inf`` (a response that
+(``sem_...``, ``nan`` below two values; ``O_v_of_I`` gives the columns
+``O_v(I=x)`` and ``sem_O_v(I=x)`` per ``I``); ``ln D_y = -inf`` (a response that
 vanishes exactly) is excluded from the mean and counted in ``n_zero_Dy``,
 never dropped silently.
 
@@ -85,6 +86,7 @@ def summarise(scene, pp, recs, arrays):
         row["identity_max_rel_error"] = float(rel.max()) if rel.size else math.nan
         h = [x for r in recs for x in r["identity"]["holds"] if x is not None]
         row["identity_fraction_exact"] = float(np.mean(h)) if h else math.nan
+        row["identity_precision"] = recs[0]["identity"]["precision"]
     if "critical_scale" in obs:
         lam = np.array([r["critical"]["critical_scale"] for r in recs], float)
         fin = np.isfinite(lam)
@@ -104,6 +106,22 @@ def summarise(scene, pp, recs, arrays):
         fc = np.array([x["force_check"] for x in o], float)
         row["max_overload_force_check"] = (float(fc[~np.isnan(fc)].max())
                                            if (~np.isnan(fc)).any() else math.nan)
+    if "O_v_of_I" in obs:
+        st = [r["stiff"] for r in recs]
+        ov = np.array([x["O_v"] for x in st], float)          # (samples, n_I)
+        ex = np.array([x["excess"] for x in st], float)
+        fl = np.array([x["n_floppy"] for x in st], float)
+        I = np.asarray(st[0]["I"], float)
+        sem = (ov.std(axis=0, ddof=1) / math.sqrt(len(st)) if len(st) > 1
+               else np.full(I.size, math.nan))
+        arrays.update({f"p{pp.index}_O_v_of_I_I": I, f"p{pp.index}_O_v_of_I_O_v": ov,
+                       f"p{pp.index}_O_v_of_I_excess": ex,
+                       f"p{pp.index}_O_v_of_I_n_floppy": fl})
+        row["dR"] = st[0]["dR"]
+        for j, x in enumerate(I.tolist()):
+            row[f"O_v(I={x:g})"] = float(ov[:, j].mean())
+            row[f"sem_O_v(I={x:g})"] = float(sem[j])
+        row["max_stiff_residual"] = float(np.max([x["relative_residual"] for x in st]))
     if "pantograph_density" in obs:
         row["mean_pantograph_density"], row["sem_pantograph_density"] = _finite_mean(
             [r["pantograph"]["density"] for r in recs])

@@ -50,6 +50,7 @@ from .observables import DisplacementHistogramEnsemble, response_identities, str
 from .pantograph import amplifying_motifs
 from .pile import TriangularPile
 from .planner import plan
+from .stiff_pile import overconstraint_sweep
 from .results import log_edges, summarise, table, write_results
 
 __all__ = ["RunResult", "run_scene", "compute_sample", "sample_seed", "sample_path",
@@ -149,6 +150,20 @@ def _mismatch(scene, pile, ss):
     return dr[b[:, 0]] + dr[b[:, 1]]
 
 
+def _stiff(scene, pp, ss):
+    """``O_v_of_I`` of one sample: :func:`granular.stiff_pile.overconstraint_sweep`
+    at every ``I`` of the scene, seeded by the sample's fourth child stream
+    (``spawn_key + (3,)``, whatever else was spawned)."""
+    child = np.random.SeedSequence(ss.entropy, spawn_key=tuple(ss.spawn_key) + (3,))
+    res = overconstraint_sweep(pp.H, list(scene.I), pp.width, scene.dR,
+                               np.random.default_rng(child))
+    return {k: [getattr(r, k) for r in res]
+            for k in ("I", "scale", "n_active", "n_redundant", "n_floppy", "O_v", "excess",
+                      "relative_residual", "method")} | {"n_sites": res[0].n_sites,
+                                                          "n_candidates": res[0].n_candidates,
+                                                          "dR": scene.dR}
+
+
 def compute_sample(scene, point_plan, sample) -> dict:
     """Run the steps of ``point_plan`` for one sample; returns its record
     (JSON-ready; nothing depends on time or on the worker).
@@ -175,6 +190,16 @@ def compute_sample(scene, point_plan, sample) -> dict:
         (``max|f_elastic - df| / max|df|``: the elastic solve against the
         exact top-down forces on isostatic points; NaN on overconstrained
         ones, where that solve is the only one).
+    ``stiff`` (``O_v_of_I``)
+        Lists over the scene's ``I`` (same order) of the
+        :class:`~granular.stiff_pile.StiffPileResult` fields ``I``, ``scale``
+        (lambda), ``n_active``, ``n_redundant``, ``n_floppy``, ``O_v``,
+        ``excess``, ``relative_residual``, ``method``; and ``n_sites``,
+        ``n_candidates``, ``dR`` (``2 polydispersity``).  One candidate
+        pile per sample (all ``I`` on the same radii), exact counts.
+    ``identity`` (``response_identity``)
+        ``precision`` (the scene's resolved ``identity_precision``),
+        ``relative_error``, ``log_cancellation`` and ``holds`` per bond.
     ``pantograph`` (``pantograph_density``)
         ``density`` (motifs per layer) and ``count`` of
         :func:`granular.pantograph.amplifying_motifs`.
@@ -189,12 +214,18 @@ def compute_sample(scene, point_plan, sample) -> dict:
     (12, [0, 0, 0])
     """
     pp, steps = point_plan, set(point_plan.steps)
-    pile, ss, bonds = sample_pile(scene, pp, sample)
-    rec = {"point": pp.index, "sample": sample, "H": pp.H, "width": pile.width,
-           "overconstraint": pp.overconstraint, "seed": [int(x) for x in ss.entropy],
-           "n_bonds": pile.n_bonds, "n_tensile": pile.n_tensile}
-    if scene.perturbation == "bond_stretch":
-        rec["bonds"] = bonds
+    rec = {"point": pp.index, "sample": sample, "H": pp.H, "width": pp.width,
+           "overconstraint": pp.overconstraint}
+    if "build_pile" in steps:
+        pile, ss, bonds = sample_pile(scene, pp, sample)
+        rec.update(n_bonds=pile.n_bonds, n_tensile=pile.n_tensile)
+        if scene.perturbation == "bond_stretch":
+            rec["bonds"] = bonds
+    else:
+        ss = sample_seed(scene, pp.index, sample)
+    rec["seed"] = [int(x) for x in ss.entropy]
+    if "stiff_pile" in steps:
+        rec["stiff"] = _stiff(scene, pp, ss)
     dec = None
     if "decompose" in steps:
         dec = (pile.local_solver().decomposition if "local_solver" in steps
@@ -242,14 +273,16 @@ def compute_sample(scene, point_plan, sample) -> dict:
                                 if pp.overconstraint == 0 else float("nan"))}
     streaming = "response_streaming" in steps
     if streaming or "response_field" in steps:
-        ens = None
+        ens, hist = None, {}
         if "P_h_histogram" in steps:
             ens = DisplacementHistogramEnsemble(np.asarray(scene.heights, dtype=np.int64),
                                                 log_edges(*scene.log_bins))
+            if streaming:            # binned inside the propagation (the bottom bonds:
+                hist = {"heights": ens.heights, "bins": ens.edges}   # base layer 0)
         logs, logd, grows = [], [], []
         for b in bonds.tolist():
             r = pile.response(b, precision=scene.precision, streaming=streaming,
-                              method=scene.method)
+                              method=scene.method, **hist)
             logs.append(r.log_Dy)
             logd.append(r.log_D)
             grows.append(r.grows)
@@ -266,9 +299,9 @@ def compute_sample(scene, point_plan, sample) -> dict:
         rec["stress"] = {"counts": sd.counts, "below": sd.below, "above": sd.above,
                          "n_bonds": sd.n_bonds}
     if "response_identity" in steps:
-        prec = "exact" if scene.precision == "exact" else "float"
-        ids = response_identities(pile, bonds, precision=prec)
-        rec["identity"] = {"relative_error": [i.relative_error for i in ids],
+        ids = response_identities(pile, bonds, precision=scene.identity_precision)
+        rec["identity"] = {"precision": scene.identity_precision,
+                           "relative_error": [i.relative_error for i in ids],
                            "log_cancellation": [i.log_cancellation for i in ids],
                            "holds": [i.holds for i in ids]}
     if "pantograph_motifs" in steps:

@@ -28,12 +28,18 @@ Schema (every key optional unless marked)
     ``polydispersity`` >= 0 (0.0): radius deviations ``dR_i`` uniform in
     ``[-polydispersity, polydispersity]`` per pile site (diameters as unit),
     giving the bond mismatches ``eps_b = dR_i + dR_j`` used by
-    ``critical_scale`` (the only observable that uses mismatches so far, so
-    ``polydispersity > 0`` needs it).
+    ``critical_scale``; for ``O_v_of_I`` it is the stiff pile's radius
+    spread: :mod:`granular.stiff_pile` radii ``(1 + dR u) / 2``, ``u`` uniform
+    in ``[-1, 1]``, with ``dR = 2 polydispersity`` (the same radius
+    deviations in ``[-polydispersity, polydispersity]``).  Only these two
+    observables use mismatches, so ``polydispersity > 0`` needs one of them;
+    ``unilateral_contacts`` bool (default: true iff ``O_v_of_I`` is asked;
+    must agree with it): push-only contacts, which open under tension
+    (:func:`rigidity.solve_unilateral`); only ``O_v_of_I`` models them so far.
 ``[observables]``
     ``compute`` (required): non-empty list among :data:`OBSERVABLES`
-    (names in :data:`PLANNED_OBSERVABLES` are reserved and rejected with the
-    reason);
+    (names in :data:`PLANNED_OBSERVABLES`, none at present, are reserved and
+    rejected with the reason);
     ``heights``: list of int (required by ``"P_h"``, each < every H);
     ``bonds``: ``"all"`` (every bottom bond, default) or an int n (n bottom
     bonds drawn from the sample's seed); ``log_bins = [min, max, width]``
@@ -42,19 +48,32 @@ Schema (every key optional unless marked)
 ``[numerics]``
     ``precision``: ``"float"`` (default), ``"unscaled"`` or ``"exact"``;
     ``streaming``: ``"auto"`` (default: stream when no observable needs the
-    field), true or false; ``method``: ``"local"`` (default) or ``"full"``
-    elastic solves for ``overconstraint > 0``.
+    field; ``P_h`` is binned inside the streaming propagation), true or
+    false; ``method``: ``"local"`` (default) or ``"full"`` elastic solves
+    for ``overconstraint > 0``; ``identity_precision`` (``response_identity``
+    only): ``"auto"`` (default), ``"integer"``, ``"exact"``, ``"float"`` or
+    ``"unscaled"`` (:func:`granular.observables.response_identities`).
+    ``"auto"`` is ``"integer"`` (the exact check in integers: as exact as
+    ``"exact"`` and fast at H = 2000) whenever ``weight = 1``, else
+    ``"exact"`` if ``precision = "exact"``, else ``"float"``.
 ``[sweep]``
     ``H``, ``overconstraint``: lists (the points are their product, H outer);
-    ``samples`` int >= 1 (1); ``seed`` int >= 0 (0), the base seed.
+    ``samples`` int >= 1 (1); ``seed`` int >= 0 (0), the base seed;
+    ``I``: list of numbers > 0 (``inf`` allowed: the rigid limit), the
+    isostaticity parameters of ``O_v_of_I`` (required by it, and only for
+    it); every I is solved on each sample's configuration.
 
 Impossible combinations rejected: ``response_identity`` with
 ``overconstraint > 0``; the bond-response observables (``D_y``, ``D``,
 ``growth_statistics``, ``P_h``, ``response_identity``) with ``perturbation =
 "point_overload"`` and ``overload_response`` without it;
+``O_v_of_I`` without ``polydispersity > 0`` or ``I``, with ``overconstraint
+> 0`` (it builds its own candidate network: every site on its three lower
+neighbours), with ``weight`` or ``stiffness`` other than 1 (``I`` is defined
+with unit weights and stiffness), or with ``unilateral_contacts = false``;
 ``critical_scale`` unless ``polydispersity > 0`` and ``overconstraint > 0``
 at every point (without mismatches or redundant bonds there is no self
-stress and lambda* is trivially infinite); ``P_h`` with ``streaming = true``; streaming or
+stress and lambda* is trivially infinite); streaming or
 exact precision with ``overconstraint > 0``; streaming with exact
 precision; ``P_h`` heights at or above the smallest H; ``bonds`` above the
 number of bottom bonds ``2 W``.
@@ -91,23 +110,21 @@ from pathlib import Path
 from .exceptions import SceneError
 
 __all__ = ["Scene", "parse_scene", "load_scene", "OBSERVABLES", "PLANNED_OBSERVABLES",
-           "BOND_RESPONSE_OBSERVABLES", "SCHEMA"]
+           "BOND_RESPONSE_OBSERVABLES", "SCHEMA", "IDENTITY_PRECISIONS"]
 
 #: Observable names a scene may ask for.
 OBSERVABLES = ("decomposition_summary", "D_y", "D", "P_h", "stress_distribution",
                "response_identity", "growth_statistics", "overload_response",
-               "critical_scale", "pantograph_density", "network_picture")
+               "critical_scale", "pantograph_density", "network_picture", "O_v_of_I")
 #: Observables defined by the response to one stretched bond.
 BOND_RESPONSE_OBSERVABLES = ("D_y", "D", "growth_statistics", "P_h", "response_identity")
 #: Reserved names, not wired yet: asking for one is an error giving the reason.
 #: Extension point: to wire one, add it to OBSERVABLES, give it a step in
 #: granular.planner (STEPS and _point_steps), compute it in
 #: granular.run.compute_sample and summarise it in granular.results.summarise.
-PLANNED_OBSERVABLES = {
-    "O_v_of_I": "planned, not wired yet: the density of overconstraints O_v(I) of a stiff "
-                "polydisperse pile (granular.stiff_pile.overconstraint_density(H, width, I, "
-                "dR, seed), another module) will get a step once that module exists",
-}
+PLANNED_OBSERVABLES: dict = {}
+#: Precisions of the response identity (``[numerics] identity_precision``).
+IDENTITY_PRECISIONS = ("auto", "integer", "exact", "float", "unscaled")
 
 _INT, _NUM, _BOOL, _STR = "integer", "number", "boolean", "string"
 _INTS, _NUMS, _STRS = "list of integers", "list of numbers", "list of strings"
@@ -117,11 +134,14 @@ SCHEMA = {
     "model": {"name": _STR, "H": _INT, "width": _INT, "p_S": _NUM, "weight": _NUM,
               "overconstraint": _NUM, "stiffness": _NUM},
     "effects": {"gravity": _BOOL, "overconstraints": _BOOL, "perturbation": _STR,
-                "overload": _NUM, "overload_site": _INTS, "polydispersity": _NUM},
+                "overload": _NUM, "overload_site": _INTS, "polydispersity": _NUM,
+                "unilateral_contacts": _BOOL},
     "observables": {"compute": _STRS, "heights": _INTS, "bonds": "'all' or integer",
                     "log_bins": _NUMS, "stress_bins": _NUMS},
-    "numerics": {"precision": _STR, "streaming": "'auto' or boolean", "method": _STR},
-    "sweep": {"H": _INTS, "overconstraint": _NUMS, "samples": _INT, "seed": _INT},
+    "numerics": {"precision": _STR, "streaming": "'auto' or boolean", "method": _STR,
+                 "identity_precision": _STR},
+    "sweep": {"H": _INTS, "overconstraint": _NUMS, "samples": _INT, "seed": _INT,
+              "I": _NUMS},
 }
 _TOP = {"title": _STR, "description": _STR}
 
@@ -170,7 +190,8 @@ class Scene:
     """A validated scene (see the module docstring for the schema).
 
     ``points`` is the tuple of sweep points ``(H, overconstraint)``, H outer;
-    ``digest`` the SHA-256 of the file text (a resumed run checks it).
+    ``digest`` the SHA-256 of the file text (a resumed run checks it);
+    ``identity_precision`` is resolved (never ``"auto"``).
     """
 
     H: tuple
@@ -187,6 +208,8 @@ class Scene:
     overload: float = 1.0
     overload_site: tuple | None = None
     polydispersity: float = 0.0
+    unilateral_contacts: bool = False
+    I: tuple = ()
     heights: tuple = ()
     bonds: object = "all"
     log_bins: tuple = (-50.0, 1000.0, 0.5)
@@ -194,12 +217,19 @@ class Scene:
     precision: str = "float"
     streaming: object = "auto"
     method: str = "local"
+    identity_precision: str = "float"
     samples: int = 1
     seed: int = 0
     title: str = ""
     source: str | None = None
     digest: str = ""
     text: str = field(default="", repr=False)
+
+    @property
+    def dR(self):
+        """Radius spread of :mod:`granular.stiff_pile` (``O_v_of_I``):
+        ``2 * polydispersity``."""
+        return 2.0 * self.polydispersity
 
     @property
     def points(self):
@@ -367,9 +397,35 @@ def parse_scene(text, source=None) -> Scene:
         if any(x <= 0 for x in Ov):
             fail("critical_scale needs overconstraint > 0 at every point (an isostatic pile "
                  f"has no self stress); got {list(Ov)}", *O_where)
-    elif poly > 0:
-        fail("polydispersity is used only by critical_scale so far; add it to compute or "
-             "remove polydispersity", "effects", "polydispersity")
+    elif poly > 0 and "O_v_of_I" not in names:
+        fail("polydispersity is used only by critical_scale and O_v_of_I so far; add one "
+             "to compute or remove polydispersity", "effects", "polydispersity")
+    stiff = "O_v_of_I" in names
+    I_values = tuple(float(x) for x in sweep.get("I", ()))
+    if "unilateral_contacts" in eff and eff["unilateral_contacts"] != stiff:
+        fail("unilateral (push-only) contacts are modelled by O_v_of_I only so far"
+             if eff["unilateral_contacts"] else
+             "O_v_of_I needs unilateral (push-only) contacts: they are what opens as I grows",
+             "effects", "unilateral_contacts")
+    if stiff:
+        if poly <= 0:
+            fail("O_v_of_I needs polydispersity > 0 in [effects] (the radius spread, "
+                 "dR = 2 polydispersity, whose overlaps the contacts carry)",
+                 "observables", "compute")
+        if not I_values:
+            fail("O_v_of_I needs I = [...] in [sweep] (the isostaticity parameters)",
+                 "observables", "compute")
+        if any(x > 0 for x in Ov):
+            fail("O_v_of_I builds its own candidate network (every site on its three lower "
+                 f"neighbours): overconstraint must be 0; got {list(Ov)}", *O_where)
+        for key in ("weight", "stiffness"):
+            if float(model.get(key, 1.0)) != 1.0:
+                fail(f"O_v_of_I defines I = lambda k dR / (W H) with unit weights and "
+                     f"stiffness: {key} must be 1", "model", key)
+    elif I_values:
+        fail("I is only for the O_v_of_I observable", "sweep", "I")
+    if any(not x > 0 for x in I_values):
+        fail(f"I must be > 0 (inf: the rigid limit); got {list(I_values)}", "sweep", "I")
     heights = tuple(obs.get("heights", ()))
     if "P_h" in names:
         if not heights:
@@ -401,9 +457,20 @@ def parse_scene(text, source=None) -> Scene:
     if method not in ("local", "full"):
         fail(f'must be "local" or "full"; got {method!r}', "numerics", "method")
     streaming = num.get("streaming", "auto")
-    if streaming is True and "P_h" in names:
-        fail('streaming = true keeps no displacement field, which "P_h" needs',
-             "numerics", "streaming")
+    id_prec = num.get("identity_precision", "auto")
+    if id_prec not in IDENTITY_PRECISIONS:
+        fail(f"must be one of {', '.join(map(repr, IDENTITY_PRECISIONS))}; got {id_prec!r}",
+             "numerics", "identity_precision")
+    if "identity_precision" in num and "response_identity" not in names:
+        fail("identity_precision is only for the response_identity observable",
+             "numerics", "identity_precision")
+    unit_weight = float(model.get("weight", 1.0)) == 1.0
+    if id_prec == "integer" and not unit_weight:
+        fail('"integer" needs unit weights (weight = 1): the forces are integers then',
+             "numerics", "identity_precision")
+    if id_prec == "auto":
+        id_prec = ("integer" if unit_weight else "exact" if precision == "exact"
+                   else "float")
     if streaming is True and precision == "exact":
         fail('streaming = true needs precision "float" or "unscaled"', "numerics", "streaming")
     if over:
@@ -426,7 +493,8 @@ def parse_scene(text, source=None) -> Scene:
         H=Hs, overconstraint=Ov, observables=names, width=width, p_S=p_S,
         weight=float(model.get("weight", 1.0)), stiffness=float(model.get("stiffness", 1.0)),
         overconstraints=over, perturbation=pert, overload=overload, overload_site=site,
-        polydispersity=poly, heights=heights, bonds=bonds,
+        polydispersity=poly, unilateral_contacts=stiff, I=I_values, heights=heights,
+        bonds=bonds, identity_precision=id_prec,
         log_bins=log_bins, stress_bins=(float(sb[0]), float(sb[1]), int(sb[2])),
         precision=precision, streaming=streaming, method=method, samples=samples, seed=seed,
         title=raw.get("title", ""), source=source,

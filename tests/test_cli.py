@@ -157,6 +157,7 @@ def test_default_scene_without_arguments(tmp_path, monkeypatch, capsys):
     scene = load_scene(DEFAULT_SCENE)
     out = tmp_path / DEFAULT_OUT
     assert "after the sweep:" in text and "mean_log_Dy" in text        # plan and table
+    assert "decompose" in text and "mean_n_redundant" in text          # pebble game ran
     assert len(_samples(out)) == len(scene.points) * scene.samples
     with (out / "results.csv").open() as f:
         rows = list(csv.DictReader(f))
@@ -175,5 +176,6 @@ def test_cli_default_plan_and_scene_list(capsys):
     assert str(DEFAULT_SCENE) in text and "network_picture" in text
     assert main(["scenes"]) == 0
     text = capsys.readouterr().out
-    for name in ("default", "fig2a_Dy_vs_H", "point_overload", "critical_scale"):
+    for name in ("default", "fig2a_Dy_vs_H", "point_overload", "critical_scale",
+                 "stiff_limit"):
         assert f"{name}.toml" in text

@@ -97,3 +97,31 @@ def test_critical_scale_and_pantograph_sweep(tmp_path):
     from granular.pantograph import amplifying_motifs
     dens = [amplifying_motifs(sample_pile(p, plan(p).points[0], k)[0]).density for k in range(4)]
     assert row["mean_pantograph_density"] == pytest.approx(np.mean(dens))
+
+
+def test_O_v_of_I_sweep_results_and_figure(tmp_path):
+    """O_v(I) through the runner: per-I means in the CSV row equal the sample
+    records, the NPZ holds every sample, the figure's JSON the same numbers."""
+    import csv
+    import json
+    s = parse_scene("[model]\nH = 6\n[effects]\npolydispersity = 0.1\n"
+                    '[observables]\ncompute = ["O_v_of_I"]\n'
+                    "[sweep]\nI = [0.01, 10.0, inf]\nsamples = 2\nseed = 8\n")
+    res = run_scene(s, tmp_path, quiet=True, figures=True)
+    recs = [json.loads((tmp_path / "samples" / f"p000_s{k:05d}.json").read_text())["stiff"]
+            for k in range(2)]
+    row = res.rows[0]
+    for j, key in enumerate(("0.01", "10", "inf")):
+        assert row[f"O_v(I={key})"] == pytest.approx(np.mean([r["O_v"][j] for r in recs]))
+    assert row["O_v(I=0.01)"] >= row["O_v(I=10)"] >= row["O_v(I=inf)"]
+    assert row["O_v(I=0.01)"] > 0.5 and row["dR"] == 0.2    # soft: almost all contacts
+    assert row["max_stiff_residual"] < 1e-9
+    with (tmp_path / "results.csv").open() as f:
+        assert float(next(csv.DictReader(f))["O_v(I=10)"]) == row["O_v(I=10)"]
+    npz = np.load(tmp_path / "results.npz")
+    assert npz["p0_O_v_of_I_O_v"].tolist() == [r["O_v"] for r in recs]
+    if res.figures:                                    # matplotlib installed
+        fig = json.loads((tmp_path / "figures" / "O_v_vs_I.json").read_text())
+        assert fig["point 0"]["mean_O_v"] == pytest.approx(
+            [row["O_v(I=0.01)"], row["O_v(I=10)"], row["O_v(I=inf)"]])
+        assert fig["point 0"]["I"] == [0.01, 10.0, float("inf")]

@@ -66,15 +66,6 @@ compute = ["response_identity"]
 [sweep]
 overconstraint = [0.0, 0.1]   # <-
 """),
-    "P_h with streaming": ("numerics.streaming", """
-[model]
-H = 8
-[observables]
-compute = ["P_h"]
-heights = [1]
-[numerics]
-streaming = true   # <-
-"""),
     "heights beyond H": ("observables.heights", """
 [observables]
 compute = ["P_h"]
@@ -163,11 +154,105 @@ polydispersity = 0.001   # <-
 [observables]
 compute = ["D_y"]
 """),
-    "planned observable": ("observables.compute", """
+    "O_v_of_I without I": ("observables.compute", """
+[model]
+H = 8
+[effects]
+polydispersity = 0.1
+[observables]
+compute = ["O_v_of_I"]   # <-
+"""),
+    "O_v_of_I without polydispersity": ("observables.compute", """
 [model]
 H = 8
 [observables]
 compute = ["O_v_of_I"]   # <-
+[sweep]
+I = [1.0]
+"""),
+    "O_v_of_I of an overconstrained pile": ("model.overconstraint", """
+[model]
+H = 8
+overconstraint = 0.1   # <-
+[effects]
+polydispersity = 0.1
+[observables]
+compute = ["O_v_of_I"]
+[sweep]
+I = [1.0]
+"""),
+    "O_v_of_I with bilateral contacts": ("effects.unilateral_contacts", """
+[model]
+H = 8
+[effects]
+polydispersity = 0.1
+unilateral_contacts = false   # <-
+[observables]
+compute = ["O_v_of_I"]
+[sweep]
+I = [1.0]
+"""),
+    "O_v_of_I with non-unit weight": ("model.weight", """
+[model]
+H = 8
+weight = 2.0   # <-
+[effects]
+polydispersity = 0.1
+[observables]
+compute = ["O_v_of_I"]
+[sweep]
+I = [1.0]
+"""),
+    "I not positive": ("sweep.I", """
+[model]
+H = 8
+[effects]
+polydispersity = 0.1
+[observables]
+compute = ["O_v_of_I"]
+[sweep]
+I = [1.0, 0.0]   # <-
+"""),
+    "I without O_v_of_I": ("sweep.I", """
+[model]
+H = 8
+[observables]
+compute = ["D_y"]
+[sweep]
+I = [1.0]   # <-
+"""),
+    "unilateral contacts without O_v_of_I": ("effects.unilateral_contacts", """
+[model]
+H = 8
+[effects]
+unilateral_contacts = true   # <-
+[observables]
+compute = ["D_y"]
+"""),
+    "integer identity with non-unit weight": ("numerics.identity_precision", """
+[model]
+H = 8
+weight = 0.5
+[observables]
+compute = ["response_identity"]
+[numerics]
+identity_precision = "integer"   # <-
+"""),
+    "identity precision without the identity": ("numerics.identity_precision", """
+[model]
+H = 8
+[observables]
+compute = ["D_y"]
+[numerics]
+identity_precision = "float"   # <-
+"""),
+    "unknown identity precision": ("numerics.identity_precision", """
+[model]
+H = 8
+[observables]
+compute = ["response_identity"]
+[numerics]
+identity_precision = "rational"   # <-
 """),
     "overconstraints flag contradicts": ("effects.overconstraints", """
 [model]
@@ -235,10 +320,21 @@ def test_scenes_are_data_only(tmp_path):
     assert not marker.exists()
 
 
-def test_planned_observable_gives_its_reason():
-    with pytest.raises(SceneError, match="planned, not wired yet.*overconstraint_density"):
-        parse_scene('[model]\nH = 8\n[observables]\ncompute = ["O_v_of_I"]')
-    assert not set(PLANNED_OBSERVABLES) & set(OBSERVABLES)
+def test_O_v_of_I_is_wired_and_identity_precision_resolves():
+    assert "O_v_of_I" in OBSERVABLES and not set(PLANNED_OBSERVABLES) & set(OBSERVABLES)
+    s = parse_scene('[model]\nH = 6\n[effects]\npolydispersity = 0.05\n'
+                    '[observables]\ncompute = ["O_v_of_I"]\n[sweep]\nI = [1.0, inf]\n')
+    assert s.I == (1.0, float("inf")) and s.dR == 0.1 and s.unilateral_contacts
+    ident = '[model]\nH = 6\n{w}[observables]\ncompute = ["response_identity"]\n{n}'
+    res = {(w, n): parse_scene(ident.format(w=w, n=n)).identity_precision
+           for w in ("", "weight = 2.0\n")
+           for n in ("", '[numerics]\nprecision = "exact"\n',
+                     '[numerics]\nidentity_precision = "float"\n')}
+    assert res == {("", ""): "integer", ("", '[numerics]\nprecision = "exact"\n'): "integer",
+                   ("", '[numerics]\nidentity_precision = "float"\n'): "float",
+                   ("weight = 2.0\n", ""): "float",
+                   ("weight = 2.0\n", '[numerics]\nprecision = "exact"\n'): "exact",
+                   ("weight = 2.0\n", '[numerics]\nidentity_precision = "float"\n'): "float"}
 
 
 def test_schema_and_builtin_scenes_load():
@@ -249,7 +345,7 @@ def test_schema_and_builtin_scenes_load():
     scenes = sorted(here.glob("*.toml"))
     names = {p.stem for p in scenes}
     assert {"default", "fig2a_Dy_vs_H", "fig2b_Ph", "stress", "identity", "pantograph",
-            "point_overload", "critical_scale"} <= names
+            "point_overload", "critical_scale", "stiff_limit"} <= names
     asked = set()
     for p in scenes:
         s = load_scene(p)
@@ -264,17 +360,21 @@ def test_schema_and_builtin_scenes_load():
     assert len(fig2a.overconstraint) > 1 and 0.0 in fig2a.overconstraint
 
 
-def _scene(compute, extra="", H=8, over=0.0, numerics="", effects=""):
+def _scene(compute, extra="", H=8, over=0.0, numerics="", effects="", sweep=""):
     return parse_scene(f"[model]\nH = {H}\nwidth = 6\noverconstraint = {over}\n"
                        f"[effects]\n{effects}\n"
                        f"[observables]\ncompute = {compute!r}\n{extra}\n"
-                       f"[numerics]\n{numerics}\n[sweep]\nseed = 5\n".replace("'", '"'))
+                       f"[numerics]\n{numerics}\n[sweep]\nseed = 5\n{sweep}\n"
+                       .replace("'", '"'))
 
 
 SCENES = {
     "D_y isostatic": _scene(["D_y"]),
     "D and growth": _scene(["D", "growth_statistics"], "bonds = 5"),
     "P_h": _scene(["P_h", "D_y"], "heights = [0, 7]\nlog_bins = [-20.0, 40.0, 1.0]"),
+    "P_h only": _scene(["P_h"], "heights = [0, 3, 7]\nlog_bins = [-20.0, 40.0, 1.0]"),
+    "P_h field": _scene(["P_h", "D_y"], "heights = [0, 7]\nlog_bins = [-20.0, 40.0, 1.0]",
+                        numerics="streaming = false"),
     "no streaming": _scene(["D_y"], numerics="streaming = false"),
     "exact": _scene(["D_y"], numerics='precision = "exact"'),
     "decomposition": _scene(["decomposition_summary"]),
@@ -284,6 +384,11 @@ SCENES = {
     "D_y overconstrained full": _scene(["D_y", "decomposition_summary"], over=0.2,
                                        numerics='method = "full"'),
     "identity": _scene(["response_identity"], "bonds = 3"),
+    "identity float": _scene(["response_identity"], "bonds = 3",
+                             numerics='identity_precision = "float"'),
+    "O_v(I)": _scene(["O_v_of_I"], effects="polydispersity = 0.05", sweep="I = [1.0, inf]"),
+    "O_v(I) and D_y": _scene(["O_v_of_I", "D_y"], effects="polydispersity = 0.05",
+                             sweep="I = [10.0]"),
     "overload isostatic": _scene(["overload_response"], effects='perturbation = "point_overload"'),
     "overload overconstrained": _scene(["overload_response"], over=0.2,
                                        effects='perturbation = "point_overload"'),
@@ -298,8 +403,16 @@ SCENES = {
 def test_plan_steps():
     steps = {k: plan(s).points[0].steps for k, s in SCENES.items()}
     assert steps["D_y isostatic"] == ("build_pile", "response_streaming", "response_summary")
-    assert "response_field" in steps["P_h"] and "response_streaming" not in steps["P_h"]
+    # P_h alone (or with D_y) streams: binned inside the propagation, no field
+    assert steps["P_h only"] == ("build_pile", "response_streaming", "P_h_histogram")
+    assert "response_streaming" in steps["P_h"] and "response_field" not in steps["P_h"]
+    assert "response_field" in steps["P_h field"] and "response_streaming" not in steps["P_h field"]
     assert "response_field" in steps["no streaming"]
+    # O_v(I): stiff_pile builds and decomposes its own pile; nothing else runs
+    assert steps["O_v(I)"] == ("stiff_pile",)
+    assert steps["O_v(I) and D_y"] == ("build_pile", "stiff_pile", "response_streaming",
+                                       "response_summary")
+    assert plan(SCENES["O_v(I)"]).after_steps == ("figures",)
     assert "response_field" in steps["exact"]
     assert steps["pantograph"] == ("build_pile", "pantograph_motifs")
     assert steps["picture"] == ("build_pile",)      # the picture is drawn once, after the sweep
@@ -308,7 +421,8 @@ def test_plan_steps():
     assert steps["critical scale"] == ("build_pile", "network", "decompose",
                                        "stiffness_scaling")
     for k, st in steps.items():
-        assert st[0] == "build_pile"
+        assert (st[0] == "build_pile") == (k != "O_v(I)"), k
+        assert ("stiff_pile" in st) == k.startswith("O_v(I)"), k
         assert list(st) == sorted(st, key=STEPS.index)      # execution order
         want_dec = k in ("decomposition", "D_y overconstrained local",
                          "D_y overconstrained full") or k.startswith("critical")
@@ -317,12 +431,12 @@ def test_plan_steps():
         assert ("elastic_forces" in st) == (k in ("stress overconstrained",
                                                   "overload overconstrained")), k
         assert ("local_solver" in st) == (k == "D_y overconstrained local"), k
-        assert ("P_h_histogram" in st) == (k == "P_h"), k
+        assert ("P_h_histogram" in st) == k.startswith("P_h"), k
         assert ("stiffness_scaling" in st) == k.startswith("critical"), k
         assert ("overload_forces" in st) == k.startswith("overload"), k
         assert ("pantograph_motifs" in st) == (k == "pantograph"), k
     for k in ("decomposition", "stress isostatic", "stress overconstrained", "identity",
-              "overload isostatic", "critical scale", "pantograph", "picture"):
+              "overload isostatic", "critical scale", "pantograph", "picture", "O_v(I)"):
         assert not {"response_streaming", "response_field"} & set(steps[k]), k
     assert "network" not in steps["stress isostatic"]
     text = plan(SCENES["D_y isostatic"]).describe()
@@ -350,7 +464,9 @@ def counters(monkeypatch):
             return orig(*a, **k)
         monkeypatch.setattr(obj, name, f)
 
-    wrap(TriangularPile, "network", "network")
+    # the stiff pile's own candidate network (inside stiff_pile) is not the step "network"
+    wrap(TriangularPile, "network", "network",
+         lambda a, k: sys._getframe(2).f_globals["__name__"] != "granular.stiff_pile")
     wrap(run_mod, "decompose", "decompose")
     wrap(oc, "decompose", "decompose")
     wrap(oc.LocalSolver, "__init__", "local_solver")
@@ -370,6 +486,8 @@ def counters(monkeypatch):
     wrap(run_mod, "amplifying_motifs", "pantograph_motifs")
     wrap(run_mod, "stress_distribution", "stress_histogram")
     wrap(run_mod, "response_identities", "response_identity")
+    wrap(run_mod, "sample_pile", "build_pile")
+    wrap(run_mod, "overconstraint_sweep", "stiff_pile")
     return c
 
 
@@ -378,7 +496,8 @@ def test_runner_runs_only_planned_steps(name, counters):
     scene = SCENES[name]
     pp = plan(scene).points[0]
     rec = run_mod.compute_sample(scene, pp, 0)
-    for step in ("network", "decompose", "local_solver", "elastic_forces",
+    for step in ("build_pile", "stiff_pile", "network", "decompose", "local_solver",
+                 "elastic_forces",
                  "stiffness_scaling", "overload_forces", "overload_displacements",
                  "response_streaming", "response_field", "P_h_histogram",
                  "stress_histogram", "response_identity", "pantograph_motifs"):
@@ -391,6 +510,9 @@ def test_runner_runs_only_planned_steps(name, counters):
     assert ("critical" in rec) == pp.runs("stiffness_scaling")
     assert ("overload" in rec) == pp.runs("overload_forces")
     assert ("pantograph" in rec) == pp.runs("pantograph_motifs")
+    assert ("stiff" in rec) == pp.runs("stiff_pile")
+    if "identity" in rec:
+        assert rec["identity"]["precision"] == scene.identity_precision
     if name.startswith("critical"):            # one pebble game, shared
         assert counters["decompose"] == 1
     assert counters["elastic_forces"] <= 1
@@ -405,3 +527,50 @@ def test_sample_independent_of_order():
     assert fwd == back
     assert fwd[0]["log_Dy"] != fwd[1]["log_Dy"] or fwd[0]["bonds"] != fwd[1]["bonds"]
     assert np.isfinite([x for x in fwd[0]["log_Dy"] if x != -np.inf]).all()
+
+
+def test_streamed_P_h_equals_the_field_path():
+    """The streaming plan (P_h binned inside the propagation) gives the same
+    record as the field path, count for count."""
+    text = ('[model]\nH = 12\nwidth = 8\n[observables]\ncompute = ["P_h", "D_y"]\n'
+            'heights = [0, 4, 11]\nlog_bins = [-30.0, 30.0, 0.5]\n[numerics]\n{}\n'
+            '[sweep]\nseed = 11\nsamples = 3\n')
+    streamed, field = parse_scene(text.format("")), parse_scene(text.format("streaming = false"))
+    assert plan(streamed).runs("response_streaming") and not plan(streamed).runs("response_field")
+    assert plan(field).runs("response_field") and not plan(field).runs("response_streaming")
+    for s in range(3):
+        a = run_mod.compute_sample(streamed, plan(streamed).points[0], s)
+        b = run_mod.compute_sample(field, plan(field).points[0], s)
+        assert a["P_h"] == b["P_h"] and a["log_Dy"] == b["log_Dy"]
+        assert sum(map(sum, a["P_h"]["positive"])) + sum(map(sum, a["P_h"]["negative"])) > 0
+        # every site of each height counted once per perturbed bond: nothing dropped
+        per_h = (np.sum(a["P_h"]["positive"], 1) + np.sum(a["P_h"]["negative"], 1)
+                 + np.asarray(a["P_h"]["zeros"]) + np.sum(a["P_h"]["below"], 1)
+                 + np.sum(a["P_h"]["above"], 1) + np.asarray(a["P_h"]["nonfinite"]))
+        assert per_h.tolist() == [8 * len(a["bonds"])] * 3
+
+
+def test_O_v_of_I_sample_matches_stiff_pile_and_is_reproducible():
+    from granular.stiff_pile import overconstraint_sweep
+    scene = SCENES["O_v(I)"]
+    pp = plan(scene).points[0]
+    rec = run_mod.compute_sample(scene, pp, 1)
+    again = run_mod.compute_sample(scene, pp, 1)
+    assert rec == again and rec["seed"] == [5, 0, 1]
+    assert run_mod.compute_sample(scene, pp, 0)["stiff"] != rec["stiff"]   # own seed
+    ss = run_mod.sample_seed(scene, 0, 1)
+    ref = overconstraint_sweep(8, [1.0, float("inf")], 6, 0.1, np.random.default_rng(
+        np.random.SeedSequence(ss.entropy, spawn_key=(3,))))
+    st = rec["stiff"]
+    assert st["I"] == [1.0, float("inf")] and st["dR"] == 0.1
+    assert st["O_v"] == [r.O_v for r in ref] and st["n_redundant"] == [r.n_redundant for r in ref]
+    assert st["method"] == ["active-set", "highs-ds"]
+    assert st["n_sites"] == 48 and st["n_candidates"] == 3 * 48
+    assert 0 <= st["O_v"][1] <= st["O_v"][0] <= 1
+    assert [r * 48 for r in st["O_v"]] == st["n_redundant"]
+    # the pile of the other observables does not change the O_v(I) stream
+    both = SCENES["O_v(I) and D_y"]
+    rb = run_mod.compute_sample(both, plan(both).points[0], 1)
+    ref10 = overconstraint_sweep(8, [10.0], 6, 0.1, np.random.default_rng(
+        np.random.SeedSequence(ss.entropy, spawn_key=(3,))))
+    assert rb["stiff"]["O_v"] == [ref10[0].O_v] and len(rb["log_Dy"]) == 12
