@@ -16,18 +16,28 @@ Each backend is a generator over the samples still to do, yielding
   sample; the records come back to this process, which writes each one as it
   arrives (:func:`distributed.as_completed`).  Closing the generator (an
   exception, Ctrl-C) cancels the futures not yet finished.
+
+Also the storage helpers of :func:`granular.run.run_scene`: atomic writes,
+the versions recorded in ``run.json``, the resume check of a sample file and
+the progress bar.
 """
 
 from __future__ import annotations
 
+import json
 import multiprocessing
+import os
+import platform
 import signal
+import tempfile
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 
+import numpy as np
+
 from .exceptions import SweepError
 
-__all__ = ["serial", "pool", "dask"]
+__all__ = ["serial", "pool", "dask", "write_atomic", "versions", "valid_sample", "progress"]
 
 
 def serial(task, scene, todo, out, is_done):
@@ -118,3 +128,55 @@ def dask(compute, write, scene, todo, client):
         pending = [f for f in futs if not f.done()]
         if pending:
             client.cancel(pending)
+
+
+# ------------------------------------------------ storage and run metadata
+def write_atomic(path, text):
+    """Write ``text`` to ``path`` via a temporary file in the same directory
+    and :func:`os.replace` (a file on disk is always complete)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def versions():
+    """Versions of the package and its dependencies (for ``run.json``)."""
+    import numba
+    import scipy
+    try:
+        from importlib.metadata import version
+        pkg = version("isostatic")
+    except Exception:  # pragma: no cover - not installed
+        pkg = "unknown"
+    return {"isostatic": pkg, "python": platform.python_version(), "numpy": np.__version__,
+            "scipy": scipy.__version__, "numba": numba.__version__}
+
+
+def valid_sample(scene, path, point, sample):
+    """Whether ``path`` holds the complete record of this very sample."""
+    try:
+        rec = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return (isinstance(rec, dict) and rec.get("point") == point
+            and rec.get("sample") == sample and rec.get("seed") == [scene.seed, point, sample])
+
+
+def progress(total, quiet):
+    """A tqdm bar on a terminal, or None (quiet, nothing to do, no tqdm)."""
+    if quiet or total == 0:
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    import sys
+    return tqdm(total=total, unit="sample", desc="samples", file=sys.stderr,
+                disable=None)     # disable=None: no bar when stderr is not a terminal

@@ -30,7 +30,33 @@ import numpy as np
 
 from .observables import exponential_tail_slope
 
-__all__ = ["summarise", "table", "write_results", "log_edges"]
+__all__ = ["summarise", "table", "legend", "write_results", "log_edges", "COLUMNS"]
+
+#: What the columns of ``results.csv`` mean (printed under the table by
+#: :func:`legend`); ``sem_X`` is always the standard error of ``X``.
+COLUMNS = {
+    "mean_log_Dy": "<ln D_y>, D_y = sum of dy^2 over the pile, for a unit stretch of one "
+                   "bottom bond (mean over bonds and samples, vanishing responses excluded)",
+    "n_zero_Dy": "responses that vanish exactly (ln D_y = -inf), counted, not averaged",
+    "mean_log_D": "<ln D>, D = sum of |u|^2",
+    "fraction_growing": "fraction of responses that reach the top (max |dy| > dl/2)",
+    "mean_log_Dy_growing": "<ln D_y> over the growing responses",
+    "P_h_sites": "sites binned into P_h (all of them: nothing dropped)",
+    "stress_tail_slope": "slope of the exponential tail of the f/<f> distribution",
+    "identity_max_rel_error": "largest |f_b - sum W dy| / |f_b| over bonds",
+    "identity_fraction_exact": "fraction of bonds where the identity holds exactly",
+    "mean_n_redundant": "redundant bonds per pile (pebble game; 0: isostatic)",
+    "mean_n_regions": "overconstrained regions per pile",
+    "mean_n_clusters": "rigid clusters per pile",
+    "mean_overconstrained_bonds": "bonds in overconstrained regions per pile",
+    "fraction_isostatic": "fraction of piles the pebble game finds isostatic",
+    "median_critical_scale": "median lambda*: stiffness factor at which a contact turns "
+                             "tensile",
+    "mean_pantograph_density": "amplifying (Fig. 3) motifs per layer",
+    "dR": "radius spread of the stiff pile (2 polydispersity)",
+    "O_v(I=": "redundant active contacts per site of the stiff pile at that I",
+    "max_stiff_residual": "largest equilibrium residual of its contact states",
+}
 
 
 def log_edges(lo, hi, width):
@@ -142,6 +168,33 @@ def table(rows):
     lines = ["  ".join(k.rjust(w[i]) for i, k in enumerate(keys))]
     lines += ["  ".join(c.rjust(w[i]) for i, c in enumerate(f)) for f in fmt]
     return "\n".join(lines)
+
+
+def legend(rows, width=96):
+    """Short meanings of the columns of ``rows`` that :data:`COLUMNS`
+    describes, one line each (what ``granular run`` prints under its table).
+
+    Examples
+    --------
+    >>> print(legend([{"H": 8, "mean_log_Dy": 1.0, "sem_log_Dy": 0.1}]))
+    mean_log_Dy: <ln D_y>, D_y = sum of dy^2 over the pile, for a unit stretch of one bottom bond
+      (mean over bonds and samples, vanishing responses excluded)
+    sem_X: the standard error of X (nan below two values)
+    """
+    import textwrap
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    out, seen = [], set()
+    for k in keys:
+        d = next((v for c, v in COLUMNS.items() if k == c or (c.endswith("=") and
+                                                              k.startswith(c))), None)
+        name = "O_v(I=...)" if k.startswith("O_v(I=") else k
+        if d is None or name in seen:
+            continue
+        seen.add(name)
+        out.append(textwrap.fill(f"{name}: {d}", width, subsequent_indent="  "))
+    if out and any(x.startswith("sem_") for x in keys):
+        out.append("sem_X: the standard error of X (nan below two values)")
+    return "\n".join(out)
 
 
 def write_results(out, rows, arrays):

@@ -33,8 +33,6 @@ from __future__ import annotations
 
 import json
 import os
-import platform
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,7 +49,7 @@ from .pantograph import amplifying_motifs
 from .pile import TriangularPile
 from .planner import plan
 from .stiff_pile import overconstraint_sweep
-from .results import log_edges, summarise, table, write_results
+from .results import legend, log_edges, summarise, table, write_results
 
 __all__ = ["RunResult", "run_scene", "compute_sample", "sample_seed", "sample_path",
            "sample_pile", "write_sample"]
@@ -310,61 +308,14 @@ def compute_sample(scene, point_plan, sample) -> dict:
     return _clean(rec)
 
 
-def _write_atomic(path, text):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def write_sample(out, point, sample, rec):
     """Write one sample record atomically (temporary file, then rename)."""
-    _write_atomic(sample_path(out, point, sample), json.dumps(rec, sort_keys=True))
+    _backends.write_atomic(sample_path(out, point, sample), json.dumps(rec, sort_keys=True))
 
 
 def _task(scene, point_plan, sample, out):
     write_sample(out, point_plan.index, sample, compute_sample(scene, point_plan, sample))
     return point_plan.index, sample
-
-
-def _versions():
-    import numba
-    import scipy
-    try:
-        from importlib.metadata import version
-        pkg = version("isostatic")
-    except Exception:  # pragma: no cover - not installed
-        pkg = "unknown"
-    return {"isostatic": pkg, "python": platform.python_version(), "numpy": np.__version__,
-            "scipy": scipy.__version__, "numba": numba.__version__}
-
-
-def _valid(scene, path, point, sample):
-    """Whether ``path`` holds the complete record of this very sample."""
-    try:
-        rec = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return False
-    return (isinstance(rec, dict) and rec.get("point") == point
-            and rec.get("sample") == sample and rec.get("seed") == [scene.seed, point, sample])
-
-
-def _progress(total, quiet):
-    if quiet or total == 0:
-        return None
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return None
-    import sys
-    return tqdm(total=total, unit="sample", desc="samples", file=sys.stderr,
-                disable=None)     # disable=None: no bar when stderr is not a terminal
 
 
 def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=False,
@@ -438,28 +389,28 @@ def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=Fals
     n_bad = 0
     for pp, s in present:
         path = sample_path(out, pp.index, s)
-        if not _valid(scene, path, pp.index, s):
+        if not _backends.valid_sample(scene, path, pp.index, s):
             os.replace(path, path.with_suffix(".json.bad"))
             n_bad += 1
     todo = [t for t in todo if not sample_path(out, t[0].index, t[1]).exists()]
     n_skipped = scene.samples * len(p.points) - len(todo)
     backend = "dask" if client is not None else "pool" if workers > 1 else "serial"
     meta = {"scene_source": scene.source, "scene_digest": scene.digest, "scene": scene.text,
-            "versions": _versions(), "seed_rule": "SeedSequence([seed, point, sample])",
+            "versions": _backends.versions(), "seed_rule": "SeedSequence([seed, point, sample])",
             "base_seed": scene.seed, "samples_per_point": scene.samples,
             "points": [{"index": pp.index, "H": pp.H, "width": pp.width,
                         "overconstraint": pp.overconstraint, "steps": list(pp.steps)}
                        for pp in p.points],
             "after": list(p.after_steps), "backend": backend,
             "workers": workers if backend == "pool" else 1, "status": "running"}
-    _write_atomic(meta_path, json.dumps(meta, indent=1))
+    _backends.write_atomic(meta_path, json.dumps(meta, indent=1))
     if not quiet:
         print(f"{len(todo)} sample(s) to compute, {n_skipped} on disk"
               + (f" ({n_bad} damaged file(s) renamed *.bad, recomputed)" if n_bad else "")
               + f"; backend {backend}" + (f" ({workers} workers)" if backend == "pool" else ""),
               flush=True)
     t0 = time.perf_counter()
-    bar = _progress(len(todo), quiet)
+    bar = _backends.progress(len(todo), quiet)
     n = 0
     restarts = []
 
@@ -500,7 +451,7 @@ def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=Fals
         if status != "complete":
             meta.update(status=status, computed_this_call=n, skipped=n_skipped,
                         pool_restarts=len(restarts))
-            _write_atomic(meta_path, json.dumps(meta, indent=1))
+            _backends.write_atomic(meta_path, json.dumps(meta, indent=1))
     rows, arrays = [], {}
     for pp in p.points:
         recs = [json.loads(sample_path(out, pp.index, s).read_text(encoding="utf-8"))
@@ -514,9 +465,11 @@ def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=Fals
     meta.update(status="complete", computed_this_call=n, skipped=n_skipped, bad_files=n_bad,
                 pool_restarts=len(restarts), figures=[str(f) for f in figs],
                 seconds_this_call=round(time.perf_counter() - t0, 3))
-    _write_atomic(meta_path, json.dumps(meta, indent=1))
+    _backends.write_atomic(meta_path, json.dumps(meta, indent=1))
     if not quiet:
         print(table(rows))
+        if legend(rows):
+            print(legend(rows))
         print(f"{n} sample(s) computed, {n_skipped} found on disk; results in {out}")
         if p.after:
             print(fig_note)

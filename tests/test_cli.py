@@ -158,11 +158,14 @@ def test_default_scene_without_arguments(tmp_path, monkeypatch, capsys):
     out = tmp_path / DEFAULT_OUT
     assert "after the sweep:" in text and "mean_log_Dy" in text        # plan and table
     assert "decompose" in text and "mean_n_redundant" in text          # pebble game ran
+    assert "fraction_isostatic: " in text and "sem_X:" in text          # the column legend
     assert len(_samples(out)) == len(scene.points) * scene.samples
     with (out / "results.csv").open() as f:
         rows = list(csv.DictReader(f))
     logs = [float(r["mean_log_Dy"]) for r in rows]
     assert logs == sorted(logs) and logs[-1] > logs[0] + 2     # D_y grows with H
+    # the pebble game finds every pile of the S/R/L construction isostatic
+    assert {(r["mean_n_redundant"], r["fraction_isostatic"]) for r in rows} == {("0.0", "1.0")}
     before = _samples(out)
     assert main([]) == 0                                    # again: resumes, computes nothing
     assert "0 sample(s) computed" in capsys.readouterr().out

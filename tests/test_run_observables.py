@@ -118,8 +118,8 @@ def test_O_v_of_I_sweep_results_and_figure(tmp_path):
     assert row["max_stiff_residual"] < 1e-9
     with (tmp_path / "results.csv").open() as f:
         assert float(next(csv.DictReader(f))["O_v(I=10)"]) == row["O_v(I=10)"]
-    npz = np.load(tmp_path / "results.npz")
-    assert npz["p0_O_v_of_I_O_v"].tolist() == [r["O_v"] for r in recs]
+    with np.load(tmp_path / "results.npz") as npz:
+        assert npz["p0_O_v_of_I_O_v"].tolist() == [r["O_v"] for r in recs]
     if res.figures:                                    # matplotlib installed
         fig = json.loads((tmp_path / "figures" / "O_v_vs_I.json").read_text())
         assert fig["point 0"]["mean_O_v"] == pytest.approx(
