@@ -3,8 +3,11 @@ sample by sample, reproducibly and resumably.
 
 * **Seeds**: sample ``s`` of point ``p`` uses
   ``numpy.random.SeedSequence([seed, p, s])`` (``seed`` the scene's base
-  seed), spawned into one stream for the pile, one for the choice of
-  perturbed bonds and one for the polydispersity mismatches.  A sample's
+  seed), spawned into child streams (``spawn_key``): 0 for the pile, 1 for
+  the choice of perturbed bonds, 5 for the polydispersity mismatches of
+  ``critical_scale`` (the third child of a second ``spawn(3)``, after the
+  pile's: kept so that published numbers stay reproducible) and 3 for the
+  stiff pile of ``O_v_of_I``.  A sample's
   result depends on nothing else, so it is the same whatever the number of
   workers, the backend and the order of execution.
 * **Storage**: each finished sample is written at once to
@@ -139,7 +142,9 @@ def _gravity(pile):
 
 def _mismatch(scene, pile, ss):
     """Bond mismatches ``eps_b = dR_i + dR_j`` of radius deviations uniform in
-    ``[-dR, dR]`` (pile sites; the floor has none), from the third stream."""
+    ``[-dR, dR]`` (pile sites; the floor has none), from child 5 of ``ss``
+    (:func:`sample_pile` has spawned children 0-2 before; see the module
+    docstring)."""
     N = pile.H * pile.width
     dr = np.zeros(pile.n_sites)
     dr[:N] = np.random.default_rng(ss.spawn(3)[2]).uniform(

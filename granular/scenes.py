@@ -30,8 +30,8 @@ Schema (every key optional unless marked)
     giving the bond mismatches ``eps_b = dR_i + dR_j`` used by
     ``critical_scale``; for ``O_v_of_I`` it is the stiff pile's radius
     spread: :mod:`granular.stiff_pile` radii ``(1 + dR u) / 2``, ``u`` uniform
-    in ``[-1, 1]``, with ``dR = 2 polydispersity`` (the same radius
-    deviations in ``[-polydispersity, polydispersity]``).  Only these two
+    in ``[-1, 1]`` (floor sites too), with ``dR = 2 polydispersity`` (the
+    same radius deviations, ``[-polydispersity, polydispersity]``).  Only these two
     observables use mismatches, so ``polydispersity > 0`` needs one of them;
     ``unilateral_contacts`` bool (default: true iff ``O_v_of_I`` is asked;
     must agree with it): push-only contacts, which open under tension
