@@ -356,6 +356,11 @@ def test_schema_and_builtin_scenes_load():
     assert "compute" in SCHEMA["observables"]
     # the packaged default scene (what `python -m granular` runs) is the example file
     assert DEFAULT_SCENE.read_text() == (here / "default.toml").read_text()
+    stiff = load_scene(here / "stiff_limit.toml")
+    assert stiff.H == (8,) and stiff.samples == 2 and float("inf") in stiff.I
+    assert {p.steps for p in plan(stiff).points} == {("stiff_pile",)}
+    assert load_scene(here / "identity.toml").identity_precision == "integer"
+    assert plan(load_scene(here / "fig2b_Ph.toml")).runs("response_streaming")
     fig2a = load_scene(here / "fig2a_Dy_vs_H.toml")
     assert len(fig2a.overconstraint) > 1 and 0.0 in fig2a.overconstraint
 
