@@ -3,8 +3,11 @@ sample by sample, reproducibly and resumably.
 
 * **Seeds**: sample ``s`` of point ``p`` uses
   ``numpy.random.SeedSequence([seed, p, s])`` (``seed`` the scene's base
-  seed), spawned into one stream for the pile, one for the choice of
-  perturbed bonds and one for the polydispersity mismatches.  A sample's
+  seed), spawned into child streams (``spawn_key``): 0 for the pile, 1 for
+  the choice of perturbed bonds, 5 for the polydispersity mismatches of
+  ``critical_scale`` (the third child of a second ``spawn(3)``, after the
+  pile's: kept so that published numbers stay reproducible) and 3 for the
+  stiff pile of ``O_v_of_I``.  A sample's
   result depends on nothing else, so it is the same whatever the number of
   workers, the backend and the order of execution.
 * **Storage**: each finished sample is written at once to
@@ -33,8 +36,6 @@ from __future__ import annotations
 
 import json
 import os
-import platform
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,7 +51,8 @@ from .observables import DisplacementHistogramEnsemble, response_identities, str
 from .pantograph import amplifying_motifs
 from .pile import TriangularPile
 from .planner import plan
-from .results import log_edges, summarise, table, write_results
+from .stiff_pile import overconstraint_sweep
+from .results import legend, log_edges, summarise, table, write_results
 
 __all__ = ["RunResult", "run_scene", "compute_sample", "sample_seed", "sample_path",
            "sample_pile", "write_sample"]
@@ -140,13 +142,29 @@ def _gravity(pile):
 
 def _mismatch(scene, pile, ss):
     """Bond mismatches ``eps_b = dR_i + dR_j`` of radius deviations uniform in
-    ``[-dR, dR]`` (pile sites; the floor has none), from the third stream."""
+    ``[-dR, dR]`` (pile sites; the floor has none), from child 5 of ``ss``
+    (:func:`sample_pile` has spawned children 0-2 before; see the module
+    docstring)."""
     N = pile.H * pile.width
     dr = np.zeros(pile.n_sites)
     dr[:N] = np.random.default_rng(ss.spawn(3)[2]).uniform(
         -scene.polydispersity, scene.polydispersity, N)
     b = pile.bonds()
     return dr[b[:, 0]] + dr[b[:, 1]]
+
+
+def _stiff(scene, pp, ss):
+    """``O_v_of_I`` of one sample: :func:`granular.stiff_pile.overconstraint_sweep`
+    at every ``I`` of the scene, seeded by the sample's fourth child stream
+    (``spawn_key + (3,)``, whatever else was spawned)."""
+    child = np.random.SeedSequence(ss.entropy, spawn_key=tuple(ss.spawn_key) + (3,))
+    res = overconstraint_sweep(pp.H, list(scene.I), pp.width, scene.dR,
+                               np.random.default_rng(child))
+    return {k: [getattr(r, k) for r in res]
+            for k in ("I", "scale", "n_active", "n_redundant", "n_floppy", "O_v", "excess",
+                      "relative_residual", "method")} | {"n_sites": res[0].n_sites,
+                                                          "n_candidates": res[0].n_candidates,
+                                                          "dR": scene.dR}
 
 
 def compute_sample(scene, point_plan, sample) -> dict:
@@ -175,6 +193,16 @@ def compute_sample(scene, point_plan, sample) -> dict:
         (``max|f_elastic - df| / max|df|``: the elastic solve against the
         exact top-down forces on isostatic points; NaN on overconstrained
         ones, where that solve is the only one).
+    ``stiff`` (``O_v_of_I``)
+        Lists over the scene's ``I`` (same order) of the
+        :class:`~granular.stiff_pile.StiffPileResult` fields ``I``, ``scale``
+        (lambda), ``n_active``, ``n_redundant``, ``n_floppy``, ``O_v``,
+        ``excess``, ``relative_residual``, ``method``; and ``n_sites``,
+        ``n_candidates``, ``dR`` (``2 polydispersity``).  One candidate
+        pile per sample (all ``I`` on the same radii), exact counts.
+    ``identity`` (``response_identity``)
+        ``precision`` (the scene's resolved ``identity_precision``),
+        ``relative_error``, ``log_cancellation`` and ``holds`` per bond.
     ``pantograph`` (``pantograph_density``)
         ``density`` (motifs per layer) and ``count`` of
         :func:`granular.pantograph.amplifying_motifs`.
@@ -189,12 +217,18 @@ def compute_sample(scene, point_plan, sample) -> dict:
     (12, [0, 0, 0])
     """
     pp, steps = point_plan, set(point_plan.steps)
-    pile, ss, bonds = sample_pile(scene, pp, sample)
-    rec = {"point": pp.index, "sample": sample, "H": pp.H, "width": pile.width,
-           "overconstraint": pp.overconstraint, "seed": [int(x) for x in ss.entropy],
-           "n_bonds": pile.n_bonds, "n_tensile": pile.n_tensile}
-    if scene.perturbation == "bond_stretch":
-        rec["bonds"] = bonds
+    rec = {"point": pp.index, "sample": sample, "H": pp.H, "width": pp.width,
+           "overconstraint": pp.overconstraint}
+    if "build_pile" in steps:
+        pile, ss, bonds = sample_pile(scene, pp, sample)
+        rec.update(n_bonds=pile.n_bonds, n_tensile=pile.n_tensile)
+        if scene.perturbation == "bond_stretch":
+            rec["bonds"] = bonds
+    else:
+        ss = sample_seed(scene, pp.index, sample)
+    rec["seed"] = [int(x) for x in ss.entropy]
+    if "stiff_pile" in steps:
+        rec["stiff"] = _stiff(scene, pp, ss)
     dec = None
     if "decompose" in steps:
         dec = (pile.local_solver().decomposition if "local_solver" in steps
@@ -242,14 +276,16 @@ def compute_sample(scene, point_plan, sample) -> dict:
                                 if pp.overconstraint == 0 else float("nan"))}
     streaming = "response_streaming" in steps
     if streaming or "response_field" in steps:
-        ens = None
+        ens, hist = None, {}
         if "P_h_histogram" in steps:
             ens = DisplacementHistogramEnsemble(np.asarray(scene.heights, dtype=np.int64),
                                                 log_edges(*scene.log_bins))
+            if streaming:            # binned inside the propagation (the bottom bonds:
+                hist = {"heights": ens.heights, "bins": ens.edges}   # base layer 0)
         logs, logd, grows = [], [], []
         for b in bonds.tolist():
             r = pile.response(b, precision=scene.precision, streaming=streaming,
-                              method=scene.method)
+                              method=scene.method, **hist)
             logs.append(r.log_Dy)
             logd.append(r.log_D)
             grows.append(r.grows)
@@ -266,9 +302,9 @@ def compute_sample(scene, point_plan, sample) -> dict:
         rec["stress"] = {"counts": sd.counts, "below": sd.below, "above": sd.above,
                          "n_bonds": sd.n_bonds}
     if "response_identity" in steps:
-        prec = "exact" if scene.precision == "exact" else "float"
-        ids = response_identities(pile, bonds, precision=prec)
-        rec["identity"] = {"relative_error": [i.relative_error for i in ids],
+        ids = response_identities(pile, bonds, precision=scene.identity_precision)
+        rec["identity"] = {"precision": scene.identity_precision,
+                           "relative_error": [i.relative_error for i in ids],
                            "log_cancellation": [i.log_cancellation for i in ids],
                            "holds": [i.holds for i in ids]}
     if "pantograph_motifs" in steps:
@@ -277,61 +313,14 @@ def compute_sample(scene, point_plan, sample) -> dict:
     return _clean(rec)
 
 
-def _write_atomic(path, text):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def write_sample(out, point, sample, rec):
     """Write one sample record atomically (temporary file, then rename)."""
-    _write_atomic(sample_path(out, point, sample), json.dumps(rec, sort_keys=True))
+    _backends.write_atomic(sample_path(out, point, sample), json.dumps(rec, sort_keys=True))
 
 
 def _task(scene, point_plan, sample, out):
     write_sample(out, point_plan.index, sample, compute_sample(scene, point_plan, sample))
     return point_plan.index, sample
-
-
-def _versions():
-    import numba
-    import scipy
-    try:
-        from importlib.metadata import version
-        pkg = version("isostatic")
-    except Exception:  # pragma: no cover - not installed
-        pkg = "unknown"
-    return {"isostatic": pkg, "python": platform.python_version(), "numpy": np.__version__,
-            "scipy": scipy.__version__, "numba": numba.__version__}
-
-
-def _valid(scene, path, point, sample):
-    """Whether ``path`` holds the complete record of this very sample."""
-    try:
-        rec = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return False
-    return (isinstance(rec, dict) and rec.get("point") == point
-            and rec.get("sample") == sample and rec.get("seed") == [scene.seed, point, sample])
-
-
-def _progress(total, quiet):
-    if quiet or total == 0:
-        return None
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return None
-    import sys
-    return tqdm(total=total, unit="sample", desc="samples", file=sys.stderr,
-                disable=None)     # disable=None: no bar when stderr is not a terminal
 
 
 def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=False,
@@ -405,28 +394,28 @@ def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=Fals
     n_bad = 0
     for pp, s in present:
         path = sample_path(out, pp.index, s)
-        if not _valid(scene, path, pp.index, s):
+        if not _backends.valid_sample(scene, path, pp.index, s):
             os.replace(path, path.with_suffix(".json.bad"))
             n_bad += 1
     todo = [t for t in todo if not sample_path(out, t[0].index, t[1]).exists()]
     n_skipped = scene.samples * len(p.points) - len(todo)
     backend = "dask" if client is not None else "pool" if workers > 1 else "serial"
     meta = {"scene_source": scene.source, "scene_digest": scene.digest, "scene": scene.text,
-            "versions": _versions(), "seed_rule": "SeedSequence([seed, point, sample])",
+            "versions": _backends.versions(), "seed_rule": "SeedSequence([seed, point, sample])",
             "base_seed": scene.seed, "samples_per_point": scene.samples,
             "points": [{"index": pp.index, "H": pp.H, "width": pp.width,
                         "overconstraint": pp.overconstraint, "steps": list(pp.steps)}
                        for pp in p.points],
             "after": list(p.after_steps), "backend": backend,
             "workers": workers if backend == "pool" else 1, "status": "running"}
-    _write_atomic(meta_path, json.dumps(meta, indent=1))
+    _backends.write_atomic(meta_path, json.dumps(meta, indent=1))
     if not quiet:
         print(f"{len(todo)} sample(s) to compute, {n_skipped} on disk"
               + (f" ({n_bad} damaged file(s) renamed *.bad, recomputed)" if n_bad else "")
               + f"; backend {backend}" + (f" ({workers} workers)" if backend == "pool" else ""),
               flush=True)
     t0 = time.perf_counter()
-    bar = _progress(len(todo), quiet)
+    bar = _backends.progress(len(todo), quiet)
     n = 0
     restarts = []
 
@@ -467,7 +456,7 @@ def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=Fals
         if status != "complete":
             meta.update(status=status, computed_this_call=n, skipped=n_skipped,
                         pool_restarts=len(restarts))
-            _write_atomic(meta_path, json.dumps(meta, indent=1))
+            _backends.write_atomic(meta_path, json.dumps(meta, indent=1))
     rows, arrays = [], {}
     for pp in p.points:
         recs = [json.loads(sample_path(out, pp.index, s).read_text(encoding="utf-8"))
@@ -481,9 +470,11 @@ def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=Fals
     meta.update(status="complete", computed_this_call=n, skipped=n_skipped, bad_files=n_bad,
                 pool_restarts=len(restarts), figures=[str(f) for f in figs],
                 seconds_this_call=round(time.perf_counter() - t0, 3))
-    _write_atomic(meta_path, json.dumps(meta, indent=1))
+    _backends.write_atomic(meta_path, json.dumps(meta, indent=1))
     if not quiet:
         print(table(rows))
+        if legend(rows):
+            print(legend(rows))
         print(f"{n} sample(s) computed, {n_skipped} found on disk; results in {out}")
         if p.after:
             print(fig_note)
