@@ -43,7 +43,7 @@ def _run(script, tmp_path_factory, *extra):
         res = json.load(fh)
     if plot:
         assert (out / f"{stem}.png").stat().st_size > 1000
-    assert res["command"].endswith(" ".join(["--quick", "--out", str(out), *extra]))
+    assert res["command"].endswith(" ".join(cmd[2:]))  # the arguments, --no-plot included
     assert "numpy" in res["versions"]
     return res, proc.stdout
 
