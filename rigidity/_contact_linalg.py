@@ -35,13 +35,16 @@ class _Failed(Exception):
         self.iterations = iterations
 
 
-def _equality_qp(R, ks, eps, F, B, n_sites, bonds, pinned):
+def _equality_qp(R, ks, eps, F, B, n_sites, bonds, pinned, count=None):
     """The forces and displacements of the elastic sub-network ``B``: the
     minimiser of ``sum_B f^2 / (2 ks) - eps_B . f_B`` s.t. ``R_B^T f_B = -F``
     (``f_B = ks (eps_B - R_B u)``, ``u`` its multiplier)."""
     RB = R[B]
     dec = decompose((n_sites, bonds[B]), pinned=pinned)
     raw = None
+    if count is not None:
+        count.pebble_games += 1
+        count.factorizations += 1
     if pinned.size and dec.n_floppy == 0:
         try:
             raw = _solve_system(RB, ks[B], eps[B], F, [], "direct", MINRES_RTOL, None)
@@ -50,25 +53,40 @@ def _equality_qp(R, ks, eps, F, B, n_sites, bonds, pinned):
         if raw is not None and not _acceptable(raw, CHECK_RTOL):
             raw = None
     if raw is None:
+        if count is not None and pinned.size and dec.n_floppy == 0:
+            count.factorizations += 1
         raw = _solve_system(RB, ks[B], eps[B], F, [], "shifted", MINRES_RTOL, None)
         if not _acceptable(raw, CHECK_RTOL):
+            if count is not None:
+                count.factorizations += 1
             raw = _solve_system(RB, ks[B], eps[B], F, [], "minres", MINRES_RTOL, None)
             if not _acceptable(raw, CHECK_RTOL):
                 return None
     return raw.u, raw.f
 
 
-def active_set(R, ks, eps, F, f0, n_sites, bonds, pinned, maxiter):
+def active_set(R, ks, eps, F, f0, n_sites, bonds, pinned, maxiter, solve=None, count=None,
+               release_all=False):
     """Primal active-set method for ``min sum f^2 / (2 ks) - eps . f`` s.t.
-    ``R^T f = -F``, ``f >= 0``, from the feasible ``f0``.
+    ``R^T f = -F``, ``f >= 0``, from the feasible ``f0``; each equality QP
+    by ``solve(R, ks, eps, F, B, n_sites, bonds, pinned)`` (default: the
+    pebble game then the matching sparse solve, :func:`_equality_qp`).
+    ``release_all``: at a zero step close every overlapping open contact
+    (not only the most overlapping one); the next step is still a strict
+    descent direction (the equality QP of the larger set has a smaller
+    minimum, as the current point violates its optimality), so the finite
+    termination argument is unchanged.
 
     Returns ``(f, u, iterations)``; raises :class:`_Failed`."""
+    if solve is None:
+        def solve(*a):
+            return _equality_qp(*a, count=count)
     m = R.shape[0]
     f = np.where(f0 > 0, f0, 0.0)
     B = f > 0
     escale = float(np.abs(eps).max()) if m else 0.0
     for it in range(maxiter + 1):
-        sol = _equality_qp(R, ks, eps, F, B, n_sites, bonds, pinned)
+        sol = solve(R, ks, eps, F, B, n_sites, bonds, pinned)
         if sol is None:
             raise _Failed("an equality-constrained step could not be solved", it)
         u, fB = sol
@@ -85,7 +103,10 @@ def active_set(R, ks, eps, F, f0, n_sites, bonds, pinned, maxiter):
                 return f, u, it
             if it == maxiter:
                 raise _Failed(f"maxiter={maxiter} reached", it)
-            B[j] = True  # release the most violated bound: contact j closes
+            if release_all:
+                B |= lam < -tol  # every overlapping open contact closes
+            else:
+                B[j] = True  # release the most violated bound: contact j closes
             continue
         if it == maxiter:
             raise _Failed(f"maxiter={maxiter} reached", it)

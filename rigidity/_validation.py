@@ -410,6 +410,27 @@ def validate_contact_options(maxiter, default_maxiter: int) -> int:
     return int(maxiter)
 
 
+def validate_unilateral_start(method, initial, n_bonds):
+    """Check ``method`` (``"block"`` or ``"active-set"``) and ``initial`` (None,
+    a :class:`~rigidity.ContactState` of the same contacts, or a bool array
+    of closed contacts) of :func:`~rigidity.solve_unilateral`; return the
+    initial working set (bool array, shape ``(n_bonds,)``) or None."""
+    if method not in ("block", "active-set"):
+        raise InvalidNetworkError(f"method must be 'block' or 'active-set'; got {method!r}")
+    if initial is None:
+        return None
+    if method != "block":
+        raise InvalidNetworkError("initial= is used by method='block' only")
+    act = getattr(initial, "active", initial)
+    arr = np.asarray(act)
+    if arr.dtype != np.bool_ or arr.shape != (n_bonds,):
+        raise InvalidNetworkError(
+            f"initial must be a ContactState of this network or a bool array of shape "
+            f"({n_bonds},); got {type(initial).__name__} with dtype {arr.dtype}, "
+            f"shape {arr.shape}")
+    return arr.copy()
+
+
 def validate_disks(positions, radii, margin):
     """Return disk centres (n, 2), radii (n,) > 0 and a margin >= 0 (finite)."""
     pos = validate_positions(positions)

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._contact_block import BLOCK_MAXITER, BLOCK_STALL, MU_RTOL, Counter, block_active_set  # noqa: F401
 from ._contact_linalg import (  # noqa: F401  (constants re-exported)
     GAP_RTOL,
     STEP_RTOL,
@@ -35,14 +36,14 @@ from ._elastic_linalg import _columns, _matrix, _project_out, _trivial_motions, 
 from ._elastic_linalg import _unwrapped
 from ._validation import (
     check_elastic_range,
-    validate_box,
     validate_contact_options,
-    validate_disks,
     validate_loads,
     validate_mismatch,
     validate_stiffness,
     validate_unilateral_scale,
+    validate_unilateral_start,
 )
+from ._disk_contacts import disk_contacts  # noqa: F401  (public here)
 from .decomposition import Decomposition, decompose
 from .elastic import _check_network, _ro
 from .exceptions import ConvergenceError, FloppyNetworkError, InvalidNetworkError
@@ -81,9 +82,13 @@ class ContactState:
     scale : float
         The stiffness scale (``inf`` for :func:`rigid_limit`).
     iterations : int
-        Active-set steps (unilateral) or simplex iterations (rigid limit).
+        Active-set steps (unilateral: block and single-pivot steps added)
+        or simplex iterations (rigid limit).
     method : str
-        ``"active-set"`` or ``"highs-ds"``.
+        ``"primal-dual-active-set"`` (block method converged),
+        ``"primal-dual-active-set+active-set"`` (its safeguard ran the
+        single-pivot method), ``"active-set"`` (single pivots only) or
+        ``"highs-ds"`` (rigid limit).
     residual, relative_residual : float
         ``max |R^T f + F|`` on the free coordinates, and divided by
         ``max(|F| + |R|^T |f|)``.
@@ -92,6 +97,15 @@ class ContactState:
         left once the contact's own compliance is removed (``h = gaps`` in
         the rigid limit): zero for an exact solution (``f >= 0``, ``h <= 0``,
         ``f h = 0``).
+    factorizations : int
+        Linear solves of sub-networks (each a sparse factorisation, or a
+        MINRES run) made by :func:`solve_unilateral` (0 for the rigid limit).
+    pebble_games : int
+        Pebble games it ran to classify working sets (the decomposition of
+        the result not counted).
+    used_lp : bool
+        Whether it solved the rigid-limit LP (phase 1 of ``"active-set"``,
+        or the safeguard of the block method); True for :func:`rigid_limit`.
     """
 
     active: np.ndarray
@@ -106,6 +120,9 @@ class ContactState:
     residual: float
     relative_residual: float
     complementarity: float
+    factorizations: int = 0
+    pebble_games: int = 0
+    used_lp: bool = True
 
     def __repr__(self):
         return (
@@ -126,7 +143,7 @@ def _setup(network, mismatch, loads):
     return eps, F_all, free, R
 
 
-def _state(network, R, free, eps, F_all, f, u, ks_inv, iterations, method, scale):
+def _state(network, R, free, eps, F_all, f, u, ks_inv, iterations, method, scale, work=None):
     n = network.n_sites
     F = F_all[free].reshape(-1)
     gaps = eps - R @ u
@@ -144,12 +161,14 @@ def _state(network, R, free, eps, F_all, f, u, ks_inv, iterations, method, scale
         decomposition=dec, n_redundant=int(dec.n_redundant), scale=float(scale),
         iterations=int(iterations), method=method, residual=res,
         relative_residual=res / s if s > 0 else 0.0, complementarity=comp,
+        **({} if work is None else dict(factorizations=work.factorizations,
+                                        pebble_games=work.pebble_games, used_lp=work.lp)),
     )
 
 
 # ------------------------------------------------------------------ soft
 def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *,
-                     maxiter=None) -> ContactState:
+                     maxiter=None, method="block", initial=None) -> ContactState:
     """Equilibrium of push-only elastic contacts (small displacements).
 
     Every bond is a candidate contact with force ``f_b = scale k_b max(0,
@@ -168,13 +187,24 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     scale : float, default 1.0
         Common stiffness factor ``lambda > 0`` (``k -> lambda k``).
     maxiter : int, optional
-        Active-set iteration limit (default ``50 + 4 n_bonds``).
+        Iteration limit, block and single-pivot steps together (default
+        ``50 + 4 n_bonds``).
+    method : {"block", "active-set"}, default "block"
+        ``"block"``: the primal-dual active-set method with its safeguard;
+        ``"active-set"``: the single-pivot primal active-set method from the
+        rigid-limit LP vertex (slower; kept as a reference).
+    initial : ContactState or ndarray of bool, optional
+        ``"block"`` only: the first working set (closed contacts), e.g. the
+        state at the previous scale of a sweep (a warm start); default all
+        candidate contacts closed.  It changes the path, not the answer.
 
     Returns
     -------
     ContactState
-        ``method="active-set"``; ``iterations`` the number of active-set
-        steps after the LP phase.
+        ``method`` names what ran (``"primal-dual-active-set"``, or
+        ``"primal-dual-active-set+active-set"`` when the safeguard took
+        over, or ``"active-set"``); ``iterations`` the steps, and
+        ``factorizations``, ``pebble_games``, ``used_lp`` the work.
 
     Raises
     ------
@@ -199,7 +229,7 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     exchanging min and max gives the dual, a strictly convex QP in the
     forces::
 
-        minimise  sum_b f_b^2 / (2 scale k_b) - eps . f
+        minimise  q(f) = sum_b f_b^2 / (2 scale k_b) - eps . f
         subject to  R^T f + F = 0,  f >= 0,
 
     whose Lagrange multipliers of the equilibrium constraints are the
@@ -207,22 +237,59 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     ``f_b = scale k_b (eps_b - (R u)_b)`` where ``f_b > 0`` and ``eps_b - (R
     u)_b <= 0`` where ``f_b = 0``.  So the forces are unique, and a solution
     exists exactly when the constraints are feasible (some push-only forces
-    balance the loads), else :class:`FloppyNetworkError`.
+    balance the loads), else :class:`FloppyNetworkError`.  Both methods stop
+    only on this KKT test (forces ``>= -1e-12`` times the force scale, gaps
+    of open contacts ``<= GAP_RTOL = 1e-11`` times ``max |eps| + max |R
+    u|``, equilibrium of the sub-network solve to ``CHECK_RTOL = 1e-8``
+    relative, in practice ~1e-15), so whichever path is taken the result is
+    the unique KKT point to that tolerance.
 
-    Method, in force space (it stays well conditioned at any ``scale``, where
-    a primal Newton method crawls along the floppy motions of grains that
-    have lost their contacts):
+    A working set ``B`` (closed contacts) defines an equality QP, the linear
+    elastic solve of the sub-network ``B`` (``f_B = scale k_B (eps_B - R_B
+    u)``, ``R_B^T f_B = -F``): direct sparse LU with refinement, or the
+    shifted least-norm solve of :func:`~rigidity.solve_elastic` when ``B``
+    is floppy.
+
+    ``method="block"``: a semismooth Newton method for the contact law
+    (the primal-dual active-set method of Hintermüller, Ito & Kunisch, SIAM
+    J. Optim. 13, 865, 2002, which changes any number of contacts per
+    iteration), globalised by an exact line search on the energy ``E``.
+    From the working set ``A`` (default: all candidates closed, or
+    ``initial``) solve the equality QP on ``A``, giving ``u_A``.  If its
+    forces are ``>= 0`` and no other contact overlaps at ``u_A``, that is
+    the KKT point.  Otherwise step ``u <- u + t (u_A - u)`` with ``t`` the
+    exact minimiser of the convex piecewise-quadratic ``E`` on that line
+    (sorted breakpoints, ``O(m log m)``; ``u_A`` minimises a convex
+    quadratic model touching ``E`` to first order at ``u``, so the
+    direction is a descent direction), and let ``A`` be the contacts closed
+    at the new ``u``.  When ``A`` cannot carry the loads (a loaded
+    mechanism: grains that would fall) the direction is the regularised
+    Newton step ``(H_A + mu W) d = -grad E`` (``mu = MU_RTOL = 1e-6`` times
+    the largest site stiffness), so the grains fall until the line search
+    stops them on contacts.  ``E`` never increases.  Safeguard
+    (termination is guaranteed): after ``BLOCK_MAXITER = 60`` iterations,
+    or ``BLOCK_STALL = 6`` without a new minimum of the number of violated
+    conditions, or a direction along which ``E`` is unbounded, the
+    active-set method below continues (closing, at a zero step, every
+    overlapping contact at once: still a strict descent, so still finite)
+    from the rigid-limit LP vertex or the best feasible block iterate,
+    whichever has the lower ``q``.  No pebble game is needed to choose the
+    solver: the LU is tried unless a free site has fewer than two closed
+    contacts, and a singular or unacceptable LU (residual, amplification
+    checks) falls back to the shifted solve.  At ``I << 1`` it takes ~20-30
+    iterations cold and 1-10 warm (``initial=`` the state of the
+    neighbouring scale); at ``I >> 1`` (stiff grains, few contacts change
+    from the LP vertex) it stalls and the safeguard does the work.
+
+    ``method="active-set"`` (and the safeguard):
 
     1. phase 1: a feasible vertex ``f0``, the rigid-limit LP of
        :func:`rigid_limit` (HiGHS dual simplex), which is also the answer as
        ``scale -> infinity``;
     2. the primal active-set method for convex QP (Nocedal & Wright,
        *Numerical Optimization*, 2nd ed., Alg. 16.3): the working set holds
-       the open contacts (``f_b = 0``); each step solves the equality QP on the
-       other contacts, which is the linear elastic solve of that
-       sub-network (the sparse solvers of :func:`~rigidity.solve_elastic`:
-       direct LU when it is rigid, the shifted least-norm solve when it is
-       floppy), then moves toward it until a force reaches 0 (that contact
+       the closed contacts; each step solves the equality QP on it, then
+       moves toward its solution until a force reaches 0 (that contact
        opens).  When the step is zero, the open contact with the most
        negative multiplier ``(R u)_b - eps_b`` (the largest overlap) is
        closed; when none is negative, the KKT conditions hold.
@@ -233,12 +300,17 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     with a larger objective, so there are finitely many working sets and the
     method stops after finitely many steps (Nocedal & Wright, Sec. 16.5;
     degenerate zero-length steps could cycle in theory: ``maxiter`` guards).
-    At large ``scale`` the LP vertex is already (nearly) optimal and few
-    steps follow; each step costs a pebble game and one sparse
-    factorisation.  A floppy working set leaves the multipliers ``u``
-    non-unique; the least-norm choice is used (a rattler's contacts may then
-    need an extra step, never a wrong answer: the final state satisfies the
-    contact law with that ``u``).
+    It changes one contact per step, each step costing a pebble game (to
+    pick the solver) and a sparse factorisation: thousands of steps for a
+    large soft packing, whose active set is far from the LP vertex.  A
+    floppy working set leaves the multipliers ``u`` non-unique; the
+    least-norm choice is used (a rattler's contacts may then need an extra
+    step, never a wrong answer: the final state satisfies the contact law
+    with that ``u``).
+
+    Cost (``benchmarks/bench_contacts.py``): one or two sparse
+    factorisations of a 2D sub-network per block iteration; see the README
+    section "Unilateral contacts: speed" for measured times.
 
     Examples
     --------
@@ -253,21 +325,52 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     ...                       loads=[[0, 0], [0, 0], [0, -1]])
     >>> st.active.tolist(), np.round(st.forces, 6).tolist()
     ([True, False], [1.0, 0.0])
-    >>> st.n_redundant, bool(st.relative_residual < 1e-12)
-    (0, True)
+    >>> st.method, st.iterations, st.n_redundant, bool(st.relative_residual < 1e-12)
+    ('primal-dual-active-set', 1, 0, True)
+
+    (With both contacts closed the far disk is pulled by exactly zero: a
+    degenerate KKT point, found by the first block iteration.)
+
+    Warm start at a larger scale from that state; the single-pivot method
+    agrees:
+
+    >>> st2 = solve_unilateral(net, 100.0, [0.01, -0.2], [[0, 0], [0, 0], [0, -1]],
+    ...                        scale=10.0, initial=st)
+    >>> st2.iterations, st2.used_lp
+    (1, False)
+    >>> old = solve_unilateral(net, 100.0, [0.01, -0.2], [[0, 0], [0, 0], [0, -1]],
+    ...                        scale=10.0, method="active-set")
+    >>> old.method, bool(np.allclose(old.forces, st2.forces, rtol=1e-12, atol=0))
+    ('active-set', True)
     """
     eps, F_all, free, R = _setup(network, mismatch, loads)
     m = network.n_bonds
     k = validate_stiffness(stiffness, m)
     s = validate_unilateral_scale(scale)
     maxiter = validate_contact_options(maxiter, 50 + 4 * m)
+    B0 = validate_unilateral_start(method, initial, m)
     ks = s * k
     check_elastic_range(ks, eps, F_all)
     F = F_all[free].reshape(-1)
-    f0, _, _ = _lp(network, R, eps, F)
+    _check_pinned_overlap(network, eps)
+    work = Counter()
+    args = (network.n_sites, network.bonds, network.pinned)
     try:
-        f, u, iters = active_set(R, ks, eps, F, f0, network.n_sites, network.bonds,
-                                 network.pinned, maxiter)
+        if F.size == 0:  # nothing free: nothing moves
+            f, u, iters, name = np.zeros(m), np.zeros(0), 0, "active-set"
+        elif method == "active-set":
+            f0, _, _ = _lp(network, R, eps, F)
+            work.lp = True
+            f, u, iters = active_set(R, ks, eps, F, f0, *args, maxiter, count=work)
+            name = "active-set"
+        else:
+            def feasible():
+                return _lp(network, R, eps, F)[0]
+
+            start = np.ones(m, dtype=bool) if B0 is None else B0
+            f, u, iters = block_active_set(R, ks, eps, F, start, *args, maxiter, feasible,
+                                           work)
+            name = "primal-dual-active-set" + ("+active-set" if work.fallback else "")
     except _Failed as exc:
         raise ConvergenceError(
             f"solve_unilateral stopped after {exc.iterations} active-set iterations: "
@@ -275,13 +378,12 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     if network.pinned.size == 0 and free.size:
         pos = _unwrapped(network.positions, network.bonds, network.bond_vectors(), network.box)
         u = _project_out(u, _trivial_motions(pos, free, R))
-    return _state(network, R, free, eps, F_all, f, u, 1.0 / ks, iters, "active-set", s)
+    return _state(network, R, free, eps, F_all, f, u, 1.0 / ks, iters, name, s, work)
 
 
-def _lp(network, R, eps, F):
-    """The rigid-limit LP: forces, displacements (dual), simplex iterations."""
-    m = network.n_bonds
+def _check_pinned_overlap(network, eps):
     pin = network.is_pinned
+    m = network.n_bonds
     both = pin[network.bonds[:, 0]] & pin[network.bonds[:, 1]] if m else pin[:0]
     stuck = np.flatnonzero(both & (eps > 0))
     if stuck.size:
@@ -289,6 +391,13 @@ def _lp(network, R, eps, F):
         raise InvalidNetworkError(
             f"bond {b} joins two pinned sites {network.bonds[b].tolist()} with overlap "
             f"{eps[b]:g} > 0: rigid grains cannot remove it (no rigid limit)")
+
+
+def _lp(network, R, eps, F):
+    """The rigid-limit LP: forces, displacements (dual), simplex iterations."""
+    m = network.n_bonds
+    pin = network.is_pinned
+    _check_pinned_overlap(network, eps)
     if F.size == 0:
         return np.zeros(m), np.zeros(0), 0
     res = lp_forces(R, eps, F)
@@ -407,77 +516,3 @@ def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL) -> Co
     top = max(float(np.abs(F).max()) if F.size else 0.0, float(f.max()) if m else 0.0)
     f = np.where(f > active_rtol * top, f, 0.0)
     return _state(network, R, free, eps, F_all, f, u, np.zeros(m), nit, "highs-ds", np.inf)
-
-
-# --------------------------------------------------------------- packings
-def disk_contacts(positions, radii, margin=0.0, box=None):
-    """Candidate contacts of a disk packing: pairs whose gap is at most ``margin``.
-
-    Parameters
-    ----------
-    positions : array_like, shape (n, 2)
-        Disk centres.
-    radii : array_like, shape (n,)
-        Radii, > 0.
-    margin : float, default 0.0
-        Largest gap ``|x_i - x_j| - R_i - R_j`` of a listed pair (>= 0).
-    box : float, or sequence of two (float or None), optional
-        Periodic box lengths (None: open axis), as for
-        :class:`~rigidity.Network` (minimum image).
-
-    Returns
-    -------
-    bonds : ndarray of int, shape (m, 2)
-        Pairs ``i < j``, sorted.
-    mismatch : ndarray, shape (m,)
-        ``R_i + R_j - |x_i - x_j|`` (``> 0`` an overlap, ``< 0`` a gap).
-
-    Notes
-    -----
-    ``scipy.spatial.cKDTree.query_pairs`` with cut-off ``2 max(R) + margin``,
-    then the exact test per pair: ``O(n log n)`` for a packing.  Along an open
-    axis of a periodic ``box`` the tree gets a period larger than twice the
-    extent plus the cut-off, so nothing wraps there.
-
-    Examples
-    --------
-    >>> from rigidity import disk_contacts
-    >>> bonds, eps = disk_contacts([[0, 0], [1.9, 0], [4, 0]], [1.0, 1.0, 1.0], margin=0.05)
-    >>> bonds.tolist(), eps.round(6).tolist()    # 1-2 has a gap of 0.1 > margin
-    ([[0, 1]], [0.1])
-    >>> disk_contacts([[0, 0], [1.9, 0], [4, 0]], [1.0] * 3, margin=0.5)[0].tolist()
-    [[0, 1], [1, 2]]
-    """
-    from scipy.spatial import cKDTree
-
-    pos, rad, margin = validate_disks(positions, radii, margin)
-    Lb = validate_box(box)
-    n = pos.shape[0]
-    if n < 2:
-        return np.zeros((0, 2), dtype=np.int64), np.zeros(0)
-    cut = 2.0 * float(rad.max()) + margin
-    if Lb is None:
-        pairs = cKDTree(pos).query_pairs(cut, output_type="ndarray")
-    else:
-        p = pos.copy()
-        size = np.empty(2)
-        for ax in range(2):
-            if np.isnan(Lb[ax]):
-                p[:, ax] -= p[:, ax].min()
-                size[ax] = 2.0 * (float(p[:, ax].max()) + cut) + 1.0
-            else:
-                p[:, ax] %= Lb[ax]
-                size[ax] = Lb[ax]
-        p = np.minimum(p, np.nextafter(size, 0))  # cKDTree wants data < boxsize
-        pairs = cKDTree(p, boxsize=size).query_pairs(cut, output_type="ndarray")
-    pairs = np.sort(np.asarray(pairs, dtype=np.int64).reshape(-1, 2), axis=1)
-    d = pos[pairs[:, 1]] - pos[pairs[:, 0]]
-    if Lb is not None:
-        for ax in range(2):
-            if not np.isnan(Lb[ax]):
-                d[:, ax] -= Lb[ax] * np.round(d[:, ax] / Lb[ax])
-    eps = rad[pairs[:, 0]] + rad[pairs[:, 1]] - np.hypot(d[:, 0], d[:, 1])
-    keep = -eps <= margin
-    pairs, eps = pairs[keep], eps[keep]
-    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
-    return pairs[order], eps[order]
