@@ -23,8 +23,9 @@ previous implementation), ``block`` (cold start: all contacts closed) and
 ``block warm`` (started from the active set of the previous, smaller I of
 the sweep: a sweep's cost per point).  ``active-set`` is skipped when its
 predicted time (the previous size's, times the bond ratio to the power 2)
-exceeds ``--time-limit``.  The machine may be shared: timings are medians
-from one run, compare the ratios.
+exceeds ``--time-limit``, or above ``--old-max-bonds`` contacts.  The
+machine may be shared: timings are medians from one run, compare the
+ratios.
 """
 
 from __future__ import annotations
@@ -84,8 +85,8 @@ def run(args):
         for I in args.I:
             lam = I * fl_mean / eps_mean
             res = {}
-            skip_old = False
-            if prev_old is not None:
+            skip_old = net.n_bonds > args.old_max_bonds
+            if prev_old is not None and not skip_old:
                 mb, tb = prev_old
                 skip_old = tb is None or tb * (net.n_bonds / mb) ** 2 > args.time_limit
             todo = [("block", {}), ("block warm", {"initial": warm})]
@@ -114,8 +115,9 @@ def run(args):
                 rows.append(row)
                 _print(row)
             if skip_old:
-                rows.append(dict(base, I=I, scale=lam, method="active-set", time=None,
-                                 note=f"skipped (predicted > {args.time_limit:g} s)"))
+                why = (f"skipped (> {args.old_max_bonds} bonds)" if net.n_bonds >
+                       args.old_max_bonds else f"skipped (predicted > {args.time_limit:g} s)")
+                rows.append(dict(base, I=I, scale=lam, method="active-set", time=None, note=why))
                 _print(rows[-1])
             warm = res["block"][0]
     return rows
@@ -149,6 +151,8 @@ def main(argv=None):
     ap.add_argument("--margin", type=float, default=0.3)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--time-limit", type=float, default=600.0)
+    ap.add_argument("--old-max-bonds", type=int, default=20000,
+                    help="skip the single-pivot method above this many contacts")
     ap.add_argument("--json")
     args = ap.parse_args(argv)
     rows = run(args)

@@ -4,6 +4,8 @@ Run (from the repository root, with the package and the test oracle importable):
 
     python benchmarks/bench_elastic.py                         # L = 7 .. 590
     python benchmarks/bench_elastic.py --sizes 7 10 32 --repeats 3 --json out.json
+    python benchmarks/bench_elastic.py --sizes 590 --no-lambda --time-limit 300 \
+        --options splu cholmod cg:1e-08 cg:1e-12 "solve_elastic direct"   # ~10^6 bonds
 
 Networks.  ``triangular_lattice(L, p, periodic=False, seed)`` with positions
 jittered by 0.02 (generic geometry: no straight lines of bonds, which are
@@ -18,7 +20,11 @@ eps``; forces ``f = k (eps - R u)``.  The options:
 
 * ``splu``: ``scipy.sparse.linalg.splu(A)`` (SuperLU, COLAMD, default
   pivoting), one solve, no refinement.
-* ``cholmod``: scikit-sparse CHOLMOD, if importable.
+* ``cholmod``: scikit-sparse CHOLMOD (``sksparse.cholmod.cholesky``,
+  supernodal LL^T, AMD/METIS ordering), if importable.  scikit-sparse
+  0.5.0 (the newest) does not build against Debian 12's SuiteSparse 5.12;
+  ``apt-get install libsuitesparse-dev`` then ``pip install
+  scikit-sparse==0.4.16`` does.
 * ``cg``, ``minres``: scipy, Jacobi (diagonal) preconditioner, ``rtol`` =
   the tolerance (relative residual of the preconditioned system).
 * ``lsqr``: scipy LSQR on the weighted least-squares forms, two solves: the
@@ -324,6 +330,8 @@ def run_sizes(args):
                 rname = "ld-refined"
             fr, ur = ref[rname]
             for name, tol, fn in OPTIONS:
+                if args.options and not any(_picked(o, name, tol) for o in args.options):
+                    continue
                 row = dict(base, option=name, tol=tol, reference=rname)
                 if name == "cholmod" and _cholmod is None:
                     rows.append(dict(row, force_err=None, disp_err=None, time=None,
@@ -355,6 +363,12 @@ def run_sizes(args):
             _print_rows([r for r in rows if r["L"] == L and r["stiffness"] == kind])
             sys.stdout.flush()
     return rows
+
+
+def _picked(spec, name, tol):
+    """``spec`` is ``name`` or ``name:tol`` (tol compared as a float)."""
+    n, _, t = spec.partition(":")
+    return n == name and (not t or (tol is not None and float(t) == tol))
 
 
 def _fmt(x, spec):
@@ -441,6 +455,9 @@ def main(argv=None):
     ap.add_argument("--mp-max-free", type=int, default=100,
                     help="largest number of free sites for the mpmath reference")
     ap.add_argument("--no-lambda", action="store_true", help="skip the large-lambda section")
+    ap.add_argument("--options", nargs="+", metavar="NAME[:TOL]",
+                    help="run only these options, e.g. splu cholmod cg:1e-08 "
+                         "'solve_elastic direct' (default: all)")
     ap.add_argument("--json", help="write the rows to this file")
     args = ap.parse_args(argv)
     print(f"rigidity {getattr(rigidity, '__version__', '?')}, numpy {np.__version__}, "

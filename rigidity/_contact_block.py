@@ -23,7 +23,7 @@ BLOCK_MAXITER = 60
 BLOCK_STALL = 6
 #: regularisation of the Newton matrix when the closed contacts cannot
 #: carry the loads: ``H + MU_RTOL max(w) W`` (``w``: stiffness sum per site)
-MU_RTOL = 1e-6
+MU_RTOL = 1e-2
 
 
 class Counter:
@@ -38,7 +38,7 @@ class Counter:
         self.lp = False
 
 
-def fast_equality_qp(R, ks, eps, F, B, n_sites, bonds, pinned, count):
+def fast_equality_qp(R, ks, eps, F, B, n_sites, bonds, pinned, count, minres=True):
     """The elastic solve of the sub-network ``B`` (see
     :func:`rigidity._contact_linalg._equality_qp`) without a pebble game:
     direct LU unless a free site has fewer than two contacts in ``B`` (then
@@ -64,6 +64,8 @@ def fast_equality_qp(R, ks, eps, F, B, n_sites, bonds, pinned, count):
         count.factorizations += 1
         raw = _solve_system(RB, ks[B], eps[B], F, [], "shifted", MINRES_RTOL, None)
         if not _acceptable(raw, CHECK_RTOL):
+            if not minres:
+                return None
             count.factorizations += 1
             raw = _solve_system(RB, ks[B], eps[B], F, [], "minres", MINRES_RTOL, None)
             if not _acceptable(raw, CHECK_RTOL):
@@ -163,7 +165,7 @@ def block_active_set(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasibl
     u = None
     best, since = np.inf, 0
     for _ in range(BLOCK_MAXITER):
-        sol = fast_equality_qp(R, ks, eps, F, A, n_sites, bonds, pinned, count)
+        sol = fast_equality_qp(R, ks, eps, F, A, n_sites, bonds, pinned, count, minres=False)
         count.block += 1
         if sol is not None:
             uA, fA = sol

@@ -264,7 +264,7 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     direction is a descent direction), and let ``A`` be the contacts closed
     at the new ``u``.  When ``A`` cannot carry the loads (a loaded
     mechanism: grains that would fall) the direction is the regularised
-    Newton step ``(H_A + mu W) d = -grad E`` (``mu = MU_RTOL = 1e-6`` times
+    Newton step ``(H_A + mu W) d = -grad E`` (``mu = MU_RTOL = 1e-2`` times
     the largest site stiffness), so the grains fall until the line search
     stops them on contacts.  ``E`` never increases.  Safeguard
     (termination is guaranteed): after ``BLOCK_MAXITER = 60`` iterations,
