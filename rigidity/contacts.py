@@ -276,9 +276,9 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     whichever has the lower ``q``.  No pebble game is needed to choose the
     solver: the LU is tried unless a free site has fewer than two closed
     contacts, and a singular or unacceptable LU (residual, amplification
-    checks) falls back to the shifted solve.  At ``I << 1`` it takes ~20-30
-    iterations cold and 1-10 warm (``initial=`` the state of the
-    neighbouring scale); at ``I >> 1`` (stiff grains, few contacts change
+    checks) falls back to the shifted solve.  At ``I << 1`` it took 14-38
+    iterations cold and 1-2 warm (``initial=`` the state of the
+    neighbouring scale) on 306- and 3025-disk piles; at ``I >> 1`` (stiff grains, few contacts change
     from the LP vertex) it stalls and the safeguard does the work.
 
     ``method="active-set"`` (and the safeguard):
