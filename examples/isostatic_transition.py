@@ -329,12 +329,13 @@ def run(args):
 
     I_grid = np.logspace(math.log10(args.I_min), math.log10(args.I_max), args.points)
     sweep = []
+    st = None  # warm start: each scale starts from the previous scale's contact state
     _log(f"{'I':>10} {'lambda':>10} {'active':>7} {'z':>6} {'red/N':>7} {'floppy':>6} "
          f"{'max overlap':>11} {'iters':>6} {'time':>6}")
     for I in I_grid:
         lam = float(I * fl_mean / eps_mean)
         t1 = time.perf_counter()
-        st = solve_unilateral(net, 1.0, eps, F, scale=lam)
+        st = solve_unilateral(net, 1.0, eps, F, scale=lam, initial=st)
         rec = _record(st, net, n_free, pin, eps_mean, fl_mean, lam)
         rec["I"] = float(I)
         rec["time"] = time.perf_counter() - t1

@@ -174,13 +174,15 @@ def overconstraint_sweep(H, I_values, width=None, dR=0.1, seed=None, *, maxiter=
     if maxiter is None:
         maxiter = 50 + 20 * pile.n_bonds
     out = []
+    prev = None  # warm start: the contact state at the previous finite I
     for I in Is:
         if math.isinf(I):
             st = rigid_limit(net, eps, F)
             lam = math.inf
         else:
             lam = I * 1.0 * H / (1.0 * dR)   # lambda = I W H / (k dR), W = k = 1
-            st = solve_unilateral(net, 1.0, eps, F, lam, maxiter=maxiter)
+            st = solve_unilateral(net, 1.0, eps, F, lam, maxiter=maxiter, initial=prev)
+            prev = st
         out.append(_result(st, I, lam, pile, dR, seed))
     return tuple(out)
 

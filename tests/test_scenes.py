@@ -569,7 +569,7 @@ def test_O_v_of_I_sample_matches_stiff_pile_and_is_reproducible():
     st = rec["stiff"]
     assert st["I"] == [1.0, float("inf")] and st["dR"] == 0.1
     assert st["O_v"] == [r.O_v for r in ref] and st["n_redundant"] == [r.n_redundant for r in ref]
-    assert st["method"] == ["active-set", "highs-ds"]
+    assert st["method"] == [r.method for r in ref]
     assert st["n_sites"] == 48 and st["n_candidates"] == 3 * 48
     assert 0 <= st["O_v"][1] <= st["O_v"][0] <= 1
     assert [r * 48 for r in st["O_v"]] == st["n_redundant"]
