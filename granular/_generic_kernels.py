@@ -26,7 +26,8 @@ import numpy as np
 
 from rigidity._numba import jit
 
-from ._pile_kernels import bin_chosen, bond_slot, finish_layer, lower_site, srl_choice
+from ._pile_kernels import (bin_chosen, bond_slot, finish_layer, lower_site, quiet_layer,
+                            srl_choice)
 
 
 @jit
@@ -126,13 +127,7 @@ def response_generic_kernel(H, W, P, config, site, direction, dl, scaled, full, 
     e = 0
     for k in range(H):
         if k < k0:
-            exponent[k] = 0
-            lsum_y[k] = 0.0
-            lsum[k] = 0.0
-            lmax_y[k] = 0.0
-            for j in range(hist_layer.shape[0]):
-                if hist_layer[j] == k:
-                    hmisc[j, 0] += W
+            quiet_layer(k, W, exponent, lsum_y, lsum, lmax_y, hist_layer, hmisc)
             continue
         for half in range(2):
             lowbuf = prev if half == 0 else cur

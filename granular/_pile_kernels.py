@@ -266,6 +266,20 @@ def bin_chosen(cur, k, W, e, hist_layer, edges, hpos, hneg, hmisc):
 
 
 @jit
+def quiet_layer(k, W, exponent, lsum_y, lsum, lmax_y, hist_layer, hmisc):
+    """Summaries of a layer ``k`` below the perturbation (it does not move):
+    zero sums, exponent 0, and its ``W`` sites counted as zeros (``hmisc[j,
+    0]``) in every histogram ``j`` of that layer."""
+    exponent[k] = 0
+    lsum_y[k] = 0.0
+    lsum[k] = 0.0
+    lmax_y[k] = 0.0
+    for j in range(hist_layer.shape[0]):
+        if hist_layer[j] == k:
+            hmisc[j, 0] += W
+
+
+@jit
 def lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur):
     """Scaled displacements of layer ``k`` (into ``cur``) from those of layer
     ``k - 1`` (``prev``) on the perfect lattice; ``config[i - cfg_off]`` is
@@ -309,13 +323,7 @@ def response_layers(k_lo, k_hi, W, config, cfg_off, site, direction, dl, scaled,
     n = 0
     for k in range(k_lo, k_hi):
         if k < k0:
-            exponent[k] = 0
-            lsum_y[k] = 0.0
-            lsum[k] = 0.0
-            lmax_y[k] = 0.0
-            for j in range(hist_layer.shape[0]):
-                if hist_layer[j] == k:
-                    hmisc[j, 0] += W
+            quiet_layer(k, W, exponent, lsum_y, lsum, lmax_y, hist_layer, hmisc)
             continue
         # the floor and the layers below the perturbation are 0: prev is then 0
         lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur)
