@@ -223,8 +223,11 @@ def block_active_set(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasibl
         return fast_equality_qp(R_, ks_, eps_, F_, B_, n_, b_, p_, count)
 
     try:
+        # one contact closes per zero step (Nocedal & Wright, Alg. 16.3): closing every
+        # overlapping contact at once cycled on a degenerate H = 16 stiff pile
+        # (granular.stiff_pile, seed [0, 3], I = 30: > 15 000 steps; single pivot: 289)
         f, u, piv = active_set(R, ks, eps, F, x, n_sites, bonds, pinned,
-                               max(1, maxiter - count.block), solve=solve, release_all=True)
+                               max(1, maxiter - count.block), solve=solve)
     except _Failed as exc:
         raise _Failed(exc.why, exc.iterations + count.block) from None
     count.pivots = piv

@@ -53,3 +53,22 @@ def test_validation(kw):
     args.update(kw)
     with pytest.raises(InvalidNetworkError):
         overconstraint_density(4, **args)
+
+
+def test_degenerate_stiff_pile_terminates_and_matches_single_pivot():
+    """Regression: on this H = 16 pile at I = 30 the block method's safeguard
+    used to close every overlapping contact at once and cycled (> 15 000
+    steps, ConvergenceError); one closure per zero step terminates, with the
+    forces of the plain single-pivot method."""
+    from granular.stiff_pile import stiff_pile_problem
+    from rigidity import solve_unilateral
+
+    H, dR, I = 16, 0.1, 30.0
+    pile, _, eps, F = stiff_pile_problem(H, H, dR, [0, 3])
+    net = pile.network()
+    lam = I * H / dR
+    block = solve_unilateral(net, 1.0, eps, F, lam, maxiter=50 + 20 * pile.n_bonds)
+    single = solve_unilateral(net, 1.0, eps, F, lam, method="active-set")
+    scale = float(np.abs(single.forces).max())
+    assert float(np.abs(block.forces - single.forces).max()) <= 1e-9 * scale
+    assert block.relative_residual < 1e-12
