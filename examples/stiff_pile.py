@@ -17,11 +17,16 @@ Usage::
     python examples/stiff_pile.py                  # H = 12, 4 samples, ~10 min (shared machine)
     python examples/stiff_pile.py --quick --out /tmp/sp
     python examples/stiff_pile.py --H 16 --samples 2 --dR 0.05
+
+Every finished sample is written at once to ``OUT/stiff_pile.samples.json``
+(atomic rename); ``--resume`` reuses the samples found there for the same
+parameters instead of recomputing them.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -30,7 +35,33 @@ import time
 
 import numpy as np
 
-from granular.stiff_pile import overconstraint_sweep
+from granular.stiff_pile import StiffPileResult, overconstraint_sweep
+
+
+def _finite(x):
+    return "inf" if isinstance(x, float) and math.isinf(x) else x
+
+
+def _load_samples(path, key):
+    """Finished samples of an earlier run with the same parameters (``key``)."""
+    if not os.path.exists(path):
+        return []
+    with open(path) as fh:
+        old = json.load(fh)
+    if old.get("key") != key:
+        raise SystemExit(f"{path} holds samples of other parameters {old.get('key')}; "
+                         "use another --out or delete it")
+    return [tuple(StiffPileResult(**{k: (math.inf if v == "inf" else v) for k, v in r.items()})
+                  for r in rs) for rs in old["samples"]]
+
+
+def _save_samples(path, key, runs):
+    tmp = path + ".tmp"
+    with open(tmp, "w") as fh:
+        json.dump({"key": key, "samples": [[{k: _finite(v) for k, v in
+                                              dataclasses.asdict(r).items()} for r in rs]
+                                            for rs in runs]}, fh)
+    os.replace(tmp, path)
 
 
 def main(argv=None):
@@ -45,17 +76,25 @@ def main(argv=None):
     ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
                                                   "figures"))
     ap.add_argument("--no-plot", action="store_true")
+    ap.add_argument("--resume", action="store_true",
+                    help="reuse the finished samples in OUT/stiff_pile.samples.json")
     argv = list(sys.argv[1:] if argv is None else argv)
     a = ap.parse_args(argv)
     if a.quick:
         a.H, a.samples, a.I = 6, 2, [0.01, 1, 100]
     Is = list(a.I) + [math.inf]
     t0 = time.perf_counter()
-    runs = []
-    for s in range(a.samples):
+    os.makedirs(a.out, exist_ok=True)
+    spath = os.path.join(a.out, "stiff_pile.samples.json")
+    key = {"H": a.H, "dR": a.dR, "I": [_finite(float(x)) for x in Is], "seed": a.seed}
+    runs = _load_samples(spath, key)[:a.samples] if a.resume else []
+    if runs:
+        print(f"{len(runs)} finished sample(s) reused from {spath}")
+    for s in range(len(runs), a.samples):
         t = time.perf_counter()
         rs = overconstraint_sweep(a.H, Is, dR=a.dR, seed=[a.seed, s])
         runs.append(rs)
+        _save_samples(spath, key, runs)
         print(f"sample {s}: " + " ".join(f"{r.O_v:.3f}" for r in rs)
               + f"  ({time.perf_counter() - t:.0f} s)", flush=True)
     O = np.array([[r.O_v for r in rs] for rs in runs])
@@ -85,7 +124,6 @@ def main(argv=None):
                          "(pebble game on the active contacts, floor pinned), N = H W sites",
            "H": a.H, "width": r0.width, "n_sites": r0.n_sites, "n_candidates": r0.n_candidates,
            "dR": a.dR, "n_samples": n, "rows": rows, "time_s": time.perf_counter() - t0}
-    os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, "stiff_pile.json"), "w") as fh:
         json.dump(res, fh, indent=1)
     if not a.no_plot:
