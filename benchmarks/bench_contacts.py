@@ -13,6 +13,15 @@ pinned, ``gapped=True``, polydispersity 0.05, jitter 0.02, gravity ``-r^2``,
 hold, i.e. no equilibrium).  Scales ``lambda = I <f_L> / <|eps|>`` as in the
 example, ``f_L`` the forces of :func:`rigidity.rigid_limit`.
 
+The LP alone: ``rigid_limit`` with each ``--lp-method`` (default both
+``highs-ds`` and ``highs-ipm``; median of ``--repeats``, after a warm-up call
+on a tiny packing so that numba compilation is not timed), its active count,
+``n_redundant`` and, against the first method, whether the active sets are
+identical and the max relative force difference.  ``--I`` with no value
+runs the LP comparison only::
+
+    python benchmarks/bench_contacts.py --n 300 3000 --I --repeats 3
+
 Per (n, I): for each method, the median time of ``--repeats`` runs (one
 when a run exceeds 5 s), iterations, sparse factorisations, pebble games,
 whether the LP ran, the relative residual and ``max_b |f_b - f_ref_b| /
@@ -69,18 +78,29 @@ def rel(f, ref):
 
 def run(args):
     rows, prev_old = [], None
+    rigid_limit(*packing(10, args.seed, args.margin))  # compile (numba) before timing
     for n in args.n:
         net, eps, F = packing(n, args.seed, args.margin)
         n_free = int((~net.is_pinned).sum())
-        t0 = time.perf_counter()
-        rl = rigid_limit(net, eps, F)
-        t_lp = time.perf_counter() - t0
+        print(f"\n{n_free} free disks, {net.n_bonds} candidate contacts", flush=True)
+        lps, rl = {}, None
+        for meth in args.lp_method:
+            st, t = timed(lambda: rigid_limit(net, eps, F, lp_method=meth), args.repeats)
+            rl = st if rl is None else rl
+            same = bool(np.array_equal(np.asarray(st.active), np.asarray(rl.active)))
+            diff = rel(np.asarray(st.forces), np.asarray(rl.forces))
+            lps[meth] = dict(time=t, method=st.method, iterations=st.iterations,
+                             n_active=int(st.active.sum()), n_redundant=st.n_redundant,
+                             same_active=same, force_diff=diff)
+            print(f"  rigid_limit(lp_method={meth!r}): {t:.3g} s (ran {st.method}, "
+                  f"{st.iterations} it.), {int(st.active.sum())} active of <= {2 * n_free}, "
+                  f"n_redundant {st.n_redundant}; vs {args.lp_method[0]}: same active {same}, "
+                  f"max rel. force diff {diff:.1e}", flush=True)
         fl_mean = float(np.asarray(rl.forces)[np.asarray(rl.active)].mean())
         eps_mean = float(np.abs(eps).mean())
-        print(f"\n{n_free} free disks, {net.n_bonds} candidate contacts; rigid_limit (LP) "
-              f"{t_lp:.3g} s, {int(rl.active.sum())} active, n_redundant {rl.n_redundant}",
-              flush=True)
-        base = dict(n_free=n_free, bonds=net.n_bonds, lp_time=t_lp)
+        base = dict(n_free=n_free, bonds=net.n_bonds, lp=lps)
+        if not args.I:
+            rows.append(base)
         warm = None
         for I in args.I:
             lam = I * fl_mean / eps_mean
@@ -146,7 +166,9 @@ def _print(r):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, nargs="+", default=[300, 3000, 10000])
-    ap.add_argument("--I", type=float, nargs="+", default=[1e-3, 1e-1, 1.0, 10.0, 1e3])
+    ap.add_argument("--I", type=float, nargs="*", default=[1e-3, 1e-1, 1.0, 10.0, 1e3])
+    ap.add_argument("--lp-method", nargs="+", default=["highs-ds", "highs-ipm"],
+                    choices=["highs-ds", "highs-ipm"])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--margin", type=float, default=0.3)
     ap.add_argument("--repeats", type=int, default=3)

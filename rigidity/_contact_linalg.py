@@ -21,11 +21,26 @@ STEP_RTOL = 1e-12
 GAP_RTOL = 1e-11
 
 
-def lp_forces(R, eps, F):
-    """``min -eps . f`` s.t. ``R^T f = -F``, ``f >= 0`` (HiGHS dual simplex)."""
+#: LP methods of :func:`rigidity.rigid_limit` (``scipy.optimize.linprog``)
+LP_METHODS = ("highs-ipm", "highs-ds")
+
+
+def lp_forces(R, eps, F, method="highs-ipm"):
+    """``min -eps . f`` s.t. ``R^T f = -F``, ``f >= 0`` by HiGHS; returns
+    ``(linprog result, method that ran)``.
+
+    ``"highs-ipm"``: interior point then crossover (HiGHS default), so the
+    answer is a basic solution; should the result have more positive forces
+    than equality rows (not a vertex: crossover off or failed), the dual
+    simplex ``"highs-ds"`` is run instead."""
     from scipy.optimize import linprog
 
-    return linprog(-eps, A_eq=R.T.tocsr(), b_eq=-F, bounds=(0, None), method="highs-ds")
+    A = R.T.tocsr()
+    res = linprog(-eps, A_eq=A, b_eq=-F, bounds=(0, None), method=method)
+    if method == "highs-ipm" and res.status == 0 and int((res.x > 0).sum()) > A.shape[0]:
+        method = "highs-ds"
+        res = linprog(-eps, A_eq=A, b_eq=-F, bounds=(0, None), method=method)
+    return res, method
 
 
 class _Failed(Exception):

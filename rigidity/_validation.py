@@ -410,6 +410,14 @@ def validate_contact_options(maxiter, default_maxiter: int) -> int:
     return int(maxiter)
 
 
+def validate_lp_method(lp_method, methods):
+    """Check ``lp_method`` of :func:`~rigidity.rigid_limit` (one of ``methods``)."""
+    if not isinstance(lp_method, str) or lp_method not in methods:
+        raise InvalidNetworkError(
+            f"lp_method must be one of {', '.join(map(repr, methods))}; got {lp_method!r}")
+    return lp_method
+
+
 def validate_unilateral_start(method, initial, n_bonds):
     """Check ``method`` (``"block"`` or ``"active-set"``) and ``initial`` (None,
     a :class:`~rigidity.ContactState` of the same contacts, or a bool array

@@ -27,6 +27,7 @@ import numpy as np
 from ._contact_block import BLOCK_MAXITER, BLOCK_STALL, MU_RTOL, Counter, block_active_set  # noqa: F401
 from ._contact_linalg import (  # noqa: F401  (constants re-exported)
     GAP_RTOL,
+    LP_METHODS,
     STEP_RTOL,
     _Failed,
     active_set,
@@ -38,6 +39,7 @@ from ._validation import (
     check_elastic_range,
     validate_contact_options,
     validate_loads,
+    validate_lp_method,
     validate_mismatch,
     validate_stiffness,
     validate_unilateral_scale,
@@ -83,12 +85,13 @@ class ContactState:
         The stiffness scale (``inf`` for :func:`rigid_limit`).
     iterations : int
         Active-set steps (unilateral: block and single-pivot steps added)
-        or simplex iterations (rigid limit).
+        or LP iterations (rigid limit: simplex, or interior point without
+        its crossover iterations).
     method : str
         ``"primal-dual-active-set"`` (block method converged),
         ``"primal-dual-active-set+active-set"`` (its safeguard ran the
         single-pivot method), ``"active-set"`` (single pivots only) or
-        ``"highs-ds"`` (rigid limit).
+        ``"highs-ipm"`` or ``"highs-ds"`` (rigid limit: the LP method that ran).
     residual, relative_residual : float
         ``max |R^T f + F|`` on the free coordinates, and divided by
         ``max(|F| + |R|^T |f|)``.
@@ -284,7 +287,7 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     ``method="active-set"`` (and the safeguard):
 
     1. phase 1: a feasible vertex ``f0``, the rigid-limit LP of
-       :func:`rigid_limit` (HiGHS dual simplex), which is also the answer as
+       :func:`rigid_limit` (HiGHS interior point and crossover), which is also the answer as
        ``scale -> infinity``;
     2. the primal active-set method for convex QP (Nocedal & Wright,
        *Numerical Optimization*, 2nd ed., Alg. 16.3): the working set holds
@@ -359,7 +362,7 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
         if F.size == 0:  # nothing free: nothing moves
             f, u, iters, name = np.zeros(m), np.zeros(0), 0, "active-set"
         elif method == "active-set":
-            f0, _, _ = _lp(network, R, eps, F)
+            f0 = _lp(network, R, eps, F)[0]
             work.lp = True
             f, u, iters = active_set(R, ks, eps, F, f0, *args, maxiter, count=work)
             name = "active-set"
@@ -393,14 +396,15 @@ def _check_pinned_overlap(network, eps):
             f"{eps[b]:g} > 0: rigid grains cannot remove it (no rigid limit)")
 
 
-def _lp(network, R, eps, F):
-    """The rigid-limit LP: forces, displacements (dual), simplex iterations."""
+def _lp(network, R, eps, F, method="highs-ipm"):
+    """The rigid-limit LP: forces, displacements (dual), LP iterations, the
+    method that ran."""
     m = network.n_bonds
     pin = network.is_pinned
     _check_pinned_overlap(network, eps)
     if F.size == 0:
-        return np.zeros(m), np.zeros(0), 0
-    res = lp_forces(R, eps, F)
+        return np.zeros(m), np.zeros(0), 0, method
+    res, method = lp_forces(R, eps, F, method)
     if res.status == 2:
         deg = np.bincount(network.bonds.reshape(-1), minlength=network.n_sites)
         free = np.flatnonzero(~pin)
@@ -422,11 +426,12 @@ def _lp(network, R, eps, F):
         raise ConvergenceError(f"linprog failed: {res.message}")
     f = np.asarray(res.x, dtype=np.float64)
     u = -np.asarray(res.eqlin.marginals, dtype=np.float64)
-    return f, u, int(res.nit)
+    return f, u, int(res.nit), method
 
 
 # ----------------------------------------------------------------- rigid
-def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL) -> ContactState:
+def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL,
+                lp_method="highs-ds") -> ContactState:
     """Contact forces of rigid grains: the limit ``scale -> infinity`` of
     :func:`solve_unilateral`, as a linear program.
 
@@ -439,12 +444,21 @@ def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL) -> Co
     active_rtol : float, default 1e-9
         A contact is active when its force exceeds ``active_rtol`` times the
         largest load or force; smaller LP forces are set to 0.
+    lp_method : {"highs-ds", "highs-ipm"}, default "highs-ds"
+        ``scipy.optimize.linprog`` method: HiGHS dual simplex, or interior
+        point followed by its crossover to a basic solution (what
+        :func:`solve_unilateral` uses).  Both return a vertex (checked: an
+        interior-point result with more positive forces than equations is
+        re-solved by the dual simplex, and ``method`` says so) to HiGHS'
+        default feasibility tolerance 1e-7; on the layered piles of
+        ``benchmarks/bench_contacts.py`` they gave the same active contacts
+        and forces to 1e-11, the interior point 7x faster at 3025 disks.
 
     Returns
     -------
     ContactState
-        ``scale = inf``, ``method = "highs-ds"``, ``iterations`` the simplex
-        iterations; ``displacements`` are the LP dual variables (one optimal
+        ``scale = inf``, ``method`` the LP method that ran, ``iterations``
+        its iterations; ``displacements`` are the LP dual variables (one optimal
         choice) and ``gaps = eps - R u <= 0``.
 
     Raises
@@ -481,14 +495,16 @@ def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL) -> Co
     unique; otherwise the soft forces converge to the optimum of least ``sum
     f^2 / k``).
 
-    A vertex (basic) optimum, which the dual simplex returns, has linearly
+    A vertex (basic) optimum, which both LP methods return, has linearly
     independent active rows of ``R``: at most ``2 n_free`` active contacts
     and no self stress.  Independent rows at these positions imply generic
     independence, so the active network has ``n_redundant == 0`` (the
     Moukarzel isostaticity of rigid packings); for generic gaps the optimum
-    is unique and non-degenerate.  HiGHS' dual simplex is used
-    (``scipy.optimize.linprog(method="highs-ds")``) rather than the
-    interior point, so that the answer is a vertex.
+    is unique and non-degenerate.  The interior point alone would not do:
+    without crossover its optimum of a degenerate LP is interior to the
+    optimal face (every contact active, redundant); crossover moves it to a
+    vertex.  Cost: the LP dominates; 0.9 s (interior point) and 6.6 s (dual
+    simplex) for 3025 disks, 9184 candidate contacts.
 
     Examples
     --------
@@ -505,14 +521,19 @@ def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL) -> Co
     ([True, False, True], 0)
     >>> bool(st.relative_residual < 1e-12), bool(st.gaps.max() < 1e-12)
     (True, True)
+    >>> ipm = rigid_limit(net, [0.01, -0.02, 0.005], loads=[[0, 0]] * 3 + [[0, -1]],
+    ...                   lp_method="highs-ipm")
+    >>> ipm.method, bool(np.abs(ipm.forces - st.forces).max() < 1e-9)
+    ('highs-ipm', True)
     """
     eps, F_all, free, R = _setup(network, mismatch, loads)
     if not (isinstance(active_rtol, (int, float)) and 0 < active_rtol < 1):
         raise InvalidNetworkError(f"active_rtol must be a number in (0, 1); got {active_rtol!r}")
+    lp_method = validate_lp_method(lp_method, LP_METHODS)
     check_elastic_range(np.ones(1), eps, F_all)
     F = F_all[free].reshape(-1)
     m = network.n_bonds
-    f, u, nit = _lp(network, R, eps, F)
+    f, u, nit, lp_method = _lp(network, R, eps, F, lp_method)
     top = max(float(np.abs(F).max()) if F.size else 0.0, float(f.max()) if m else 0.0)
     f = np.where(f > active_rtol * top, f, 0.0)
-    return _state(network, R, free, eps, F_all, f, u, np.zeros(m), nit, "highs-ds", np.inf)
+    return _state(network, R, free, eps, F_all, f, u, np.zeros(m), nit, lp_method, np.inf)

@@ -318,3 +318,69 @@ def test_disk_contacts_validation():
         disk_contacts([[0, 0], [1, 0]], [1.0, 1.0], margin=-1)
     b, e = disk_contacts([[0, 0]], [1.0])
     assert b.shape == (0, 2) and e.shape == (0,)
+
+
+# ------------------------------------------------------- LP methods
+def check_vertex(st_, net):
+    """Independent active rows of R (a basic solution): no self stress."""
+    RA = dense_R(net)[st_.active]
+    assert np.linalg.matrix_rank(RA) == RA.shape[0] <= 2 * int((~net.is_pinned).sum())
+    if net.box is None:  # the pebble game's count holds for open networks
+        assert st_.n_redundant == 0
+
+
+@settings(max_examples=budget(20))
+@given(packings(max_layers=3, max_cols=5), st.booleans())
+def test_rigid_limit_lp_methods_agree(p, touching):
+    """Interior point + crossover and dual simplex: both a vertex; the same
+    forces for generic gaps.  ``touching``: every candidate contact just
+    touches (eps = 0), so every feasible force is optimal (a degenerate LP
+    whose interior-point optimum is not a vertex until crossover)."""
+    net, F = p.network, p.loads
+    eps = np.zeros(net.n_bonds) if touching else p.mismatch
+    ds = rigid_limit(net, eps, F, lp_method="highs-ds")
+    ipm = rigid_limit(net, eps, F, lp_method="highs-ipm")
+    assert (ds.method, ipm.method) == ("highs-ds", "highs-ipm")  # no fallback needed
+    for st_ in (ds, ipm):
+        check_contact_law(st_, net, eps, F)
+        check_vertex(st_, net)
+    if not touching:
+        assert np.array_equal(ipm.active, ds.active)
+        fs = max(float(np.abs(F).max()), float(ds.forces.max()))
+        np.testing.assert_allclose(ipm.forces, ds.forces, rtol=0, atol=1e-9 * fs)
+
+
+def test_rigid_limit_ipm_falls_back_to_a_vertex(monkeypatch):
+    """An interior-point answer that is not basic (crossover switched off
+    here) is re-solved by the dual simplex, and ``method`` says so."""
+    import warnings
+
+    import scipy.optimize
+
+    real = scipy.optimize.linprog
+
+    def no_crossover(*a, method, **kw):
+        if method != "highs-ipm":
+            return real(*a, method=method, **kw)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", scipy.optimize.OptimizeWarning)
+            return real(*a, method=method, options={"run_crossover": "off"}, **kw)
+
+    p = layered_packing(3, 5, seed=1, periodic=False, gapped=True)
+    net, F = p.network, p.loads
+    eps = np.zeros(net.n_bonds)  # degenerate: the interior optimum is not a vertex
+    monkeypatch.setattr(scipy.optimize, "linprog", no_crossover)
+    R, Ff = dense_R(net), free_loads(net, F)
+    raw = no_crossover(-eps, A_eq=R.T, b_eq=-Ff, bounds=(0, None), method="highs-ipm")
+    assert raw.status == 0 and (raw.x > 0).sum() > R.shape[1]  # really not a vertex
+    st_ = rigid_limit(net, eps, F, lp_method="highs-ipm")
+    assert st_.method == "highs-ds"
+    check_contact_law(st_, net, eps, F)
+    check_vertex(st_, net)
+
+
+def test_rigid_limit_lp_method_validation():
+    net = Network([[0, 0], [0, 1]], [[0, 1]], pinned=[0])
+    for bad in ("simplex", "highs", None, 1):
+        with pytest.raises(InvalidNetworkError, match="lp_method"):
+            rigid_limit(net, [0.0], [[0, 0], [0, -1]], lp_method=bad)
