@@ -73,7 +73,10 @@ class StiffPileResult:
     relative_residual : float
         Equilibrium residual of the contact state.
     method : str
-        ``"active-set"`` or ``"highs-ds"`` (rigid limit).
+        :attr:`rigidity.ContactState.method`: what
+        :func:`rigidity.solve_unilateral` ran (e.g.
+        ``"primal-dual-active-set"``), or the LP of the rigid limit
+        (``"highs-ipm"``; ``"highs-ds"`` if its vertex check fell back).
     """
 
     I: float
@@ -165,7 +168,7 @@ def overconstraint_sweep(H, I_values, width=None, dR=0.1, seed=None, *, maxiter=
     >>> from granular.stiff_pile import overconstraint_sweep
     >>> lo, hi = overconstraint_sweep(6, [1e-3, float("inf")], seed=2)
     >>> bool(lo.O_v > 0.5), hi.O_v, hi.method
-    (True, 0.0, 'highs-ds')
+    (True, 0.0, 'highs-ipm')
     """
     H, W = check_pile_size(H, width)
     Is = _check(dR, I_values)

@@ -431,7 +431,7 @@ def _lp(network, R, eps, F, method="highs-ipm"):
 
 # ----------------------------------------------------------------- rigid
 def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL,
-                lp_method="highs-ds") -> ContactState:
+                lp_method="highs-ipm") -> ContactState:
     """Contact forces of rigid grains: the limit ``scale -> infinity`` of
     :func:`solve_unilateral`, as a linear program.
 
@@ -444,10 +444,10 @@ def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL,
     active_rtol : float, default 1e-9
         A contact is active when its force exceeds ``active_rtol`` times the
         largest load or force; smaller LP forces are set to 0.
-    lp_method : {"highs-ds", "highs-ipm"}, default "highs-ds"
-        ``scipy.optimize.linprog`` method: HiGHS dual simplex, or interior
-        point followed by its crossover to a basic solution (what
-        :func:`solve_unilateral` uses).  Both return a vertex (checked: an
+    lp_method : {"highs-ipm", "highs-ds"}, default "highs-ipm"
+        ``scipy.optimize.linprog`` method: HiGHS interior point followed by
+        its crossover to a basic solution (the default, also what
+        :func:`solve_unilateral` uses), or the HiGHS dual simplex.  Both return a vertex (checked: an
         interior-point result with more positive forces than equations is
         re-solved by the dual simplex, and ``method`` says so) to HiGHS'
         default feasibility tolerance 1e-7; on the layered piles of
