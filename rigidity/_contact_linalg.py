@@ -80,17 +80,13 @@ def _equality_qp(R, ks, eps, F, B, n_sites, bonds, pinned, count=None):
     return raw.u, raw.f
 
 
-def active_set(R, ks, eps, F, f0, n_sites, bonds, pinned, maxiter, solve=None, count=None,
-               release_all=False):
+def active_set(R, ks, eps, F, f0, n_sites, bonds, pinned, maxiter, solve=None, count=None):
     """Primal active-set method for ``min sum f^2 / (2 ks) - eps . f`` s.t.
     ``R^T f = -F``, ``f >= 0``, from the feasible ``f0``; each equality QP
     by ``solve(R, ks, eps, F, B, n_sites, bonds, pinned)`` (default: the
     pebble game then the matching sparse solve, :func:`_equality_qp`).
-    ``release_all``: at a zero step close every overlapping open contact
-    (not only the most overlapping one); the next step is still a strict
-    descent direction (the equality QP of the larger set has a smaller
-    minimum, as the current point violates its optimality), so the finite
-    termination argument is unchanged.
+    At a zero step the most overlapping open contact closes (closing all
+    of them at once cycled on a degenerate stiff pile).
 
     Returns ``(f, u, iterations)``; raises :class:`_Failed`."""
     if solve is None:
@@ -118,10 +114,7 @@ def active_set(R, ks, eps, F, f0, n_sites, bonds, pinned, maxiter, solve=None, c
                 return f, u, it
             if it == maxiter:
                 raise _Failed(f"maxiter={maxiter} reached", it)
-            if release_all:
-                B |= lam < -tol  # every overlapping open contact closes
-            else:
-                B[j] = True  # release the most violated bound: contact j closes
+            B[j] = True  # release the most violated bound: contact j closes
             continue
         if it == maxiter:
             raise _Failed(f"maxiter={maxiter} reached", it)

@@ -270,12 +270,12 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     Newton step ``(H_A + mu W) d = -grad E`` (``mu = MU_RTOL = 1e-2`` times
     the largest site stiffness), so the grains fall until the line search
     stops them on contacts.  ``E`` never increases.  Safeguard
-    (termination is guaranteed): after ``BLOCK_MAXITER = 60`` iterations,
+    (finite termination, except for cycling on degenerate problems, see
+    below): after ``BLOCK_MAXITER = 60`` iterations,
     or ``BLOCK_STALL = 6`` without a new minimum of the number of violated
     conditions, or a direction along which ``E`` is unbounded, the
-    active-set method below continues (closing, at a zero step, every
-    overlapping contact at once: still a strict descent, so still finite)
-    from the rigid-limit LP vertex or the best feasible block iterate,
+    active-set method below continues (closing, at a zero step, the most
+    overlapping contact) from the rigid-limit LP vertex or the best feasible block iterate,
     whichever has the lower ``q``.  No pebble game is needed to choose the
     solver: the LU is tried unless a free site has fewer than two closed
     contacts, and a singular or unacceptable LU (residual, amplification
@@ -302,7 +302,9 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     step), and a working set whose equality QP was solved is never revisited
     with a larger objective, so there are finitely many working sets and the
     method stops after finitely many steps (Nocedal & Wright, Sec. 16.5;
-    degenerate zero-length steps could cycle in theory: ``maxiter`` guards).
+    degenerate zero-length steps can cycle, and do on some lattice stiff
+    piles of :mod:`granular.stiff_pile` at H = 16: there is no anti-cycling
+    rule yet, ``maxiter`` guards and :class:`ConvergenceError` is raised).
     It changes one contact per step, each step costing a pebble game (to
     pick the solver) and a sparse factorisation: thousands of steps for a
     large soft packing, whose active set is far from the LP vertex.  A
