@@ -360,7 +360,10 @@ class TriangularPile:
                                              self.stiffness)
         return self._local_solver
 
-    def _loads(self):
+    def loads(self) -> np.ndarray:
+        """Gravity loads ``(0, -W_i)`` on every site, shape (n_sites, 2)
+        (0 on the floor sites, which are pinned): the loads of
+        :attr:`forces` and of the elastic solves."""
         F = np.zeros((self.n_sites, 2))
         F[:, 1] = -self.weight
         return F
@@ -374,7 +377,7 @@ class TriangularPile:
         (``stiffness``) bonds, computed on first access (sparse LU: small H).
         """
         if self._forces is None:
-            sol = solve_elastic(self.network(), self.stiffness, loads=self._loads())
+            sol = solve_elastic(self.network(), self.stiffness, loads=self.loads())
             self._forces = _ro(sol.forces)
         return self._forces
 

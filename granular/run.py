@@ -134,12 +134,6 @@ def sample_pile(scene, point_plan, sample):
     return pile, ss, bonds
 
 
-def _gravity(pile):
-    F = np.zeros((pile.n_sites, 2))
-    F[:, 1] = -pile.weight
-    return F
-
-
 def _mismatch(scene, pile, ss):
     """Bond mismatches ``eps_b = dR_i + dR_j`` of radius deviations uniform in
     ``[-dR, dR]`` (pile sites; the floor has none), from child 5 of ``ss``
@@ -241,7 +235,7 @@ def compute_sample(scene, point_plan, sample) -> dict:
                 "is_isostatic": dec.is_isostatic}
     if "stiffness_scaling" in steps:
         sc = stiffness_scaling(pile.network(), scene.stiffness, _mismatch(scene, pile, ss),
-                               loads=_gravity(pile), decomposition=dec)
+                               loads=pile.loads(), decomposition=dec)
         rec["critical"] = {"critical_scale": sc.critical_scale,
                            "critical_bond": sc.critical_bond,
                            "isostaticity": sc.isostaticity,

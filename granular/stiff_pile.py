@@ -133,8 +133,7 @@ def stiff_pile_problem(H, width=None, dR=0.1, seed=None):
     r = 0.5 * (1.0 + dR * u)
     b = pile.bonds()
     eps = r[b[:, 0]] + r[b[:, 1]] - 1.0   # lattice bonds have unit length
-    F = np.zeros((pile.n_sites, 2))
-    F[: H * W, 1] = -1.0
+    F = pile.loads()  # unit weights
     return pile, r, eps, F
 
 

@@ -1,4 +1,5 @@
-"""Hypothesis strategies for triangular piles (used by ``tests/test_pile.py``).
+"""Hypothesis strategies for triangular piles (used by ``tests/test_pile*.py``) and
+the sparse-solve oracle of their responses.
 
 :func:`piles` draws a small :class:`~granular.TriangularPile`: ``H``, an even
 width, ``p_S`` (including the end points 0 and 1), a seed and optionally an
@@ -7,11 +8,31 @@ overconstraint probability.
 
 from __future__ import annotations
 
+import numpy as np
 from hypothesis import strategies as st
 
 from .pile import TriangularPile
 
-__all__ = ["pile_parameters", "piles"]
+__all__ = ["pile_parameters", "piles", "direct_response"]
+
+
+def direct_response(pile, b):
+    """Oracle of :meth:`TriangularPile.response`: the displacements (shape
+    (n_sites, 2)) solving ``R u = e_b`` with the sparse LU of
+    :func:`scipy.sparse.linalg.spsolve` (``R`` the rigidity matrix of
+    :meth:`TriangularPile.network`: square and invertible for an isostatic
+    pile with its floor pinned)."""
+    import scipy.sparse.linalg as spla
+
+    from rigidity import rigidity_matrix
+
+    R, free = rigidity_matrix(pile.network())
+    assert R.shape[0] == R.shape[1]
+    rhs = np.zeros(R.shape[0])
+    rhs[b] = 1.0
+    u = np.zeros((pile.n_sites, 2))
+    u[free] = spla.spsolve(R.tocsc(), rhs).reshape(-1, 2)
+    return u
 
 
 @st.composite

@@ -13,34 +13,16 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-import scipy.sparse.linalg as spla
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from granular import Response, TriangularPile
-from granular.testing import pile_parameters, piles
+from granular.testing import direct_response, pile_parameters, piles
 from rigidity import decompose, rigidity_matrix, solve_elastic
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
 from rigidity.testing.strategies import budget
 
 SQ = math.sqrt(3) / 2
-
-
-def loads_of(pile):
-    F = np.zeros((pile.n_sites, 2))
-    F[:, 1] = -pile.weight
-    return F
-
-
-def direct_response(pile, b):
-    """Solve R u = e_b (square, invertible for an isostatic pinned network)."""
-    R, free = rigidity_matrix(pile.network())
-    assert R.shape[0] == R.shape[1]
-    rhs = np.zeros(R.shape[0])
-    rhs[b] = 1.0
-    u = np.zeros((pile.n_sites, 2))
-    u[free] = spla.spsolve(R.tocsc(), rhs).reshape(-1, 2)
-    return u
 
 
 # ------------------------------------------------------------------ structure
@@ -100,7 +82,7 @@ def test_forces_compressive_and_in_equilibrium(pile):
     f = pile.forces
     assert pile.n_tensile == 0 and np.all(f >= 0)
     R, free = rigidity_matrix(pile.network())
-    F = loads_of(pile)[free].reshape(-1)
+    F = pile.loads()[free].reshape(-1)
     resid = R.T @ f + F
     assert np.abs(resid).max() <= 1e-12 * max(1.0, np.abs(f).max())
     # the floor carries the total weight
@@ -110,7 +92,7 @@ def test_forces_compressive_and_in_equilibrium(pile):
 @settings(max_examples=budget(30))
 @given(piles(max_H=6, max_width=8))
 def test_forces_equal_elastic_solution(pile):
-    sol = solve_elastic(pile.network(), 1.0, loads=loads_of(pile))
+    sol = solve_elastic(pile.network(), 1.0, loads=pile.loads())
     np.testing.assert_allclose(pile.forces, sol.forces, rtol=0,
                                atol=1e-9 * max(1.0, np.abs(sol.forces).max()))
 
@@ -169,7 +151,7 @@ def test_tie_rules_differ_only_through_ties():
 def test_overconstrained_forces_elastic(params):
     pile = TriangularPile(**params)
     R, free = rigidity_matrix(pile.network())
-    resid = R.T @ pile.forces + loads_of(pile)[free].reshape(-1)
+    resid = R.T @ pile.forces + pile.loads()[free].reshape(-1)
     assert np.abs(resid).max() <= 1e-9 * max(1.0, np.abs(pile.forces).max())
     assert np.all(pile.choice_forces >= 0)
     r = pile.response(int(pile.bottom_bonds()[0]))

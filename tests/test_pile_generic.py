@@ -8,12 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import scipy.sparse.linalg as spla
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from granular import TriangularPile
-from granular.testing import pile_parameters
+from granular.testing import direct_response, pile_parameters
 from rigidity import decompose, rigidity_matrix, solve_elastic
 from rigidity.exceptions import InvalidNetworkError, RigidityError
 from rigidity.testing.strategies import budget
@@ -25,12 +24,6 @@ def generic(params, a):
     return TriangularPile(**params, geometry="generic", perturbation=a)
 
 
-def loads_of(pile):
-    F = np.zeros((pile.n_sites, 2))
-    F[:, 1] = -pile.weight
-    return F
-
-
 @settings(max_examples=budget(40))
 @given(pile_parameters(max_H=8, max_width=10), amplitudes)
 def test_forces_in_equilibrium_at_actual_positions(params, a):
@@ -39,7 +32,7 @@ def test_forces_in_equilibrium_at_actual_positions(params, a):
     np.testing.assert_allclose(net.positions, pile.positions())
     f = pile.forces
     R, free = rigidity_matrix(net)
-    resid = R.T @ f + loads_of(pile)[free].reshape(-1)
+    resid = R.T @ f + pile.loads()[free].reshape(-1)
     assert np.abs(resid).max() <= 1e-10 * max(1.0, np.abs(f).max())
     assert np.isclose(-pile.floor_load[:, 1].sum(), pile.weight.sum(), rtol=1e-10)
     # tensile bonds: reported, counted consistently with the signs
@@ -55,7 +48,7 @@ def test_forces_in_equilibrium_at_actual_positions(params, a):
 @given(pile_parameters(max_H=6, max_width=8), amplitudes)
 def test_forces_equal_elastic_solution(params, a):
     pile = generic(params, a)
-    sol = solve_elastic(pile.network(), 1.0, loads=loads_of(pile))
+    sol = solve_elastic(pile.network(), 1.0, loads=pile.loads())
     np.testing.assert_allclose(pile.forces, sol.forces, rtol=0,
                                atol=1e-8 * max(1.0, np.abs(sol.forces).max()))
 
@@ -66,11 +59,7 @@ def test_response_equals_sparse_solve(params, a, data):
     pile = generic(params, a)
     b = data.draw(st.integers(0, pile.n_bonds - 1))
     r = pile.response(b)
-    R, free = rigidity_matrix(pile.network())
-    rhs = np.zeros(R.shape[0])
-    rhs[b] = 1.0
-    u = np.zeros((pile.n_sites, 2))
-    u[free] = spla.spsolve(R.tocsc(), rhs).reshape(-1, 2)
+    u = direct_response(pile, b)
     scale = max(1.0, np.abs(u).max())
     np.testing.assert_allclose(r.dy, u[:, 1], rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(r.dx, u[:, 0], rtol=0, atol=1e-9 * scale)

@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import scipy.sparse.linalg as spla
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from granular import TriangularPile
 from granular.generic import lower_neighbours, polydisperse_radii
-from granular.testing import pile_parameters
+from granular.testing import direct_response, pile_parameters
 from rigidity import decompose, rigidity_matrix
 from rigidity.exceptions import InvalidNetworkError, RigidityError
 from rigidity.testing.strategies import budget
@@ -47,9 +46,7 @@ def test_equilibrium_isostatic_and_tensile_reported(params, a):
     net = pile.network()
     f = pile.forces
     R, free = rigidity_matrix(net)
-    loads = np.zeros((pile.n_sites, 2))
-    loads[:, 1] = -pile.weight
-    resid = R.T @ f + loads[free].reshape(-1)
+    resid = R.T @ f + pile.loads()[free].reshape(-1)
     assert np.abs(resid).max() <= 1e-10 * max(1.0, np.abs(f).max())
     assert np.array_equal(pile.tensile, f < 0) and pile.n_tensile == int((f < 0).sum())
     d = decompose(net)
@@ -65,11 +62,7 @@ def test_response_equals_sparse_solve(params, a, data):
     pile = poly(params, a)
     b = data.draw(st.integers(0, pile.n_bonds - 1))
     r = pile.response(b)
-    R, free = rigidity_matrix(pile.network())
-    rhs = np.zeros(R.shape[0])
-    rhs[b] = 1.0
-    u = np.zeros((pile.n_sites, 2))
-    u[free] = spla.spsolve(R.tocsc(), rhs).reshape(-1, 2)
+    u = direct_response(pile, b)
     scale = max(1.0, np.abs(u).max())
     np.testing.assert_allclose(r.dy, u[:, 1], rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(r.dx, u[:, 0], rtol=0, atol=1e-9 * scale)

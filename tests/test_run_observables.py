@@ -9,7 +9,7 @@ import pytest
 from granular import TriangularPile
 from granular.overload import overload_forces
 from granular.planner import plan
-from granular.run import _gravity, _mismatch, compute_sample, run_scene, sample_pile
+from granular.run import _mismatch, compute_sample, run_scene, sample_pile
 from granular.scenes import parse_scene
 from rigidity import rigidity_matrix, solve_elastic
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
@@ -68,7 +68,7 @@ def test_critical_scale_is_where_a_contact_opens():
     # independent check: elastic solves at stiffness lambda k with the mismatches
     pile, ss, _ = sample_pile(s, pp, 0)
     eps = _mismatch(s, pile, ss)
-    f = [solve_elastic(pile.network(), x * s.stiffness, mismatch=eps, loads=_gravity(pile)).forces
+    f = [solve_elastic(pile.network(), x * s.stiffness, mismatch=eps, loads=pile.loads()).forces
          for x in (0.5 * lam, lam, 1.5 * lam)]
     scale = np.abs(f[0]).max()
     assert abs(f[1][b]) < 1e-7 * scale                  # the critical bond is at zero force
