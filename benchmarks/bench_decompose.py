@@ -142,7 +142,7 @@ def worker(L, p, seeds, repeats, cpu):
             ordered = bonds if perm is None else np.ascontiguousarray(bonds[perm])
             t, g = _timed(lambda: play(n, ordered))
             pebble.append(t)
-            t, d = _timed(lambda: _decompose_game(g, perm))
+            t, d = _timed(lambda g=g, perm=perm: _decompose_game(g, perm))
             burn.append(t)
             del d, g
     print(json.dumps({
@@ -159,6 +159,7 @@ def worker(L, p, seeds, repeats, cpu):
 def pyrigi_worker(L, periodic, p, seed):
     """Run PyRigi's rigid_components on one lattice; print time and components."""
     import pyrigi
+
     import rigidity
 
     net = rigidity.triangular_lattice(L, p, periodic=periodic, seed=seed)
@@ -291,9 +292,9 @@ def main(argv=None):
              " (peak RSS could not be reset: it includes building the lattice)"))
 
     if a.pyrigi:
-        import pyrigi  # noqa: F401  (fail early if the bench extra is missing)
-
         from importlib.metadata import version
+
+        import pyrigi  # noqa: F401  (fail early if the bench extra is missing)
 
         res["pyrigi"] = prow = compare_pyrigi(a)
         print(f"\n## PyRigi {version('pyrigi')} Graph.rigid_components() vs rigidity.decompose"

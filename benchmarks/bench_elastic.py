@@ -284,7 +284,7 @@ def rel(a, ref):
 
 def timed(fn, ctx, tol, repeats, limit):
     times, out = [], None
-    for r in range(repeats):
+    for _ in range(repeats):
         t0 = time.perf_counter()
         out = fn(ctx, tol, t0 + limit)
         times.append(time.perf_counter() - t0)

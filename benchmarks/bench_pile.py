@@ -75,9 +75,9 @@ def bench(H, repeats):
     for s in range(repeats):
         tb, pile = timed(lambda: TriangularPile(H, seed=s))
         b = first_growing(pile)
-        tr, r = timed(lambda: pile.response(b))
-        ts, rs = timed(lambda: pile.response(b, streaming=True))
-        th, _ = timed(lambda: displacement_histogram(r, heights))
+        tr, r = timed(lambda pile=pile, b=b: pile.response(b))
+        ts, rs = timed(lambda pile=pile, b=b: pile.response(b, streaming=True))
+        th, _ = timed(lambda r=r: displacement_histogram(r, heights))
         assert rs.log_Dy == r.log_Dy
         log_dy.append(r.log_Dy)
         for k, v in zip(rows, (tb, tr, ts, th, tb + tr + th)):

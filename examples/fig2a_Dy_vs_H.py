@@ -1,4 +1,4 @@
-"""Fig. 2a of Moukarzel (PRL 80, 1634, 1998): the susceptibility D_y vs H.
+"""Fig. 2a of Moukarzel (Phys. Rev. Lett. 81, 1634 (1998)): the susceptibility D_y vs H.
 
 ``D_y = sum_i dy_i^2`` over the ``H x W`` sites (``W = H``, the paper's
 ``H x H`` packing) of the response to one bottom bond stretched by 1, on

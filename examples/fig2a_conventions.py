@@ -1,6 +1,6 @@
 """How the growth rate of ln D_y at O_v = 0 depends on the model's open conventions.
 
-The paper (Moukarzel, PRL 80, 1634, 1998) leaves several choices open
+The paper (Moukarzel, Phys. Rev. Lett. 81, 1634 (1998)) leaves several choices open
 (``shared/reference/pile-model.md``).  For each alternative this script
 measures, on isostatic piles (``W = H``), the OLS slope per layer of three
 averages of ``ln D_y`` vs ``H`` (``H >= --fit-min``): ``<ln D_y>`` over all

@@ -1,4 +1,4 @@
-"""Fig. 2b of Moukarzel (PRL 80, 1634, 1998): P_h(dy) on isostatic piles.
+"""Fig. 2b of Moukarzel (Phys. Rev. Lett. 81, 1634 (1998)): P_h(dy) on isostatic piles.
 
 ``P_h(dy)``: the distribution of the vertical displacement ``dy`` of the
 sites ``h`` layers above a stretched bottom bond (``dl = 1``), for
@@ -50,6 +50,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import _paper_a as pa  # noqa: E402
+
 from granular import TriangularPile  # noqa: E402
 from granular.observables import DisplacementHistogramEnsemble  # noqa: E402
 

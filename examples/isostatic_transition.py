@@ -1,6 +1,6 @@
 """The contact network of a disk pile becomes isostatic as the grains stiffen.
 
-Moukarzel (PRL 80, 60, 1998): with stiffness ``lambda k``, self stresses
+Moukarzel (Phys. Rev. Lett. 81, 1634 (1998)): with stiffness ``lambda k``, self stresses
 scale as ``lambda k eps`` while load stresses ``f_L`` do not change; a self
 stress must pull somewhere, and push-only contacts cannot pull, so once
 ``I = k eps / f_L >> 1`` the contact network of a polydisperse packing has
@@ -345,7 +345,8 @@ def run(args):
              f"{rec['max_overlap']:11.3g} {rec['iterations']:6d} {rec['time']:6.2f}")
     total = time.perf_counter() - t0
     return {
-        "params": {"packing": args.packing, "jitter": args.jitter, "n": args.n, "seed": args.seed, "polydispersity": args.polydispersity,
+        "params": {"packing": args.packing, "jitter": args.jitter, "n": args.n, "seed": args.seed,
+                   "polydispersity": args.polydispersity,
                    "shrink": args.shrink, "margin": args.margin, "points": args.points,
                    "I_min": args.I_min, "I_max": args.I_max, "quick": args.quick},
         "definition": "I = lambda * k * mean|eps| / mean(f_L); k = 1; mean|eps| over "

@@ -20,7 +20,8 @@ def main(argv=None):
     O = np.geomspace(0.01, 0.5, n_pts)
     N = int(20 / np.sqrt(a.kappa * O.min())) + 100
     ms = [mean_susceptibility(o, N, n_samp, seed=i, kappa=a.kappa) for i, o in enumerate(O)]
-    mean = np.array([m.mean for m in ms]); err = np.array([m.stderr for m in ms])
+    mean = np.array([m.mean for m in ms])
+    err = np.array([m.stderr for m in ms])
     ana = analytic_susceptibility(O, a.kappa)
     print(f"kappa={a.kappa}  N={N}  samples={n_samp}")
     print(" O_v        D_num        err        D_meanfield")
@@ -44,13 +45,16 @@ def main(argv=None):
     ax.errorbar(Op, [m.mean for m in mp], [m.stderr for m in mp], fmt="s",
                 label="pinned overconstraints (kappa=inf)")
     ax.plot(Op, analytic_susceptibility(Op, model="pinned"), "--", label="pinned, exact mean")
-    ax.set_xscale("log"); ax.set_yscale("log")
-    ax.set_xlabel("O_v"); ax.set_ylabel("D = sum u_i^2")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("O_v")
+    ax.set_ylabel("D = sum u_i^2")
     ax.set_title(f"slope {s:.3f}+-{se:.3f} (weak), {sp_:.3f}+-{spe:.3f} (pinned)")
     ax.legend(fontsize=8)
     os.makedirs(a.out, exist_ok=True)
     path = os.path.join(a.out, "one_dimensional_model.png")
-    fig.savefig(path, dpi=100); print("saved", path)
+    fig.savefig(path, dpi=100)
+    print("saved", path)
 
 
 if __name__ == "__main__":

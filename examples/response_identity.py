@@ -124,7 +124,8 @@ def plot(res, path):
     a1.axhline(2.0 ** 53, ls=":", color="k", label="2^53")
     a1.set_yscale("log")
     a1.set_xticks(Hs)
-    a1.set_xlabel("H (= W)"); a1.set_ylabel(r"cancellation $\sum_i W_i|\delta y_i| / f_b$")
+    a1.set_xlabel("H (= W)")
+    a1.set_ylabel(r"cancellation $\sum_i W_i|\delta y_i| / f_b$")
     a1.set_title("terms of the identity (exact)")
     a1.legend(fontsize=8)
     c = np.geomspace(1, max(10 ** max(r["integer"]["log10_cancellation"]["max"]
@@ -133,10 +134,12 @@ def plot(res, path):
     a2.axhline(1e-18, color="k", lw=0.5)
     a2.text(1.5, 2e-18, "float64 residual exactly 0 (triangles);\n"
             "integer method: exactly 0 for every bond", fontsize=7, va="bottom")
-    a2.set_xscale("log"); a2.set_yscale("log")
+    a2.set_xscale("log")
+    a2.set_yscale("log")
     top = max([max(r["per_bond_float_relative_residual"] or [1.0]) for r in res["runs"]])
     a2.set_ylim(3e-19, max(1e2, 10 * top))
-    a2.set_xlabel("cancellation factor"); a2.set_ylabel(r"$|f_b - \sum_i W_i \delta y_i| / f_b$")
+    a2.set_xlabel("cancellation factor")
+    a2.set_ylabel(r"$|f_b - \sum_i W_i \delta y_i| / f_b$")
     a2.set_title("residual of the identity")
     a2.legend(fontsize=7)
     fig.tight_layout()
@@ -170,7 +173,8 @@ def main(argv=None):
         i, f = r["integer"], r["float64"]
         print(f"H={H}: {i['n_holds']}/{r['n_bonds_checked']} (of {r['n_bottom_bonds']}) "
               f"bonds hold exactly "
-              f"({r['n_zero_force']} with f_b = 0), integer {i['time_per_bond_s']*1e3:.3g} ms/bond; "
+              f"({r['n_zero_force']} with f_b = 0), "
+              f"integer {i['time_per_bond_s']*1e3:.3g} ms/bond; "
               f"log10 cancellation median {i['log10_cancellation'].get('median', float('nan')):.3g}"
               f" max {i['log10_cancellation'].get('max', float('nan')):.3g}; float64 on "
               f"{f['n_bonds']} bonds: {f['n_exact']} exact, max rel residual "

@@ -19,7 +19,8 @@ Usage::
     python examples/stiff_pile.py --H 16 --samples 2 --dR 0.05
 
 Every finished sample is written at once to ``OUT/stiff_pile.H<H>.samples.json``
-(``OUT/stiff_pile.samples.json`` for a single ``--H``; atomic rename); ``--resume`` reuses the samples found there for the same
+(``OUT/stiff_pile.samples.json`` for a single ``--H``; atomic rename); ``--resume`` reuses the
+samples found there for the same
 parameters instead of recomputing them.
 """
 

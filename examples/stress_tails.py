@@ -1,6 +1,6 @@
 """The exponential tail of the stress distribution of isostatic piles.
 
-Moukarzel (PRL 80, 1634, 1998): "the stress distribution is found to decay
+Moukarzel (Phys. Rev. Lett. 81, 1634 (1998)): "the stress distribution is found to decay
 exponentially for large stresses".  Here: bond forces under the weights
 (unit weights, compression positive) of isostatic triangular piles
 (``O_v = 0``, ``W = H``), divided by the mean force of their layer
@@ -40,6 +40,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import _paper_a as pa  # noqa: E402
+
 from granular import TriangularPile  # noqa: E402
 from granular.observables import exponential_tail_slope, stress_distribution  # noqa: E402
 
@@ -175,7 +176,8 @@ def main(argv=None):
         pa.log(f"depth {d0}-{d1}: tail rate (x >= {res['x_min']}) lsq "
                f"{pa.fmt_pm(res['rate_lsq'][i], res['rate_lsq_err'][i], 3)}, mle "
                f"{pa.fmt_pm(res['rate_mle'][i], res['rate_mle_err'][i], 3)}, mle x >= "
-               f"{res['x_min_far']}: {pa.fmt_pm(res['rate_mle_far'][i], res['rate_mle_far_err'][i], 3)}; "
+               f"{res['x_min_far']}: "
+               f"{pa.fmt_pm(res['rate_mle_far'][i], res['rate_mle_far_err'][i], 3)}; "
                f"{int(res['n_above_x_min'][i])} of {int(res['n_bonds'][i])} bonds above x_min, "
                f"{int(res['above_last_edge'][i])} beyond the last edge")
     return 0

@@ -13,9 +13,14 @@ by :func:`run_scene` (:mod:`granular.run`, imported on first use).  Built on
 
 from . import observables
 from .lean import LeanPile
-from .observables import (DisplacementHistogram, DisplacementHistogramEnsemble,
-                          displacement_histogram, exponential_tail_slope, response_identity,
-                          stress_distribution)
+from .observables import (
+    DisplacementHistogram,
+    DisplacementHistogramEnsemble,
+    displacement_histogram,
+    exponential_tail_slope,
+    response_identity,
+    stress_distribution,
+)
 from .pile import Response, TriangularPile
 
 __all__ = ["TriangularPile", "LeanPile", "Response", "DisplacementHistogram",

@@ -102,7 +102,8 @@ def check_int_list(values, name, minimum=1):
     try:
         vals = list(values)
     except TypeError:
-        raise InvalidNetworkTypeError(f"{name} must be a sequence of integers; got {values!r}")
+        raise InvalidNetworkTypeError(
+            f"{name} must be a sequence of integers; got {values!r}") from None
     if not vals:
         raise InvalidNetworkError(f"{name} must not be empty")
     for v in vals:
@@ -118,7 +119,8 @@ def check_float_list(values, name, low=0.0, high=1.0):
     try:
         vals = list(values)
     except TypeError:
-        raise InvalidNetworkTypeError(f"{name} must be a sequence of numbers; got {values!r}")
+        raise InvalidNetworkTypeError(
+            f"{name} must be a sequence of numbers; got {values!r}") from None
     if not vals:
         raise InvalidNetworkError(f"{name} must not be empty")
     for v in vals:

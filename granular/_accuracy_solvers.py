@@ -15,9 +15,8 @@ import scipy.sparse.linalg as spla
 from rigidity import Network, decompose, rigidity_matrix, solve_elastic, triangular_lattice
 from rigidity.exceptions import InvalidNetworkError
 
+from ._accuracy_common import AccuracyRow, check_float_list, check_int_list, check_repeats, timed
 from .pile import TriangularPile
-from ._accuracy_common import (AccuracyRow, check_float_list, check_int_list, check_repeats,
-                               timed)
 
 __all__ = ["overconstrained_solvers", "rank_methods", "numerical_ranks", "sparse_qr_rank"]
 

@@ -111,8 +111,9 @@ def pool(task, scene, todo, out, is_done, workers, max_restarts=3, on_restart=No
 
 
 def dask(compute, write, scene, todo, client):
-    from distributed import as_completed as dask_completed
     import uuid
+
+    from distributed import as_completed as dask_completed
     token = uuid.uuid4().hex[:8]     # fresh keys: a cancelled earlier run never collides
     futs = {}
     for pp, s in todo:

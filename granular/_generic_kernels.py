@@ -26,8 +26,7 @@ import numpy as np
 
 from rigidity._numba import jit
 
-from ._pile_kernels import (bin_chosen, bond_slot, finish_layer, lower_site, quiet_layer,
-                            srl_choice)
+from ._pile_kernels import bin_chosen, bond_slot, finish_layer, lower_site, quiet_layer, srl_choice
 
 
 @jit
@@ -52,14 +51,33 @@ def _supports(cfg):
     return 0, 1
 
 
+#: rounding allowance, in units of the float64 epsilon, of one accumulated
+#: load component or one 2 x 2 force solve (a few rounded operations each,
+#: times a safety factor of 4)
+TIE_ULPS = 16.0
+_EPS = 2.0**-52
+
+
 @jit
 def build_generic_kernel(H, W, P, u, p_S, extra, first_bond, weight, config, forces,
-                         floor_load):
+                         floor_load, force_tol, counts):
     """Top-down S/R/L construction with 2x2 force solves at the actual bond
     vectors.  Arguments as :func:`granular._pile_kernels.build_kernel` plus
     ``P``.  The choice uses the sign of the scaled load ``G_x`` (same sign as
-    the physical one).  Returns the number of tensile (negative) forces."""
+    the physical one).
+
+    Rounding: alongside each load the sums of the absolute values of its
+    terms are accumulated; a ``|G_x|`` within ``TIE_ULPS * eps`` of that sum
+    is a tie (the rule's tie branch, the fair coin: its sign is rounding),
+    and each force gets the tolerance ``force_tol[b] = TIE_ULPS * eps *
+    (|G| terms) / |det|``.  ``counts`` (3,) receives the number of tensile
+    forces (``f < -force_tol``), of forces within ``force_tol`` of zero
+    (``f != 0``: sign undecided) and of rounding-level ties of ``G_x``.
+    Returns the number of tensile forces."""
     buf = np.zeros((2, W, 2))
+    absbuf = np.zeros((2, W, 2))
+    n_undecided = 0
+    n_ties = 0
     has_extra = extra.shape[0] > 0
     per_site_w = weight.shape[0] > 1
     coin = p_S + 0.5 * (1.0 - p_S)
@@ -73,7 +91,15 @@ def build_generic_kernel(H, W, P, u, p_S, extra, first_bond, weight, config, for
             w = weight[i] if per_site_w else weight[0]
             gx = buf[row, c, 0]
             gy = buf[row, c, 1] - w
-            cfg = srl_choice(u[i], gx, p_S, coin)
+            sx = absbuf[row, c, 0]
+            sy = absbuf[row, c, 1] + abs(w)
+            if gx != 0.0 and abs(gx) <= TIE_ULPS * _EPS * sx:
+                gx_choice = 0.0
+                if u[i] >= p_S:
+                    n_ties += 1
+            else:
+                gx_choice = gx
+            cfg = srl_choice(u[i], gx_choice, p_S, coin)
             config[i] = cfg
             d1, d2 = _supports(cfg)
             a1x, a1y = unit_down(P, i, lower_site(i, d1, H, W), W)
@@ -81,6 +107,7 @@ def build_generic_kernel(H, W, P, u, p_S, extra, first_bond, weight, config, for
             det = a1x * a2y - a2x * a1y
             f1 = (gx * a2y - a2x * gy) / det
             f2 = (a1x * gy - gx * a1y) / det
+            ftol = TIE_ULPS * _EPS * (abs(gx) + sx + abs(gy) + sy) / abs(det)
             ex = has_extra and extra[i]
             b0 = first_bond[i] if first_bond.shape[0] > 0 else 2 * i
             rll = row if c % 2 == 1 else low
@@ -94,8 +121,11 @@ def build_generic_kernel(H, W, P, u, p_S, extra, first_bond, weight, config, for
                 ax = a1x if q == 0 else a2x
                 ay = a1y if q == 0 else a2y
                 forces[b0 + bond_slot(cfg, ex, d)] = f
-                if f < 0.0:
+                force_tol[b0 + bond_slot(cfg, ex, d)] = ftol
+                if f < -ftol:
                     n_tensile += 1
+                elif f != 0.0 and abs(f) <= ftol:
+                    n_undecided += 1
                 if d == 0:
                     br, bc = low, c
                 elif d == 1:
@@ -104,9 +134,15 @@ def build_generic_kernel(H, W, P, u, p_S, extra, first_bond, weight, config, for
                     br, bc = rll, cr
                 buf[br, bc, 0] += f * ax
                 buf[br, bc, 1] += f * ay
+                absbuf[br, bc, 0] += abs(f * ax)
+                absbuf[br, bc, 1] += abs(f * ay)
         if t % 2 == 0 and k > 0:
             buf[row, :, :] = 0.0
+            absbuf[row, :, :] = 0.0
     floor_load[:, :] = buf[1, :, :]
+    counts[0] = n_tensile
+    counts[1] = n_undecided
+    counts[2] = n_ties
     return n_tensile
 
 

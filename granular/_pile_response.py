@@ -19,9 +19,19 @@ from rigidity import solve_elastic
 from rigidity.exceptions import InvalidNetworkError, RigidityError
 
 from . import _pile_exact
-from .response import (Response, _fraction_to_float, _grows, _log_fraction, _log_or_ninf,
-                       _logsum, _ro, check_response_args, histogram_arrays,
-                       propagated_response)
+from .overconstrained import CHECK_RTOL
+from .response import (
+    Response,
+    _fraction_to_float,
+    _log_fraction,
+    _log_or_ninf,
+    _logsum,
+    _ro,
+    check_response_args,
+    classify_growth,
+    histogram_arrays,
+    propagated_response,
+)
 
 __all__ = ["pile_response", "DIRECTIONS", "PRECISIONS", "METHODS"]
 
@@ -53,14 +63,25 @@ def pile_response(pile, bond, precision, streaming, dl, grow_threshold, method, 
                 f'geometry="{pile.geometry}" has irrational ones: use "float" or "unscaled"')
         r = _exact_response(pile.H, pile.width, pile._config, b, site, d, dl, grow_threshold)
     else:
-        return propagated_response(pile.H, pile.width, pile._config, b, site, d, dl,
-                                   precision, streaming, grow_threshold, pile._spos,
-                                   heights, bins)
+        r = propagated_response(pile.H, pile.width, pile._config, b, site, d, dl,
+                                precision, streaming, grow_threshold, pile._spos,
+                                heights, bins)
+        if r.grows is None and pile._spos is None:
+            r = replace(r, grows=_exact_grows(pile, site, d, dl, grow_threshold))
+        return r
     if hist[0] is not None:
         from .histogram import displacement_histogram
         r = replace(r, histogram=displacement_histogram(r, hist[0], hist[1], base_layer=base),
                     histogram_base_layer=base)
     return r
+
+
+def _exact_grows(pile, site, d, dl, grow_threshold):
+    """Growth decided in exact rational arithmetic (a float tie on the lattice)."""
+    H, W = pile.H, pile.width
+    _, Y = _pile_exact.exact_response(H, W, pile._config, site, DIRECTIONS[d])
+    top = max(abs(Y[(H - 1) * W + c]) for c in range(W)) * abs(Fraction(dl))
+    return bool(top > Fraction(grow_threshold) * abs(Fraction(dl)))
 
 
 def _exact_response(H, W, config, b, site, d, dl, grow_threshold):
@@ -112,4 +133,14 @@ def _elastic_response(pile, b, precision, streaming, dl, grow_threshold, method)
                     dy_mantissa=None, dx_mantissa=None, exponent=_ro(np.zeros(H, np.int64)),
                     log_Dy=_logsum(l_dy), log_D=_logsum(l_d), log_max_dy=float(l_my.max()),
                     layer_log_Dy=_ro(l_dy), layer_log_max_dy=_ro(l_my),
-                    grows=_grows(l_my[-1], grow_threshold, dl))
+                    grows=_elastic_grows(y[-1], u, dl, grow_threshold, CHECK_RTOL))
+
+
+def _elastic_grows(top, u, dl, grow_threshold, rtol):
+    """Growth of an elastic response: the top-layer ``max |dy|`` against
+    ``grow_threshold |dl|``, ties within the solve's acceptance tolerance
+    ``rtol * max(|dl|, max |u|)`` (both solvers are checked to it)."""
+    if dl == 0:
+        return False
+    scale = max(abs(dl), float(np.abs(u).max()) if u.size else 0.0)
+    return classify_growth(float(np.abs(top).max()), grow_threshold * abs(dl), rtol * scale)

@@ -36,9 +36,13 @@ import numpy as np
 
 from ._accuracy_common import AccuracyRow
 from ._accuracy_pile import precision_modes, samples_per_point
-from ._accuracy_solvers import (numerical_ranks, overconstrained_solvers, rank_methods,
-                                sparse_qr_rank)
 from ._accuracy_report import format_tables, plot_pareto
+from ._accuracy_solvers import (
+    numerical_ranks,
+    overconstrained_solvers,
+    rank_methods,
+    sparse_qr_rank,
+)
 
 __all__ = ["AccuracyRow", "AccuracyReport", "precision_modes", "samples_per_point",
            "overconstrained_solvers", "rank_methods", "numerical_ranks", "sparse_qr_rank",
@@ -177,7 +181,7 @@ def run_accuracy(parts=(1, 2, 3, 4), *, quick=False, max_H=None, progress=None):
     try:
         parts = sorted(set(int(k) for k in parts))
     except (TypeError, ValueError):
-        raise InvalidNetworkTypeError(f"parts must be integers in 1..4; got {parts!r}")
+        raise InvalidNetworkTypeError(f"parts must be integers in 1..4; got {parts!r}") from None
     if not parts or any(k not in _RUNNERS for k in parts):
         raise InvalidNetworkError(f"parts must be a non-empty subset of 1..4; got {parts!r}")
     if max_H is not None and (isinstance(max_H, bool) or not isinstance(max_H, int)

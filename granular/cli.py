@@ -56,6 +56,9 @@ def _parser():
                    help="continue a run in --out, skipping the samples already written")
     r.add_argument("--no-figures", action="store_true", help="do not draw figures")
     r.add_argument("--quiet", action="store_true", help="no plan, progress bar or table")
+    r.add_argument("--memory-limit", default=None,
+                   help="memory one sample may use, e.g. 64GiB or none (default: the "
+                        "ISOSTATIC_MEMORY_LIMIT environment variable, else 90%% of RAM)")
     sub.add_parser("scenes", help="list the built-in scenes (examples/scenes)")
     from .accuracy import add_arguments
     add_arguments(sub.add_parser("accuracy", help="accuracy vs time tables and Pareto plot"))
@@ -93,7 +96,7 @@ def _run(args, scene):
             return 2
     try:
         run_scene(scene, args.out, workers=args.workers, resume=args.resume, quiet=args.quiet,
-                  client=client, figures=not args.no_figures)
+                  client=client, figures=not args.no_figures, memory_limit=args.memory_limit)
     except KeyboardInterrupt:
         print(f"\ngranular: interrupted; the finished samples are kept in {args.out}: "
               "continue with --resume", file=sys.stderr)
@@ -124,6 +127,8 @@ def main(argv=None) -> int:
     if args.command == "accuracy":
         from .accuracy import main as accuracy_main
         return accuracy_main(args)
+    from rigidity.exceptions import InvalidInputError
+
     from .exceptions import SceneError, SweepError
     from .planner import plan
     from .scenes import load_scene
@@ -142,6 +147,6 @@ def main(argv=None) -> int:
             print(plan(scene).describe())
             return 0
         return _run(args, scene)
-    except (SceneError, SweepError) as exc:
+    except (SceneError, SweepError, InvalidInputError) as exc:
         print(f"granular: {exc}", file=sys.stderr)
         return 2

@@ -44,6 +44,7 @@ import math
 import numpy as np
 
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
+from rigidity.memory import check_memory
 
 from . import _lean_kernels, _pile_kernels
 from .pile import check_pile_size
@@ -158,6 +159,12 @@ class LeanPile:
                 or isinstance(checkpoint_layers, bool) or checkpoint_layers < 1):
             raise InvalidNetworkError(
                 f"checkpoint_layers must be an integer >= 1; got {checkpoint_layers!r}")
+        B = min(int(checkpoint_layers), H) if store == "checkpoints" else H
+        # codes: one byte per site; checkpoints: two float loads per column per
+        # block plus one block of codes; both: a block of uniforms (8 per site)
+        stored = H * W if store == "codes" else -(-H // B) * W * 16 + B * W
+        check_memory(stored + 8 * max(int(block_sites), W) + 64 * W,
+                     f"LeanPile(H={H}, width={W}, store={store!r})")
         self.H, self.width, self.seed = H, W, int(seed)
         self.p_S, self.weight = float(p_S), float(weight)
         self.store = store

@@ -35,14 +35,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rigidity._arrays import readonly as _ro
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
 
-from .histogram import (DEFAULT_LOG_BINS, DisplacementHistogram,
-                        DisplacementHistogramEnsemble, check_edges, displacement_histogram)
+from .histogram import (
+    DEFAULT_LOG_BINS,
+    DisplacementHistogram,
+    DisplacementHistogramEnsemble,
+    check_edges,
+    displacement_histogram,
+)
 from .pile import TriangularPile
-from .responses import (ResponseIdentity, ResponseStatistics, response_identities,
-                        response_identity, response_statistics)
-from rigidity._arrays import readonly as _ro
+from .responses import (
+    ResponseIdentity,
+    ResponseStatistics,
+    response_identities,
+    response_identity,
+    response_statistics,
+)
 
 __all__ = [
     "DEFAULT_LOG_BINS", "DisplacementHistogram", "DisplacementHistogramEnsemble",

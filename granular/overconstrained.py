@@ -76,8 +76,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from rigidity import Network, decompose, rigidity_matrix, solve_elastic
-from rigidity.exceptions import InvalidNetworkError, RigidityError
 from rigidity._arrays import readonly as _ro
+from rigidity.exceptions import InvalidNetworkError, RigidityError
 
 __all__ = ["LocalResponse", "LocalSolver", "CHECK_RTOL"]
 

@@ -32,7 +32,8 @@ Site ``(1, 0)`` is a lever pivoting on its vertical bond: the rise of
 sideways motion to the rise ``delta`` it inherits through its vertical bond,
 and site A, an S site held on its right by ``(2, 1)``, converts
 ``w + v/2 = 2 delta`` into the vertical displacement ``v_A = 2 delta`` (with
-``w_A = delta``, i.e. ``u_x = 2 delta / sqrt3``).  An exhaustive search over all support cones of a site up to
+``w_A = delta``, i.e. ``u_x = 2 delta / sqrt3``).  An exhaustive search over all support cones of a
+site up to
 ``t = 3`` (7 sites here) finds no factor larger than 2 and no factor-2 cone
 with fewer sites.  Each site has two non-parallel lower bonds, so the
 network (7 free sites, 4 pinned floor sites, 14 bonds) is isostatic.  By the response identity

@@ -51,6 +51,7 @@ from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, Ri
 
 from . import _generic_kernels, _pile_exact, _pile_kernels
 from ._pile_response import DIRECTIONS, pile_response
+from ._validation import check_pile_memory
 from .generic import site_geometry
 from .response import Response, _ro, check_bond_index
 
@@ -149,7 +150,15 @@ class TriangularPile:
         Tensile bonds of the top-down forces :attr:`choice_forces` (0 on the
         perfect lattice; ``= tensile.sum()``).
     tensile : ndarray of bool, shape (n_bonds,)
-        Per-bond mask ``choice_forces < 0``.
+        Per-bond mask of the tensile bonds (see :attr:`tensile`).
+    n_tensile_undecided : int
+        Actual geometry only: forces within their rounding tolerance of 0
+        (``TIE_ULPS`` eps of the load terms over the 2 x 2 determinant,
+        :mod:`granular._generic_kernels`), neither tensile nor compressive.
+    n_choice_ties : int
+        Actual geometry only: non-S sites whose load ``F_x`` is within
+        rounding of 0; the rule's tie branch (``tie``) chose for them.  Both
+        counts are 0 on the perfect lattice, whose arithmetic is exact.
     floor_load : ndarray, shape (W, 2)
         Physical load the pile puts on each floor site.
     radii : ndarray, shape (n_sites,)
@@ -193,6 +202,8 @@ class TriangularPile:
         if not (isinstance(stiffness, (int, float)) and math.isfinite(stiffness)
                 and stiffness > 0):
             raise InvalidNetworkError(f"stiffness must be a finite number > 0; got {stiffness!r}")
+        check_pile_memory(H, W, overconstraint, geometry,
+                          what=f"TriangularPile(H={H}, width={W}, overconstraint={overconstraint})")
         N = H * W
         w = np.asarray(weight, dtype=float)
         if w.ndim == 0:
@@ -223,12 +234,21 @@ class TriangularPile:
         config = np.empty(N, dtype=np.int8)
         forces = np.empty(m)
         floor = np.empty((W, 2))
+        self._force_tol = None
+        self.n_tensile_undecided = 0
+        self.n_choice_ties = 0
         if self._spos is None:
             self.n_tensile = int(_pile_kernels.build_kernel(
                 H, W, u, self.p_S, extra, first, w, config, forces, floor, _TIES.index(tie)))
         else:
+            force_tol = np.zeros(m)
+            counts = np.zeros(3, dtype=np.int64)
             self.n_tensile = int(_generic_kernels.build_generic_kernel(
-                H, W, self._spos, u, self.p_S, extra, first, w, config, forces, floor))
+                H, W, self._spos, u, self.p_S, extra, first, w, config, forces, floor,
+                force_tol, counts))
+            self._force_tol = force_tol
+            self.n_tensile_undecided = int(counts[1])
+            self.n_choice_ties = int(counts[2])
         self._config = config
         self._extra = extra
         self._first = first
@@ -273,8 +293,13 @@ class TriangularPile:
 
     @property
     def tensile(self) -> np.ndarray:
-        """Per-bond mask of the tensile top-down forces (``choice_forces < 0``)."""
-        return _ro(self.choice_forces < 0)
+        """Per-bond mask of the tensile top-down forces: ``choice_forces < 0``
+        (exact on the perfect lattice), below minus their rounding tolerance at
+        the actual geometry (forces within it are counted in
+        :attr:`n_tensile_undecided`, not here)."""
+        if self._force_tol is None:
+            return _ro(self.choice_forces < 0)
+        return _ro(self.choice_forces < -self._force_tol)
 
     def contact_mismatch(self) -> np.ndarray:
         """``R_i + R_j - |x_i - x_j|`` of every pile site ``i`` and its V, LL,

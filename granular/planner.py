@@ -86,6 +86,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from rigidity.memory import check_memory, format_bytes
+
+from ._validation import pile_memory
 from .scenes import Scene
 
 __all__ = ["Plan", "PointPlan", "plan", "STEPS", "AFTER_STEPS", "RESPONSE_OBSERVABLES",
@@ -115,6 +118,10 @@ class PointPlan:
         Steps in execution order (a subset of :data:`STEPS`).
     reasons : tuple of str
         Why each step runs (same length as ``steps``).
+    memory : int
+        Estimated peak bytes of one sample of the point
+        (:func:`granular._validation.pile_memory`); :func:`granular.run_scene`
+        refuses a scene any of whose points exceeds the memory limit.
     """
 
     index: int
@@ -123,6 +130,7 @@ class PointPlan:
     overconstraint: float
     steps: tuple
     reasons: tuple
+    memory: int = 0
 
     def runs(self, step) -> bool:
         """Whether ``step`` is part of this point's plan."""
@@ -163,7 +171,8 @@ class Plan:
         for p in self.points:
             groups.setdefault((p.steps, p.reasons), []).append(p)
         for (steps, reasons), pts in groups.items():
-            where = ", ".join(f"H={p.H} W={p.width} O_v={p.overconstraint:g}" for p in pts)
+            where = ", ".join(f"H={p.H} W={p.width} O_v={p.overconstraint:g} "
+                              f"(~{format_bytes(p.memory)})" for p in pts)
             lines.append(f"points [{where}]:")
             for i, (st, why) in enumerate(zip(steps, reasons), 1):
                 lines.append(f"  {i}. {st:<22} {why}")
@@ -280,6 +289,19 @@ def _after_steps(scene):
     return tuple(out)
 
 
+#: steps that build a Network (pebble game, elastic or contact solves)
+NETWORK_STEPS = ("network", "decompose", "local_solver", "elastic_forces", "stiffness_scaling",
+                 "overload_displacements", "stiff_pile")
+
+
+def check_plan_memory(p, limit=None) -> None:
+    """Refuse a plan any of whose points needs more than the memory limit
+    (:class:`rigidity.exceptions.MemoryLimitError` naming the point)."""
+    for pt in p.points:
+        check_memory(pt.memory, f"point {pt.index} (H = {pt.H}, W = {pt.width}, "
+                     f"O_v = {pt.overconstraint:g}) of {p.scene.source or 'the scene'}", limit)
+
+
 def plan(scene) -> Plan:
     """The :class:`Plan` of ``scene``: per point, only the steps its
     observables need (see the module docstring for the rules).
@@ -298,5 +320,9 @@ def plan(scene) -> Plan:
     pts = []
     for i, (H, ov) in enumerate(scene.points):
         steps, reasons = _point_steps(scene, H, ov)
-        pts.append(PointPlan(i, H, scene.width_of(H), ov, steps, reasons))
+        W = scene.width_of(H)
+        mem = pile_memory(H, W, ov, "lattice" if "O_v_of_I" not in steps else "polydisperse",
+                          response=True,
+                          network=any(s in steps for s in NETWORK_STEPS))
+        pts.append(PointPlan(i, H, W, ov, steps, reasons, mem))
     return Plan(scene, tuple(pts), _after_steps(scene))

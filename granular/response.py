@@ -17,7 +17,8 @@ from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
 
 from . import _generic_kernels, _pile_kernels
 
-__all__ = ["Response", "propagated_response", "check_response_args"]
+__all__ = ["Response", "propagated_response", "check_response_args", "classify_growth",
+           "PROPAGATION_RTOL_PER_LAYER"]
 
 _HALF_SQRT3 = math.sqrt(3.0) / 2.0
 _LN2 = math.log(2.0)
@@ -55,10 +56,52 @@ def _fraction_to_float(q):
         return math.copysign(math.inf, q)
 
 
-def _grows(log_top_max, grow_threshold, dl):
+PROPAGATION_RTOL_PER_LAYER = 2.0**-43
+"""Relative tie window per layer of a float propagation: ``2**10`` times the
+``4 u`` (``u = 2**-53``) rounding that one layer's recursion (at most four
+rounded operations per site) adds to a value without cancellation.  A top-layer
+maximum within ``H * PROPAGATION_RTOL_PER_LAYER`` (relative) of the growth
+threshold is a tie: :func:`classify_growth` returns None, and
+:meth:`granular.TriangularPile.response` re-decides it exactly on the perfect
+lattice."""
+
+
+def classify_growth(top_max, threshold, window):
+    """Decide whether a response grows: ``top_max > threshold`` beyond ``window``.
+
+    ``top_max`` is the largest ``|dy|`` of the top layer (``>= 0``; may be
+    ``inf``), ``threshold = grow_threshold * |dl|``, ``window >= 0`` the
+    absolute accuracy of ``top_max`` as computed.  Returns True (grows),
+    False (dies) or None (a tie: ``|top_max - threshold| <= window``, not
+    decided by rounding).  With ``window = 0`` (exact arithmetic) the test is
+    the plain ``top_max > threshold``.
+
+    >>> classify_growth(0.75, 0.5, 1e-9), classify_growth(0.0, 0.5, 1e-9)
+    (True, False)
+    >>> classify_growth(0.5 + 1e-16, 0.5, 1e-9) is None
+    True
+    """
+    if threshold == 0:
+        return False
+    if window == 0 or not math.isfinite(top_max):
+        return bool(top_max > threshold)
+    if top_max > threshold + window:
+        return True
+    if top_max < threshold - window:
+        return False
+    return None
+
+
+def _grows(log_top_max, grow_threshold, dl, H):
+    """:func:`classify_growth` of a float propagation of ``H`` layers."""
     if dl == 0:
         return False
-    return bool(log_top_max > math.log(grow_threshold * abs(dl)))
+    thr = grow_threshold * abs(dl)
+    if log_top_max == -math.inf:
+        return False
+    if log_top_max > math.log(thr) + 1.0 or log_top_max < math.log(thr) - 1.0:
+        return bool(log_top_max > math.log(thr))      # far from the threshold
+    return classify_growth(math.exp(log_top_max), thr, H * PROPAGATION_RTOL_PER_LAYER * thr)
 
 
 # ------------------------------------------------------------------- result
@@ -92,11 +135,15 @@ class Response:
         ``ln max_i |dy_i|`` (-inf when all zero).
     layer_log_Dy, layer_log_max_dy : ndarray, shape (H,)
         The same per layer.
-    grows : bool
+    grows : bool or None
         Whether the response grows: the largest ``|dy|`` in the top layer
         exceeds ``grow_threshold * |dl|`` (default 0.5, i.e. the response
-        reaches the top layer; dying responses are exactly 0 there).  See
-        :meth:`TriangularPile.response`.
+        reaches the top layer; dying responses are exactly 0 there).  None
+        when the computed maximum lies within the method's accuracy of the
+        threshold (a tie, reported rather than decided by rounding; see
+        :func:`classify_growth`).  Exact for ``precision="exact"`` and, after
+        an exact re-decision of ties, for float responses of lattice piles
+        (:meth:`TriangularPile.response`).
     exact : tuple or None
         ``"exact"`` only: the scaled displacements ``(X, Y)`` as object
         arrays of :class:`fractions.Fraction`.
@@ -122,7 +169,7 @@ class Response:
     log_max_dy: float
     layer_log_Dy: np.ndarray
     layer_log_max_dy: np.ndarray
-    grows: bool
+    grows: bool | None
     exact: tuple | None = None
     histogram: object = None
     histogram_base_layer: int | None = None
@@ -211,7 +258,7 @@ def summarise(H, W, bond, precision, streaming, grow_threshold, dl, expo, lsy, l
                     dy_mantissa=MY, dx_mantissa=MX, exponent=_ro(expo),
                     log_Dy=_logsum(l_dy), log_D=_logsum(l_d),
                     log_max_dy=float(l_my.max()), layer_log_Dy=_ro(l_dy),
-                    layer_log_max_dy=_ro(l_my), grows=_grows(l_my[-1], grow_threshold, dl),
+                    layer_log_max_dy=_ro(l_my), grows=_grows(l_my[-1], grow_threshold, dl, H),
                     histogram=histogram,
                     histogram_base_layer=None if histogram is None else int(base_layer))
 

@@ -15,11 +15,11 @@ from fractions import Fraction
 
 import numpy as np
 
+from rigidity._arrays import readonly as _ro
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
 
 from . import _identity_kernels
 from .pile import TriangularPile
-from rigidity._arrays import readonly as _ro
 
 __all__ = ["ResponseStatistics", "response_statistics", "ResponseIdentity",
            "response_identity", "response_identities"]
@@ -34,12 +34,16 @@ class ResponseStatistics:
 
     Attributes
     ----------
-    bonds, log_Dy, grows : ndarray, shape (n_samples,)
-        Per sample.
-    n_samples, n_growing, n_zero, n_nonfinite : int
+    bonds, log_Dy, grows, undecided : ndarray, shape (n_samples,)
+        Per sample; ``grows`` is True for a response decided growing,
+        ``undecided`` for a tie (:attr:`granular.Response.grows` is None: the
+        top-layer maximum within the method's accuracy of the threshold).
+    n_samples, n_growing, n_undecided, n_zero, n_nonfinite : int
         ``n_zero``: ``D_y = 0`` exactly (``log_Dy = -inf``); ``n_nonfinite``:
         NaN or ``+inf`` (should be 0).
     fraction_growing : float
+        ``n_growing / (n_samples - n_undecided)`` (ties are left out, and
+        counted in ``n_undecided``).
     mean_log_Dy : float
         Mean of ``ln D_y`` over the ``n_samples - n_zero - n_nonfinite``
         finite samples (NaN if none).  The mean over all samples is ``-inf``
@@ -51,8 +55,10 @@ class ResponseStatistics:
     bonds: np.ndarray
     log_Dy: np.ndarray
     grows: np.ndarray
+    undecided: np.ndarray
     n_samples: int
     n_growing: int
+    n_undecided: int
     n_zero: int
     n_nonfinite: int
     fraction_growing: float
@@ -61,7 +67,8 @@ class ResponseStatistics:
 
     def __repr__(self):
         return (f"ResponseStatistics(n_samples={self.n_samples}, n_growing={self.n_growing}, "
-                f"n_zero={self.n_zero}, n_nonfinite={self.n_nonfinite}, "
+                f"n_undecided={self.n_undecided}, n_zero={self.n_zero}, "
+                f"n_nonfinite={self.n_nonfinite}, "
                 f"fraction_growing={self.fraction_growing:.6g}, "
                 f"mean_log_Dy={self.mean_log_Dy:.6g}, "
                 f"mean_log_Dy_growing={self.mean_log_Dy_growing:.6g})")
@@ -92,8 +99,8 @@ def response_statistics(pile, bonds=None, *, precision="float"):
     >>> from granular import TriangularPile
     >>> from granular.observables import response_statistics
     >>> st = response_statistics(TriangularPile(20, seed=1))
-    >>> st.n_samples, st.n_growing + int((~st.grows).sum()) == st.n_samples
-    (40, True)
+    >>> st.n_samples, st.n_growing + int((~st.grows).sum()) == st.n_samples, st.n_undecided
+    (40, True, 0)
     """
     if not isinstance(pile, TriangularPile):
         raise InvalidNetworkTypeError(f"expected a TriangularPile; got {type(pile).__name__}")
@@ -102,16 +109,18 @@ def response_statistics(pile, bonds=None, *, precision="float"):
         raise InvalidNetworkTypeError("bonds must be a 1-d array of integers")
     stream = precision != "exact" and pile.overconstraint == 0
     logs, grows = np.empty(b.size), np.zeros(b.size, dtype=bool)
+    undecided = np.zeros(b.size, dtype=bool)
     for j, bond in enumerate(b.tolist()):
         r = pile.response(bond, precision=precision, streaming=stream)
-        logs[j], grows[j] = r.log_Dy, r.grows
+        logs[j], grows[j], undecided[j] = r.log_Dy, r.grows is True, r.grows is None
     zero = np.isneginf(logs)
     bad = np.isnan(logs) | np.isposinf(logs)
     fin = ~zero & ~bad
     n = int(b.size)
     return ResponseStatistics(
-        _ro(b.astype(np.int64)), _ro(logs), _ro(grows), n, int(grows.sum()),
-        int(zero.sum()), int(bad.sum()), float(grows.mean()) if n else math.nan,
+        _ro(b.astype(np.int64)), _ro(logs), _ro(grows), _ro(undecided), n, int(grows.sum()),
+        int(undecided.sum()), int(zero.sum()), int(bad.sum()),
+        float(grows.sum() / (n - undecided.sum())) if n > undecided.sum() else math.nan,
         _mean_or_nan(logs[fin]), _mean_or_nan(logs[fin & grows]))
 
 

@@ -80,7 +80,9 @@ def summarise(scene, pp, recs, arrays):
     obs = scene.observables
     if "log_Dy" in recs[0]:
         logs = np.concatenate([np.asarray(r["log_Dy"], float) for r in recs])
-        grows = np.concatenate([np.asarray(r["grows"], bool) for r in recs])
+        verdicts = [g for r in recs for g in r["grows"]]
+        grows = np.array([g is True for g in verdicts], dtype=bool)
+        undecided = np.array([g is None for g in verdicts], dtype=bool)
         if "D_y" in obs:
             row["mean_log_Dy"], row["sem_log_Dy"] = _finite_mean(logs)
             row["n_zero_Dy"] = int(np.isneginf(logs).sum())
@@ -88,7 +90,9 @@ def summarise(scene, pp, recs, arrays):
             row["mean_log_D"], row["sem_log_D"] = _finite_mean(
                 np.concatenate([np.asarray(r["log_D"], float) for r in recs]))
         if "growth_statistics" in obs:
-            row["fraction_growing"] = float(grows.mean()) if grows.size else math.nan
+            decided = int(grows.size - undecided.sum())
+            row["fraction_growing"] = float(grows.sum() / decided) if decided else math.nan
+            row["n_undecided_growth"] = int(undecided.sum())
             row["mean_log_Dy_growing"] = _finite_mean(logs[grows])[0]
     if "P_h" in obs:
         for k in ("positive", "negative", "zeros", "below", "above", "nonfinite"):

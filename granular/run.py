@@ -46,13 +46,13 @@ from rigidity import decompose, solve_elastic, stiffness_scaling
 
 from . import _backends
 from .exceptions import SceneError
-from .overload import floor_reactions, overload_forces
 from .observables import DisplacementHistogramEnsemble, response_identities, stress_distribution
+from .overload import floor_reactions, overload_forces
 from .pantograph import amplifying_motifs
 from .pile import TriangularPile
-from .planner import plan
-from .stiff_pile import overconstraint_sweep
+from .planner import check_plan_memory, plan
 from .results import legend, log_edges, summarise, table, write_results
+from .stiff_pile import overconstraint_sweep
 
 __all__ = ["RunResult", "run_scene", "compute_sample", "sample_seed", "sample_path",
            "sample_pile", "write_sample"]
@@ -318,7 +318,7 @@ def _task(scene, point_plan, sample, out):
 
 
 def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=False,
-              client=None, figures=True):
+              client=None, figures=True, memory_limit=None):
     """Run every sample of ``scene`` into directory ``out``.
 
     Parameters
@@ -342,6 +342,10 @@ def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=Fals
     figures : bool, default True
         Draw the scene's figures (:mod:`granular.figures`) into
         ``out/figures`` when matplotlib is installed (else a message).
+    memory_limit : int, float or str, optional
+        Bytes (or ``"64GiB"``, ``"none"``) one sample may need; default
+        :func:`rigidity.memory.memory_limit`.  Checked for every point before
+        anything is computed or written.
 
     Returns
     -------
@@ -354,6 +358,8 @@ def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=Fals
         samples on disk without ``resume``.
     SweepError
         The local pool kept losing its workers.
+    MemoryLimitError
+        A point's estimated memory (:attr:`PointPlan.memory`) exceeds the limit.
 
     Examples
     --------
@@ -370,6 +376,7 @@ def run_scene(scene, out, *, workers=1, resume=False, on_sample=None, quiet=Fals
     if client is not None and not callable(getattr(client, "submit", None)):
         raise SceneError(f"client must be a dask.distributed.Client; got {type(client).__name__}")
     p = plan(scene)
+    check_plan_memory(p, memory_limit)
     out = Path(out)
     (out / "samples").mkdir(parents=True, exist_ok=True)
     meta_path = out / "run.json"

@@ -1,6 +1,6 @@
 """The stiff limit on the triangular pile: overconstraints disappear as ``I`` grows.
 
-Links the two halves of Moukarzel (PRL 80, 1634, 1998): a polydisperse
+Links the two halves of Moukarzel (Phys. Rev. Lett. 81, 1634 (1998)): a polydisperse
 triangular pile in which every site may touch all three of its lower
 neighbours, with push-only contacts, loses its redundant contacts as the
 grains stiffen.

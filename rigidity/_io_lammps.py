@@ -11,6 +11,7 @@ import numpy as np
 from .exceptions import InvalidNetworkError, InvalidNetworkTypeError
 from .io import _err, _number
 
+
 def _lammps_blocks(path):
     """Split a dump into snapshots: lists of ``(item, header_line, [(line, text)])``."""
     snaps, block = [], None

@@ -332,7 +332,7 @@ def init_ground_kernel(pinned, slot_site, slot_elem, k, l, is_pinned, star_ok,
     nv = 0
     for i in range(1, m):
         acc = 0
-        for c in range(k):
+        for _ in range(k):
             for j in range(i):
                 if _add_one(pinned[i], pinned[j], GROUND, slot_site, slot_elem, k, l,
                             is_pinned, uf, uf_flag, 0,

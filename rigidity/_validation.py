@@ -193,7 +193,8 @@ def validate_box(box) -> np.ndarray | None:
         try:
             fv = float(v)
         except (TypeError, ValueError):
-            raise InvalidNetworkTypeError(f"box[{ax}] must be a number or None; got {v!r}")
+            raise InvalidNetworkTypeError(
+                f"box[{ax}] must be a number or None; got {v!r}") from None
         if not np.isfinite(fv) or fv <= 0:
             raise InvalidNetworkError(f"box[{ax}] must be a positive finite length; got {v!r}")
         out[ax] = fv

@@ -12,7 +12,7 @@ free sites).  Two problems:
 * :func:`rigid_limit`, ``scale -> infinity``: no interpenetration, forces
   from a linear program.
 
-Both return a :class:`ContactState`.  By Moukarzel's argument (PRL 80, 60,
+Both return a :class:`ContactState`.  By Moukarzel's argument (Phys. Rev. Lett. 81, 1634 (1998),
 1998) the contact network of the rigid limit carries no self stress: for
 generic gaps it has no redundant contact (``n_redundant == 0``).
 :func:`disk_contacts` lists the candidate contacts of a disk packing.
@@ -33,10 +33,10 @@ from ._contact_block import (  # noqa: F401  (constants re-exported)
 )
 from ._contact_linalg import (  # noqa: F401  (constants re-exported)
     EQP_RTOL,
-    Counter,
     GAP_RTOL,
     LP_METHODS,
     STEP_RTOL,
+    Counter,
     _Failed,
     active_set,
 )
@@ -48,6 +48,7 @@ from ._contact_state import (  # noqa: F401  (ContactState, ACTIVE_RTOL public h
     _setup,
     _state,
 )
+from ._disk_contacts import disk_contacts  # noqa: F401  (public here)
 from ._elastic_linalg import _gauge, _project_out, _trivial_motions, _unwrapped
 from ._validation import (
     check_elastic_range,
@@ -57,7 +58,6 @@ from ._validation import (
     validate_unilateral_scale,
     validate_unilateral_start,
 )
-from ._disk_contacts import disk_contacts  # noqa: F401  (public here)
 from .exceptions import ConvergenceError, InvalidNetworkError
 
 __all__ = ["ContactState", "solve_unilateral", "rigid_limit", "disk_contacts"]
@@ -356,7 +356,8 @@ def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL,
     lp_method : {"highs-ipm", "highs-ds"}, default "highs-ipm"
         ``scipy.optimize.linprog`` method: HiGHS interior point followed by
         its crossover to a basic solution (the default, also what
-        :func:`solve_unilateral` uses), or the HiGHS dual simplex.  Both return a vertex (checked: an
+        :func:`solve_unilateral` uses), or the HiGHS dual simplex.  Both return a vertex
+        (checked: an
         interior-point result with more positive forces than equations is
         re-solved by the dual simplex, and ``method`` says so) to HiGHS'
         default feasibility tolerance 1e-7; on the layered piles of

@@ -13,12 +13,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _cluster_kernels as C
+from ._arrays import readonly as _ro
 from ._validation import validate_bonds, validate_n_sites
 from .exceptions import InvalidNetworkError, InvalidNetworkTypeError
 from .network import Network
 from .ordering import bond_order
 from .pebble import PebbleGame
-from ._arrays import readonly as _ro
 
 __all__ = ["Decomposition", "decompose"]
 

@@ -38,6 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._arrays import readonly as _ro
+
 # the tolerances are defined (and documented) with the solvers and
 # re-exported here, where the docstrings refer to them
 from ._elastic_linalg import (  # noqa: F401
@@ -63,8 +65,8 @@ from ._elastic_linalg import (  # noqa: F401
     _unwrapped,
 )
 from ._validation import (
-    validate_elastic_inputs,
     validate_elastic_decomposition,
+    validate_elastic_inputs,
 )
 from .decomposition import decompose
 from .exceptions import (
@@ -74,7 +76,6 @@ from .exceptions import (
     InvalidNetworkTypeError,
 )
 from .network import Network
-from ._arrays import readonly as _ro
 
 __all__ = ["rigidity_matrix", "solve_elastic", "ElasticSolution"]
 

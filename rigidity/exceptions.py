@@ -9,7 +9,9 @@ from __future__ import annotations
 
 __all__ = [
     "RigidityError",
+    "InvalidInputError",
     "InvalidNetworkError",
+    "MemoryLimitError",
     "InvalidNetworkTypeError",
     "FloppyNetworkError",
     "ConvergenceError",
@@ -20,11 +22,28 @@ class RigidityError(Exception):
     """Base class of every exception raised on purpose by this package."""
 
 
-class InvalidNetworkError(RigidityError, ValueError):
+class InvalidInputError(RigidityError, ValueError):
+    """An input value is invalid (out of range, inconsistent, not allowed).
+
+    Raised before anything is computed; the message names the offending
+    argument and value.  Base of the more specific input errors.
+    """
+
+
+class InvalidNetworkError(InvalidInputError):
     """A network (positions, bonds, pinned sites, box) is malformed.
 
     Raised before any kernel runs; the message names the offending array,
     index or value.
+    """
+
+
+class MemoryLimitError(InvalidInputError, MemoryError):
+    """A computation would need more memory than the limit allows.
+
+    Raised before anything is allocated, from an estimate of the peak
+    memory; the message names the computation, the estimate and the limit,
+    and how to raise it (:func:`rigidity.memory.memory_limit`).
     """
 
 

@@ -86,7 +86,8 @@ def bond_order(n_sites, bonds, positions=None, method="auto", lengths=None):
     [1, 2, 0]
     """
     if method not in ORDER_METHODS:
-        raise InvalidNetworkError(f"order must be one of {ORDER_METHODS} or 'given'; got {method!r}")
+        raise InvalidNetworkError(
+            f"order must be one of {ORDER_METHODS} or 'given'; got {method!r}")
     m = bonds.shape[0]
     if m < 2:
         return None

@@ -30,12 +30,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import (
-    validate_elastic_inputs,
-    validate_elastic_decomposition,
-    validate_scale,
-)
-from .decomposition import Decomposition, decompose
 from ._elastic_linalg import (
     CHECK_RTOL,
     MINRES_RTOL,
@@ -47,6 +41,12 @@ from ._elastic_linalg import (
     _unit_vectors,
     _unwrapped,
 )
+from ._validation import (
+    validate_elastic_decomposition,
+    validate_elastic_inputs,
+    validate_scale,
+)
+from .decomposition import Decomposition, decompose
 from .elastic import (
     _METHODS,
     ElasticSolution,

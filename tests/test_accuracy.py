@@ -12,8 +12,15 @@ import pytest
 
 from granular import accuracy
 from granular._accuracy_pile import _lndy_error, _one_sample
-from granular.accuracy import (numerical_ranks, overconstrained_solvers, precision_modes,
-                               rank_methods, run_accuracy, samples_per_point, sparse_qr_rank)
+from granular.accuracy import (
+    numerical_ranks,
+    overconstrained_solvers,
+    precision_modes,
+    rank_methods,
+    run_accuracy,
+    samples_per_point,
+    sparse_qr_rank,
+)
 from granular.cli import main as cli_main
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
 

@@ -3,8 +3,12 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from granular.chain1d import (analytic_susceptibility, chain_response, fit_exponent,
-                              mean_susceptibility)
+from granular.chain1d import (
+    analytic_susceptibility,
+    chain_response,
+    fit_exponent,
+    mean_susceptibility,
+)
 
 
 def _dense_solve(g, kappa):

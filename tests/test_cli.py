@@ -97,7 +97,9 @@ def test_resume_after_interruption(scene_file, tmp_path):
     class Stop(Exception):
         pass
 
-    def stop_after(point, sample, count=[0]):
+    count = [0]
+
+    def stop_after(point, sample):
         count[0] += 1
         if count[0] == k:
             raise Stop

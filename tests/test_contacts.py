@@ -16,13 +16,13 @@ from __future__ import annotations
 
 import itertools
 
+import naive
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
-import naive
 from rigidity import (
     ContactState,
     FloppyNetworkError,

@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import itertools
 
+import naive
 import numpy as np
 import pytest
 
-import naive
 from rigidity import Decomposition, Network, decompose
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
 

@@ -14,12 +14,12 @@ held to the tighter ``C * sqrt(kappa) * eps``: the condition number of
 
 from __future__ import annotations
 
+import naive
 import numpy as np
 import pytest
 from hypothesis import given, settings
-
-import naive
 from naive import rel_err
+
 from rigidity import (
     ElasticSolution,
     FloppyNetworkError,

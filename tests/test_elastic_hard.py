@@ -9,11 +9,11 @@ better bound holds, the measured-and-explained one stated in the test.
 
 from __future__ import annotations
 
+import naive
 import numpy as np
 import pytest
-
-import naive
 from naive import rel_err
+
 from rigidity import Network, rigidity_matrix, solve_elastic, stiffness_scaling
 from rigidity._validation import STIFFNESS_RATIO_MAX
 from rigidity.exceptions import InvalidNetworkError

@@ -3,7 +3,8 @@ against the Fraction mode, the float forces and its own overflow guard."""
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from granular import TriangularPile
 from granular import _identity_kernels as K

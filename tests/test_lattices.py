@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+import naive
 import numpy as np
 import pytest
 
-import naive
 from rigidity import decompose, triangular_lattice, triangular_lattice_bonds
 from rigidity.exceptions import InvalidNetworkError
 
@@ -33,7 +33,8 @@ def test_open_bonds(L):
 
 def test_open_lattice_examples():
     assert triangular_lattice_bonds(3, periodic=False).shape == (16, 2)
-    assert triangular_lattice_bonds(2, periodic=False).tolist() == [[0, 1], [0, 2], [1, 2], [1, 3], [2, 3]]
+    assert triangular_lattice_bonds(2, periodic=False).tolist() == [
+        [0, 1], [0, 2], [1, 2], [1, 3], [2, 3]]
 
 
 @pytest.mark.parametrize("periodic, L", [(True, 4), (True, 6), (False, 2), (False, 5)])

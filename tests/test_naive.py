@@ -6,12 +6,12 @@ from __future__ import annotations
 
 import itertools
 
+import naive
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import naive
 from rigidity.testing.strategies import budget, gnp_graphs, henneberg_graphs
 
 

@@ -3,13 +3,19 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from granular import TriangularPile
+from granular.pantograph import (
+    MOTIF,
+    amplifying_motifs,
+    exact_displacements,
+    pantograph,
+    pantograph_check,
+)
 from rigidity import decompose, solve_elastic
 from rigidity.exceptions import InvalidNetworkError
-from granular import TriangularPile
-from granular.pantograph import (MOTIF, amplifying_motifs, exact_displacements, pantograph,
-                                 pantograph_check)
 
 
 def test_isostatic():

@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import itertools
 
+import naive
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import naive
 from rigidity import PebbleGame, decompose
 from rigidity.exceptions import InvalidNetworkError
 from rigidity.testing.strategies import budget, networks

@@ -349,4 +349,25 @@ def test_package_exports():
     exec("from granular import *", namespace)
     assert set(granular.__all__) <= set(namespace) and set(granular.__all__) <= set(dir(granular))
     with pytest.raises(AttributeError):
-        getattr(granular, "no_such_name")
+        _ = granular.no_such_name
+
+
+def test_float_growth_ties_are_decided_exactly_on_the_lattice():
+    """A float top-layer max equal to the threshold is re-decided in exact
+    arithmetic (strictly above: False), and agrees with precision="exact"."""
+    from granular.response import classify_growth
+    pile = TriangularPile(12, seed=3)
+    checked = 0
+    for b in pile.bottom_bonds().tolist():
+        r = pile.response(b)
+        top = float(np.abs(r.dy[: pile.H * pile.width].reshape(pile.H, -1)[-1]).max())
+        if top == 0:
+            continue
+        for thr in (top, top * (1 - 1e-15), top * (1 + 1e-15)):
+            got = pile.response(b, grow_threshold=thr).grows
+            exact = pile.response(b, grow_threshold=thr, precision="exact").grows
+            assert got is exact and got is (top > thr)
+            # the raw float test would be a guess: the window calls it a tie
+            assert classify_growth(top, thr, 1e-12 * thr) is None
+        checked += 1
+    assert checked > 0

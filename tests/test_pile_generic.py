@@ -37,8 +37,13 @@ def test_forces_in_equilibrium_at_actual_positions(params, a):
     assert np.isclose(-pile.floor_load[:, 1].sum(), pile.weight.sum(), rtol=1e-10)
     # tensile bonds: reported, counted consistently with the signs
     assert pile.tensile.dtype == bool and pile.tensile.shape == (pile.n_bonds,)
-    assert np.array_equal(pile.tensile, f < 0)
-    assert pile.n_tensile == int((f < 0).sum())
+    # a tensile bond is below minus its rounding tolerance; the excluded
+    # negative forces are rounding-level and counted as undecided
+    assert not np.any(pile.tensile & ~(f < 0))
+    unsure = (f < 0) & ~pile.tensile
+    assert np.all(np.abs(f[unsure]) <= 1e-12 * max(1.0, np.abs(f).max()))
+    assert int(unsure.sum()) <= pile.n_tensile_undecided
+    assert pile.n_tensile == int(pile.tensile.sum())
     # still isostatic with the floor pinned
     d = decompose(net)
     assert d.n_redundant == 0 and d.dof == 0
@@ -129,3 +134,16 @@ def test_errors():
     for bad in (-0.1, 0.2, float("nan"), "x", True):
         with pytest.raises(InvalidNetworkError, match="perturbation"):
             TriangularPile(4, geometry="generic", perturbation=bad)
+
+
+def test_rounding_level_forces_are_not_called_tensile():
+    """Regression: at a perturbation of 1e-300 the top-down force of a bond
+    that is exactly 0 on the lattice comes out as -1.6e-300; its sign is
+    rounding, so it is counted as undecided, not as tensile."""
+    pile = TriangularPile(1, width=4, p_S=0.0, seed=0, geometry="generic", perturbation=1e-300)
+    f = pile.choice_forces
+    assert (f < 0).sum() >= 1 and np.abs(f[f < 0]).max() < 1e-290
+    assert pile.n_tensile == 0 and not pile.tensile.any()
+    assert pile.n_tensile_undecided == int((f < 0).sum())
+    lattice = TriangularPile(1, width=4, p_S=0.0, seed=0)
+    assert lattice.n_tensile_undecided == 0 and lattice.n_choice_ties == 0

@@ -15,8 +15,13 @@ from hypothesis import strategies as st
 
 from granular import TriangularPile
 from granular.observables import (
-    DEFAULT_LOG_BINS, DisplacementHistogramEnsemble, displacement_histogram,
-    exponential_tail_slope, response_identities, response_identity, response_statistics,
+    DEFAULT_LOG_BINS,
+    DisplacementHistogramEnsemble,
+    displacement_histogram,
+    exponential_tail_slope,
+    response_identities,
+    response_identity,
+    response_statistics,
     stress_distribution,
 )
 from granular.testing import pile_parameters, piles

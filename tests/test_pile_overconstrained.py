@@ -153,9 +153,9 @@ def test_isostatic_pile_ignores_method():
 def test_pebble_game_runs_once(monkeypatch):
     """Setup and responses of a pile play one pebble game: the regions'
     rigidity comes from the pile's decomposition, not from a second game."""
+    import granular.overconstrained as oc
     import rigidity
     import rigidity.decomposition
-    import granular.overconstrained as oc
 
     calls = []
 
@@ -222,3 +222,21 @@ def test_pinned_pivot_region_falls_back_to_solve_elastic():
         assert_matches(r, reference(net, b, 0.7), mask)
         assert (r.region == -1) == (b == 6)
     assert solver._region_system(0)[3] is None
+
+
+@pytest.mark.parametrize("seed", [336, 1490])
+def test_growth_tie_is_reported_not_guessed(seed):
+    """Regression (hypothesis blob AEEGQQBBAUMA661BB0EAQQA=): on these lattice
+    piles the top-layer max |dy| of bond 7's response is 1/2 = grow_threshold
+    |dl| to rounding; the local and the whole-network solves land on opposite
+    sides of it, so both must report a tie (None), not a verdict."""
+    pile = TriangularPile(6, width=6, overconstraint=0.1, seed=seed)
+    rl, rf = pile.response(7, dl=1.0), pile.response(7, dl=1.0, method="full")
+    top = float(np.abs(rf.dy[:36].reshape(6, 6)[-1]).max())
+    assert abs(top - 0.5) < 1e-12
+    assert rl.grows is None and rf.grows is None
+    # away from the threshold the verdicts are decided and agree
+    for thr in (0.25, 1.0):
+        a = pile.response(7, dl=1.0, grow_threshold=thr).grows
+        b = pile.response(7, dl=1.0, grow_threshold=thr, method="full").grows
+        assert a is b is (thr < 0.5)

@@ -48,7 +48,10 @@ def test_equilibrium_isostatic_and_tensile_reported(params, a):
     R, free = rigidity_matrix(net)
     resid = R.T @ f + pile.loads()[free].reshape(-1)
     assert np.abs(resid).max() <= 1e-10 * max(1.0, np.abs(f).max())
-    assert np.array_equal(pile.tensile, f < 0) and pile.n_tensile == int((f < 0).sum())
+    assert not np.any(pile.tensile & ~(f < 0)) and pile.n_tensile == int(pile.tensile.sum())
+    unsure = (f < 0) & ~pile.tensile
+    assert np.all(np.abs(f[unsure]) <= 1e-12 * max(1.0, np.abs(f).max()))
+    assert int(unsure.sum()) <= pile.n_tensile_undecided
     d = decompose(net)
     assert d.n_redundant == 0 and d.dof == 0
     lo, hi = (1 - a) / 2, (1 + a) / 2

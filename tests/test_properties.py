@@ -8,12 +8,12 @@ prime (:class:`naive.MatrixOracle`) for (2, 3), brute-force (k, l) sparsity
 
 from __future__ import annotations
 
+import naive
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import naive
 from rigidity import PebbleGame, decompose
 from rigidity.testing.strategies import (
     budget,

@@ -9,7 +9,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -19,7 +18,7 @@ from granular.exceptions import SceneError
 from granular.run import run_scene, sample_path
 from granular.scenes import load_scene, parse_scene
 
-# exact-precision responses: ~0.1 s per sample, so a run lasts a few seconds
+# exact-precision responses: ~0.1 s per sample
 SLOW = """title = "slow enough to interrupt"
 [observables]
 compute = ["D_y", "growth_statistics"]
@@ -44,20 +43,37 @@ def _samples(out):
     return {p.name: p.read_text() for p in sorted((out / "samples").glob("*.json"))}
 
 
-def _launch(scene_file, out, *extra):
-    return subprocess.Popen(
-        [sys.executable, "-m", "granular", "run", str(scene_file), "--out", str(out),
+# The run kills itself from the on_sample hook right after its K-th sample is
+# written, so the kill point is known exactly on any machine, fast or loaded.
+DRIVER = """
+import os, signal, sys
+import granular.run as run_mod
+from granular.cli import main
+K, SIG = int(sys.argv[1]), getattr(signal, sys.argv[2])
+run_scene, count = run_mod.run_scene, [0]
+
+def hook(point, sample):
+    count[0] += 1
+    if count[0] == K:
+        os.killpg(os.getpgrp(), SIG)   # the whole process group, as a terminal does
+
+def with_hook(*args, **kwargs):
+    return run_scene(*args, on_sample=hook, **kwargs)
+
+run_mod.run_scene = with_hook
+sys.exit(main(sys.argv[3:]))
+"""
+
+
+def _run_until(scene_file, out, k, sig, *extra):
+    """``granular run`` in its own process group, killed by ``sig`` after ``k`` samples."""
+    proc = subprocess.Popen(
+        [sys.executable, "-c", DRIVER, str(k), sig, "run", str(scene_file), "--out", str(out),
          "--workers", "2", "--no-figures", *extra],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(),
         start_new_session=True)        # its own process group: the pool workers too
-
-
-def _wait_for(out, k, proc, timeout=90):
-    t0 = time.monotonic()
-    while len(list((out / "samples").glob("*.json"))) < k:
-        assert proc.poll() is None, proc.communicate()
-        assert time.monotonic() - t0 < timeout, "no samples written"
-        time.sleep(0.02)
+    stdout, stderr = proc.communicate(timeout=300)
+    return proc, stdout, stderr
 
 
 def _calls(out):
@@ -85,14 +101,11 @@ def test_sigkill_then_resume(reference, tmp_path, capsys):
     scene_file, ref = reference
     n = 24
     out = tmp_path / "out"
-    proc = _launch(scene_file, out, "--quiet")
-    _wait_for(out, 4, proc)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.communicate(timeout=30)
+    proc, _, _ = _run_until(scene_file, out, 4, "SIGKILL", "--quiet")
     assert proc.returncode == -signal.SIGKILL
     kept = {p.name: (p.stat().st_mtime_ns, p.read_text())
             for p in (out / "samples").glob("*.json")}
-    assert 4 <= len(kept) < n, "the run finished before the kill: make SLOW slower"
+    assert len(kept) == 4
     assert json.loads((out / "run.json").read_text())["status"] == "running"
     # refused without --resume; nothing touched
     with pytest.raises(SceneError, match="--resume"):
@@ -118,17 +131,14 @@ def test_sigkill_then_resume(reference, tmp_path, capsys):
 def test_ctrl_c_keeps_finished_samples(reference, tmp_path):
     scene_file, ref = reference
     out = tmp_path / "out"
-    proc = _launch(scene_file, out)
-    _wait_for(out, 3, proc)
-    os.killpg(proc.pid, signal.SIGINT)             # what Ctrl-C in a terminal does
-    stdout, stderr = proc.communicate(timeout=30)
+    proc, stdout, stderr = _run_until(scene_file, out, 3, "SIGINT")   # what Ctrl-C does
     assert proc.returncode == 130, stderr
     assert "interrupted" in stderr and "--resume" in stderr
     assert "Traceback" not in stderr
     meta = json.loads((out / "run.json").read_text())
     assert meta["status"] == "interrupted"
     got = _samples(out)
-    assert 3 <= len(got) < 24 and not list((out / "samples").glob("*.tmp"))
+    assert len(got) == 3 and not list((out / "samples").glob("*.tmp"))
     ref_s = _samples(ref)
     assert all(got[k] == ref_s[k] for k in got)    # every kept sample is complete and right
     res = run_scene(load_scene(scene_file), out, resume=True, quiet=True, figures=False)

@@ -5,8 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from granular.stiff_pile import (overconstraint_density, overconstraint_sweep,
-                                 stiff_pile_problem)
+from granular.stiff_pile import overconstraint_density, overconstraint_sweep, stiff_pile_problem
 from rigidity import rigid_limit
 from rigidity.exceptions import InvalidNetworkError
 

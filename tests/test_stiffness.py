@@ -9,13 +9,13 @@ complement of its null space, ``eps`` the float64 machine epsilon,
 
 from __future__ import annotations
 
+import naive
 import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-
-import naive
 from naive import rel_err
+
 from rigidity import (
     Network,
     StiffnessScaling,

@@ -74,7 +74,8 @@ def test_bonds_bool_dtype():
 
 
 def test_bond_index_out_of_range():
-    with pytest.raises(InvalidNetworkError, match=r"bond 1 = \[1, 3\] has a site index out of range"):
+    with pytest.raises(InvalidNetworkError,
+                       match=r"bond 1 = \[1, 3\] has a site index out of range"):
         Network(POS3, [[0, 1], [1, 3]])
 
 
@@ -94,7 +95,8 @@ def test_duplicate_bond():
 
 
 def test_duplicate_bond_reversed_orientation():
-    with pytest.raises(InvalidNetworkError, match="duplicate bond: bonds 1 and 3 both join sites 1 and 2"):
+    with pytest.raises(InvalidNetworkError,
+                       match="duplicate bond: bonds 1 and 3 both join sites 1 and 2"):
         Network(POS3, [[0, 1], [1, 2], [2, 0], [2, 1]])
 
 
