@@ -112,7 +112,7 @@ def worker(L, p, seeds, repeats, cpu):
     import numpy as np
 
     import rigidity
-    from rigidity.decomposition import _decompose_game
+    from rigidity.decomposition import burn_clusters
     from rigidity.ordering import bond_order
 
     t_warm, _ = _timed(lambda: [rigidity.decompose(rigidity.triangular_lattice(8, q, seed=0))
@@ -142,7 +142,7 @@ def worker(L, p, seeds, repeats, cpu):
             ordered = bonds if perm is None else np.ascontiguousarray(bonds[perm])
             t, g = _timed(lambda: play(n, ordered))
             pebble.append(t)
-            t, d = _timed(lambda g=g, perm=perm: _decompose_game(g, perm))
+            t, d = _timed(lambda g=g, perm=perm: burn_clusters(g, perm))
             burn.append(t)
             del d, g
     print(json.dumps({

@@ -4,7 +4,7 @@ bottom-up propagation, the exact rational response or the elastic response
 of an overconstrained pile) and the last two of these.
 
 Split from :mod:`granular.pile` (the model and its conventions are there);
-the propagation itself is :func:`granular.response.propagated_response`.
+the propagation itself is :func:`granular.propagation.propagated_response`.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from rigidity.exceptions import InvalidNetworkError, RigidityError
 
 from . import _pile_exact
 from .overconstrained import CHECK_RTOL
+from .propagation import histogram_arrays, propagated_response
 from .response import (
     Response,
     _fraction_to_float,
@@ -29,8 +30,6 @@ from .response import (
     _ro,
     check_response_args,
     classify_growth,
-    histogram_arrays,
-    propagated_response,
 )
 
 __all__ = ["pile_response", "DIRECTIONS", "PRECISIONS", "METHODS"]

@@ -35,14 +35,11 @@ from pathlib import Path
 import numpy as np
 
 from ._accuracy_common import AccuracyRow
-from ._accuracy_pile import precision_modes, samples_per_point
+from ._accuracy_elastic import overconstrained_solvers
+from ._accuracy_precision import precision_modes
+from ._accuracy_rank import numerical_ranks, rank_methods, sparse_qr_rank
 from ._accuracy_report import format_tables, plot_pareto
-from ._accuracy_solvers import (
-    numerical_ranks,
-    overconstrained_solvers,
-    rank_methods,
-    sparse_qr_rank,
-)
+from ._accuracy_sampling import samples_per_point
 
 __all__ = ["AccuracyRow", "AccuracyReport", "precision_modes", "samples_per_point",
            "overconstrained_solvers", "rank_methods", "numerical_ranks", "sparse_qr_rank",
@@ -140,8 +137,8 @@ def _capped(cfg, max_H):
 
 def _warm_up():
     """Compile / load every kernel once, so no part times numba compilation."""
+    from .identity import response_identity
     from .pile import TriangularPile
-    from .responses import response_identity
     p = TriangularPile(6, seed=0)
     p.response(0)
     p.response(0, streaming=True, precision="unscaled")

@@ -49,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from .planner import figures_of
+from .samples import sample_pile
 
 __all__ = ["draw_figures", "network_picture_data", "MATPLOTLIB_MISSING"]
 
@@ -216,7 +217,6 @@ def network_picture_data(scene, pp):
     overload)."""
     from rigidity import decompose, solve_elastic
 
-    from .run import sample_pile
     pile, _, bonds = sample_pile(scene, pp, 0)
     dec = decompose(pile.network())
     if scene.perturbation == "point_overload":

@@ -48,7 +48,8 @@ from rigidity.memory import check_memory
 
 from . import _lean_kernels, _pile_kernels
 from .pile import check_pile_size
-from .response import _ro, check_bond_index, check_response_args, histogram_arrays, summarise
+from .propagation import histogram_arrays, response_from_kernel
+from .response import _ro, check_bond_index, check_response_args
 
 __all__ = ["LeanPile"]
 
@@ -301,8 +302,8 @@ class LeanPile:
                 k_lo, k_hi = self._block_codes(j, scratch)
                 e = _pile_kernels.response_layers(k_lo, k_hi, W, scratch, k_lo * W, *args, e,
                                                   *tail)
-        return summarise(H, W, int(bond), precision, True, grow_threshold, dl, expo, lsy, ls,
-                         lmy, hist=hist, base_layer=site // W)
+        return response_from_kernel(H, W, int(bond), precision, True, grow_threshold, dl, expo,
+                                    lsy, ls, lmy, hist=hist, base_layer=site // W)
 
     def __repr__(self):
         return (f"LeanPile(H={self.H}, width={self.width}, p_S={self.p_S}, seed={self.seed}, "

@@ -49,9 +49,9 @@ from .exceptions import SceneError
 from .observables import DisplacementHistogramEnsemble, response_identities, stress_distribution
 from .overload import floor_reactions, overload_forces
 from .pantograph import amplifying_motifs
-from .pile import TriangularPile
 from .planner import check_plan_memory, plan
 from .results import legend, log_edges, summarise, table, write_results
+from .samples import sample_path, sample_pile, sample_seed
 from .stiff_pile import overconstraint_sweep
 
 __all__ = ["RunResult", "run_scene", "compute_sample", "sample_seed", "sample_path",
@@ -86,24 +86,6 @@ class RunResult:
     pool_restarts: int = 0
 
 
-def sample_seed(scene, point, sample):
-    """The :class:`numpy.random.SeedSequence` of one sample.
-
-    Examples
-    --------
-    >>> from granular.scenes import parse_scene
-    >>> s = parse_scene('[model]\\nH = 4\\n[observables]\\ncompute = ["D"]\\n[sweep]\\nseed = 7')
-    >>> sample_seed(s, 0, 3).entropy
-    [7, 0, 3]
-    """
-    return np.random.SeedSequence([scene.seed, point, sample])
-
-
-def sample_path(out, point, sample):
-    """Where sample ``sample`` of point ``point`` is stored under ``out``."""
-    return Path(out) / "samples" / f"p{point:03d}_s{sample:05d}.json"
-
-
 def _clean(x):
     if isinstance(x, dict):
         return {k: _clean(v) for k, v in x.items()}
@@ -116,22 +98,6 @@ def _clean(x):
     if isinstance(x, (float, np.floating)):
         return float(x)
     return x
-
-
-def sample_pile(scene, point_plan, sample):
-    """The pile of one sample, its seed sequence and its perturbed bonds
-    (``bonds``: every bottom bond, or ``scene.bonds`` of them drawn from the
-    sample's seed), exactly as :func:`compute_sample` builds them."""
-    pp = point_plan
-    ss = sample_seed(scene, pp.index, sample)
-    pile_ss, bond_ss, _ = ss.spawn(3)
-    pile = TriangularPile(pp.H, scene.width, pp.overconstraint, scene.p_S, scene.weight,
-                          seed=np.random.default_rng(pile_ss), stiffness=scene.stiffness)
-    bonds = pile.bottom_bonds()
-    if scene.bonds != "all":
-        pick = np.random.default_rng(bond_ss).choice(bonds.size, scene.bonds, replace=False)
-        bonds = bonds[np.sort(pick)]
-    return pile, ss, bonds
 
 
 def _mismatch(scene, pile, ss):

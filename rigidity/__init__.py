@@ -9,7 +9,7 @@ them into load and self stresses under ``k -> lambda k``.
 """
 
 from .contacts import ContactState, disk_contacts, rigid_limit, solve_unilateral
-from .decomposition import Decomposition, decompose
+from .decomposition import Decomposition
 from .elastic import ElasticSolution, rigidity_matrix, solve_elastic
 from .exceptions import (
     ConvergenceError,
@@ -20,7 +20,7 @@ from .exceptions import (
 )
 from .lattices import triangular_lattice, triangular_lattice_bonds
 from .network import Network
-from .pebble import PebbleGame
+from .pebble import PebbleGame, decompose
 from .stiffness import StiffnessScaling, stiffness_scaling
 
 __all__ = [

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._elastic_linalg import CHECK_RTOL, MINRES_RTOL, _acceptable, _solve_system
-from .decomposition import decompose
+from .pebble import decompose
 
 #: the active-set step ``p`` counts as zero when ``max |p| <= STEP_RTOL *
 #: max(f)`` (the working set is then optimal for its equality QP)

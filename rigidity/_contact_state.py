@@ -11,9 +11,10 @@ import numpy as np
 from ._contact_linalg import lp_forces
 from ._elastic_linalg import _columns, _matrix, _unit_vectors
 from ._validation import validate_loads, validate_mismatch
-from .decomposition import Decomposition, decompose
+from .decomposition import Decomposition
 from .elastic import _check_network, _ro
 from .exceptions import ConvergenceError, FloppyNetworkError, InvalidNetworkError
+from .pebble import decompose
 
 #: :func:`rigid_limit`: a contact is active when its force exceeds this
 #: times the force scale (largest load or force)

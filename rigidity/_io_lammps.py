@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._io_parse import _err, _number
 from .exceptions import InvalidNetworkError, InvalidNetworkTypeError
-from .io import _err, _number
 
 
 def _lammps_blocks(path):

@@ -68,7 +68,6 @@ from ._validation import (
     validate_elastic_decomposition,
     validate_elastic_inputs,
 )
-from .decomposition import decompose
 from .exceptions import (
     ConvergenceError,
     FloppyNetworkError,
@@ -76,6 +75,7 @@ from .exceptions import (
     InvalidNetworkTypeError,
 )
 from .network import Network
+from .pebble import decompose
 
 __all__ = ["rigidity_matrix", "solve_elastic", "ElasticSolution"]
 

@@ -39,6 +39,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ._io_lammps import read_lammps
+from ._io_parse import _err, _index, _number
 from .exceptions import InvalidNetworkError, InvalidNetworkTypeError
 from .network import Network
 
@@ -49,11 +51,6 @@ __all__ = ["read_network", "write_network", "write_labels", "read_labels", "gues
 FORMATS = ("npz", "csv", "lammps")
 LABEL_COLUMNS = ("bond", "i", "j", "independent", "overconstrained", "cluster", "region")
 _LAMMPS_SUFFIXES = (".dump", ".lammpstrj", ".lammps")
-
-
-def _err(path, msg, line=None):
-    where = f"{path}:{line}" if line is not None else f"{path}"
-    return InvalidNetworkError(f"{where}: {msg}")
 
 
 def guess_format(path) -> str:
@@ -138,7 +135,6 @@ def read_network(path, *, format=None, margin=0.0, pinned=None, bonds=None, time
         if box is not None:
             bx = box
     else:
-        from ._io_lammps import read_lammps
 
         pos, ends, bx = read_lammps(path, margin, timestep)
         pin = None
@@ -196,27 +192,6 @@ def _csv_rows(path, need, optional=()):
     if header is None:
         raise _err(path, f"empty file: no header row (need columns {list(need)})")
     return rows, comments
-
-
-def _number(path, line, col, text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise _err(path, f"column {col!r}: {text!r} is not a number", line) from None
-    if not math.isfinite(v):
-        raise _err(path, f"column {col!r}: {text!r} is not finite", line)
-    return v
-
-
-def _index(path, line, col, text, n):
-    try:
-        v = int(text)
-    except ValueError:
-        raise _err(path, f"column {col!r}: {text!r} is not an integer site index",
-                   line) from None
-    if not 0 <= v < n:
-        raise _err(path, f"column {col!r}: site {v} out of range [0, {n})", line)
-    return v
 
 
 def _read_csv(path, bonds_path):

@@ -19,9 +19,12 @@ import numpy as np
 
 from . import _pebble_kernels as K
 from ._validation import validate_bonds, validate_kl, validate_n_sites, validate_pinned
-from .exceptions import InvalidNetworkError
+from .decomposition import Decomposition, burn_clusters
+from .exceptions import InvalidNetworkError, InvalidNetworkTypeError
+from .network import Network
+from .ordering import bond_order
 
-__all__ = ["PebbleGame"]
+__all__ = ["PebbleGame", "decompose"]
 
 #: failed-search regions with at least this many sites are triangularized
 TRIANGULARIZE_MIN_SITES = 4
@@ -239,10 +242,8 @@ class PebbleGame:
             game's (each bond's status when it was added).  The game can go
             on afterwards.
         """
-        from .decomposition import _decompose_game, decompose
-
         if order == "given":
-            return _decompose_game(self)
+            return burn_clusters(self)
         dec = decompose((self._n, self._ends[: self._m]), k=self._k, l=self._l,
                         pinned=self._pinned, order=order,
                         triangularize=self._tri_min > 0)
@@ -330,3 +331,97 @@ class PebbleGame:
             f"n_pinned={self._pinned.shape[0]}, n_bonds={self._m}, rank={self.rank}, "
             f"dof={self.dof})"
         )
+
+
+def decompose(network, k=2, l=3, *, pinned=None, order="auto",
+              triangularize=True) -> Decomposition:
+    """Decompose a network into rigid clusters and overconstrained regions.
+
+    Parameters
+    ----------
+    network : Network or tuple ``(n_sites, bonds)``
+        The pebble game needs only the graph, so a pair of a site count and a
+        bond array (shape (m, 2)) is accepted as well as a
+        :class:`~rigidity.Network`.
+    k, l : int, default (2, 3)
+        The (k, l) pebble game; (2, 3) is generic bar-joint rigidity in 2D.
+    pinned : array_like, optional
+        Pinned sites, only with the ``(n_sites, bonds)`` form (a
+        :class:`~rigidity.Network` carries its own).
+    order : {"auto", "spatial", "labels", "rcm", "given"}, default "auto"
+        Order in which the pebble game meets the bonds (see
+        :mod:`rigidity.ordering`).  It changes the speed (a random order can
+        be ten times slower) and which bonds are flagged ``independent`` (a
+        basis of the rigidity matroid: the first bonds, in that order, that
+        are independent of their predecessors), never the counts, clusters
+        or regions.  ``"given"`` keeps the order of ``bonds``.
+    triangularize : bool, default True
+        See :class:`~rigidity.PebbleGame` (changes speed, never the result).
+
+    Returns
+    -------
+    Decomposition
+
+    Raises
+    ------
+    InvalidNetworkError
+        Malformed bonds or pinned sites (out of range, self-loops, duplicates),
+        or ``pinned`` given together with a Network.
+    InvalidNetworkTypeError
+        ``network`` is neither a Network nor an ``(n_sites, bonds)`` pair.
+
+    Notes
+    -----
+    Method: the (k, l) pebble game with breadth-first searches and
+    triangularization of rigid regions, then one burn per rigid cluster
+    (Jacobs & Hendrickson 1997).  Every answer is an exact integer count on
+    the graph: generic rigidity, independent of coordinates, no tolerance.
+    Overconstrained regions come from the fundamental circuits found by the
+    failed searches, merged by union-find.  Time is near-linear in practice
+    (about a second for 10^6 sites, see ``benchmarks/``); memory O(n + m).
+
+    A bond that crosses a periodic side is an ordinary edge of the graph: the
+    network is counted as a finite framework (no fixed-torus count), so a
+    periodic lattice has the 3 trivial motions of a finite body.
+
+    Examples
+    --------
+    Two triangles sharing a site are two rigid clusters joined by a pivot:
+
+    >>> from rigidity import decompose
+    >>> d = decompose((5, [(0, 1), (1, 2), (2, 0), (2, 3), (3, 4), (4, 2)]))
+    >>> d.n_clusters, d.n_floppy, d.pivots.tolist()
+    (2, 1, [2])
+
+    K4 has one redundant bond and all six bonds are overconstrained:
+
+    >>> d = decompose((4, [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]))
+    >>> d.n_redundant, int(d.overconstrained.sum()), d.is_rigid, d.is_isostatic
+    (1, 6, True, False)
+    """
+    positions = lengths = None
+    if isinstance(network, Network):
+        if pinned is not None:
+            raise InvalidNetworkError(
+                "pinned= is only for the (n_sites, bonds) form; a Network carries its own"
+            )
+        n, ends, pin = network.n_sites, network.bonds, network.pinned
+        positions = network.positions
+        if order in ("auto", "spatial"):
+            lengths = network.bond_lengths()
+    elif isinstance(network, tuple) and len(network) == 2:
+        n = validate_n_sites(network[0])
+        ends = validate_bonds(network[1], n)
+        pin = pinned
+    else:
+        raise InvalidNetworkTypeError(
+            "decompose needs a rigidity.Network or an (n_sites, bonds) tuple; got "
+            f"{type(network).__name__}"
+        )
+    ends = np.ascontiguousarray(ends, dtype=np.int64)
+    perm = None
+    if order != "given":
+        perm = bond_order(n, ends, positions=positions, method=order, lengths=lengths)
+    game = PebbleGame(n, k=k, l=l, pinned=pin, triangularize=triangularize)
+    game._add_validated(ends if perm is None else np.ascontiguousarray(ends[perm]))
+    return burn_clusters(game, perm)

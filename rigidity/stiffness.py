@@ -46,7 +46,7 @@ from ._validation import (
     validate_elastic_inputs,
     validate_scale,
 )
-from .decomposition import Decomposition, decompose
+from .decomposition import Decomposition
 from .elastic import (
     _METHODS,
     ElasticSolution,
@@ -56,6 +56,7 @@ from .elastic import (
     rigidity_matrix,
 )
 from .exceptions import ConvergenceError, InvalidNetworkError
+from .pebble import decompose
 
 __all__ = ["stiffness_scaling", "StiffnessScaling"]
 

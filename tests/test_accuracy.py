@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from granular import accuracy
-from granular._accuracy_pile import _lndy_error, _one_sample
+from granular._accuracy_precision import _lndy_error
+from granular._accuracy_sampling import _one_sample
 from granular.accuracy import (
     numerical_ranks,
     overconstrained_solvers,

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from granular import TriangularPile
 from granular import _identity_kernels as K
-from granular.responses import _identity_integer, response_identities, response_identity
+from granular.identity import _identity_integer, response_identities, response_identity
 from granular.testing import pile_parameters
 from rigidity.exceptions import InvalidNetworkError, RigidityError
 

@@ -155,7 +155,7 @@ def test_pebble_game_runs_once(monkeypatch):
     rigidity comes from the pile's decomposition, not from a second game."""
     import granular.overconstrained as oc
     import rigidity
-    import rigidity.decomposition
+    import rigidity.pebble
 
     calls = []
 
@@ -163,7 +163,7 @@ def test_pebble_game_runs_once(monkeypatch):
         calls.append(args)
         return decompose(*args, **kwargs)
 
-    for mod in (rigidity, rigidity.decomposition, oc):
+    for mod in (rigidity, rigidity.pebble, oc):
         monkeypatch.setattr(mod, "decompose", counting)
     pile = TriangularPile(12, overconstraint=0.1, seed=3)
     solver = pile.local_solver()
