@@ -112,8 +112,8 @@ def worker(L, p, seeds, repeats, cpu):
     import numpy as np
 
     import rigidity
-    from rigidity.decomposition import burn_clusters
-    from rigidity.ordering import bond_order
+    from rigidity.pebble.decomposition import burn_clusters
+    from rigidity.pebble.ordering import bond_order
 
     t_warm, _ = _timed(lambda: [rigidity.decompose(rigidity.triangular_lattice(8, q, seed=0))
                                 for q in (0.66, 1.0)])

@@ -39,7 +39,7 @@ eps``; forces ``f = k (eps - R u)``.  The options:
 
 The assembly of ``R`` and ``A`` (common to all scipy options) is not timed.
 
-References.  ``mp50``: :class:`tests/naive.MPElastic` (mpmath, 50 digits,
+References.  ``mp50``: :class:`rigidity.testing.mp_elastic.MPElastic` (mpmath, 50 digits,
 dense LU; only for n_free <= ``--mp-max-free``), its time is shown in its own
 row.  ``ld-refined``: SuperLU in float64 + iterative refinement with the
 residual ``F + R^T f`` and the forces computed in ``numpy.longdouble``
@@ -66,7 +66,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import sys
 import time
@@ -78,9 +77,7 @@ import scipy.sparse.linalg as spla
 import rigidity
 from rigidity import Network, decompose, rigidity_matrix, solve_elastic, stiffness_scaling
 from rigidity.lattices import triangular_lattice
-
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
-import naive  # noqa: E402  (the 50-digit oracle of the test suite)
+from rigidity.testing.mp_elastic import MPElastic  # the 50-digit oracle of the tests
 
 try:  # optional
     from sksparse.cholmod import cholesky as _cholmod
@@ -95,7 +92,7 @@ class _Timeout(Exception):
     pass
 
 
-class MPRef(naive.MPElastic):
+class MPRef(MPElastic):
     """MPElastic without the (slow) eigenvalue condition number."""
 
     def _condition(self, A):

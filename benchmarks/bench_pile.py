@@ -21,7 +21,7 @@ What is measured (one core, wall time, median of ``--repeats`` after a warm-up):
   tiny pile; "after import" is the peak before the build).
   ``TriangularPile`` stores per-site arrays (one uniform, one configuration
   byte, two forces per site), so its streaming H = 10^4 run uses W = 2000;
-* lean streaming (``granular.lean.LeanPile``, uniforms regenerated per
+* lean streaming (``granular.model.lean.LeanPile``, uniforms regenerated per
   block, no forces), ``store="codes"`` (one configuration byte per site)
   and ``store="checkpoints"`` (a load row every ``4 sqrt(H)`` layers, codes
   regenerated block by block during each response): H = W = 10^4 (10^8
@@ -45,7 +45,7 @@ import sys
 import time
 
 from granular import TriangularPile
-from granular.lean import LeanPile
+from granular.model.lean import LeanPile
 from granular.observables import displacement_histogram
 
 

@@ -9,7 +9,7 @@ What is measured (wall time, one process, after a warm-up on an 8 x 8 pile):
 
 * per H (W = H, O_v = 0.05, seed = 1): ``build`` (``TriangularPile``);
   ``decomp`` (:func:`rigidity.decompose`) and ``setup`` (the rest of
-  :class:`granular.overconstrained.LocalSolver`: rigidity matrix and LU of the
+  :class:`granular.model.elastic_response.LocalSolver`: rigidity matrix and LU of the
   isostatic basis), both shared by all responses of a sample; ``first``
   (the first local response: it factors the region's stiffness matrix, also
   shared); ``local`` and ``full`` (median per response over ``--responses``
@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 from granular import TriangularPile
-from granular.overconstrained import LocalSolver
+from granular.model.elastic_response import LocalSolver
 from rigidity import decompose
 
 

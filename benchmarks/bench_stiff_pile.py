@@ -1,6 +1,6 @@
 """Robustness and speed of :func:`rigidity.solve_unilateral` on degenerate lattice stiff piles.
 
-The stiff piles of :mod:`granular.stiff_pile` (lattice positions, radii the
+The stiff piles of :mod:`granular.observables.stiff_limit` (lattice positions, radii the
 only disorder: many equal gaps, loads along bond lines) are the hardest
 degenerate inputs we know for the active-set method; the single-pivot method
 used to cycle on some of them.  For every seed and every I this solves the
@@ -27,7 +27,7 @@ import time
 
 import numpy as np
 
-from granular.stiff_pile import stiff_pile_problem
+from granular.observables.stiff_limit import stiff_pile_problem
 from rigidity import solve_unilateral
 from rigidity.exceptions import ConvergenceError
 

@@ -1,6 +1,6 @@
 """Accuracy costs time: error against wall time for the pile and its solvers.
 
-A thin wrapper around :func:`granular.accuracy.main` (the same as
+A thin wrapper around :func:`granular.accuracy.runner.main` (the same as
 ``granular accuracy``); by default it writes ``accuracy_vs_time.json`` and
 ``accuracy_vs_time.png`` to ``examples/figures``.  Run from the repository
 root::
@@ -9,7 +9,7 @@ root::
     python examples/accuracy_vs_time.py --quick --out /tmp/acc           # seconds
 
 Options: ``--quick``, ``--out DIR``, ``--parts 1 2 3 4``, ``--max-H N``,
-``--no-plot`` (see :mod:`granular.accuracy`).
+``--no-plot`` (see :mod:`granular.accuracy.runner`).
 
 BLAS runs on one thread (``OPENBLAS_NUM_THREADS=1`` etc. unless already
 set, before numpy is imported): on a shared machine a threaded BLAS made
@@ -24,7 +24,7 @@ from pathlib import Path
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from granular.accuracy import main  # noqa: E402  (after the thread settings)
+from granular.accuracy.runner import main  # noqa: E402  (after the thread settings)
 
 if __name__ == "__main__":
     argv = sys.argv[1:]

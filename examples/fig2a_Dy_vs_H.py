@@ -12,7 +12,7 @@ triangular piles with a density ``O_v`` of overconstraints
   Isostatic piles (``O_v = 0``): the O(N) propagation in float64 with a
   power-of-two scale per layer (streaming; exact rescaling).  ``O_v > 0``:
   the elastic response (unit stiffness) from the local solver
-  (:mod:`granular.overconstrained`; its residual is checked on every bond).
+  (:mod:`granular.model.elastic_response`; its residual is checked on every bond).
 * **Averages**: on the perfect lattice about half of the responses die out
   (pile-model.md), so three averages are reported and none drops a
   sample: ``<ln D_y>`` over all samples (the figure; responses with
@@ -52,7 +52,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import _paper_a as pa  # noqa: E402
+import _figure_helpers as pa  # noqa: E402
 
 
 def sample(args):

@@ -5,7 +5,7 @@ The paper (Moukarzel, Phys. Rev. Lett. 81, 1634 (1998)) leaves several choices o
 measures, on isostatic piles (``W = H``), the OLS slope per layer of three
 averages of ``ln D_y`` vs ``H`` (``H >= --fit-min``): ``<ln D_y>`` over all
 responses, over the growing ones only, and ``ln <D_y>``, with bootstrap-over-
-piles errors (see ``examples/_paper_a.py``), and the fraction of growing
+piles errors (see ``examples/_figure_helpers.py``), and the fraction of growing
 responses at the largest ``H``.
 
 Conventions (one row each; the first is the package default):
@@ -41,7 +41,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import _paper_a as pa  # noqa: E402
+import _figure_helpers as pa  # noqa: E402
 
 CONVENTIONS = [
     ("default", "coin tie, lattice, any bottom bond", {}),

@@ -49,7 +49,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import _paper_a as pa  # noqa: E402
+import _figure_helpers as pa  # noqa: E402
 
 from granular import TriangularPile  # noqa: E402
 from granular.observables import DisplacementHistogramEnsemble  # noqa: E402

@@ -68,7 +68,7 @@ Run from the repository root::
 Caveats
 -------
 * The model is the *small-displacement* (linearised) one of
-  :mod:`rigidity.contacts`: contact normals are those of the undeformed
+  :mod:`rigidity.mechanics.contacts`: contact normals are those of the undeformed
   packing, and only the listed candidate pairs can ever touch.  At small
   ``I`` the soft grains overlap a lot (overlaps comparable to, or larger
   than, the margin and the gaps), which is far outside the validity of a

@@ -1,4 +1,4 @@
-"""The 1D model of granular.chain1d: D vs O_v (numeric vs analytic) and the exponent.
+"""The 1D model of granular.observables.chain1d: D vs O_v (numeric vs analytic) and the exponent.
 
 Usage: python examples/one_dimensional_model.py [--out DIR] [--quick]
 """
@@ -7,7 +7,7 @@ import os
 
 import numpy as np
 
-from granular.chain1d import analytic_susceptibility, fit_exponent, mean_susceptibility
+from granular.observables.chain1d import analytic_susceptibility, fit_exponent, mean_susceptibility
 
 
 def main(argv=None):

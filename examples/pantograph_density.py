@@ -1,6 +1,6 @@
 """Density of pantographs (the amplifying motif of the paper's Fig. 3) in random isostatic piles.
 
-1. Profile: :func:`granular.pantograph.motif_profile` on ``--samples`` piles
+1. Profile: :func:`granular.observables.pantograph.motif_profile` on ``--samples`` piles
    of ``--H`` x ``--H`` (p_S = 1/2): motifs (anchor A in the layer, both
    orientations) per site, mean +- s.e. over samples, vs depth from the top.
 2. vs p_S (``--ps``): the overall motif density rho (H = W = ``--H2``) and,
@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 from granular import TriangularPile
-from granular.pantograph import motif_profile
+from granular.observables.pantograph import motif_profile
 
 
 def growth_rate(H, p_S, seed):

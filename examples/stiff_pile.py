@@ -1,6 +1,6 @@
 """The stiff limit on the triangular pile: the overconstraint density O_v(I) goes to 0 as I grows.
 
-:func:`granular.stiff_pile.overconstraint_sweep` on ``--samples`` piles of
+:func:`granular.observables.stiff_limit.overconstraint_sweep` on ``--samples`` piles of
 ``--H`` x ``--H`` sites (all three lower contacts candidates, radii ``(1 +
 dR u)/2``, ``u ~ U[-1, 1]``, on the lattice positions; unit weights;
 push-only contacts of stiffness ``lambda``), swept over
@@ -36,7 +36,7 @@ import time
 
 import numpy as np
 
-from granular.stiff_pile import StiffPileResult, overconstraint_sweep
+from granular.observables.stiff_limit import StiffPileResult, overconstraint_sweep
 
 
 def _finite(x):
@@ -128,7 +128,7 @@ def main(argv=None):
     rows = [r for H in a.H for r in per_H[H][4]]
     first = per_H[a.H[0]][0][0][0]
     res = {"description": "overconstraint density O_v(I) of a polydisperse triangular pile "
-                          "with push-only contacts (granular.stiff_pile)",
+                          "with push-only contacts (granular.observables.stiff_limit)",
            "command": "python examples/stiff_pile.py " + " ".join(argv),
            "definition": "I = lambda k dR / (W H), k = 1, W = 1; O_v = n_redundant / N "
                          "(pebble game on the active contacts, floor pinned), N = H W sites",

@@ -1,8 +1,8 @@
-"""``python -m granular``: see :mod:`granular.cli`."""
+"""``python -m granular``: see :mod:`granular.study.cli`."""
 
 import sys
 
-from .cli import main
+from granular.study.cli import main
 
 if __name__ == "__main__":
     sys.exit(main())

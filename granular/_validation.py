@@ -17,9 +17,10 @@ Memory model of a pile (upper bounds of what the code allocates, in bytes;
 
 from __future__ import annotations
 
+from rigidity.exceptions import InvalidInputError
 from rigidity.memory import check_memory
 
-__all__ = ["pile_memory", "check_pile_memory", "NETWORK_BYTES_PER_BOND"]
+__all__ = ["pile_memory", "check_pile_memory", "NETWORK_BYTES_PER_BOND", "resolve_alias"]
 
 #: bytes per bond allowed for a Network, its pebble game and its elastic solve
 NETWORK_BYTES_PER_BOND = 600
@@ -57,3 +58,24 @@ def check_pile_memory(H, W, overconstraint=0.0, geometry="lattice", *, what=None
     est = pile_memory(H, W, overconstraint, geometry, **kw)
     check_memory(est, what or f"a pile of H = {H}, W = {W}", limit)
     return est
+
+
+def resolve_alias(value, old_value, name, old_name, default=None):
+    """A parameter given under its name or its old spelling (not both).
+
+    >>> resolve_alias(None, 0.2, "polydispersity", "dR")
+    0.2
+    >>> resolve_alias(0.1, 0.2, "polydispersity", "dR")
+    Traceback (most recent call last):
+    ...
+    rigidity.exceptions.InvalidInputError: give polydispersity or its old spelling dR, not both
+    """
+    if value is not None and old_value is not None:
+        raise InvalidInputError(f"give {name} or its old spelling {old_name}, not both")
+    if value is not None:
+        return value
+    if old_value is not None:
+        return old_value
+    if default is None:
+        raise InvalidInputError(f"{name} is required")
+    return default

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import strategies as st
 
-from .pile import TriangularPile
+from granular.model.pile import TriangularPile
 
 __all__ = ["pile_parameters", "piles", "direct_response"]
 

@@ -8,20 +8,29 @@ linear elastic central-force network, and :func:`stiffness_scaling` splits
 them into load and self stresses under ``k -> lambda k``.
 """
 
-from .contacts import ContactState, disk_contacts, rigid_limit, solve_unilateral
-from .decomposition import Decomposition
-from .elastic import ElasticSolution, rigidity_matrix, solve_elastic
 from .exceptions import (
     ConvergenceError,
     FloppyNetworkError,
+    InvalidInputError,
     InvalidNetworkError,
     InvalidNetworkTypeError,
+    MemoryLimitError,
     RigidityError,
 )
 from .lattices import triangular_lattice, triangular_lattice_bonds
+from .mechanics import (
+    ContactState,
+    ElasticSolution,
+    StiffnessScaling,
+    disk_contacts,
+    rigid_limit,
+    rigidity_matrix,
+    solve_elastic,
+    solve_unilateral,
+    stiffness_scaling,
+)
 from .network import Network
-from .pebble import PebbleGame, decompose
-from .stiffness import StiffnessScaling, stiffness_scaling
+from .pebble import Decomposition, PebbleGame, decompose
 
 __all__ = [
     "Decomposition",
@@ -40,7 +49,9 @@ __all__ = [
     "triangular_lattice",
     "triangular_lattice_bonds",
     "RigidityError",
+    "InvalidInputError",
     "InvalidNetworkError",
+    "MemoryLimitError",
     "InvalidNetworkTypeError",
     "FloppyNetworkError",
     "ConvergenceError",

@@ -6,7 +6,7 @@ summary and timings (``lattice`` sets its size, probability and seed).
 
 ``rigidity decompose FILE`` decomposes a user's own network: an NPZ or CSV
 file of positions and bonds, or a LAMMPS text dump of disks whose contacts
-are found by overlap (formats: :mod:`rigidity.io`).  It prints the summary
+are found by overlap (formats: :mod:`rigidity.io.formats`).  It prints the summary
 and writes the per-bond labels (``bond,i,j,independent,overconstrained,
 cluster,region``) to ``--out`` (default ``FILE`` without its extension plus
 ``.labels.csv``).  Bad input exits with status 2 and a message naming the
@@ -71,9 +71,10 @@ def _decompose_file(args, parser) -> int:
 
     import numpy as np
 
+    from rigidity.io.formats import read_network, write_labels
+
     from . import decompose
     from .exceptions import RigidityError
-    from .io import read_network, write_labels
 
     pinned = None
     if args.pinned is not None:

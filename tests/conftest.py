@@ -12,10 +12,15 @@ Profiles (select with the ``HYPOTHESIS_PROFILE`` environment variable):
 """
 
 import os
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, settings
+
+# the oracles (tests/naive.py) are imported as ``naive`` from every test folder
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 settings.register_profile(
     "ci", deadline=None, derandomize=True, print_blob=True, database=None,

@@ -6,7 +6,7 @@ either orientation) and a sorted int64 array of pinned sites (possibly
 empty).  It unpacks like a tuple::
 
     from hypothesis import given
-    from rigidity.testing.strategies import networks
+    from .strategies import networks
 
     @given(networks(max_sites=10))
     def test_something(g):
@@ -55,7 +55,7 @@ import numpy as np
 from hypothesis import settings
 from hypothesis import strategies as st
 
-from ..lattices import triangular_lattice_bonds
+from rigidity.lattices import triangular_lattice_bonds
 
 __all__ = [
     "Graph",
@@ -231,7 +231,7 @@ def make_elastic_problem(n_sites, bonds, pinned, seed, mismatch_scale=0.01, load
     pinned sites their net force and torque (about the centroid) are
     projected out; with one pinned site, their torque about it.
     """
-    from ..network import Network
+    from rigidity.network import Network
 
     rng = np.random.default_rng(int(seed))
     bonds = _as_bonds(bonds)
@@ -315,8 +315,8 @@ def layered_packing(n_layers, n_cols, seed=0, polydispersity=0.05, jitter=0.02, 
     >>> p.network.n_sites, p.network.pinned.tolist(), p.network.n_bonds
     (12, [0, 1, 2, 3], 24)
     """
-    from ..contacts import disk_contacts
-    from ..network import Network
+    from rigidity.mechanics.contacts import disk_contacts
+    from rigidity.network import Network
 
     if periodic and n_cols < 3:
         raise ValueError("a periodic layered packing needs n_cols >= 3")

@@ -1,0 +1,450 @@
+"""Unilateral (push-only) contacts and their rigid limit.
+
+Every bond of the network is a *candidate contact* between two grains: it
+can push but never pull.  The conventions are those of
+:mod:`rigidity.mechanics.elastic` (rigidity matrix ``R``, mismatch ``eps = rest -
+present length``, for disks ``R_i + R_j - |x_i - x_j|`` so ``eps > 0`` is an
+overlap; forces positive in compression; equilibrium ``R^T f + F = 0`` at the
+free sites).  Two problems:
+
+* :func:`solve_unilateral`, soft grains of stiffness ``scale * k``:
+  ``f_b = scale k_b max(0, eps_b - (R u)_b)``;
+* :func:`rigid_limit`, ``scale -> infinity``: no interpenetration, forces
+  from a linear program.
+
+Both return a :class:`ContactState`.  By Moukarzel's argument (Phys. Rev. Lett. 81, 1634 (1998),
+1998) the contact network of the rigid limit carries no self stress: for
+generic gaps it has no redundant contact (``n_redundant == 0``).
+:func:`disk_contacts` lists the candidate contacts of a disk packing.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rigidity._validation import (
+    check_elastic_range,
+    validate_contact_options,
+    validate_lp_method,
+    validate_stiffness,
+    validate_unilateral_scale,
+    validate_unilateral_start,
+)
+from rigidity.exceptions import ConvergenceError, InvalidNetworkError
+
+from ._contact_block import (  # noqa: F401  (constants re-exported)
+    BLOCK_MAXITER,
+    BLOCK_STALL,
+    CONTINUATION_DEPTH,
+    CONTINUATION_FACTOR,
+    MU_RTOL,
+    block_active_set,
+    phase_length,
+)
+from ._contact_linalg import (  # noqa: F401  (constants re-exported)
+    EQP_RTOL,
+    GAP_RTOL,
+    LP_METHODS,
+    STEP_RTOL,
+    Counter,
+    _Failed,
+    active_set,
+)
+from ._contact_state import (  # noqa: F401  (ContactState, ACTIVE_RTOL public here)
+    ACTIVE_RTOL,
+    ContactState,
+    _check_pinned_overlap,
+    _lp,
+    _setup,
+    _state,
+)
+from ._disk_contacts import disk_contacts  # noqa: F401  (public here)
+from ._elastic_linalg import _gauge, _project_out, _trivial_motions, _unwrapped
+
+__all__ = ["ContactState", "solve_unilateral", "rigid_limit", "disk_contacts"]
+
+
+# ------------------------------------------------------------------ soft
+def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *,
+                     maxiter=None, method="block", initial=None) -> ContactState:
+    """Equilibrium of push-only elastic contacts (small displacements).
+
+    Every bond is a candidate contact with force ``f_b = scale k_b max(0,
+    eps_b - (R u)_b)``; the displacements ``u`` of the free sites satisfy
+    ``R^T f + F = 0``.
+
+    Parameters
+    ----------
+    network : Network
+    stiffness : float or array_like, shape (n_bonds,)
+        Contact stiffnesses ``k``, finite and > 0.
+    mismatch : array_like, shape (n_bonds,), optional
+        Overlaps ``eps`` (negative: a gap), default 0.
+    loads : array_like, shape (n_sites, 2), optional
+        External forces (loads on pinned sites are carried by the ground).
+    scale : float, default 1.0
+        Common stiffness factor ``lambda > 0`` (``k -> lambda k``).
+    maxiter : int, optional
+        Iteration limit, block and single-pivot steps together (default
+        ``50 + 4 n_bonds`` plus the block phases: at most ``2 +
+        CONTINUATION_DEPTH = 4`` phases of ``max(60, ceil(sqrt(n_bonds)))``
+        iterations).
+    method : {"block", "active-set"}, default "block"
+        ``"block"``: the primal-dual active-set method with its safeguard;
+        ``"active-set"``: the single-pivot primal active-set method from the
+        rigid-limit LP vertex (slower; kept as a reference).
+    initial : ContactState or ndarray of bool, optional
+        ``"block"`` only: the first working set (closed contacts), e.g. the
+        state at the previous scale of a sweep (a warm start); default all
+        candidate contacts closed.  It changes the path, not the answer.
+
+    Returns
+    -------
+    ContactState
+        ``method`` names what ran (``"primal-dual-active-set"``, or
+        ``"primal-dual-active-set+active-set"`` when the safeguard took
+        over, or ``"active-set"``); ``iterations`` the steps, and
+        ``factorizations``, ``pebble_games``, ``used_lp`` the work.
+
+    Raises
+    ------
+    InvalidNetworkError, InvalidNetworkTypeError
+        Bad stiffness, mismatch, loads, scale or options (raised before any
+        solve), or an overlap between two pinned sites when ``eps > 0``
+        there.
+    FloppyNetworkError
+        The loads cannot be carried by compressive contacts (no force ``f >=
+        0`` balances them: a contact-loss mechanism, a loaded site without
+        candidate contacts, or unbalanced loads without pinned sites); the
+        energy would decrease without bound.
+    ConvergenceError
+        ``maxiter`` reached.
+
+    Notes
+    -----
+    The equilibria are the minimisers of the convex, continuously
+    differentiable, piecewise-quadratic energy ``E(u) = 1/2 sum_b scale k_b
+    max(0, eps_b - (R u)_b)^2 - F . u`` (its gradient is ``-(R^T f + F)``).
+    Writing ``1/2 c max(0, x)^2 = max_{f >= 0} (f x - f^2 / (2 c))`` and
+    exchanging min and max gives the dual, a strictly convex QP in the
+    forces::
+
+        minimise  q(f) = sum_b f_b^2 / (2 scale k_b) - eps . f
+        subject to  R^T f + F = 0,  f >= 0,
+
+    whose Lagrange multipliers of the equilibrium constraints are the
+    displacements ``u``.  Its KKT conditions are exactly the contact law:
+    ``f_b = scale k_b (eps_b - (R u)_b)`` where ``f_b > 0`` and ``eps_b - (R
+    u)_b <= 0`` where ``f_b = 0``.  So the forces are unique, and a solution
+    exists exactly when the constraints are feasible (some push-only forces
+    balance the loads), else :class:`FloppyNetworkError`.  Both methods stop
+    only on this KKT test (forces ``>= -1e-12`` times the force scale, gaps
+    of open contacts ``<= GAP_RTOL = 1e-11`` times ``max |eps| + max |R
+    u|``, equilibrium of the sub-network solve to ``CHECK_RTOL = 1e-8``
+    relative, in practice ~1e-15), so whichever path is taken the result is
+    the unique KKT point to that tolerance.
+
+    A working set ``B`` (closed contacts) defines an equality QP, the linear
+    elastic solve of the sub-network ``B`` (``f_B = scale k_B (eps_B - R_B
+    u)``, ``R_B^T f_B = -F``): direct sparse LU with refinement, or the
+    shifted least-norm solve of :func:`~rigidity.solve_elastic` when ``B``
+    is floppy.
+
+    ``method="block"``: a semismooth Newton method for the contact law
+    (the primal-dual active-set method of Hintermüller, Ito & Kunisch, SIAM
+    J. Optim. 13, 865, 2002, which changes any number of contacts per
+    iteration), globalised by an exact line search on the energy ``E``.
+    From the working set ``A`` (default: all candidates closed, or
+    ``initial``) solve the equality QP on ``A``, giving ``u_A``.  If its
+    forces are ``>= 0`` and no other contact overlaps at ``u_A``, that is
+    the KKT point.  Otherwise step ``u <- u + t (u_A - u)`` with ``t`` the
+    exact minimiser of the convex piecewise-quadratic ``E`` on that line
+    (sorted breakpoints, ``O(m log m)``; ``u_A`` minimises a convex
+    quadratic model touching ``E`` to first order at ``u``, so the
+    direction is a descent direction), and let ``A`` be the contacts closed
+    at the new ``u``.  When ``A`` cannot carry the loads (a loaded
+    mechanism: grains that would fall) the direction is the regularised
+    Newton step ``(H_A + mu W) d = -grad E`` (``mu = MU_RTOL = 1e-2`` times
+    the largest site stiffness), so the grains fall until the line search
+    stops them on contacts.  ``E`` never increases.  A phase ends after
+    ``max(BLOCK_MAXITER, ceil(sqrt(n_bonds)))`` iterations (``BLOCK_MAXITER
+    = 60``; falling grains need about one per layer), or ``BLOCK_STALL = 6``
+    without a new
+    minimum of the number of violated conditions, or on a direction along
+    which ``E`` is unbounded.  **Continuation** (not after an unbounded
+    direction): the block phase is run for grains ``CONTINUATION_FACTOR **
+    CONTINUATION_DEPTH = 100`` times softer, where it usually converges
+    cold, then back up one factor of 10 at a time, each phase warm-started
+    from the last, and a last phase at ``scale`` starts from the closed
+    contacts of ``scale / 10`` (``method`` then includes
+    ``"+continuation"``; if the softest phase stalls too, continuation
+    gives up at once).  **Safeguard**: if that fails too, the
+    active-set method below continues from the rigid-limit LP vertex or
+    the best feasible block iterate, whichever has the lower ``q``.  No
+    pebble game is needed to choose the solver: the LU is tried unless a
+    free site has fewer than two closed contacts, and a singular or
+    unacceptable LU (residual, amplification checks) falls back to the
+    shifted solve.  At ``I << 1`` it took 14-38 iterations cold and 1-2
+    warm (``initial=`` the state of the neighbouring scale) on 306- and
+    3025-disk piles; at ``I ~ 1`` continuation turns 216 s (safeguard,
+    11 945 steps) into 12 s on the 3025-disk pile; at ``I >> 1`` (stiff
+    grains, few contacts change from the LP vertex) the block phases stall
+    and the safeguard does the work (the continuation phases cost 4 % at
+    3025 disks, I = 1e3, and 2.4x at 306 disks).
+
+    ``method="active-set"`` (and the safeguard):
+
+    1. phase 1: a feasible vertex ``f0``, the rigid-limit LP of
+       :func:`rigid_limit` (HiGHS interior point and crossover), which is
+       also the answer as ``scale -> infinity``;
+    2. the primal active-set method for convex QP (Nocedal & Wright,
+       *Numerical Optimization*, 2nd ed., Alg. 16.3).  The working set
+       ``B`` holds the contacts free to carry force, the others have the
+       active bound ``f_b = 0``.  Each step solves the equality QP on ``B``,
+       then moves toward its solution until a force reaches 0 (that contact
+       opens).  When the step is zero and an open contact has a negative
+       multiplier ``(R u)_b - eps_b`` (an overlap), one closes; when none
+       has, the KKT conditions hold.
+
+    What makes it terminate (and be exact):
+
+    * **Independent active bounds.**  ``B`` starts as the support of the LP
+      vertex extended by zero-force contacts until it spans the rigidity
+      matroid of all candidates (pebble game; the extra contacts by
+      decreasing overlap).  A blocking contact lies on a self stress of
+      ``B``, so opening it keeps ``B`` spanning, and closing one trivially:
+      the active constraints stay linearly independent, so the multipliers
+      ``u`` are unique and each equality QP is a regular sparse LU with the
+      trivial motions gauge-fixed.  (At degenerate positions, e.g. the
+      lattice piles of :mod:`granular.observables.stiff_limit` with collinear contacts, a
+      generically spanning ``B`` may still be singular; the shifted
+      least-norm solve is used, polished by MINRES to a relative residual of
+      ``EQP_RTOL = 1e-13``.  The earlier design used floppy working sets and
+      accepted the shifted solve at 1e-8: its error, read as a step, made
+      the method cycle on H = 16 stiff piles.)
+    * **Rounding is not a step**: step components below ``STEP_RTOL =
+      1e-12`` times the force scale are set to zero, so they neither block
+      nor move.
+    * **No cycling**: the objective ``q`` never increases and decreases
+      strictly at every step of positive length, so a working set cannot
+      recur across such a step.  In a run of zero-length steps the
+      least-index rule is used (Bland's rule of the simplex method): the open
+      contact of smallest index with a negative multiplier closes, and of
+      tied blocking contacts the one of smallest index opens; outside such
+      runs the most overlapping contact closes (Dantzig's rule, faster).
+      Bland's rule alone is not proved to prevent cycling in a QP (see
+      Fletcher, Ann. Oper. Res. 46, 307, 1993), so the run is watched: if a
+      working set recurs while ``f`` has not moved, a linear program
+      (HiGHS dual simplex) for the steepest feasible direction at ``f``
+      (:func:`rigidity.mechanics._contact_linalg.degenerate_escape`) either proves
+      ``f`` optimal, its multipliers giving ``u``, or gives a direction
+      along which a step of positive length lowers ``q``; the method then
+      restarts from there.  ``degeneracy_lps`` counts these LPs (none were
+      needed in any of our tests and sweeps: with the two rules above the
+      lattice stiff piles that used to cycle terminate).
+
+    So the method stops after finitely many steps in exact arithmetic
+    (``maxiter`` remains a guard, with :class:`ConvergenceError`).  It
+    changes one contact per step, each step costing a sparse factorisation:
+    thousands of steps for a large soft packing, whose active set is far
+    from the LP vertex (hence the block method).  Forces below ``STEP_RTOL``
+    times the force scale (rounding of a contact exactly at its threshold)
+    are reported as 0, so ``active`` does not depend on rounding.
+
+    Cost (``benchmarks/bench_contacts.py``): one or two sparse
+    factorisations of a 2D sub-network per block iteration; see the README
+    section "Unilateral contacts: speed" for measured times.
+
+    Examples
+    --------
+    A disk resting on two pinned disks, one of them too far to touch: the
+    weight is carried by the overlapping contact only while the other stays
+    open.
+
+    >>> import numpy as np
+    >>> from rigidity import Network, solve_unilateral
+    >>> net = Network([[0, 0], [2.2, 0], [0, 1]], [[0, 2], [1, 2]], pinned=[0, 1])
+    >>> st = solve_unilateral(net, 100.0, mismatch=[0.01, -0.2],
+    ...                       loads=[[0, 0], [0, 0], [0, -1]])
+    >>> st.active.tolist(), np.round(st.forces, 6).tolist()
+    ([True, False], [1.0, 0.0])
+    >>> st.method, st.iterations, st.n_redundant, bool(st.relative_residual < 1e-12)
+    ('primal-dual-active-set', 1, 0, True)
+
+    (With both contacts closed the far disk is pulled by exactly zero: a
+    degenerate KKT point, found by the first block iteration.)
+
+    Warm start at a larger scale from that state; the single-pivot method
+    agrees:
+
+    >>> st2 = solve_unilateral(net, 100.0, [0.01, -0.2], [[0, 0], [0, 0], [0, -1]],
+    ...                        scale=10.0, initial=st)
+    >>> st2.iterations, st2.used_lp
+    (1, False)
+    >>> old = solve_unilateral(net, 100.0, [0.01, -0.2], [[0, 0], [0, 0], [0, -1]],
+    ...                        scale=10.0, method="active-set")
+    >>> old.method, bool(np.allclose(old.forces, st2.forces, rtol=1e-12, atol=0))
+    ('active-set', True)
+    """
+    eps, F_all, free, R = _setup(network, mismatch, loads)
+    m = network.n_bonds
+    k = validate_stiffness(stiffness, m)
+    s = validate_unilateral_scale(scale)
+    maxiter = validate_contact_options(
+        maxiter, 50 + 4 * m + (CONTINUATION_DEPTH + 2) * phase_length(m))
+    B0 = validate_unilateral_start(method, initial, m)
+    ks = s * k
+    check_elastic_range(ks, eps, F_all)
+    F = F_all[free].reshape(-1)
+    _check_pinned_overlap(network, eps)
+    work = Counter()
+    args = (network.n_sites, network.bonds, network.pinned)
+    gauge = _free_gauge(network, R, free)
+    try:
+        if F.size == 0:  # nothing free: nothing moves
+            f, u, iters, name = np.zeros(m), np.zeros(0), 0, "active-set"
+        elif method == "active-set":
+            f0 = _lp(network, R, eps, F)[0]
+            work.lp = True
+            f, u, iters = active_set(R, ks, eps, F, f0, *args, maxiter, gauge=gauge, count=work)
+            name = "active-set"
+        else:
+            def feasible():
+                return _lp(network, R, eps, F)[0]
+
+            start = np.ones(m, dtype=bool) if B0 is None else B0
+            f, u, iters = block_active_set(R, ks, eps, F, start, *args, maxiter, feasible,
+                                           work, gauge=gauge)
+            name = ("primal-dual-active-set" + ("+continuation" if work.continuation else "")
+                    + ("+active-set" if work.fallback else ""))
+    except _Failed as exc:
+        raise ConvergenceError(
+            f"solve_unilateral stopped after {exc.iterations} active-set iterations: "
+            f"{exc.why}") from None
+    if network.pinned.size == 0 and free.size:
+        pos = _unwrapped(network.positions, network.bonds, network.bond_vectors(), network.box)
+        u = _project_out(u, _trivial_motions(pos, free, R))
+    # a force at the rounding level is a contact exactly at its threshold: 0
+    top = max(float(np.abs(F).max()) if F.size else 0.0, float(f.max()) if m else 0.0)
+    f = np.where(f > STEP_RTOL * top, f, 0.0)
+    return _state(network, R, free, eps, F_all, f, u, 1.0 / ks, iters, name, s, work)
+
+
+def _free_gauge(network, R, free):
+    """Columns fixing the trivial motions of a free-standing network (none
+    when sites are pinned)."""
+    if network.pinned.size or free.size == 0:
+        return []
+    pos = _unwrapped(network.positions, network.bonds, network.bond_vectors(), network.box)
+    return _gauge(pos, free, _trivial_motions(pos, free, R))
+
+
+# ----------------------------------------------------------------- rigid
+def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL,
+                lp_method="highs-ipm") -> ContactState:
+    """Contact forces of rigid grains: the limit ``scale -> infinity`` of
+    :func:`solve_unilateral`, as a linear program.
+
+    Parameters
+    ----------
+    network : Network
+    mismatch : array_like, shape (n_bonds,)
+        Overlaps ``eps`` (``-eps`` is the gap of each candidate contact).
+    loads : array_like, shape (n_sites, 2), optional
+    active_rtol : float, default 1e-9
+        A contact is active when its force exceeds ``active_rtol`` times the
+        largest load or force; smaller LP forces are set to 0.
+    lp_method : {"highs-ipm", "highs-ds"}, default "highs-ipm"
+        ``scipy.optimize.linprog`` method: HiGHS interior point followed by
+        its crossover to a basic solution (the default, also what
+        :func:`solve_unilateral` uses), or the HiGHS dual simplex.  Both return a vertex
+        (checked: an
+        interior-point result with more positive forces than equations is
+        re-solved by the dual simplex, and ``method`` says so) to HiGHS'
+        default feasibility tolerance 1e-7; on the layered piles of
+        ``benchmarks/bench_contacts.py`` they gave the same active contacts
+        and forces to 1e-11, the interior point 7x faster at 3025 disks.
+
+    Returns
+    -------
+    ContactState
+        ``scale = inf``, ``method`` the LP method that ran, ``iterations``
+        its iterations; ``displacements`` are the LP dual variables (one optimal
+        choice) and ``gaps = eps - R u <= 0``.
+
+    Raises
+    ------
+    InvalidNetworkError, InvalidNetworkTypeError
+        Bad inputs; or overlaps that no displacement removes (a bond
+        between two pinned sites with ``eps > 0``, or the LP is unbounded:
+        a compressive self stress on overlapping contacts).
+    FloppyNetworkError
+        No compressive contact forces balance the loads (LP infeasible).
+
+    Notes
+    -----
+    The problem pair.  The soft problem's forces solve the dual QP
+    ``min sum_b f_b^2 / (2 scale k_b) - eps . f`` subject to ``R^T f + F =
+    0``, ``f >= 0`` (see :func:`solve_unilateral`).  As ``scale -> infinity``
+    the quadratic term vanishes, leaving the LP (forces, primal)::
+
+        minimise  -eps . f   subject to  R^T f = -F,  f >= 0.
+
+    Its Lagrangian ``-eps . f + u . (R^T f + F) = f . (R u - eps) + F . u``
+    is bounded below over ``f >= 0`` only if ``eps - R u <= 0``, which gives
+    the dual LP (displacements)::
+
+        maximise  F . u      subject to  eps - R u <= 0:
+
+    the rigid grains move (to first order) so that the loads do the most
+    work without any interpenetration, i.e. they minimise the potential
+    energy ``-F . u`` under the non-overlap constraints.  The optimality
+    conditions are equilibrium, ``f >= 0``, no overlap and complementarity
+    ``f_b (eps_b - (R u)_b) = 0``: only closed contacts push, exactly the
+    ``scale -> infinity`` limit of ``f_b = scale k_b max(0, eps_b - (R
+    u)_b)``.  The forces do not depend on ``k`` (when the LP solution is
+    unique; otherwise the soft forces converge to the optimum of least ``sum
+    f^2 / k``).
+
+    A vertex (basic) optimum, which both LP methods return, has linearly
+    independent active rows of ``R``: at most ``2 n_free`` active contacts
+    and no self stress.  Independent rows at these positions imply generic
+    independence, so the active network has ``n_redundant == 0`` (the
+    Moukarzel isostaticity of rigid packings); for generic gaps the optimum
+    is unique and non-degenerate.  The interior point alone would not do:
+    without crossover its optimum of a degenerate LP is interior to the
+    optimal face (every contact active, redundant); crossover moves it to a
+    vertex.  Cost: the LP dominates; 0.9 s (interior point) and 6.6 s (dual
+    simplex) for 3025 disks, 9184 candidate contacts.
+
+    Examples
+    --------
+    A disk on three pinned disks, all three touching (overlaps 0.01, 0.02
+    and 0.005): the rigid disk rests on two of them, and the active network
+    is isostatic.
+
+    >>> import numpy as np
+    >>> from rigidity import Network, rigid_limit
+    >>> pos = [[-1, 0], [0, -1.1], [1, 0.05], [0, 1]]
+    >>> net = Network(pos, [[0, 3], [1, 3], [2, 3]], pinned=[0, 1, 2])
+    >>> st = rigid_limit(net, [0.01, -0.02, 0.005], loads=[[0, 0]] * 3 + [[0, -1]])
+    >>> st.active.tolist(), st.n_redundant
+    ([True, False, True], 0)
+    >>> bool(st.relative_residual < 1e-12), bool(st.gaps.max() < 1e-12)
+    (True, True)
+    >>> ipm = rigid_limit(net, [0.01, -0.02, 0.005], loads=[[0, 0]] * 3 + [[0, -1]],
+    ...                   lp_method="highs-ipm")
+    >>> ipm.method, bool(np.abs(ipm.forces - st.forces).max() < 1e-9)
+    ('highs-ipm', True)
+    """
+    eps, F_all, free, R = _setup(network, mismatch, loads)
+    if not (isinstance(active_rtol, (int, float)) and 0 < active_rtol < 1):
+        raise InvalidNetworkError(f"active_rtol must be a number in (0, 1); got {active_rtol!r}")
+    lp_method = validate_lp_method(lp_method, LP_METHODS)
+    check_elastic_range(np.ones(1), eps, F_all)
+    F = F_all[free].reshape(-1)
+    m = network.n_bonds
+    f, u, nit, lp_method = _lp(network, R, eps, F, lp_method)
+    top = max(float(np.abs(F).max()) if F.size else 0.0, float(f.max()) if m else 0.0)
+    f = np.where(f > active_rtol * top, f, 0.0)
+    return _state(network, R, free, eps, F_all, f, u, np.zeros(m), nit, lp_method, np.inf)

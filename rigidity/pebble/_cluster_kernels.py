@@ -1,0 +1,239 @@
+"""Compiled kernels for the decomposition that follows a pebble game:
+network adjacency (CSR), the rigid-cluster burn, and region labels.
+
+Arrays in, arrays out; status codes instead of exceptions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rigidity.jit import jit
+
+from ._game_kernels import _first_free, _gather, _n_free, _reverse_path, _uf_find
+
+
+@jit
+def adjacency_kernel(n, ends):
+    """CSR adjacency of the bond list: ``nbr[indptr[v]:indptr[v+1]]`` are the
+    neighbours of ``v`` and ``nbr_bond`` the joining bonds (counting sort)."""
+    m = ends.shape[0]
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    for i in range(m):
+        indptr[ends[i, 0] + 1] += 1
+        indptr[ends[i, 1] + 1] += 1
+    for v in range(n):
+        indptr[v + 1] += indptr[v]
+    fill = indptr[:-1].copy()
+    nbr = np.empty(2 * m, dtype=np.int64)
+    nbr_bond = np.empty(2 * m, dtype=np.int64)
+    for i in range(m):
+        a = ends[i, 0]
+        b = ends[i, 1]
+        nbr[fill[a]] = b
+        nbr_bond[fill[a]] = i
+        fill[a] += 1
+        nbr[fill[b]] = a
+        nbr_bond[fill[b]] = i
+        fill[b] += 1
+    return indptr, nbr, nbr_bond
+
+
+@jit
+def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, pslot,
+               queue, state, cl_sites, nsites, move):
+    """Is site ``x`` rigid with respect to the pair (a, b), whose l pebbles are
+    held?  Search the pebble graph from ``x`` for a free pebble (not on a or
+    b).  Sites marked ``rig`` in this burn are known to reach no free pebble,
+    sites marked ``flop`` are known to reach one.  On failure every visited
+    site is rigid and is appended to the cluster; on success the search path
+    is marked floppy.  Returns the new cluster length."""
+    if _n_free(slot_site, k, x) > 0:
+        mark[x] = flop
+        return nsites
+    state[0] += 1
+    cur = state[0]
+    stamp[x] = cur
+    queue[0] = x
+    head = 0
+    tail = 1
+    found = -1
+    while head < tail and found < 0:
+        u = queue[head]
+        head += 1
+        state[5] += 1
+        base = u * k
+        for s in range(base, base + k):
+            w = slot_site[s]
+            if w < 0 or stamp[w] == cur:
+                continue
+            stamp[w] = cur
+            mw = mark[w]
+            if mw == rig:
+                continue
+            par[w] = u
+            pslot[w] = s
+            if mw == flop or (w != a and w != b and _n_free(slot_site, k, w) > 0):
+                found = w
+                break
+            queue[tail] = w
+            tail += 1
+    if found >= 0:
+        y = found
+        while y != x:
+            mark[y] = flop
+            y = par[y]
+        mark[x] = flop
+        fs = _first_free(slot_site, k, found)
+        if move and fs >= 0:
+            # bring the pebble to x: it stays reachable from every site that
+            # reached it (marks stay valid) and sits next to the cluster
+            _reverse_path(x, found, fs, slot_site, slot_elem, par, pslot)
+        return nsites
+    for i in range(tail):
+        v = queue[i]
+        mark[v] = rig
+        cl_sites[nsites] = v
+        nsites += 1
+    return nsites
+
+
+@jit
+def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
+                          indptr, nbr, nbr_bond, stamp, par, pslot, queue, state, move):
+    """Partition bonds into maximal rigid clusters by the pebble-game burn.
+
+    For each bond (a, b) not yet labelled: gather l pebbles on a and b and
+    hold them; grow the cluster over network neighbours, a neighbour being in
+    it when no further free pebble can be reached from it (it is rigid with
+    respect to a, b).  A neighbour reached through a bond of an earlier
+    cluster is skipped without a test (two clusters share at most one site).
+    With two or more pinned sites the ground is one rigid
+    body: if a cluster holds one pinned site, one test decides whether it
+    holds them all.  Bonds with both ends in the cluster get its label.
+
+    Returns ``(status, n_clusters, bond_cluster, cl_ptr, cl_sites)``; status 0
+    is success, 1 a failed gather, 2 an overflow of the site list (both
+    internal errors).
+    """
+    m = ends.shape[0]
+    n = indptr.shape[0] - 1
+    n_pin = pinned.shape[0]
+    bond_cluster = np.full(m, -1, dtype=np.int64)
+    # sum of cluster sizes <= 2m + n_pin (each cluster is connected by its bonds,
+    # the ground cluster adds the pinned sites); n + n_pin of slack per burn
+    cap = 2 * m + n + 2 * n_pin + 2
+    cl_sites = np.empty(cap, dtype=np.int64)
+    cl_ptr = np.zeros(m + 1, dtype=np.int64)
+    mark = np.full(n, -1, dtype=np.int64)
+    ncl = 0
+    nsites = 0
+    for e in range(m):
+        if bond_cluster[e] >= 0:
+            continue
+        a = ends[e, 0]
+        b = ends[e, 1]
+        fa, fb = _gather(a, b, l + 1, slot_site, slot_elem, k, stamp, par, pslot, queue,
+                         state)
+        if fa + fb > l:
+            # a parallel copy would be independent: the bond is in no tight
+            # subgraph (a lone bond is tight only when 2k - l = 1, e.g. (2, 3);
+            # for l < 2k - 1 it may be in none); it gets no cluster
+            bond_cluster[e] = -2
+            continue
+        if fa + fb != l:
+            return 1, ncl, bond_cluster, cl_ptr, cl_sites
+        rig = 2 * ncl
+        flop = rig + 1
+        start = nsites
+        if nsites + n + n_pin > cap:
+            return 2, ncl, bond_cluster, cl_ptr, cl_sites
+        mark[a] = rig
+        cl_sites[nsites] = a
+        nsites += 1
+        mark[b] = rig
+        cl_sites[nsites] = b
+        nsites += 1
+        ground_done = n_pin < 2
+        h = start
+        while h < nsites:
+            u = cl_sites[h]
+            h += 1
+            for q in range(indptr[u], indptr[u + 1]):
+                x = nbr[q]
+                mx = mark[x]
+                if mx == rig or mx == flop:
+                    continue
+                if bond_cluster[nbr_bond[q]] >= 0:
+                    # bond (u, x) lies in an earlier cluster K: u is in K and in
+                    # this cluster, so x in both would make them share two sites
+                    continue
+                nsites = _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp,
+                                    par, pslot, queue, state, cl_sites, nsites, move)
+            if not ground_done and is_pinned[u]:
+                ground_done = True
+                g = pinned[0] if pinned[0] != u else pinned[1]
+                if mark[g] != rig and mark[g] != flop:
+                    nsites = _test_site(g, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp,
+                                        par, pslot, queue, state, cl_sites, nsites, move)
+                if mark[g] == rig:
+                    for i in range(n_pin):
+                        p = pinned[i]
+                        if mark[p] != rig:
+                            mark[p] = rig
+                            cl_sites[nsites] = p
+                            nsites += 1
+        for i in range(start, nsites):
+            u = cl_sites[i]
+            for q in range(indptr[u], indptr[u + 1]):
+                if mark[nbr[q]] == rig:
+                    bnd = nbr_bond[q]
+                    if bond_cluster[bnd] < 0:
+                        bond_cluster[bnd] = ncl
+        ncl += 1
+        cl_ptr[ncl] = nsites
+    for e in range(m):
+        if bond_cluster[e] == -2:
+            bond_cluster[e] = -1
+    return 0, ncl, bond_cluster, cl_ptr[: ncl + 1].copy(), cl_sites[:nsites].copy()
+
+
+@jit
+def region_labels_kernel(m, uf, uf_flag):
+    """Overconstrained flag and region label (0..R-1, or -1) per bond from the
+    union-find over elements (bond ``b`` is element ``2b``)."""
+    label = np.full(m, -1, dtype=np.int64)
+    over = np.zeros(m, dtype=np.bool_)
+    root_label = np.full(uf.shape[0], -1, dtype=np.int64)
+    nreg = 0
+    for b in range(m):
+        r = _uf_find(uf, 2 * b)
+        if uf_flag[r]:
+            over[b] = True
+            if root_label[r] < 0:
+                root_label[r] = nreg
+                nreg += 1
+            label[b] = root_label[r]
+    return nreg, over, label
+
+
+@jit
+def canonical_labels_kernel(labels, n_labels):
+    """Renumber labels (-1 = none) by order of first appearance.
+
+    Returns ``(new_labels, old_of_new)``."""
+    new_of_old = np.full(n_labels, -1, dtype=np.int64)
+    old_of_new = np.empty(n_labels, dtype=np.int64)
+    out = np.empty(labels.shape[0], dtype=np.int64)
+    nxt = 0
+    for i in range(labels.shape[0]):
+        c = labels[i]
+        if c < 0:
+            out[i] = -1
+            continue
+        if new_of_old[c] < 0:
+            new_of_old[c] = nxt
+            old_of_new[nxt] = c
+            nxt += 1
+        out[i] = new_of_old[c]
+    return out, old_of_new[:nxt].copy()

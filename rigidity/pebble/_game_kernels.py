@@ -1,0 +1,346 @@
+"""Compiled kernels of the (k, l) pebble game.  Arrays in, arrays out.
+
+State of a game on ``n`` sites (all arrays owned by :class:`~rigidity.PebbleGame`):
+
+``slot_site[v*k + s]``
+    For slot ``s`` of site ``v``: ``-1`` if it holds a free pebble, otherwise
+    the site ``w`` such that this pebble covers an edge directed ``v -> w``.
+``slot_elem[v*k + s]``
+    What the covered edge is: ``2*b`` for user bond ``b``; ``2*j + 1`` for the
+    ``j``-th *block* (a set of virtual edges that replaced the independent
+    edges of a rigid region, see :func:`_triangularize`); ``GROUND`` for a
+    virtual edge of the rigid ground that joins pinned sites; ``-1`` if free.
+``uf``, ``uf_flag``
+    Union-find over elements (bonds and blocks).  Two elements share a root
+    when a fundamental circuit found by the game contains both; the root's
+    flag is set when its class contains a redundant bond.  The classes with a
+    flag are the overconstrained (self-stressed) regions.
+``state``
+    ``[search stamp counter, number of blocks, free pebbles, sites visited by
+    pebble searches, sites in failed-search regions, sites visited by
+    cluster-burn tests]`` (the last three are work counters).
+
+Work arrays (``stamp``, ``par``, ``pslot``, ``queue``) have length ``n``;
+"visited" is ``stamp[v] == counter`` so nothing is cleared between searches.
+
+The kernels contain no ``raise``: inconsistencies are returned as status codes
+and turned into exceptions by the Python wrappers.
+"""
+
+from __future__ import annotations
+
+from rigidity.jit import jit
+
+GROUND = -2
+
+
+@jit
+def _first_free(slot_site, k, v):
+    base = v * k
+    for s in range(base, base + k):
+        if slot_site[s] < 0:
+            return s
+    return -1
+
+
+@jit
+def _n_free(slot_site, k, v):
+    c = 0
+    base = v * k
+    for s in range(base, base + k):
+        if slot_site[s] < 0:
+            c += 1
+    return c
+
+
+@jit
+def _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot):
+    """Move the free pebble in slot ``fs`` of site ``w`` to ``root`` along the
+    search tree (``par``, ``pslot``), reversing every edge of the path."""
+    x = w
+    xs = fs
+    while x != root:
+        p = par[x]
+        ps = pslot[x]
+        slot_site[xs] = p
+        slot_elem[xs] = slot_elem[ps]
+        x = p
+        xs = ps
+    slot_site[xs] = -1
+    slot_elem[xs] = -1
+
+
+@jit
+def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
+    """Breadth-first search from ``root`` for a free pebble on a site other
+    than ``a`` and ``b``; if one is found, reverse the path so the pebble
+    moves to ``root``.  Returns True on success."""
+    state[0] += 1
+    cur = state[0]
+    stamp[root] = cur
+    queue[0] = root
+    head = 0
+    tail = 1
+    while head < tail:
+        u = queue[head]
+        head += 1
+        state[3] += 1
+        base = u * k
+        for s in range(base, base + k):
+            w = slot_site[s]
+            if w < 0 or stamp[w] == cur:
+                continue
+            stamp[w] = cur
+            par[w] = u
+            pslot[w] = s
+            if w != a and w != b:
+                fs = _first_free(slot_site, k, w)
+                if fs >= 0:
+                    _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot)
+                    return True
+            queue[tail] = w
+            tail += 1
+    return False
+
+
+@jit
+def _gather(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
+    """Gather free pebbles on ``a`` (up to k) then ``b`` until ``need`` are on
+    the pair or no more can be found.  Returns (pebbles on a, pebbles on b)."""
+    fa = _n_free(slot_site, k, a)
+    fb = _n_free(slot_site, k, b)
+    while fa < k and fa + fb < need:
+        if _find_pebble(a, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
+            fa += 1
+        else:
+            break
+    while fb < k and fa + fb < need:
+        if _find_pebble(b, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
+            fb += 1
+        else:
+            break
+    return fa, fb
+
+
+@jit
+def _closure(a, b, slot_site, k, stamp, queue, state):
+    """Sites reachable from {a, b} in the pebble graph, written to
+    ``queue[:r]``; returns ``r``."""
+    state[0] += 1
+    cur = state[0]
+    stamp[a] = cur
+    queue[0] = a
+    tail = 1
+    if stamp[b] != cur:
+        stamp[b] = cur
+        queue[1] = b
+        tail = 2
+    head = 0
+    while head < tail:
+        u = queue[head]
+        head += 1
+        base = u * k
+        for s in range(base, base + k):
+            w = slot_site[s]
+            if w >= 0 and stamp[w] != cur:
+                stamp[w] = cur
+                queue[tail] = w
+                tail += 1
+    return tail
+
+
+@jit
+def _uf_find(uf, x):
+    while uf[x] != x:
+        uf[x] = uf[uf[x]]
+        x = uf[x]
+    return x
+
+
+@jit
+def _uf_union(uf, uf_flag, x, y):
+    rx = _uf_find(uf, x)
+    ry = _uf_find(uf, y)
+    if rx == ry:
+        return rx
+    if ry < rx:
+        rx, ry = ry, rx
+    uf[ry] = rx
+    if uf_flag[ry]:
+        uf_flag[rx] = 1
+    return rx
+
+
+@jit
+def _write_star(c1, c2, pa, pb, center_elem, leaf_elem_free, leaf_elem_pinned,
+                sites, r, slot_site, slot_elem, k, is_pinned):
+    """Replace every out-edge of the sites ``sites[:r]`` by a star on the
+    centres ``c1, c2``: c1 keeps ``pa`` pebbles, c2 keeps ``pb``; the
+    remaining 2k - pa - pb slots of the centres join them to each other;
+    every other site sends its k slots alternately to c1 and c2."""
+    base = c1 * k
+    for j in range(k):
+        if j < pa:
+            slot_site[base + j] = -1
+            slot_elem[base + j] = -1
+        else:
+            slot_site[base + j] = c2
+            slot_elem[base + j] = center_elem
+    base = c2 * k
+    for j in range(k):
+        if j < pb:
+            slot_site[base + j] = -1
+            slot_elem[base + j] = -1
+        else:
+            slot_site[base + j] = c1
+            slot_elem[base + j] = center_elem
+    for i in range(r):
+        v = sites[i]
+        if v == c1 or v == c2:
+            continue
+        el = leaf_elem_pinned if is_pinned[v] else leaf_elem_free
+        base = v * k
+        for j in range(k):
+            slot_site[base + j] = c1 if j % 2 == 0 else c2
+            slot_elem[base + j] = el
+
+
+@jit
+def _triangularize(r, a, b, fa, fb, el, slot_site, slot_elem, k, l, is_pinned,
+                   uf, uf_flag, queue, state):
+    """Replace the pebble-graph edges of the rigid region ``queue[:r]`` (the
+    failed-search region of redundant element ``el``) by a star.
+
+    The region is tight (2r - 3 independent edges for (2, 3)) and closed (no
+    out-edge leaves it), so any other tight edge set on the same sites spans
+    the same rigid body: later independence tests give the same answers, but
+    a search entering the region is now one step long.  The new virtual edges
+    form a *block* element, joined to ``el``'s overconstrained class (every
+    virtual edge lies in the closure of that class, so classes are unchanged).
+
+    If the region holds two or more pinned sites it is part of the fixed
+    ground: the star is centred on two pinned sites, edges among pinned
+    sites stay ``GROUND`` (contracted) edges, and only the free sites hang
+    from the ground through block edges.
+    """
+    c1 = -1
+    c2 = -1
+    for i in range(r):
+        v = queue[i]
+        if is_pinned[v]:
+            if c1 < 0:
+                c1 = v
+            else:
+                c2 = v
+                break
+    blk = 2 * state[1] + 1
+    state[1] += 1
+    uf[blk] = blk
+    uf_flag[blk] = 0
+    _uf_union(uf, uf_flag, el, blk)
+    if c2 >= 0:
+        pa = k if k < l else l
+        _write_star(c1, c2, pa, l - pa, GROUND, blk, GROUND,
+                    queue, r, slot_site, slot_elem, k, is_pinned)
+    else:
+        _write_star(a, b, fa, fb, blk, blk, blk,
+                    queue, r, slot_site, slot_elem, k, is_pinned)
+
+
+@jit
+def _add_one(a, b, el, slot_site, slot_elem, k, l, is_pinned, uf, uf_flag,
+             tri_min, stamp, par, pslot, queue, state):
+    """The (l+1)-pebble test for edge (a, b) with element id ``el``.
+
+    Independent: cover it and return True.  Redundant: return False; for a
+    user bond, record its fundamental circuit (the sites reachable from
+    {a, b}: a tight region, all of whose edges are in the circuit) in the
+    union-find, then triangularize the region when ``tri_min > 0`` and it
+    has at least ``tri_min`` sites.
+    """
+    fa, fb = _gather(a, b, l + 1, slot_site, slot_elem, k, stamp, par, pslot, queue, state)
+    if fa + fb >= l + 1:
+        if fa > 0:
+            v = a
+            w = b
+        else:
+            v = b
+            w = a
+        s = _first_free(slot_site, k, v)
+        slot_site[s] = w
+        slot_elem[s] = el
+        state[2] -= 1
+        return True
+    if el < 0:
+        return False
+    r = _closure(a, b, slot_site, k, stamp, queue, state)
+    state[4] += r
+    uf_flag[_uf_find(uf, el)] = 1
+    for i in range(r):
+        v = queue[i]
+        base = v * k
+        for s in range(base, base + k):
+            e2 = slot_elem[s]
+            if e2 >= 0:
+                _uf_union(uf, uf_flag, el, e2)
+    if tri_min > 0 and r >= tri_min:
+        _triangularize(r, a, b, fa, fb, el, slot_site, slot_elem, k, l, is_pinned,
+                       uf, uf_flag, queue, state)
+    return False
+
+
+@jit
+def add_bonds_kernel(ends, first_bond, slot_site, slot_elem, k, l, is_pinned, uf, uf_flag,
+                     tri_min, stamp, par, pslot, queue, state, independent):
+    """Add the bonds ``ends`` (shape (m, 2)) with ids ``first_bond + i``;
+    write ``independent[first_bond + i]``.  Returns the number accepted."""
+    acc = 0
+    for i in range(ends.shape[0]):
+        bid = first_bond + i
+        el = 2 * bid
+        uf[el] = el
+        uf_flag[el] = 0
+        ok = _add_one(ends[i, 0], ends[i, 1], el, slot_site, slot_elem, k, l, is_pinned,
+                      uf, uf_flag, tri_min, stamp, par, pslot, queue, state)
+        independent[bid] = ok
+        if ok:
+            acc += 1
+    return acc
+
+
+@jit
+def init_ground_kernel(pinned, slot_site, slot_elem, k, l, is_pinned, star_ok,
+                       uf, uf_flag, stamp, par, pslot, queue, state):
+    """Join the pinned sites into one rigid ground with virtual GROUND edges.
+
+    With ``star_ok`` (always for (2, 3)) the ground is a star on the first two
+    pinned sites, a tight graph written directly; otherwise a greedy maximal
+    independent set of virtual edges among pinned sites (up to k parallel
+    copies per pair) is found with the pebble game itself.  Returns the
+    number of virtual edges.
+    """
+    m = pinned.shape[0]
+    if m < 2:
+        return 0
+    if star_ok:
+        pa = k if k < l else l
+        _write_star(pinned[0], pinned[1], pa, l - pa, GROUND, GROUND, GROUND,
+                    pinned, m, slot_site, slot_elem, k, is_pinned)
+        nv = k * m - l
+        state[2] -= nv
+        return nv
+    nv = 0
+    for i in range(1, m):
+        acc = 0
+        for _ in range(k):
+            for j in range(i):
+                if _add_one(pinned[i], pinned[j], GROUND, slot_site, slot_elem, k, l,
+                            is_pinned, uf, uf_flag, 0,
+                            stamp, par, pslot, queue, state):
+                    acc += 1
+                    if acc == k:
+                        break
+            if acc == k:
+                break
+        nv += acc
+    return nv

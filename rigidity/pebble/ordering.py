@@ -1,0 +1,115 @@
+"""Locality orders for the pebble game.
+
+The answers of a decomposition (rank, clusters, regions) do not depend on the
+order in which the pebble game meets the bonds, but its speed does, a lot:
+bonds met in a spatially coherent sweep find free pebbles next to them, while
+a random order makes searches long (on the L = 512 triangular lattice at
+p = 0.66, a random bond order makes the decomposition about ten times
+slower).  :func:`bond_order` returns a coherent order:
+
+``"spatial"``
+    Sites sorted in raster order (rows of height one median bond length,
+    then x); bonds by the first of their ends in that order.
+``"labels"``
+    Bonds by the smaller of their two site labels (good when labels follow
+    space, as for generated lattices).
+``"rcm"``
+    Sites in reverse Cuthill-McKee order of the bond graph
+    (:func:`scipy.sparse.csgraph.reverse_cuthill_mckee`), for graphs without
+    coordinates whose labels are scrambled.
+``"auto"``
+    ``"spatial"`` with positions; otherwise ``"labels"`` when the labels
+    look local (median label gap of a bond below ``8 sqrt(n)``), else
+    ``"rcm"``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rigidity.exceptions import InvalidNetworkError
+
+from ._ordering_kernels import bucket_order_kernel
+
+__all__ = ["bond_order", "ORDER_METHODS"]
+
+ORDER_METHODS = ("auto", "spatial", "labels", "rcm")
+
+
+def _spatial_rank(positions, lengths):
+    n = positions.shape[0]
+    h = float(np.median(lengths)) if lengths.size else 1.0
+    if not np.isfinite(h) or h <= 0:
+        h = 1.0
+    y = positions[:, 1]
+    row = np.floor((y - y.min()) / h).astype(np.int64) if n else np.zeros(0, np.int64)
+    order = np.lexsort((positions[:, 0], row))
+    rank = np.empty(n, dtype=np.int64)
+    rank[order] = np.arange(n, dtype=np.int64)
+    return rank
+
+
+def _rcm_rank(n, ends):
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    data = np.ones(2 * ends.shape[0], dtype=np.int8)
+    rows = np.concatenate([ends[:, 0], ends[:, 1]])
+    cols = np.concatenate([ends[:, 1], ends[:, 0]])
+    A = sp.csr_matrix((data, (rows, cols)), shape=(n, n))
+    perm = reverse_cuthill_mckee(A, symmetric_mode=True)
+    rank = np.empty(n, dtype=np.int64)
+    rank[perm] = np.arange(n, dtype=np.int64)
+    return rank
+
+
+def bond_order(n_sites, bonds, positions=None, method="auto", lengths=None):
+    """A permutation of the bonds that the pebble game processes quickly.
+
+    Parameters
+    ----------
+    n_sites : int
+    bonds : ndarray of int64, shape (m, 2), already validated
+    positions : ndarray, shape (n, 2), optional
+    method : {"auto", "spatial", "labels", "rcm"}
+    lengths : ndarray, optional
+        Bond lengths (for the row height of the spatial order).
+
+    Returns
+    -------
+    order : ndarray of int64, shape (m,), or None when the bonds are
+        already in that order.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> bond_order(4, np.array([[2, 3], [0, 1], [1, 2]]), method="labels").tolist()
+    [1, 2, 0]
+    """
+    if method not in ORDER_METHODS:
+        raise InvalidNetworkError(
+            f"order must be one of {ORDER_METHODS} or 'given'; got {method!r}")
+    m = bonds.shape[0]
+    if m < 2:
+        return None
+    if method == "auto":
+        if positions is not None:
+            method = "spatial"
+        else:
+            gap = np.median(np.abs(bonds[:, 0] - bonds[:, 1]))
+            method = "labels" if gap < 8.0 * np.sqrt(n_sites) else "rcm"
+    if method == "spatial":
+        if positions is None:
+            raise InvalidNetworkError("order='spatial' needs site positions (a Network)")
+        if lengths is None:
+            d = positions[bonds[:, 1]] - positions[bonds[:, 0]]
+            lengths = np.hypot(d[:, 0], d[:, 1])
+        rank = _spatial_rank(positions, lengths)
+    elif method == "rcm":
+        rank = _rcm_rank(n_sites, bonds)
+    else:
+        rank = np.arange(n_sites, dtype=np.int64)
+    order = bucket_order_kernel(rank, bonds)
+    if np.array_equal(order, np.arange(m)):
+        return None
+    return order
