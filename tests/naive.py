@@ -51,6 +51,9 @@ import numpy as np
 import scipy.linalg as sl
 from scipy.optimize import linprog
 
+# bond and pinned-site normalisation, shared with the 50-digit elastic oracle
+from rigidity.testing.mp_elastic import as_bonds, as_pinned  # noqa: F401
+
 #: the prime modulus (Mersenne prime 2**31 - 1)
 P = 2**31 - 1
 #: coordinates are uniform integers in [0, COORD_MAX)
@@ -78,22 +81,6 @@ def rel_err(a, exact, floor=None) -> float:
         scale = max(scale, float(floor))
     err = float(np.abs(np.asarray(a) - exact).max(initial=0))
     return err / scale if scale else err
-
-
-def as_bonds(bonds) -> np.ndarray:
-    """Bonds as an int64 array of shape (m, 2)."""
-    b = np.asarray(bonds, dtype=np.int64)
-    return b.reshape(-1, 2)
-
-
-def as_pinned(pinned) -> np.ndarray:
-    """Pinned sites as a sorted int64 array (None -> empty)."""
-    if pinned is None:
-        return np.zeros(0, dtype=np.int64)
-    p = np.asarray(pinned)
-    if p.dtype == bool:
-        p = np.flatnonzero(p)
-    return np.unique(p.astype(np.int64))
 
 
 def partition(labels, keep=None) -> frozenset:
