@@ -6,6 +6,7 @@ Run (from the repository root, with the package installed)::
     python benchmarks/bench_decompose.py --sizes 64 128 --repeats 2 --json out.json
     python benchmarks/bench_decompose.py --pyrigi           # + PyRigi 1.3 at n = 100, 400
     python benchmarks/bench_decompose.py --pyrigi --pyrigi-large   # + n = 1600 (~8 min)
+    python benchmarks/bench_decompose.py --jacobs /path/to/driver --sizes 512 1024
 
 What is measured:
 
@@ -33,6 +34,23 @@ What is measured:
   components with >= 2 vertices (PyRigi adds isolated vertices as singleton
   components; single bonds are components in both) are compared with our
   rigid clusters as sets of site sets, and the speed ratio is printed.
+
+* With ``--jacobs PATH``: side by side with a build of D. J. Jacobs's Fortran
+  pebble game (1996; not part of this project: build it yourself, with a
+  driver of your own).  For each (L, p) the periodic lattice (seed 1) is
+  written twice in a temporary folder, bonds in a random order (seed 1) and
+  sorted by their smaller site label, as raw int32: ``n, m`` then ``m`` pairs
+  of 0-based site labels.  ``PATH FILE`` must play the bonds in file order,
+  decompose, and print on its last stdout line a JSON object with ``dof``,
+  ``n_clusters``, ``n_overconstrained`` and ``cpu_s`` (CPU seconds of game +
+  clusters, file reading excluded), and should give ``vmhwm_kb`` (its own
+  ``VmHWM`` from ``/proc/self/status``: the whole process's peak RSS; without
+  it the child's ``ru_maxrss`` from ``os.wait4`` is used, which also counts
+  this process's forked pages).  Each run is its own process.  Ours, in a fresh process on the
+  same files: CPU time (``time.process_time``) of ``decompose((n, bonds),
+  order=...)`` for ``"given"`` on both files and ``"auto"`` on the random one,
+  peak RSS above the baseline after imports, warm-up and reading the bonds.
+  Counts are checked identical; medians over ``--repeats``.
 
 Targets (one core): L=512 < 1 s, L=1024 < 5 s, peak memory < 1 GB.  The
 "Fortran ref" column is Jacobs's Fortran pebble game on the lead's machine.
@@ -201,6 +219,119 @@ def compare_pyrigi(args):
     return rows
 
 
+def _read_bonds(path):
+    import numpy as np
+
+    raw = np.fromfile(path, dtype=np.int32)
+    return int(raw[0]), np.ascontiguousarray(raw[2:].reshape(-1, 2), dtype=np.int64)
+
+
+def sbs_worker(path_random, path_sorted, repeats):
+    """Our side of the side-by-side run, in this (fresh) process; prints JSON."""
+    import rigidity
+
+    for q in (0.66, 1.0):  # warm-up (compile / cache load)
+        rigidity.decompose(rigidity.triangular_lattice(8, q, seed=0))
+    files = {"random": _read_bonds(path_random), "sorted": _read_bonds(path_sorted)}
+    gc.collect()
+    _reset_peak()
+    base = _maxrss_mb()
+    out = {"rss_base_mb": base}
+    for name, (kind, order) in {"given_random": ("random", "given"),
+                                "auto_random": ("random", "auto"),
+                                "given_sorted": ("sorted", "given")}.items():
+        n, bonds = files[kind]
+        ts = []
+        for _ in range(repeats):
+            gc.collect()
+            t0 = time.process_time()
+            d = rigidity.decompose((n, bonds), order=order)
+            ts.append(time.process_time() - t0)
+            counts = [d.dof, d.n_clusters, int(d.overconstrained.sum())]
+            del d
+        out[name] = {"median": statistics.median(ts), "min": min(ts), "counts": counts}
+    out["rss_incr_mb"] = _maxrss_mb() - base
+    print(json.dumps(out))
+
+
+def run_jacobs(binary, path, repeats):
+    """Median CPU seconds, counts and peak RSS (MB) of the Fortran on one file."""
+    import tempfile
+
+    ts, rss, counts = [], [], None
+    for _ in range(repeats):
+        with tempfile.TemporaryFile("w+") as out:
+            proc = subprocess.Popen([binary, path], stdout=out, stderr=subprocess.DEVNULL)
+            _, status, ru = os.wait4(proc.pid, 0)
+            proc.returncode = os.waitstatus_to_exitcode(status)
+            if proc.returncode:
+                raise RuntimeError(f"{binary} {path} failed ({proc.returncode})")
+            out.seek(0)
+            r = json.loads(out.read().strip().splitlines()[-1])
+        ts.append(float(r["cpu_s"]))
+        # VmHWM as reported by the peer itself, else the child's maxrss (which
+        # counts the forked copy of this process before exec: an overestimate)
+        rss.append(float(r["vmhwm_kb"]) / 1024.0 if "vmhwm_kb" in r else ru.ru_maxrss / 1024.0)
+        counts = [int(r["dof"]), int(r["n_clusters"]), int(r["n_overconstrained"])]
+    return {"median": statistics.median(ts), "min": min(ts), "rss_mb": max(rss),
+            "counts": counts}
+
+
+def side_by_side(a):
+    """Jacobs's Fortran and ``decompose`` on the same bond files, one table."""
+    import tempfile
+
+    import numpy as np
+
+    import rigidity
+
+    binary = os.path.abspath(a.jacobs)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for L in a.sizes:
+            for p in a.p:
+                net = rigidity.triangular_lattice(L, p, periodic=True, seed=1)
+                bonds = net.bonds[np.random.default_rng(1).permutation(net.n_bonds)]
+                srt = bonds[np.argsort(bonds.min(axis=1), kind="stable")]
+                paths = {}
+                for kind, b in (("random", bonds), ("sorted", srt)):
+                    paths[kind] = os.path.join(tmp, f"L{L}_p{p}_{kind}.bin")
+                    with open(paths[kind], "wb") as f:
+                        np.array([net.n_sites, b.shape[0]], np.int32).tofile(f)
+                        b.astype(np.int32).tofile(f)
+                del net, bonds, srt
+                fr = {k: run_jacobs(binary, paths[k], a.repeats) for k in ("random", "sorted")}
+                ours = _run_json([__file__, "--_sbs-worker", paths["random"], paths["sorted"],
+                                  "--repeats", str(a.repeats)],
+                                 env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
+                ref = fr["random"]["counts"]
+                same = all(c == ref for c in [fr["sorted"]["counts"]] +
+                           [ours[k]["counts"] for k in ("given_random", "auto_random",
+                                                        "given_sorted")])
+                rows.append({"L": L, "p": p, "fortran": fr, "ours": ours, "same": same})
+                print(f"... L={L} p={p} done", file=sys.stderr, flush=True)
+    print(f"# Side by side: Jacobs's Fortran ({binary}) and rigidity.decompose\n\n"
+          f"Periodic L x L triangular lattice, seed 1, bonds in random order (seed 1) or "
+          f"sorted by smaller site label; CPU seconds, median of {a.repeats}; peak RSS: "
+          f"Fortran whole process / ours above the import baseline (MB).\n")
+    print("| L | p | Fortran random | Fortran sorted | ours given (random) | ours auto (random) "
+          "| ours given (sorted) | best Fortran / ours auto | peak MB Fortran / ours "
+          "| counts (F, clusters, overconstrained) identical |")
+    print("|" + "---|" * 10)
+    for r in rows:
+        f, o = r["fortran"], r["ours"]
+        best = min(f["random"]["median"], f["sorted"]["median"])
+        print(f"| {r['L']} | {r['p']} | {f['random']['median']:.3f} | {f['sorted']['median']:.3f} "
+              f"| {o['given_random']['median']:.3f} | {o['auto_random']['median']:.3f} "
+              f"| {o['given_sorted']['median']:.3f} | {best / o['auto_random']['median']:.2f} "
+              f"| {max(f['random']['rss_mb'], f['sorted']['rss_mb']):.0f} / "
+              f"{o['rss_incr_mb']:.0f} | {'yes' if r['same'] else 'NO'} "
+              f"{tuple(f['random']['counts'])} |")
+    if a.json:
+        with open(a.json, "w") as fh:
+            json.dump(rows, fh, indent=1)
+
+
 def _fmt(x, nd=3):
     return "-" if x is None else f"{x:.{nd}f}"
 
@@ -222,11 +353,18 @@ def main(argv=None):
     ap.add_argument("--pyrigi-p", type=float, default=0.66, help="p for PyRigi (default 0.66)")
     ap.add_argument("--pyrigi-timeout", type=float, default=600.0,
                     help="kill a PyRigi run after this many seconds (default 600)")
+    ap.add_argument("--jacobs", metavar="PATH",
+                    help="side by side with this Jacobs Fortran driver (see module docstring)")
     ap.add_argument("--_worker", nargs=2, help=argparse.SUPPRESS)
+    ap.add_argument("--_sbs-worker", nargs=2, help=argparse.SUPPRESS)
     ap.add_argument("--_pyrigi-worker", nargs=4, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a._worker:
         return worker(int(a._worker[0]), float(a._worker[1]), a.seeds, a.repeats, a.cpu)
+    if a._sbs_worker:
+        return sbs_worker(a._sbs_worker[0], a._sbs_worker[1], a.repeats)
+    if a.jacobs:
+        return side_by_side(a)
     if a._pyrigi_worker:
         L, per, p, s = a._pyrigi_worker
         return pyrigi_worker(int(L), bool(int(per)), float(p), int(s))
