@@ -22,6 +22,7 @@ from .lattices import triangular_lattice, triangular_lattice_bonds
 from .network import Network
 from .pebble import PebbleGame
 from .stiffness import StiffnessScaling, stiffness_scaling
+from .sweep import SweepResult, percolation_sweep
 
 __all__ = [
     "Decomposition",
@@ -33,6 +34,8 @@ __all__ = [
     "ElasticSolution",
     "stiffness_scaling",
     "StiffnessScaling",
+    "percolation_sweep",
+    "SweepResult",
     "solve_unilateral",
     "rigid_limit",
     "ContactState",
