@@ -762,3 +762,30 @@ def stiffness_condition(positions, bonds, pinned=None, stiffness=1.0, box=None,
         return 1.0
     nz = ev[ev > null_rtol * top]
     return float(top / nz[0])
+
+
+# ====================================================== percolation sweep oracle
+def sweep(n_sites, bonds, at, bottom=(), top=()) -> dict:
+    """Rows of :func:`rigidity.percolation_sweep` from scratch, one
+    :class:`MatrixOracle` per prefix ``bonds[:k]`` (k in ``at``): dof,
+    redundant bonds, rigid clusters (distinct bond cluster site sets), most
+    sites and most bonds of a cluster, overconstrained bonds, and whether a
+    cluster holds a site of ``bottom`` and one of ``top``."""
+    bonds = as_bonds(bonds)
+    bottom, top = set(np.asarray(bottom).tolist()), set(np.asarray(top).tolist())
+    rows = {key: [] for key in ("dof", "n_redundant", "n_clusters", "largest_cluster_sites",
+                                "largest_cluster_bonds", "n_overconstrained", "spanning")}
+    for k in np.asarray(at).tolist():
+        o = MatrixOracle(n_sites, bonds[:k])
+        per_bond = o.bond_cluster_sites()
+        groups: dict = {}
+        for s in per_bond:
+            groups[s] = groups.get(s, 0) + 1
+        rows["dof"].append(o.dof)
+        rows["n_redundant"].append(o.n_redundant)
+        rows["n_clusters"].append(len(groups))
+        rows["largest_cluster_sites"].append(max((len(s) for s in groups), default=0))
+        rows["largest_cluster_bonds"].append(max(groups.values(), default=0))
+        rows["n_overconstrained"].append(int(o.overconstrained().sum()))
+        rows["spanning"].append(any(s & bottom and s & top for s in groups))
+    return rows
