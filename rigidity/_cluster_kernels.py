@@ -127,8 +127,11 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     mark = np.full(n, -1, dtype=np.int64)
     ncl = 0
     nsites = 0
-    for e in range(m):
-        if bond_cluster[e] >= 0:
+    # bonds in site order (the adjacency lists), whatever order the game met
+    # them in: consecutive burns start next to each other
+    for qe in range(2 * m):
+        e = nbr_bond[qe]
+        if bond_cluster[e] != -1:
             continue
         a = ends[e, 0]
         b = ends[e, 1]

@@ -25,6 +25,9 @@ __all__ = ["PebbleGame"]
 
 #: failed-search regions with at least this many sites are triangularized
 TRIANGULARIZE_MIN_SITES = 4
+#: pebble targets, elements and search work arrays are int32: sites, slots and
+#: element ids must stay below this
+MAX_INDEX = 2**31 - 1
 
 
 class PebbleGame:
@@ -94,14 +97,16 @@ class PebbleGame:
         self._pinned = validate_pinned(pinned, n)
         self._pinned.setflags(write=False)
         k = self._k
-        self._slot_site = np.full(n * k, -1, dtype=np.int64)
-        self._slot_elem = np.full(n * k, -1, dtype=np.int64)
+        if max(n * k, 16) >= MAX_INDEX:
+            raise InvalidNetworkError(f"{n} sites are more than this game's int32 arrays hold")
+        self._slot_site = np.full(n * k, -1, dtype=np.int32)
+        self._slot_elem = np.full(n * k, -1, dtype=np.int32)
         self._is_pinned = np.zeros(n, dtype=np.bool_)
         self._is_pinned[self._pinned] = True
         self._stamp = np.zeros(max(n, 1), dtype=np.int64)
-        self._par = np.zeros(max(n, 1), dtype=np.int64)
-        self._pslot = np.zeros(max(n, 1), dtype=np.int64)
-        self._queue = np.zeros(max(n, 1), dtype=np.int64)
+        self._par = np.zeros(max(n, 1), dtype=np.int32)
+        self._pslot = np.zeros(max(n, 1), dtype=np.int32)
+        self._queue = np.zeros(max(n, 1), dtype=np.int32)
         self._state = np.array([0, 0, n * k, 0, 0, 0], dtype=np.int64)
         self._star_ok = self._k + self._k // 2 >= self._l
         self._tri_min = TRIANGULARIZE_MIN_SITES if (triangularize and self._star_ok) else 0
@@ -127,7 +132,9 @@ class PebbleGame:
     def _alloc(self, cap):
         ends = np.zeros((cap, 2), dtype=np.int64)
         indep = np.zeros(cap, dtype=np.bool_)
-        uf = np.arange(2 * cap, dtype=np.int64)
+        if 2 * cap + 2 >= MAX_INDEX:
+            raise InvalidNetworkError(f"{cap} bonds are more than this game's int32 arrays hold")
+        uf = np.arange(2 * cap, dtype=np.int32)
         flag = np.zeros(2 * cap, dtype=np.uint8)
         if self._m:
             ends[: self._m] = self._ends[: self._m]
