@@ -24,8 +24,8 @@ def adjacency_kernel(n, ends):
     for v in range(n):
         indptr[v + 1] += indptr[v]
     fill = indptr[:-1].copy()
-    nbr = np.empty(2 * m, dtype=np.int64)
-    nbr_bond = np.empty(2 * m, dtype=np.int64)
+    nbr = np.empty(2 * m, dtype=np.int32)
+    nbr_bond = np.empty(2 * m, dtype=np.int32)
     for i in range(m):
         a = ends[i, 0]
         b = ends[i, 1]
@@ -118,12 +118,12 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     m = ends.shape[0]
     n = indptr.shape[0] - 1
     n_pin = pinned.shape[0]
-    bond_cluster = np.full(m, -1, dtype=np.int64)
+    bond_cluster = np.full(m, -1, dtype=np.int32)
     # sum of cluster sizes <= 2m + n_pin (each cluster is connected by its bonds,
     # the ground cluster adds the pinned sites); n + n_pin of slack per burn
     cap = 2 * m + n + 2 * n_pin + 2
-    cl_sites = np.empty(cap, dtype=np.int64)
-    cl_ptr = np.zeros(m + 1, dtype=np.int64)
+    cl_sites = np.empty(cap, dtype=np.int32)
+    cl_ptr = np.zeros(m + 1, dtype=np.int32)
     mark = np.full(n, -1, dtype=np.int64)
     ncl = 0
     nsites = 0
@@ -197,16 +197,16 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     for e in range(m):
         if bond_cluster[e] == -2:
             bond_cluster[e] = -1
-    return 0, ncl, bond_cluster, cl_ptr[: ncl + 1].copy(), cl_sites[:nsites].copy()
+    return 0, ncl, bond_cluster, cl_ptr[: ncl + 1], cl_sites[:nsites]
 
 
 @jit
 def region_labels_kernel(m, uf, uf_flag):
     """Overconstrained flag and region label (0..R-1, or -1) per bond from the
     union-find over elements (bond ``b`` is element ``2b``)."""
-    label = np.full(m, -1, dtype=np.int64)
+    label = np.full(m, -1, dtype=np.int32)
     over = np.zeros(m, dtype=np.bool_)
-    root_label = np.full(uf.shape[0], -1, dtype=np.int64)
+    root_label = np.full(uf.shape[0], -1, dtype=np.int32)
     nreg = 0
     for b in range(m):
         r = _uf_find(uf, 2 * b)

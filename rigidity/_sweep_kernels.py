@@ -4,6 +4,8 @@ arrive.  Arrays in, arrays out; status codes instead of exceptions.
 
 State beyond the game's (see :mod:`rigidity._pebble_kernels`):
 
+All work arrays are int32 (the caller keeps sites and bonds below 2**30).
+
 ``cnt[x]``
     For a union-find root ``x`` of the game's element classes: how many user
     bonds the class holds (blocks hold none).  The overconstrained bonds are
@@ -128,20 +130,20 @@ def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_
     """
     m = ends.shape[0]
     nchk = at.shape[0]
-    cnt = np.zeros(uf.shape[0], dtype=np.int64)
-    cl_par = np.arange(m, dtype=np.int64)
-    cl_sites = np.zeros(m, dtype=np.int64)
-    cl_bonds = np.zeros(m, dtype=np.int64)
+    cnt = np.zeros(uf.shape[0], dtype=np.int32)
+    cl_par = np.arange(m, dtype=np.int32)
+    cl_sites = np.zeros(m, dtype=np.int32)
+    cl_bonds = np.zeros(m, dtype=np.int32)
     cl_bits = np.zeros(m, dtype=np.uint8)
-    cl_head = np.full(m, -1, dtype=np.int64)
-    cl_tail = np.full(m, -1, dtype=np.int64)
-    nxt = np.full(m, -1, dtype=np.int64)
-    decided = np.zeros(m, dtype=np.int64)  # burn id that decided cluster (root)
+    cl_head = np.full(m, -1, dtype=np.int32)
+    cl_tail = np.full(m, -1, dtype=np.int32)
+    nxt = np.full(m, -1, dtype=np.int32)
+    decided = np.zeros(m, dtype=np.int32)  # burn id that decided cluster (root)
     mark = np.full(n, -1, dtype=np.int64)
     seen = np.zeros(n, dtype=np.int64)  # burn id that listed the site
-    absorbed = np.empty(m, dtype=np.int64)
-    slist = np.empty(n, dtype=np.int64)
-    buf = np.empty(n, dtype=np.int64)
+    absorbed = np.empty(m, dtype=np.int32)
+    slist = np.empty(n, dtype=np.int32)
+    buf = np.empty(n, dtype=np.int32)
     n_clusters = 0
     big_sites = 0
     big_bonds = 0
@@ -177,8 +179,7 @@ def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_
             nxt[cl_tail[root]] = i
             cl_tail[root] = i
             cl_bonds[root] += 1
-            if cl_bonds[root] > big_bonds:
-                big_bonds = cl_bonds[root]
+            big_bonds = max(big_bonds, cl_bonds[root])
         else:
             fa, fb = _gather(a, b, 4, slot_site, slot_elem, 2, stamp, par, pslot, queue, state)
             if fa + fb != 3:
@@ -270,10 +271,8 @@ def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_
                 cl_bonds[held] = nb
                 cl_bits[held] = bits
                 n_clusters += 1 - (nabs + 1)
-            if cl_sites[root] > big_sites:
-                big_sites = cl_sites[root]
-            if cl_bonds[root] > big_bonds:
-                big_bonds = cl_bonds[root]
+            big_sites = max(big_sites, cl_sites[root])
+            big_bonds = max(big_bonds, cl_bonds[root])
             if cl_bits[root] == 3:
                 spans = 1
         while c < nchk and at[c] == i + 1:

@@ -206,7 +206,7 @@ def _decompose_game(game: PebbleGame, perm=None) -> Decomposition:
     new_ptr = np.zeros(ncl + 1, dtype=np.int64)
     np.cumsum(sizes, out=new_ptr[1:])
     src = np.repeat(cl_ptr[old_of_new] - new_ptr[:-1], sizes) + np.arange(new_ptr[-1])
-    cl_sites = cl_sites[src]
+    cl_sites = cl_sites[src].astype(np.int64)
     cl_ptr = new_ptr
     # site -> clusters, from the cluster -> sites lists
     cl_of_entry = np.repeat(np.arange(ncl, dtype=np.int64), sizes)
@@ -328,5 +328,8 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     if order != "given":
         perm = bond_order(n, ends, positions=positions, method=order, lengths=lengths)
     game = PebbleGame(n, k=k, l=l, pinned=pin, triangularize=triangularize)
-    game._add_validated(ends if perm is None else np.ascontiguousarray(ends[perm]))
+    if perm is None:
+        game._add_validated(ends)
+    else:
+        game._add_validated(np.ascontiguousarray(ends[perm]), adopt=True)
     return _decompose_game(game, perm)

@@ -129,8 +129,9 @@ class PebbleGame:
         self._pending: set[int] = set()
 
     # ------------------------------------------------------------------ storage
-    def _alloc(self, cap):
-        ends = np.zeros((cap, 2), dtype=np.int64)
+    def _alloc(self, cap, ends=None):
+        if ends is None:
+            ends = np.zeros((cap, 2), dtype=np.int64)
         indep = np.zeros(cap, dtype=np.bool_)
         if 2 * cap + 2 >= MAX_INDEX:
             raise InvalidNetworkError(f"{cap} bonds are more than this game's int32 arrays hold")
@@ -214,8 +215,12 @@ class PebbleGame:
         self._check_new(ends)
         return self._add_validated(ends)
 
-    def _add_validated(self, ends):
+    def _add_validated(self, ends, adopt=False):
+        """Add validated bonds; ``adopt``: a fresh game may keep ``ends`` (an
+        int64 (m, 2) array nobody else writes) as its bond store, no copy."""
         b = ends.shape[0]
+        if adopt and self._m == 0 and b > self._ends.shape[0]:
+            self._alloc(b, ends=ends)
         self._reserve(b)
         first = self._m
         self._ends[first : first + b] = ends

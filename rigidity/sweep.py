@@ -173,6 +173,8 @@ def percolation_sweep(graph, at, *, spanning=None) -> SweepResult:
         )
     ends = np.ascontiguousarray(ends, dtype=np.int64)
     m = ends.shape[0]
+    if max(2 * n, 2 * m + 2) >= 2**31 - 1:
+        raise InvalidNetworkError(f"{n} sites / {m} bonds: too many for the int32 work arrays")
     chk = _checkpoints(at, m)
     bits = np.zeros(n, dtype=np.uint8)
     if spanning is not None:
@@ -186,10 +188,10 @@ def percolation_sweep(graph, at, *, spanning=None) -> SweepResult:
     state = np.array([0, 0, 2 * n, 0, 0, 0], dtype=np.int64)
     status = S.sweep_kernel(
         n, ends, chk, bits, indptr, nbr, nbr_bond,
-        np.full(2 * n, -1, dtype=np.int64), np.full(2 * n, -1, dtype=np.int64),
-        np.zeros(n, dtype=np.bool_), np.arange(2 * max(m, 1), dtype=np.int64),
+        np.full(2 * n, -1, dtype=np.int32), np.full(2 * n, -1, dtype=np.int32),
+        np.zeros(n, dtype=np.bool_), np.arange(2 * max(m, 1), dtype=np.int32),
         np.zeros(2 * max(m, 1), dtype=np.uint8), np.zeros(w, dtype=np.int64),
-        np.zeros(w, dtype=np.int64), np.zeros(w, dtype=np.int64), np.zeros(w, dtype=np.int64),
+        np.zeros(w, dtype=np.int32), np.zeros(w, dtype=np.int32), np.zeros(w, dtype=np.int32),
         state, out,
     )
     if status != 0:  # pragma: no cover - internal consistency check
