@@ -76,7 +76,7 @@ def worker(L, seed, n_chk, repeats, check):
                    == r.largest_cluster_sites[c])
     pc = int(np.flatnonzero(r.n_redundant > 0)[0]) if (r.n_redundant > 0).any() else -1
     print(json.dumps({"L": L, "n": n, "m": m, "checkpoints": n_chk, "median": statistics.median(ts),
-                      "min": min(ts), "rss_incr_mb": peak, "check": ok,
+                      "min": min(ts), "rss_incr_mb": peak, "check": None if ok is None else bool(ok),
                       "first_redundant_at": int(at[pc]) if pc >= 0 else None,
                       "largest_final": int(r.largest_cluster_sites[-1])}))
 
