@@ -30,7 +30,7 @@ from .mechanics import (
     stiffness_scaling,
 )
 from .network import Network
-from .pebble import Decomposition, PebbleGame, decompose
+from .pebble import Decomposition, PebbleGame, SweepResult, decompose, percolation_sweep
 
 __all__ = [
     "Decomposition",
@@ -42,6 +42,8 @@ __all__ = [
     "ElasticSolution",
     "stiffness_scaling",
     "StiffnessScaling",
+    "percolation_sweep",
+    "SweepResult",
     "solve_unilateral",
     "rigid_limit",
     "ContactState",

@@ -5,7 +5,9 @@
 * :mod:`~rigidity.pebble.decomposition` -- the :class:`Decomposition` result
   and the burn of the rigid clusters;
 * :mod:`~rigidity.pebble.ordering` -- the locality orders in which
-  :func:`decompose` meets the bonds.
+  :func:`decompose` meets the bonds;
+* :mod:`~rigidity.pebble.sweep` -- :func:`percolation_sweep`, the whole
+  rigidity-percolation sweep in one pass (clusters kept current bond by bond).
 
 The compiled kernels are the private ``_game_kernels``, ``_cluster_kernels``
 and ``_ordering_kernels``.
@@ -14,5 +16,7 @@ and ``_ordering_kernels``.
 from .decomposition import Decomposition
 from .game import PebbleGame, decompose
 from .ordering import ORDER_METHODS, bond_order
+from .sweep import SweepResult, percolation_sweep
 
-__all__ = ["PebbleGame", "decompose", "Decomposition", "bond_order", "ORDER_METHODS"]
+__all__ = ["PebbleGame", "decompose", "Decomposition", "bond_order", "ORDER_METHODS",
+           "percolation_sweep", "SweepResult"]

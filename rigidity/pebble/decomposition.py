@@ -203,7 +203,7 @@ def burn_clusters(game, perm=None) -> Decomposition:
     new_ptr = np.zeros(ncl + 1, dtype=np.int64)
     np.cumsum(sizes, out=new_ptr[1:])
     src = np.repeat(cl_ptr[old_of_new] - new_ptr[:-1], sizes) + np.arange(new_ptr[-1])
-    cl_sites = cl_sites[src]
+    cl_sites = cl_sites[src].astype(np.int64)
     cl_ptr = new_ptr
     # site -> clusters, from the cluster -> sites lists
     cl_of_entry = np.repeat(np.arange(ncl, dtype=np.int64), sizes)
