@@ -203,7 +203,7 @@ def read_settled(prefix, margin=0.1):
     force = pr[names[4]]
     where = {(int(i), int(j)): q for q, (i, j) in enumerate(net.bonds.tolist())}
     dem = np.zeros(net.n_bonds)
-    for a, c, f in zip(pi.tolist(), pj.tolist(), force.tolist()):
+    for a, c, f in zip(pi.tolist(), pj.tolist(), force.tolist(), strict=True):
         q = where.get((min(a, c), max(a, c)))
         if q is None:
             if f > 0:

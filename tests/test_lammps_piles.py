@@ -1,9 +1,10 @@
 """Piles settled by LAMMPS (stored in tests/data/lammps_piles, no LAMMPS needed):
 the static contact solver on the settled geometry finds LAMMPS's contacts and forces.
 
-The piles were made by ``examples/lammps_piles.py --kn 1e3 1e4 1e5 1e6 --W 10 --nrow 10
---seeds 1 --store tests/data/lammps_piles`` (LAMMPS 29 Sep 2021, Debian ``lammps``), from
-the input ``in.settle_pile`` stored next to them.  Everything here is computed from the
+The piles (90 disks: 80 free, 10 floor) were made by ``examples/lammps_piles.py --kn 1e3
+1e4 1e5 1e6 --W 10 --nrow 10 --seeds 1 --store tests/data/lammps_piles`` and ``--kn 1e3 1e5
+--poly 0.02`` (LAMMPS 29 Sep 2021, Debian ``lammps``), from the input ``in.settle_pile``
+stored next to them.  Everything here is computed from the
 dumps: the contacts and their overlaps from the geometry, the residual force imbalance
 of the DEM state, and from it the tolerance ``tau``.
 """
@@ -60,7 +61,7 @@ def _pairs(path):
 def _naive_imbalance(pos, box_x, bonds, forces, loads, pinned):
     """Net force on each free disk, one bond at a time (minimum image along x)."""
     r = [list(map(float, w)) for w in loads]
-    for (i, j), f in zip(bonds.tolist(), forces.tolist()):
+    for (i, j), f in zip(bonds.tolist(), forces.tolist(), strict=True):
         dx = pos[j][0] - pos[i][0]
         dx -= box_x * round(dx / box_x)
         dy = pos[j][1] - pos[i][1]
@@ -89,7 +90,7 @@ def _problem(name):
     loads = np.zeros((net.n_sites, 2))
     loads[~floor, 1] = -params["g"] * at["mass"][~floor]
     pi, pj, pf = _pairs(DATA / f"{name}.pairs.dump")
-    row = {(min(i, j), max(i, j)): f for i, j, f in zip(pi - 1, pj - 1, pf)}  # ids 1..n
+    row = {(min(i, j), max(i, j)): f for i, j, f in zip(pi - 1, pj - 1, pf, strict=True)}
     assert np.array_equal(at["id"], np.arange(1, net.n_sites + 1))
     dem = np.array([row.get((i, j), 0.0) for i, j in b.tolist()])
     # every pushing LAMMPS pair is a candidate
@@ -152,7 +153,7 @@ def test_comparison_can_fail(name):
 
 def test_example_compare_matches(ex):
     rows = [ex.compare(ex.read_settled(DATA / name)) for name in PILES]
-    for name, row in zip(PILES, rows):
+    for name, row in zip(PILES, rows, strict=True):
         params, kn, net, eps, loads, dem, _ = _problem(name)
         assert row["same_contacts"] and row["n_differ"] == 0
         assert row["n_dem_contacts"] == int((dem > 0).sum()) == row["n_static_active"]
@@ -160,8 +161,9 @@ def test_example_compare_matches(ex):
         assert row["O_v_dem"] == row["O_v_static"]
         assert row["force_error_over_tau"] <= 1.0
     # the redundant contacts thin out from the softest to the stiffest pile
-    ov = [r["O_v_dem"] for r in sorted(rows, key=lambda r: r["kn"])]
-    assert ov[0] > 0 and ov[-1] <= ov[0]
+    for poly in {r["poly"] for r in rows}:
+        ov = [r["O_v_dem"] for r in sorted(rows, key=lambda r: r["kn"]) if r["poly"] == poly]
+        assert ov[0] > 0 and ov[-1] < ov[0]
 
 
 def test_example_imbalance_matches_naive(ex):
