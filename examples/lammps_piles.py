@@ -32,7 +32,8 @@ networks are compared.
    determinate pile a contact carries at most the loads above it).  A
    candidate is a *tie* when its DEM force, or ``kn eps`` for a gap, is
    within ``tau`` of 0: its state is not decided by the DEM and is reported,
-   not compared.  Off the ties the DEM's contacts (force ``> tau``) must be
+   not compared (``closest_call``: the smallest such value, to compare with
+   ``tau``).  Off the ties the DEM's contacts (force ``> tau``) must be
    exactly the solver's active contacts.  Forces: ``max |f_static - f_DEM| /
    max f_DEM`` (and against ``tau``).  Redundancy ``O_v = n_redundant / N``
    (pebble game on the contact network, floor pinned, ``N`` free disks) of
@@ -263,6 +264,7 @@ def compare(pile):
         n_static_active=int(st.active.sum()), n_ties=int(tie.sum()),
         n_differ=int(differ.sum()), same_contacts=bool(not differ.any()),
         tau=tau, max_imbalance=float(r_norm.max()),
+        closest_call=float(np.abs(signed).min()),  # smallest |DEM force| or kn |gap|
         max_imbalance_lammps_forces=float(np.hypot(*r_lammps.T).max()),
         max_lammps_net_force=float(np.abs(pile.lammps_net_force[~net.is_pinned]).max()),
         lammps_force_vs_law=float(np.abs(pile.dem_forces - f_law).max()),
@@ -278,17 +280,24 @@ def compare(pile):
 
 
 def stiff_pile_reference(rows, samples=3):
-    """O_v of triangular stiff piles at the (H, W, d, I) of each comparison row."""
-    from granular.stiff_pile import overconstraint_density
+    """O_v of triangular stiff piles at the (H, W, d, I) of the comparison rows: one
+    :func:`granular.stiff_pile.overconstraint_sweep` per (d, H, W) and sample seed."""
+    from granular.stiff_pile import overconstraint_sweep
 
-    out = []
+    groups = {}
     for row in rows:
         H = max(1, int(round(row["H"])))
         W = max(4, 2 * int(math.ceil(row["W"] / 2)))
-        ov = [overconstraint_density(H, W, I=row["I"], dR=row["poly"], seed=s).O_v
-              for s in range(samples)]
-        out.append(dict(kn=row["kn"], I=row["I"], H=H, W=W, O_v=ov,
-                        O_v_mean=float(np.mean(ov))))
+        groups.setdefault((row["poly"], H, W), {})[row["kn"]] = row["I"]
+    out = []
+    for (poly, H, W), by_kn in sorted(groups.items()):
+        kns = sorted(by_kn)
+        per = [overconstraint_sweep(H, [by_kn[k] for k in kns], W, dR=poly, seed=s)
+               for s in range(samples)]
+        for q, k in enumerate(kns):
+            ov = [float(p[q].O_v) for p in per]
+            out.append(dict(kn=k, poly=poly, I=by_kn[k], H=H, W=W, O_v=ov,
+                            O_v_mean=float(np.mean(ov))))
     return out
 
 
@@ -299,23 +308,30 @@ def plot(rows, stiff, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    kn = np.array([r["kn"] for r in rows])
-    jit = np.array([1.0 + 0.04 * (r["seed"] % 5) for r in rows])
-    ax.plot(kn * jit, [r["O_v_dem"] for r in rows], "o", mfc="none", ms=8,
-            label="LAMMPS contacts (force > tau)")
-    ax.plot(kn * jit, [r["O_v_static"] for r in rows], "x", ms=7,
-            label="solve_unilateral on the settled geometry")
-    if stiff:
-        ks = sorted({s["kn"] for s in stiff})
-        ax.plot(ks, [np.mean([s["O_v_mean"] for s in stiff if s["kn"] == k]) for k in ks],
-                "s--", color="gray", label="stiff triangular pile, same I")
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for c, poly in enumerate(sorted({r["poly"] for r in rows}, reverse=True)):
+        col = f"C{c}"
+        rs = [r for r in rows if r["poly"] == poly]
+        kn = np.array([r["kn"] for r in rs])
+        jit = np.array([1.0 + 0.06 * (r["seed"] % 5) for r in rs])
+        ax.plot(kn * jit, [r["O_v_dem"] for r in rs], "o", mfc="none", ms=9, color=col,
+                label=f"d = {poly:g}: LAMMPS contacts")
+        ax.plot(kn * jit, [r["O_v_static"] for r in rs], "x", ms=7, color=col,
+                label=f"d = {poly:g}: solve_unilateral, settled geometry")
+        st = [s for s in stiff if s.get("poly") == poly]
+        if st:
+            ks = sorted({s["kn"] for s in st})
+            ax.plot(ks, [np.mean([s["O_v_mean"] for s in st if s["kn"] == k]) for k in ks],
+                    "s--", color=col, alpha=0.5, ms=4,
+                    label=f"d = {poly:g}: stiff triangular pile, same I")
     ax.set_xscale("log")
     ax.set_xlabel("kn (gran/hooke)")
     ax.set_ylabel("O_v = redundant contacts per disk")
-    ax.set_title(f"frictionless LAMMPS piles, N ~ {rows[0]['n_free']}, d = {rows[0]['poly']}",
-                 fontsize=9)
-    ax.legend(fontsize=8)
+    ax.set_yscale("symlog", linthresh=1e-3)  # O_v = 0 shown; 1 / N ~ 5e-3 on the log part
+    ax.set_ylim(bottom=0)
+    ax.set_title(f"frictionless LAMMPS piles (gran/hooke), {rows[0]['n_free']} disks; "
+                 "O_v = 0 is isostatic", fontsize=9)
+    ax.legend(fontsize=7, loc="lower left")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -326,10 +342,12 @@ def main(argv=None):
     ap.add_argument("--kn", type=float, nargs="+", default=[1e3, 1e4, 1e5, 1e6])
     ap.add_argument("--W", type=int, default=16)
     ap.add_argument("--nrow", type=int, default=16)
-    ap.add_argument("--poly", type=float, default=0.1)
+    ap.add_argument("--poly", type=float, nargs="+", default=[0.1])
     ap.add_argument("--seeds", type=int, default=2, help="seeds 1..SEEDS")
     ap.add_argument("--margin", type=float, default=0.1)
     ap.add_argument("--workdir", default=None, help="LAMMPS files (default: a temp dir)")
+    ap.add_argument("--reuse", action="store_true",
+                    help="keep piles already settled in --workdir with the same parameters")
     ap.add_argument("--from-data", default=None,
                     help="analyse stored piles (DIR/*.json + dumps) instead of running LAMMPS")
     ap.add_argument("--store", default=None,
@@ -348,13 +366,20 @@ def main(argv=None):
             return 2
         work = Path(a.workdir or tempfile.mkdtemp(prefix="lammps_piles_"))
         prefixes = []
-        for seed in range(1, a.seeds + 1):
-            for kn in a.kn:
-                p = work / f"pile_d{a.poly:g}_s{seed}_kn{kn:.0e}".replace("+", "")
-                par = settle(kn, p, W=a.W, nrow=a.nrow, poly=a.poly, seed=seed)
-                print(f"settled kn={kn:g} seed={seed}: {par['steps']} steps, "
-                      f"{par['lammps_seconds']:.1f} s", flush=True)
-                prefixes.append(str(p))
+        for poly in a.poly:
+            for seed in range(1, a.seeds + 1):
+                for kn in a.kn:
+                    p = work / f"pile_d{poly:g}_s{seed}_kn{kn:.0e}".replace("+", "")
+                    want = {"kn": kn, "W": a.W, "nrow": a.nrow, "poly": poly, "seed": seed}
+                    if a.reuse and Path(str(p) + ".json").is_file():
+                        old = json.loads(Path(str(p) + ".json").read_text())
+                        if all(old.get(k) == v for k, v in want.items()) and old["halted"]:
+                            prefixes.append(str(p))
+                            continue
+                    par = settle(kn, p, W=a.W, nrow=a.nrow, poly=poly, seed=seed)
+                    print(f"settled d={poly:g} kn={kn:g} seed={seed}: {par['steps']} steps, "
+                          f"{par['lammps_seconds']:.1f} s", flush=True)
+                    prefixes.append(str(p))
         if a.store:
             dest = Path(a.store)
             dest.mkdir(parents=True, exist_ok=True)
@@ -374,7 +399,8 @@ def main(argv=None):
               flush=True)
     stiff = stiff_pile_reference(rows, a.stiff_samples) if a.stiff_pile else []
     for s in stiff:
-        print(f"stiff pile H={s['H']} W={s['W']} I={s['I']:.3g}: O_v {s['O_v_mean']:.4f}")
+        print(f"stiff pile d={s['poly']:g} H={s['H']} W={s['W']} I={s['I']:.3g}: "
+              f"O_v {s['O_v_mean']:.4f}")
     os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, "lammps_piles.json"), "w") as fh:
         json.dump(dict(rows=rows, stiff_pile=stiff, margin=a.margin,
