@@ -26,16 +26,20 @@ networks are compared.
    exactly ``f = kn max(0, eps)``, the solver's with ``u = 0``).
 4. **Comparison** (:func:`compare`).  The DEM state is not exactly static:
    its residual ``r_i = sum_b f_b n_bi + w_i`` (``f = kn max(0, eps)``) is the
-   force imbalance of disk ``i``.  The tolerance is ``tau = sum_i |r_i|``
-   over the free disks: the force a correction balancing all of the residual
-   would move through one contact if it all went there (in a statically
-   determinate pile a contact carries at most the loads above it).  A
-   candidate is a *tie* when its DEM force, or ``kn eps`` for a gap, is
-   within ``tau`` of 0: its state is not decided by the DEM and is reported,
+   force imbalance of disk ``i``.  Its effect on the contacts is the linear
+   response of the DEM's contact network (:func:`correction`: the bilateral
+   elastic solve of the LAMMPS contacts, stiffness ``kn``, which balances
+   the residual exactly): a change ``c_b`` of each contact force, and of
+   ``kn eps`` on the open candidates.  The tolerance is ``tau = 2 max |c|``
+   (``imbalance_sum = sum_i |r_i|`` is reported too).  A candidate is a *tie*
+   when its DEM force, or ``kn eps`` for a gap, is within ``tau`` of 0: its
+   state is not decided by the DEM and is reported,
    not compared (``closest_call``: the smallest such value, to compare with
    ``tau``).  Off the ties the DEM's contacts (force ``> tau``) must be
    exactly the solver's active contacts.  Forces: ``max |f_static - f_DEM| /
-   max f_DEM`` (and against ``tau``).  Redundancy ``O_v = n_redundant / N``
+   max f_DEM``, against ``tau``, and ``static_vs_linear``: the static forces
+   against the DEM forces plus their linear correction (rounding when the
+   contact sets agree).  Redundancy ``O_v = n_redundant / N``
    (pebble game on the contact network, floor pinned, ``N`` free disks) of
    the DEM contacts (without and with the ties) and of the static solution.
    Also reported: ``I = kn d / (w H)`` (the stiff pile's definition: ``d``
@@ -235,13 +239,41 @@ def _ov(pile, active):
     return int(dec.n_redundant), int(dec.n_floppy)
 
 
+def stretch(network, u):
+    """``(R u)_b = n_b . (u_j - u_i)`` of every bond (``n_b`` the unit vector i -> j)."""
+    n = network.bond_vectors()
+    n = n / np.hypot(n[:, 0], n[:, 1])[:, None]
+    du = u[network.bonds[:, 1]] - u[network.bonds[:, 0]]
+    return (n * du).sum(axis=1)
+
+
+def correction(pile):
+    """Linear response of the DEM's contact network to its residual imbalance.
+
+    The bilateral elastic solve (:func:`rigidity.solve_elastic`, stiffness ``kn``) of
+    the LAMMPS contacts (force > 0) with mismatch ``eps`` and the weights balances
+    the residual exactly; returns, per candidate, the change of its force-equivalent
+    (``delta f`` on contacts, ``-kn (R u)_b`` on open candidates)."""
+    from rigidity import solve_elastic
+
+    net = pile.network
+    on = pile.dem_forces > 0
+    box = None if net.box is None else [None if math.isnan(v) else float(v) for v in net.box]
+    sub = Network(net.positions, net.bonds[on], pinned=net.pinned, box=box)
+    el = solve_elastic(sub, pile.kn, pile.mismatch[on], pile.loads)
+    change = -pile.kn * stretch(net, el.displacements)
+    change[on] = el.forces - pile.kn * pile.mismatch[on]
+    return change
+
+
 def compare(pile):
     """Static solve of a settled pile and its comparison with LAMMPS (a dict of numbers)."""
     kn, eps, net = pile.kn, pile.mismatch, pile.network
     f_law = kn * np.maximum(eps, 0.0)             # the DEM's contact law at rest
     r = imbalance(net, f_law, pile.loads)
     r_norm = np.hypot(r[:, 0], r[:, 1])
-    tau = float(r_norm.sum())
+    change = correction(pile)
+    tau = 2.0 * float(np.abs(change).max())
     r_lammps = imbalance(net, pile.dem_forces, pile.loads)
     t0 = time.perf_counter()
     st = solve_unilateral(net, kn, eps, pile.loads)
@@ -263,7 +295,9 @@ def compare(pile):
         n_candidates=int(net.n_bonds), n_dem_contacts=int(dem.sum()),
         n_static_active=int(st.active.sum()), n_ties=int(tie.sum()),
         n_differ=int(differ.sum()), same_contacts=bool(not differ.any()),
-        tau=tau, max_imbalance=float(r_norm.max()),
+        tau=tau, imbalance_sum=float(r_norm.sum()), max_imbalance=float(r_norm.max()),
+        static_vs_linear=float(np.abs(st.forces - np.maximum(signed + change, 0.0)).max()
+                               / fmax),
         closest_call=float(np.abs(signed).min()),  # smallest |DEM force| or kn |gap|
         max_imbalance_lammps_forces=float(np.hypot(*r_lammps.T).max()),
         max_lammps_net_force=float(np.abs(pile.lammps_net_force[~net.is_pinned]).max()),

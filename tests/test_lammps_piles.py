@@ -6,7 +6,9 @@ The piles (90 disks: 80 free, 10 floor) were made by ``examples/lammps_piles.py 
 --poly 0.02`` (LAMMPS 29 Sep 2021, Debian ``lammps``), from the input ``in.settle_pile``
 stored next to them.  Everything here is computed from the
 dumps: the contacts and their overlaps from the geometry, the residual force imbalance
-of the DEM state, and from it the tolerance ``tau``.
+of the DEM state, and from it the tolerance ``tau``: twice the largest change of a
+contact force (or of ``kn eps`` on a gap) in the linear response of the DEM's contact
+network to that imbalance (a bilateral elastic solve that balances it exactly).
 """
 
 import importlib.util
@@ -19,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rigidity import Network, decompose, solve_unilateral
+from rigidity import Network, decompose, solve_elastic, solve_unilateral
 from rigidity.io import read_network
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -114,16 +116,28 @@ def test_static_solver_reproduces_lammps(name):
     # the DEM state at rest obeys f = kn max(0, eps) (LAMMPS's damping ~ 0)
     law = kn * np.maximum(eps, 0.0)
     assert np.array_equal(dem > 0, eps > 0)
-    # residual imbalance of the settled state, and the tolerance derived from it
+    # residual imbalance of the settled state
     r = _naive_imbalance(net.positions, params["W"], net.bonds, law, loads, net.pinned)
-    tau = float(np.hypot(r[:, 0], r[:, 1]).sum())
+    rsum = float(np.hypot(r[:, 0], r[:, 1]).sum())
     weight = float(-loads[:, 1].sum())
-    assert tau < 1e-6 * weight  # a tight equilibrium, else the test means little
+    assert rsum < 1e-6 * weight  # a tight equilibrium, else the test means little
     # the forces LAMMPS reports are its law to within the imbalance (rounding, damping)
-    assert np.abs(dem - law).max() <= tau
+    assert np.abs(dem - law).max() <= rsum
     # LAMMPS's own net forces (fx, fy: include drag and damping) agree with the residual
     fnet = np.column_stack([at["fx"], at["fy"]])[free]
-    assert np.abs(fnet - r).max() <= tau
+    assert np.abs(fnet - r).max() <= rsum
+
+    # the residual's effect: linear response of the DEM contact network (bilateral springs)
+    on = dem > 0
+    el = solve_elastic(Network(net.positions, b_on := net.bonds[on], pinned=net.pinned,
+                               box=[params["W"], None]), kn, eps[on], loads)
+    assert b_on.shape[0] == int(on.sum())
+    u = el.displacements
+    nvec = net.bond_vectors() / net.bond_lengths()[:, None]
+    change = -kn * (nvec * (u[net.bonds[:, 1]] - u[net.bonds[:, 0]])).sum(axis=1)
+    change[on] = el.forces - law[on]
+    tau = 2.0 * float(np.abs(change).max())
+    assert tau < 1e-5 * weight
 
     st = solve_unilateral(net, kn, eps, loads)
     assert st.relative_residual < 1e-12
@@ -132,8 +146,10 @@ def test_static_solver_reproduces_lammps(name):
     contacts = dem > tau
     assert np.array_equal(st.active[~tie], contacts[~tie]), (
         f"{name}: {int(((st.active != contacts) & ~tie).sum())} contacts differ")
-    # forces: the static solution corrects the DEM forces by about the imbalance
-    assert np.abs(st.forces - dem).max() <= tau
+    # forces: the static solution is the DEM's corrected by the linear response
+    fmax = float(dem.max())
+    assert np.abs(st.forces - dem).max() <= 0.5 * tau + 1e-9 * fmax
+    assert np.abs(st.forces - np.maximum(signed + change, 0.0)).max() <= 1e-8 * fmax
     # redundancy: the DEM network and the static one agree (no ties in these piles)
     assert not tie.any()
     dec = decompose((net.n_sites, net.bonds[contacts]), pinned=net.pinned)
@@ -159,7 +175,7 @@ def test_example_compare_matches(ex):
         assert row["n_dem_contacts"] == int((dem > 0).sum()) == row["n_static_active"]
         assert row["n_free"] == net.n_sites - net.pinned.size
         assert row["O_v_dem"] == row["O_v_static"]
-        assert row["force_error_over_tau"] <= 1.0
+        assert row["force_error_over_tau"] <= 0.5 and row["static_vs_linear"] < 1e-8
     # the redundant contacts thin out from the softest to the stiffest pile
     for poly in {r["poly"] for r in rows}:
         ov = [r["O_v_dem"] for r in sorted(rows, key=lambda r: r["kn"]) if r["poly"] == poly]
