@@ -45,17 +45,21 @@ networks are compared.
    Also reported: ``I = kn d / (w H)`` (the stiff pile's definition: ``d``
    the radius disorder, ``w = pi / 4`` the mean weight, ``H = N / W`` the
    layers) and the mean overlap of the DEM contacts.
-5. With ``--stiff-pile``: :func:`granular.stiff_pile.overconstraint_density`
+5. With ``--stiff-pile``: :func:`granular.stiff_pile.overconstraint_sweep`
    of triangular stiff piles of ``H`` layers and width ``W`` (rounded to even)
-   at the same ``I``, ``--stiff-samples`` samples.
+   at the same ``I`` and ``d``, ``--stiff-samples`` samples.
 
 Run from the repository root::
 
-    python examples/lammps_piles.py                    # 4 kn x 2 seeds, ~190 disks
+    python examples/lammps_piles.py                    # 4 kn x 2 seeds, 192 disks
+    python examples/lammps_piles.py --poly 0.1 0.02 --seeds 2 --stiff-pile \
+        --workdir /tmp/lp --reuse                        # the figure (~20 min)
     python examples/lammps_piles.py --kn 1e3 1e4 --seeds 1 --no-plot --out /tmp/lp
     python examples/lammps_piles.py --from-data tests/data/lammps_piles   # no LAMMPS
     python examples/lammps_piles.py --kn 1e3 1e4 1e5 1e6 --W 10 --nrow 10 --seeds 1 \\
-        --store tests/data/lammps_piles      # regenerate the test piles
+        --store tests/data/lammps_piles      # regenerate the four d = 0.1 test piles
+    python examples/lammps_piles.py --kn 1e3 1e5 --W 10 --nrow 10 --seeds 1 --poly 0.02 \
+        --store tests/data/lammps_piles      # and the two d = 0.02 ones
 
 Writes ``lammps_piles.json`` and ``lammps_piles.png`` (O_v vs kn) to
 ``--out`` (default ``examples/figures``).  Without a LAMMPS binary (and no
