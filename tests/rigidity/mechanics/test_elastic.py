@@ -488,7 +488,7 @@ def test_decomposition_of_another_network():
 
 
 def test_decomposition_of_another_game():
-    d = decompose(NET, k=1, l=1)
+    d = decompose((NET.n_sites, NET.bonds), k=1, l=1)     # (k, l) games take no pinned sites
     with pytest.raises(InvalidNetworkError, match=r"\(2, 3\) pebble game"):
         solve_elastic(NET, 1.0, decomposition=d)
 
