@@ -762,3 +762,195 @@ def stiffness_condition(positions, bonds, pinned=None, stiffness=1.0, box=None,
         return 1.0
     nz = ev[ev > null_rtol * top]
     return float(top / nz[0])
+
+
+# ============================================================================
+# Periodic networks on the fixed torus (issue 15)
+# ============================================================================
+# The periodic (fixed-torus) rigidity matrix: one row per bond (i, j) with
+# winding (gain) g in Z^2, ``d = x_j - x_i + g * L`` (L the box lengths, held
+# fixed) in j's columns and ``-d`` in i's; the columns of pinned sites are
+# deleted.  Positions and box lengths are random integers, the rank is taken
+# over GF(P) as for MatrixOracle (best of DRAWS draws; a bad draw can only
+# lower ranks).  The trivial motions are the 2 translations (no rotation:
+# rotating would change the fixed periods).
+#
+# Definitions (the package's documented semantics on the torus):
+# * overconstrained[e]: e lies in a circuit (deleting it keeps the rank);
+# * a *torus-rigid pair* (u, v): u and v have the same velocity in every
+#   infinitesimal motion (u, v in one rigid body that cannot rotate: a bond
+#   u-v with *any* winding would be redundant);
+# * a *rigid pair with winding h* (u, v, h): the row of a bond u-v with
+#   winding h lies in the row space;
+# * the rigid cluster of bond (a, b, g): the sites w with a winding h such
+#   that (a, w, h) and (b, w, h - g) are rigid pairs (|h| bounded by the
+#   number of bonds, as a winding along a path of bonds);
+# * a cluster wraps along x (y) when the bonds joining its sites with
+#   consistent windings hold a cycle of nonzero net x (y) winding.
+
+def torus_coordinates(n_sites, seed=0, draw=0):
+    """Integer positions in [0, COORD_MAX)^2 and integer box lengths in
+    [1, COORD_MAX)^2 for one draw."""
+    rng = np.random.default_rng([int(seed), int(draw), 15150])
+    x = rng.integers(0, COORD_MAX, size=(n_sites, 2), dtype=np.int64)
+    L = rng.integers(1, COORD_MAX, size=2, dtype=np.int64)
+    return x, L
+
+
+def torus_rigidity_matrix(n_sites, bonds, gains, coords, lengths, pinned=None):
+    """Periodic rigidity matrix (int64 entries, not reduced)."""
+    bonds = as_bonds(bonds)
+    gains = np.asarray(gains, dtype=np.int64).reshape(-1, 2)
+    R = np.zeros((bonds.shape[0], 2 * n_sites), dtype=np.int64)
+    for e, (i, j) in enumerate(bonds.tolist()):
+        d = coords[j] - coords[i] + gains[e] * lengths
+        R[e, 2 * j : 2 * j + 2] += d
+        R[e, 2 * i : 2 * i + 2] -= d
+    free = np.ones(n_sites, dtype=bool)
+    free[as_pinned(pinned)] = False
+    return R[:, np.repeat(free, 2)]
+
+
+def null_space_mod(M, ncols, p=P):
+    """Basis of the right null space of M over GF(p), shape (ncols - rank, ncols)."""
+    if M.size == 0:
+        return np.eye(ncols, dtype=np.int64)
+    A, piv = rref_mod(M, p)
+    free = [c for c in range(ncols) if c not in set(piv)]
+    K = np.zeros((len(free), ncols), dtype=np.int64)
+    for t, c in enumerate(free):
+        K[t, c] = 1
+        for i, pc in enumerate(piv):
+            K[t, pc] = (-A[i, c]) % p
+    return K
+
+
+def bond_gains(positions, bonds, box):
+    """Winding of each bond's minimum image: ``g`` with ``d = x_j - x_i + g L``."""
+    pos = np.asarray(positions, dtype=float)
+    bonds = as_bonds(bonds)
+    plain = pos[bonds[:, 1]] - pos[bonds[:, 0]]
+    g = np.zeros(plain.shape, dtype=np.int64)
+    for ax in range(2):
+        L = box[ax]
+        if L is not None and not np.isnan(L):
+            g[:, ax] = -np.round(plain[:, ax] / L).astype(np.int64)
+    return g
+
+
+class TorusOracle:
+    """Exact fixed-torus answers for a periodic network (gains given per bond).
+
+    Draws are combined as in :class:`MatrixOracle`: the maximal rank over the
+    draws, and the "good" draws reaching it; overconstrained if deleting the
+    row keeps the rank at some good draw; pairs rigid at every good draw.
+    """
+
+    def __init__(self, n_sites, bonds, gains, pinned=None, seed=0):
+        self.n = int(n_sites)
+        self.bonds = as_bonds(bonds)
+        self.gains = np.asarray(gains, dtype=np.int64).reshape(-1, 2)
+        self.m = self.bonds.shape[0]
+        self.pinned = as_pinned(pinned)
+        self.n_free = self.n - self.pinned.size
+        draws = [torus_coordinates(self.n, seed, d) for d in range(DRAWS)]
+        mats = [torus_rigidity_matrix(self.n, self.bonds, self.gains, x, L, self.pinned) % P
+                for x, L in draws]
+        ranks = [rank_mod(R) for R in mats]
+        self.rank = max(ranks) if ranks else 0
+        good = [i for i, r in enumerate(ranks) if r == self.rank]
+        self._draws = [draws[i] for i in good]
+        self._mats = [mats[i] for i in good]
+        self._cache = {}
+
+    @property
+    def dof(self) -> int:
+        return 2 * self.n_free - self.rank
+
+    @property
+    def n_trivial(self) -> int:
+        return 0 if self.pinned.size or self.n == 0 else 2
+
+    @property
+    def n_redundant(self) -> int:
+        return self.m - self.rank
+
+    def is_basis(self, mask) -> bool:
+        mask = np.asarray(mask, dtype=bool)
+        if int(mask.sum()) != self.rank:
+            return False
+        return self.rank == 0 or any(rank_mod(R[mask]) == self.rank for R in self._mats)
+
+    def overconstrained(self) -> np.ndarray:
+        if "over" not in self._cache:
+            out = np.zeros(self.m, dtype=bool)
+            for e in range(self.m):
+                keep = np.ones(self.m, dtype=bool)
+                keep[e] = False
+                out[e] = any(rank_mod(R[keep]) == self.rank for R in self._mats)
+            self._cache["over"] = out
+        return self._cache["over"]
+
+    def _kernels(self):
+        """Per good draw: (positions, lengths, null-space basis over the
+        columns of *all* sites, pinned columns zero)."""
+        if "ker" not in self._cache:
+            out = []
+            free = np.ones(self.n, dtype=bool)
+            free[self.pinned] = False
+            cols = np.flatnonzero(np.repeat(free, 2))
+            for (x, L), R in zip(self._draws, self._mats):
+                K = null_space_mod(R, cols.size)
+                full = np.zeros((K.shape[0], 2 * self.n), dtype=np.int64)
+                full[:, cols] = K
+                out.append((x, L, full))
+            self._cache["ker"] = out
+        return self._cache["ker"]
+
+    def torus_rigid_pairs(self) -> np.ndarray:
+        """(n, n) bool: same velocity in every motion, at every good draw."""
+        rig = np.ones((self.n, self.n), dtype=bool)
+        for _, _, K in self._kernels():
+            V = K.reshape(K.shape[0], self.n, 2)
+            same = np.all(V[:, :, None, :] == V[:, None, :, :], axis=(0, 3))
+            rig &= same
+        return rig
+
+    def rigid_with_gain(self, u, v, h) -> bool:
+        """Is the row of a bond u-v with winding h in the row space (every good draw)?"""
+        for x, L, K in self._kernels():
+            d = x[v] - x[u] + np.asarray(h, dtype=np.int64) * L
+            r = np.zeros(2 * self.n, dtype=np.int64)
+            r[2 * v : 2 * v + 2] += d
+            r[2 * u : 2 * u + 2] -= d
+            if np.any((K @ (r % P)) % P):
+                return False
+        return True
+
+    def cluster_sites(self, e):
+        """Sites of the rigid cluster of bond e, with their windings relative
+        to the bond's first site: dict site -> set of windings h (all of
+        them, up to the bound, in a torus-rigid cluster)."""
+        a, b = self.bonds[e].tolist()
+        g = self.gains[e]
+        H = max(1, self.m)
+        hs = [np.array([hx, hy]) for hx in range(-H, H + 1) for hy in range(-H, H + 1)]
+        out = {}
+        for w in range(self.n):
+            for h in hs:
+                ok_a = w == a and not h.any() or w != a and self.rigid_with_gain(a, w, h)
+                ok_b = (w == b and not (h - g).any()) or (
+                    w != b and self.rigid_with_gain(b, w, h - g))
+                if ok_a and ok_b:
+                    out.setdefault(w, set()).add((int(h[0]), int(h[1])))
+        return out
+
+    def clusters(self):
+        """Set of (frozenset of sites, torus_rigid) over the bonds' clusters."""
+        tr = self.torus_rigid_pairs()
+        res = set()
+        for e in range(self.m):
+            sites = frozenset(self.cluster_sites(e))
+            a = int(self.bonds[e, 0])
+            res.add((sites, bool(all(tr[a, w] for w in sites))))
+        return res

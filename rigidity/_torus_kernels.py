@@ -1,0 +1,582 @@
+"""Compiled kernels of the fixed-torus pebble game.  Arrays in, arrays out.
+
+The game is the (2, 2) pebble game (Lee & Streinu 2008) on a *gain graph*:
+every pebble-graph edge carries the winding (gain) ``g`` in Z^2 of the bond
+it covers, oriented with the edge: an edge ``v -> w`` with gain ``g`` joins
+``v`` to the copy of ``w`` translated by ``g`` periods.  Independence on the
+fixed torus (Ross 2015) is (2, 2)-sparsity plus (2, 3)-sparsity of every
+*balanced* subset (one whose cycles all have zero net winding).
+
+State (owned by :func:`rigidity.torus.decompose_torus`), as in
+:mod:`rigidity._pebble_kernels` with k = 2, plus ``slot_g[v*2 + s]`` (the
+gain of the covered edge, 2 ints).  Elements: ``2*b`` user bond ``b``,
+``2*j + 1`` block ``j`` (virtual edges that replaced a region), ``GROUND``
+(virtual edges joining pinned sites).  ``state``: ``[search stamp, blocks,
+free pebbles, sites searched, sites in regions, circuit tests, status]``.
+
+A bond (a, b) with gain g is decided as follows (F: the independent set so
+far, a Ross-independent gain graph; R: the closure of {a, b} in the pebble
+graph after gathering):
+
+* 4 pebbles gathered on {a, b}: independent (every set through a, b has
+  room for a (2, 3) edge).
+* exactly 3: R is the smallest set through a, b with 2|R| - 3 edges; the
+  bond is redundant iff the edges of R are balanced and g is their winding
+  from a to b.  Its circuit is then R's edges plus the bond.
+* at most 2: redundant ((2, 2)-circuit).  Its circuit is either R's edges
+  plus the bond (unbalanced type) or a balanced set of 2|A| - 3 edges inside
+  R.  A balanced set misses an edge of every unbalanced cycle of R, and the
+  bond is redundant on F - f exactly when f is outside the circuit, so the
+  bond is tested on F - f for each edge f of one short unbalanced cycle:
+  the first test that finds it redundant (3-pebble case) gives the balanced
+  circuit; none does iff the circuit is unbalanced.
+
+Regions whose edges all lie in the circuit found are *triangularized*
+(replaced by a star with the same span: balanced with the region's windings
+as gains, or unbalanced through two parallel centre edges of different
+gains), which keeps searches short and changes no answer.  Kernels hold no
+``raise``: inconsistencies set ``state[6]``.
+"""
+
+from __future__ import annotations
+
+from ._numba import jit
+from ._pebble_kernels import _closure, _first_free, _n_free, _uf_find, _uf_union
+
+GROUND = -2
+K2 = 2
+
+
+@jit
+def _reverse_path(root, w, fs, slot_site, slot_elem, slot_g, par, pslot):
+    """Move the free pebble in slot ``fs`` of ``w`` to ``root`` along the
+    search tree, reversing each edge (and negating its gain)."""
+    x = w
+    xs = fs
+    while x != root:
+        p = par[x]
+        ps = pslot[x]
+        slot_site[xs] = p
+        slot_elem[xs] = slot_elem[ps]
+        slot_g[xs, 0] = -slot_g[ps, 0]
+        slot_g[xs, 1] = -slot_g[ps, 1]
+        x = p
+        xs = ps
+    slot_site[xs] = -1
+    slot_elem[xs] = -1
+    slot_g[xs, 0] = 0
+    slot_g[xs, 1] = 0
+
+
+@jit
+def _find_pebble(root, a, b, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state):
+    """Breadth-first search from ``root`` for a free pebble off {a, b};
+    bring it to ``root``.  Returns True on success."""
+    state[0] += 1
+    cur = state[0]
+    stamp[root] = cur
+    queue[0] = root
+    head = 0
+    tail = 1
+    while head < tail:
+        u = queue[head]
+        head += 1
+        state[3] += 1
+        for s in range(u * K2, u * K2 + K2):
+            w = slot_site[s]
+            if w < 0 or stamp[w] == cur:
+                continue
+            stamp[w] = cur
+            par[w] = u
+            pslot[w] = s
+            if w != a and w != b:
+                fs = _first_free(slot_site, K2, w)
+                if fs >= 0:
+                    _reverse_path(root, w, fs, slot_site, slot_elem, slot_g, par, pslot)
+                    return True
+            queue[tail] = w
+            tail += 1
+    return False
+
+
+@jit
+def _gather(a, b, need, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state):
+    """Gather free pebbles on a (up to 2) then b until ``need`` are on the pair."""
+    fa = _n_free(slot_site, K2, a)
+    fb = _n_free(slot_site, K2, b)
+    while fa < K2 and fa + fb < need:
+        if _find_pebble(a, a, b, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state):
+            fa += 1
+        else:
+            break
+    while fb < K2 and fa + fb < need:
+        if _find_pebble(b, a, b, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state):
+            fb += 1
+        else:
+            break
+    return fa, fb
+
+
+@jit
+def _cover(a, b, gx, gy, el, fa, slot_site, slot_elem, slot_g, state):
+    """Cover edge a -> b (gain g) with a free pebble of a (fa > 0) or b."""
+    if fa > 0:
+        v = a
+        w = b
+    else:
+        v = b
+        w = a
+        gx = -gx
+        gy = -gy
+    s = _first_free(slot_site, K2, v)
+    slot_site[s] = w
+    slot_elem[s] = el
+    slot_g[s, 0] = gx
+    slot_g[s, 1] = gy
+    state[2] -= 1
+
+
+# ------------------------------------------------------- winding potentials
+@jit
+def _wfind(v, wpar, woff, wst, cur):
+    """Weighted union-find: (root, pot(v) - pot(root)); lazily reset by stamp."""
+    if wst[v] != cur:
+        wst[v] = cur
+        wpar[v] = v
+        woff[v, 0] = 0
+        woff[v, 1] = 0
+        return v, 0, 0
+    r = v
+    ox = 0
+    oy = 0
+    while wpar[r] != r:
+        ox += woff[r, 0]
+        oy += woff[r, 1]
+        r = wpar[r]
+    x = v
+    cx = ox
+    cy = oy
+    while wpar[x] != x:
+        nx = wpar[x]
+        dx = woff[x, 0]
+        dy = woff[x, 1]
+        wpar[x] = r
+        woff[x, 0] = cx
+        woff[x, 1] = cy
+        cx -= dx
+        cy -= dy
+        x = nx
+    return r, ox, oy
+
+
+@jit
+def _region_balance(r, queue, slot_site, slot_g, wpar, woff, wst, state):
+    """Windings of the edges with tail in ``queue[:r]``: True if balanced.
+    Leaves the potentials in the weighted union-find (stamp ``state[0]``)."""
+    state[0] += 1
+    cur = state[0]
+    ok = True
+    for i in range(r):
+        v = queue[i]
+        for s in range(v * K2, v * K2 + K2):
+            w = slot_site[s]
+            if w < 0:
+                continue
+            rv, ovx, ovy = _wfind(v, wpar, woff, wst, cur)
+            rw, owx, owy = _wfind(w, wpar, woff, wst, cur)
+            if rv == rw:
+                if owx - ovx != slot_g[s, 0] or owy - ovy != slot_g[s, 1]:
+                    ok = False
+            else:
+                wpar[rw] = rv
+                woff[rw, 0] = slot_g[s, 0] + ovx - owx
+                woff[rw, 1] = slot_g[s, 1] + ovy - owy
+    return ok, cur
+
+
+@jit
+def _pot(v, wpar, woff, wst, cur):
+    _, ox, oy = _wfind(v, wpar, woff, wst, cur)
+    return ox, oy
+
+
+# ---------------------------------------------------------------- circuits
+@jit
+def _union_region(el, r, queue, slot_elem, uf, uf_flag):
+    uf_flag[_uf_find(uf, el)] = 1
+    for i in range(r):
+        v = queue[i]
+        for s in range(v * K2, v * K2 + K2):
+            e2 = slot_elem[s]
+            if e2 >= 0:
+                _uf_union(uf, uf_flag, el, e2)
+
+
+@jit
+def _star(r, c1, c2, pa, pb, balanced, wcur, blk, queue, slot_site, slot_elem, slot_g,
+          is_ground, wpar, woff, wst):
+    """Rewrite the out-edges of ``queue[:r]`` as a star on c1 (pa free
+    pebbles), c2 (pb).  Balanced: gains from the region's potentials.
+    Unbalanced (pa + pb = 2): two c2 -> c1 edges with gains 0 and (1, 0)."""
+    if balanced:
+        p1x, p1y = _pot(c1, wpar, woff, wst, wcur)
+        p2x, p2y = _pot(c2, wpar, woff, wst, wcur)
+    else:
+        p1x = 0
+        p1y = 0
+        p2x = 0
+        p2y = 0
+    ground_c = is_ground[c1] and is_ground[c2]
+    center_el = GROUND if ground_c else blk
+    marker = 0  # unbalanced: the second centre edge gets one extra x winding
+    for j in range(K2):
+        s = c1 * K2 + j
+        if j < pa:
+            slot_site[s] = -1
+            slot_elem[s] = -1
+            slot_g[s, 0] = 0
+            slot_g[s, 1] = 0
+        else:
+            slot_site[s] = c2
+            slot_elem[s] = center_el
+            slot_g[s, 0] = p2x - p1x + marker
+            slot_g[s, 1] = p2y - p1y
+            if not balanced:
+                marker += 1
+    for j in range(K2):
+        s = c2 * K2 + j
+        if j < pb:
+            slot_site[s] = -1
+            slot_elem[s] = -1
+            slot_g[s, 0] = 0
+            slot_g[s, 1] = 0
+        else:
+            slot_site[s] = c1
+            slot_elem[s] = center_el
+            slot_g[s, 0] = p1x - p2x + marker
+            slot_g[s, 1] = p1y - p2y
+            if not balanced:
+                marker += 1
+    for i in range(r):
+        v = queue[i]
+        if v == c1 or v == c2:
+            continue
+        el = GROUND if (ground_c and is_ground[v]) else blk
+        if balanced:
+            pvx, pvy = _pot(v, wpar, woff, wst, wcur)
+        else:
+            pvx = 0
+            pvy = 0
+        for j in range(K2):
+            s = v * K2 + j
+            c = c1 if j == 0 else c2
+            slot_site[s] = c
+            slot_elem[s] = el
+            if c == c1:
+                slot_g[s, 0] = p1x - pvx
+                slot_g[s, 1] = p1y - pvy
+            else:
+                slot_g[s, 0] = p2x - pvx
+                slot_g[s, 1] = p2y - pvy
+
+
+@jit
+def _new_block(el, uf, uf_flag, state):
+    blk = 2 * state[1] + 1
+    state[1] += 1
+    uf[blk] = blk
+    uf_flag[blk] = 0
+    _uf_union(uf, uf_flag, el, blk)
+    return blk
+
+
+@jit
+def _triangularize(r, a, b, fa, fb, balanced, wcur, el, queue, slot_site, slot_elem, slot_g,
+                   is_ground, uf, uf_flag, wpar, woff, wst, state):
+    """Replace the region ``queue[:r]`` (all of whose edges are in the
+    circuit of ``el``) by a star; centred on two ground sites if it holds any.
+    A balanced region holding a ground site (only while a ground edge is
+    lifted by a circuit test) is left as it is."""
+    c1 = -1
+    c2 = -1
+    for i in range(r):
+        v = queue[i]
+        if is_ground[v]:
+            if c1 < 0:
+                c1 = v
+            else:
+                c2 = v
+                break
+    if balanced and c1 >= 0:
+        return
+    blk = _new_block(el, uf, uf_flag, state)
+    if c2 >= 0:
+        # a region with a ground site holds the (unbalanced) ground star
+        _star(r, c1, c2, 2, 0, False, wcur, blk, queue, slot_site, slot_elem, slot_g,
+              is_ground, wpar, woff, wst)
+    else:
+        _star(r, a, b, fa, fb, balanced, wcur, blk, queue, slot_site, slot_elem, slot_g,
+              is_ground, wpar, woff, wst)
+
+
+# ------------------------------------------------------------- the bond test
+@jit
+def _three_case(a, b, gx, gy, r, queue, slot_site, slot_g, wpar, woff, wst, state):
+    """With exactly 3 pebbles on {a, b} and region ``queue[:r]``: is the bond
+    redundant (balanced region, consistent gain)?  Returns (redundant, wcur)."""
+    bal, wcur = _region_balance(r, queue, slot_site, slot_g, wpar, woff, wst, state)
+    if not bal:
+        return False, wcur
+    pax, pay = _pot(a, wpar, woff, wst, wcur)
+    pbx, pby = _pot(b, wpar, woff, wst, wcur)
+    return (pbx - pax == gx and pby - pay == gy), wcur
+
+
+@jit
+def _find_slot(u, w, gx, gy, el, slot_site, slot_elem, slot_g):
+    """Current slot of the edge u -> w (gain g, element el), either way round."""
+    for s in range(u * K2, u * K2 + K2):
+        if (slot_site[s] == w and slot_elem[s] == el and slot_g[s, 0] == gx
+                and slot_g[s, 1] == gy):
+            return s
+    for s in range(w * K2, w * K2 + K2):
+        if (slot_site[s] == u and slot_elem[s] == el and slot_g[s, 0] == -gx
+                and slot_g[s, 1] == -gy):
+            return s
+    return -1
+
+
+@jit
+def _unbalanced_cycle(r, a, queue, slot_site, slot_g, loc, ptr, adj, bfs, bpar, depth,
+                      pot, cyc):
+    """Edges (as slots) of a short cycle of nonzero winding among the edges
+    with tail in the region ``queue[:r]``, written to ``cyc``; returns its
+    length (0 if the region is balanced).  Breadth-first tree from ``a``,
+    then the inconsistent non-tree edge closing the shortest tree cycle."""
+    for i in range(r):
+        loc[queue[i]] = i
+        ptr[i] = 0
+    ptr[r] = 0
+    for i in range(r):
+        v = queue[i]
+        for s in range(v * K2, v * K2 + K2):
+            w = slot_site[s]
+            if w >= 0:
+                ptr[i + 1] += 1
+                ptr[loc[w] + 1] += 1
+    for i in range(r):
+        ptr[i + 1] += ptr[i]
+    for i in range(r):
+        depth[i] = ptr[i]  # fill cursor
+    for i in range(r):
+        v = queue[i]
+        for s in range(v * K2, v * K2 + K2):
+            w = slot_site[s]
+            if w >= 0:
+                adj[depth[i]] = s
+                depth[i] += 1
+                j = loc[w]
+                adj[depth[j]] = s
+                depth[j] += 1
+    for i in range(r):
+        depth[i] = -1
+    ra = loc[a]
+    depth[ra] = 0
+    bpar[ra] = -1
+    pot[ra, 0] = 0
+    pot[ra, 1] = 0
+    bfs[0] = ra
+    head = 0
+    tail = 1
+    while head < tail:
+        i = bfs[head]
+        head += 1
+        for q in range(ptr[i], ptr[i + 1]):
+            s = adj[q]
+            t = loc[s // K2]
+            h = loc[slot_site[s]]
+            if t == i:
+                j = h
+                sg = 1
+            else:
+                j = t
+                sg = -1
+            if depth[j] >= 0:
+                continue
+            depth[j] = depth[i] + 1
+            bpar[j] = s
+            pot[j, 0] = pot[i, 0] + sg * slot_g[s, 0]
+            pot[j, 1] = pot[i, 1] + sg * slot_g[s, 1]
+            bfs[tail] = j
+            tail += 1
+    best = -1
+    blen = 1 << 62
+    for i in range(r):
+        v = queue[i]
+        for s in range(v * K2, v * K2 + K2):
+            w = slot_site[s]
+            if w < 0:
+                continue
+            j = loc[w]
+            if depth[i] < 0 or depth[j] < 0:
+                continue
+            if pot[j, 0] - pot[i, 0] != slot_g[s, 0] or pot[j, 1] - pot[i, 1] != slot_g[s, 1]:
+                if depth[i] + depth[j] < blen:
+                    blen = depth[i] + depth[j]
+                    best = s
+    if best < 0:
+        return 0
+    n = 0
+    cyc[n] = best
+    n += 1
+    i = loc[best // K2]
+    j = loc[slot_site[best]]
+    while i != j:
+        if depth[i] >= depth[j]:
+            s = bpar[i]
+            cyc[n] = s
+            n += 1
+            t = loc[s // K2]
+            i = loc[slot_site[s]] if t == i else t
+        else:
+            s = bpar[j]
+            cyc[n] = s
+            n += 1
+            t = loc[s // K2]
+            j = loc[slot_site[s]] if t == j else t
+    return n
+
+
+@jit
+def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_flag, tri_min,
+             stamp, par, pslot, queue, wpar, woff, wst, loc, ptr, adj, bfs, bpar, depth, pot,
+             cyc, cyc_e, state):
+    """Decide bond ``el`` = (a, b) with gain g; cover it if independent,
+    else record its circuit.  Returns True if independent."""
+    fa, fb = _gather(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state)
+    if fa + fb >= 4:
+        _cover(a, b, gx, gy, el, fa, slot_site, slot_elem, slot_g, state)
+        return True
+    if fa + fb == 3:
+        r = _closure(a, b, slot_site, K2, stamp, queue, state)
+        state[4] += r
+        red, wcur = _three_case(a, b, gx, gy, r, queue, slot_site, slot_g, wpar, woff, wst,
+                                state)
+        if not red:
+            _cover(a, b, gx, gy, el, fa, slot_site, slot_elem, slot_g, state)
+            return True
+        _union_region(el, r, queue, slot_elem, uf, uf_flag)
+        if tri_min > 0 and r >= tri_min:
+            _triangularize(r, a, b, fa, fb, True, wcur, el, queue, slot_site, slot_elem, slot_g,
+                           is_ground, uf, uf_flag, wpar, woff, wst, state)
+        return False
+    # (2, 2)-circuit: find out whether a balanced circuit lies inside
+    r = _closure(a, b, slot_site, K2, stamp, queue, state)
+    state[4] += r
+    nc = _unbalanced_cycle(r, a, queue, slot_site, slot_g, loc, ptr, adj, bfs, bpar, depth,
+                           pot, cyc)
+    if nc == 0:
+        state[6] = 1  # a (2, 2)-tight region of F must be unbalanced
+        return False
+    for i in range(nc):
+        s = cyc[i]
+        cyc_e[i, 0] = s // K2
+        cyc_e[i, 1] = slot_site[s]
+        cyc_e[i, 2] = slot_g[s, 0]
+        cyc_e[i, 3] = slot_g[s, 1]
+        cyc_e[i, 4] = slot_elem[s]
+    for i in range(nc):
+        u = cyc_e[i, 0]
+        w = cyc_e[i, 1]
+        hx = cyc_e[i, 2]
+        hy = cyc_e[i, 3]
+        fel = cyc_e[i, 4]
+        s = _find_slot(u, w, hx, hy, fel, slot_site, slot_elem, slot_g)
+        if s < 0:
+            state[6] = 2
+            return False
+        slot_site[s] = -1
+        slot_elem[s] = -1
+        slot_g[s, 0] = 0
+        slot_g[s, 1] = 0
+        state[2] += 1
+        state[5] += 1
+        fa, fb = _gather(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state)
+        found = False
+        if fa + fb == 3:
+            r = _closure(a, b, slot_site, K2, stamp, queue, state)
+            state[4] += r
+            red, wcur = _three_case(a, b, gx, gy, r, queue, slot_site, slot_g, wpar, woff,
+                                    wst, state)
+            if red:
+                found = True
+                _union_region(el, r, queue, slot_elem, uf, uf_flag)
+                if tri_min > 0 and r >= tri_min:
+                    _triangularize(r, a, b, fa, fb, True, wcur, el, queue, slot_site,
+                                   slot_elem, slot_g, is_ground, uf, uf_flag, wpar, woff, wst,
+                                   state)
+        elif fa + fb < 3:
+            state[6] = 3
+        # put f back (F is independent, so it can be covered again)
+        fu, fw = _gather(u, w, 3, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state)
+        if fu + fw < 3:
+            state[6] = 4
+            return False
+        _cover(u, w, hx, hy, fel, fu, slot_site, slot_elem, slot_g, state)
+        if found:
+            return False
+    # no balanced circuit: the circuit is the whole (2, 2)-tight region
+    fa, fb = _gather(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state)
+    r = _closure(a, b, slot_site, K2, stamp, queue, state)
+    state[4] += r
+    _union_region(el, r, queue, slot_elem, uf, uf_flag)
+    if tri_min > 0 and r >= tri_min:
+        _triangularize(r, a, b, fa, fb, False, 0, el, queue, slot_site, slot_elem, slot_g,
+                       is_ground, uf, uf_flag, wpar, woff, wst, state)
+    return False
+
+
+@jit
+def torus_game_kernel(ends, gains, slot_site, slot_elem, slot_g, is_ground, uf, uf_flag,
+                      tri_min, stamp, par, pslot, queue, wpar, woff, wst, loc, ptr, adj, bfs,
+                      bpar, depth, pot, cyc, cyc_e, state, independent):
+    """Play every bond ``i`` (element ``2 i``) in order; write ``independent``."""
+    acc = 0
+    for i in range(ends.shape[0]):
+        el = 2 * i
+        uf[el] = el
+        uf_flag[el] = 0
+        ok = _add_one(ends[i, 0], ends[i, 1], gains[i, 0], gains[i, 1], el, slot_site,
+                      slot_elem, slot_g, is_ground, uf, uf_flag, tri_min, stamp, par, pslot,
+                      queue, wpar, woff, wst, loc, ptr, adj, bfs, bpar, depth, pot, cyc,
+                      cyc_e, state)
+        independent[i] = ok
+        if ok:
+            acc += 1
+        if state[6] != 0:
+            return acc
+    return acc
+
+
+@jit
+def init_ground_kernel(pinned, slot_site, slot_elem, slot_g, state):
+    """The pinned sites (two or more) as one unbalanced rigid body: a star on
+    the first two, 2|P| - 2 GROUND edges.  Returns the number of edges."""
+    m = pinned.shape[0]
+    c1 = pinned[0]
+    c2 = pinned[1]
+    for j in range(K2):
+        s = c2 * K2 + j
+        slot_site[s] = c1
+        slot_elem[s] = GROUND
+        slot_g[s, 0] = j
+        slot_g[s, 1] = 0
+    for i in range(2, m):
+        v = pinned[i]
+        for j in range(K2):
+            s = v * K2 + j
+            slot_site[s] = c1 if j == 0 else c2
+            slot_elem[s] = GROUND
+    nv = 2 * m - 2
+    state[2] -= nv
+    return nv

@@ -1,0 +1,257 @@
+"""Rigidity of periodic networks on the fixed torus.
+
+A periodic :class:`~rigidity.Network` (one with a ``box``) is a framework on
+the *fixed torus*: the periods are held fixed, as in a simulation box.  Its
+trivial motions are the 2 translations (a rotation would change the
+periods), and a set of bonds is independent iff every subset on sites V'
+has at most 2|V'| - 3 bonds when it is *balanced* (every cycle has zero net
+winding around the box) and at most 2|V'| - 2 otherwise (Ross 2015; see
+Berardi, Heeringa, Malestein & Theran, CCCG 2011).  Each bond's winding is
+that of its minimum image, as for :meth:`Network.bond_vectors`.
+
+:func:`decompose_torus` counts (rank, degrees of freedom, redundant bonds)
+and finds the overconstrained bonds and regions with a (2, 2) pebble game on
+the gain graph (:mod:`rigidity._torus_kernels`); ``rigidity.decompose(net,
+torus=True)`` calls it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _torus_kernels as T
+from ._arrays import readonly as _ro
+from ._cluster_kernels import canonical_labels_kernel, region_labels_kernel
+from .exceptions import InvalidNetworkError, InvalidNetworkTypeError
+from .network import Network
+from .ordering import bond_order
+
+__all__ = ["TorusDecomposition", "decompose_torus", "bond_windings"]
+
+#: regions with at least this many sites are triangularized
+TRIANGULARIZE_MIN_SITES = 4
+
+
+@dataclass(frozen=True, repr=False, eq=False)
+class TorusDecomposition:
+    """Result of :func:`decompose_torus` (arrays are read-only).
+
+    Attributes
+    ----------
+    n_sites, n_bonds, n_pinned : int
+    windings : ndarray of int, shape (n_bonds, 2)
+        Winding (gain) of each bond: ``bond vector = x_j - x_i + g * box``.
+    independent : ndarray of bool, shape (n_bonds,)
+        Whether each bond was independent when the game reached it.
+    rank, n_redundant : int
+        Rank of the periodic rigidity matrix and ``n_bonds - rank``.
+    dof : int
+        ``2 n_free - rank`` (``n_free``: sites not pinned), trivial motions
+        included.
+    n_trivial, n_floppy : int
+        The 2 translations without pinned sites (0 with, 0 for no site) and
+        ``dof - n_trivial``.
+    overconstrained : ndarray of bool, shape (n_bonds,)
+        Bonds in some circuit (that can carry a periodic self-stress).
+    bond_region : ndarray of int, shape (n_bonds,)
+        Overconstrained region (connected component of the matroid) of each
+        overconstrained bond, ``-1`` for the others, numbered by first
+        appearance.
+    """
+
+    n_sites: int
+    n_bonds: int
+    n_pinned: int
+    windings: np.ndarray
+    independent: np.ndarray
+    rank: int
+    n_redundant: int
+    dof: int
+    n_trivial: int
+    n_floppy: int
+    overconstrained: np.ndarray
+    bond_region: np.ndarray
+    n_regions: int
+    work: dict
+
+    @property
+    def is_rigid(self) -> bool:
+        """No floppy mode (only the 2 translations, or nothing when pinned)."""
+        return self.n_floppy == 0
+
+    @property
+    def isostatic(self) -> np.ndarray:
+        """Bonds in no overconstrained region."""
+        return _ro(~self.overconstrained)
+
+    def __repr__(self):
+        return (
+            f"TorusDecomposition(n_sites={self.n_sites}, n_bonds={self.n_bonds}, "
+            f"rank={self.rank}, n_redundant={self.n_redundant}, dof={self.dof}, "
+            f"n_floppy={self.n_floppy}, n_regions={self.n_regions}, "
+            f"is_rigid={self.is_rigid})"
+        )
+
+
+def bond_windings(network) -> np.ndarray:
+    """Winding of each bond's minimum image, shape (n_bonds, 2) int64.
+
+    ``g`` such that ``x_j - x_i + g * box`` is the minimum-image bond vector
+    (0 along an open axis).
+
+    Examples
+    --------
+    >>> from rigidity import Network
+    >>> net = Network([[0.5, 0.0], [9.5, 0.0]], [[0, 1]], box=(10.0, None))
+    >>> bond_windings(net).tolist()
+    [[-1, 0]]
+    """
+    box = network.box
+    pos = network.positions
+    b = network.bonds
+    plain = pos[b[:, 1]] - pos[b[:, 0]]
+    g = np.zeros(plain.shape, dtype=np.int64)
+    for ax in range(2):
+        if not np.isnan(box[ax]):
+            g[:, ax] = -np.round(plain[:, ax] / box[ax]).astype(np.int64)
+    return g
+
+
+def _check(network):
+    if not isinstance(network, Network):
+        raise InvalidNetworkTypeError(
+            "the torus count needs a rigidity.Network with a periodic box; got "
+            f"{type(network).__name__}"
+        )
+    if network.box is None:
+        raise InvalidNetworkError(
+            "the torus count needs a periodic network: this Network has no box "
+            "(pass box=(Lx, Ly) to Network)"
+        )
+
+
+def decompose_torus(network, *, order="auto", triangularize=True) -> TorusDecomposition:
+    """Count a periodic network on the fixed torus.
+
+    Parameters
+    ----------
+    network : Network
+        With a ``box`` (periodic along one or both axes).  Pinned sites are
+        fixed in the box (columns deleted from the periodic rigidity matrix).
+    order : {"auto", "spatial", "labels", "rcm", "given"}, default "auto"
+        Order in which the game meets the bonds (speed and ``independent``
+        only, see :func:`rigidity.decompose`).
+    triangularize : bool, default True
+        Replace regions whose edges all lie in one circuit by stars (speed
+        only).
+
+    Returns
+    -------
+    TorusDecomposition
+
+    Raises
+    ------
+    InvalidNetworkTypeError
+        Not a Network.
+    InvalidNetworkError
+        No periodic box.
+
+    Notes
+    -----
+    Method: the (2, 2) pebble game carrying each bond's winding; a bond whose
+    region (the pebble-graph closure of its ends) has room for exactly one
+    more edge is redundant iff the region is balanced and the bond's winding
+    agrees with it; a (2, 2)-circuit is checked for a balanced circuit inside
+    it by re-testing the bond without each edge of one unbalanced cycle
+    (see :mod:`rigidity._torus_kernels`).  All decisions are exact integer
+    operations on the graph and its windings (generic positions, fixed
+    periods): no tolerance.  Overconstrained regions: union-find over the
+    exact circuits.  Memory O(n + m); time near-linear on lattices with
+    triangularization (see ``benchmarks/bench_torus.py``); a (2, 2)-circuit
+    costs (length of an unbalanced cycle) x (region size) in the worst case.
+
+    Examples
+    --------
+    The full periodic triangular lattice: dof 2 (the translations) and
+    L^2 + 2 redundant bonds on the torus.
+
+    >>> from rigidity import triangular_lattice
+    >>> d = decompose_torus(triangular_lattice(6))
+    >>> d.dof, d.n_redundant, d.n_trivial
+    (2, 38, 2)
+    """
+    _check(network)
+    n, ends, pin = network.n_sites, network.bonds, network.pinned
+    gains = bond_windings(network)
+    m = ends.shape[0]
+    perm = None
+    if order != "given":
+        perm = bond_order(n, ends, positions=network.positions, method=order,
+                          lengths=network.bond_lengths())
+    if perm is not None:
+        ends_p = np.ascontiguousarray(ends[perm])
+        gains_p = np.ascontiguousarray(gains[perm])
+    else:
+        ends_p = np.ascontiguousarray(ends, dtype=np.int64)
+        gains_p = gains
+    g = _play(n, ends_p, gains_p, pin, triangularize)
+    nreg, over, region = region_labels_kernel(m, g["uf"], g["uf_flag"])
+    independent = g["independent"]
+    if perm is not None:
+        inv = np.empty(m, dtype=np.int64)
+        inv[perm] = np.arange(m, dtype=np.int64)
+        independent = independent[inv]
+        over = over[inv]
+        region = region[inv]
+    region, _ = canonical_labels_kernel(region, nreg)
+    n_pin = int(pin.shape[0])
+    rank = int(2 * n - g["free"] - g["n_virtual"])
+    dof = 2 * (n - n_pin) - rank
+    n_trivial = 0 if (n_pin or n == 0) else 2
+    return TorusDecomposition(
+        n_sites=n, n_bonds=m, n_pinned=n_pin, windings=_ro(gains),
+        independent=_ro(independent), rank=rank, n_redundant=m - rank, dof=dof,
+        n_trivial=n_trivial, n_floppy=dof - n_trivial, overconstrained=_ro(over),
+        bond_region=_ro(region), n_regions=int(nreg), work=g["work"],
+    )
+
+
+def _play(n, ends, gains, pin, triangularize):
+    """Allocate the game state, play all bonds, return the final state."""
+    m = ends.shape[0]
+    nn = max(n, 1)
+    slot_site = np.full(2 * nn, -1, dtype=np.int64)
+    slot_elem = np.full(2 * nn, -1, dtype=np.int64)
+    slot_g = np.zeros((2 * nn, 2), dtype=np.int64)
+    is_ground = np.zeros(nn, dtype=np.bool_)
+    state = np.array([0, 0, 2 * n, 0, 0, 0, 0], dtype=np.int64)
+    n_virtual = 0
+    if pin.shape[0] >= 2:
+        is_ground[pin] = True
+        n_virtual = int(T.init_ground_kernel(pin, slot_site, slot_elem, slot_g, state))
+    uf = np.arange(2 * m + 2, dtype=np.int64)
+    uf_flag = np.zeros(2 * m + 2, dtype=np.uint8)
+    z = [np.zeros(nn, dtype=np.int64) for _ in range(7)]
+    stamp, par, pslot, queue, wpar, wst, loc = z
+    woff = np.zeros((nn, 2), dtype=np.int64)
+    ptr = np.zeros(nn + 1, dtype=np.int64)
+    adj = np.zeros(4 * nn, dtype=np.int64)
+    bfs, bpar, depth = (np.zeros(nn, dtype=np.int64) for _ in range(3))
+    pot = np.zeros((nn, 2), dtype=np.int64)
+    cyc = np.zeros(nn + 1, dtype=np.int64)
+    cyc_e = np.zeros((nn + 1, 5), dtype=np.int64)
+    independent = np.zeros(m, dtype=np.bool_)
+    tri_min = TRIANGULARIZE_MIN_SITES if triangularize else 0
+    T.torus_game_kernel(ends, gains, slot_site, slot_elem, slot_g, is_ground, uf, uf_flag,
+                        tri_min, stamp, par, pslot, queue, wpar, woff, wst, loc, ptr, adj, bfs,
+                        bpar, depth, pot, cyc, cyc_e, state, independent)
+    if state[6] != 0:  # pragma: no cover - internal consistency check
+        raise RuntimeError(f"torus pebble game failed with status {int(state[6])} (a bug)")
+    return {
+        "independent": independent, "uf": uf, "uf_flag": uf_flag, "free": int(state[2]),
+        "n_virtual": n_virtual, "slot_site": slot_site, "slot_elem": slot_elem,
+        "slot_g": slot_g, "is_ground": is_ground,
+        "work": {"search": int(state[3]), "regions": int(state[4]), "tests": int(state[5])},
+    }
