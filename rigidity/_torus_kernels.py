@@ -213,6 +213,19 @@ def _union_region(el, r, queue, slot_elem, uf, uf_flag):
 
 
 @jit
+def _one_class(el, r, queue, slot_elem, uf):
+    """Do all elements with tail in ``queue[:r]`` share ``el``'s region?"""
+    root = _uf_find(uf, el)
+    for i in range(r):
+        v = queue[i]
+        for s in range(v * K2, v * K2 + K2):
+            e2 = slot_elem[s]
+            if e2 >= 0 and _uf_find(uf, e2) != root:
+                return False
+    return True
+
+
+@jit
 def _star(r, c1, c2, pa, pb, balanced, wcur, blk, queue, slot_site, slot_elem, slot_g,
           is_ground, wpar, woff, wst):
     """Rewrite the out-edges of ``queue[:r]`` as a star on c1 (pa free
@@ -524,6 +537,17 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
             return False
         _cover(u, w, hx, hy, fel, fu, slot_site, slot_elem, slot_g, state)
         if found:
+            if tri_min > 0:
+                # the (2, 2)-tight region may now lie in one overconstrained
+                # region (e.g. a new patch of a wrapping rigid body): then it
+                # can be triangularized too
+                fa, fb = _gather(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot,
+                                 queue, state)
+                r = _closure(a, b, slot_site, K2, stamp, queue, state)
+                state[4] += r
+                if r >= tri_min and _one_class(el, r, queue, slot_elem, uf):
+                    _triangularize(r, a, b, fa, fb, False, 0, el, queue, slot_site, slot_elem,
+                                   slot_g, is_ground, uf, uf_flag, wpar, woff, wst, state)
             return False
     # no balanced circuit: the circuit is the whole (2, 2)-tight region
     fa, fb = _gather(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state)
