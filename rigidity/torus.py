@@ -21,9 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _torus_cluster_kernels as C
 from . import _torus_kernels as T
 from ._arrays import readonly as _ro
-from ._cluster_kernels import canonical_labels_kernel, region_labels_kernel
+from ._cluster_kernels import adjacency_kernel, canonical_labels_kernel, region_labels_kernel
 from .exceptions import InvalidNetworkError, InvalidNetworkTypeError
 from .network import Network
 from .ordering import bond_order
@@ -53,6 +54,21 @@ class TorusDecomposition:
     n_trivial, n_floppy : int
         The 2 translations without pinned sites (0 with, 0 for no site) and
         ``dof - n_trivial``.
+    bond_cluster : ndarray of int, shape (n_bonds,)
+        Rigid cluster of each bond, ``0 .. n_clusters - 1`` by first
+        appearance.  A cluster is *torus-rigid* (it can only translate: a
+        (2, 2)-tight, unbalanced set; torus-rigid clusters share no site) or
+        *balanced* (a rigid body that can also rotate; all its cycles have
+        zero net winding).  Clusters share at most one site; with two or more
+        pinned sites the cluster holding the ground lists every pinned site.
+    cluster_ptr, cluster_sites : ndarray of int
+        Sites of cluster ``c``: ``cluster_sites[cluster_ptr[c]:cluster_ptr[c+1]]``.
+    cluster_torus : ndarray of bool, shape (n_clusters,)
+        Whether each cluster is torus-rigid.
+    wraps_x, wraps_y : ndarray of bool, shape (n_clusters,)
+        Whether the bonds of each cluster hold a cycle of nonzero net winding
+        along x (y): the cluster wraps around the box (only torus-rigid
+        clusters can).
     overconstrained : ndarray of bool, shape (n_bonds,)
         Bonds in some circuit (that can carry a periodic self-stress).
     bond_region : ndarray of int, shape (n_bonds,)
@@ -71,10 +87,31 @@ class TorusDecomposition:
     dof: int
     n_trivial: int
     n_floppy: int
+    bond_cluster: np.ndarray
+    n_clusters: int
+    cluster_ptr: np.ndarray
+    cluster_sites: np.ndarray
+    cluster_torus: np.ndarray
+    wraps_x: np.ndarray
+    wraps_y: np.ndarray
     overconstrained: np.ndarray
     bond_region: np.ndarray
     n_regions: int
     work: dict
+
+    def cluster_of(self, c) -> np.ndarray:
+        """Sites of rigid cluster ``c``."""
+        return self.cluster_sites[self.cluster_ptr[c] : self.cluster_ptr[c + 1]]
+
+    @property
+    def cluster_n_sites(self) -> np.ndarray:
+        """Number of sites of each rigid cluster."""
+        return np.diff(self.cluster_ptr)
+
+    @property
+    def wraps(self) -> np.ndarray:
+        """Clusters that wrap along x or y."""
+        return self.wraps_x | self.wraps_y
 
     @property
     def is_rigid(self) -> bool:
@@ -90,7 +127,8 @@ class TorusDecomposition:
         return (
             f"TorusDecomposition(n_sites={self.n_sites}, n_bonds={self.n_bonds}, "
             f"rank={self.rank}, n_redundant={self.n_redundant}, dof={self.dof}, "
-            f"n_floppy={self.n_floppy}, n_regions={self.n_regions}, "
+            f"n_floppy={self.n_floppy}, n_clusters={self.n_clusters}, "
+            f"n_wrapping={int(self.wraps.sum())}, n_regions={self.n_regions}, "
             f"is_rigid={self.is_rigid})"
         )
 
@@ -198,6 +236,7 @@ def decompose_torus(network, *, order="auto", triangularize=True) -> TorusDecomp
         gains_p = gains
     g = _play(n, ends_p, gains_p, pin, triangularize)
     nreg, over, region = region_labels_kernel(m, g["uf"], g["uf_flag"])
+    bond_cluster, ncl, cl_ptr, cl_sites, cl_torus = _burn(g, n, ends_p, gains_p, pin)
     independent = g["independent"]
     if perm is not None:
         inv = np.empty(m, dtype=np.int64)
@@ -205,7 +244,16 @@ def decompose_torus(network, *, order="auto", triangularize=True) -> TorusDecomp
         independent = independent[inv]
         over = over[inv]
         region = region[inv]
+        bond_cluster = bond_cluster[inv]
     region, _ = canonical_labels_kernel(region, nreg)
+    bond_cluster, old_of_new = canonical_labels_kernel(bond_cluster, ncl)
+    sizes = np.diff(cl_ptr)[old_of_new]
+    new_ptr = np.zeros(ncl + 1, dtype=np.int64)
+    np.cumsum(sizes, out=new_ptr[1:])
+    src = np.repeat(cl_ptr[old_of_new] - new_ptr[:-1], sizes) + np.arange(new_ptr[-1])
+    cl_sites = cl_sites[src]
+    cl_torus = cl_torus[old_of_new]
+    wx, wy = C.cluster_windings_kernel(n, ends, gains, bond_cluster, ncl)
     n_pin = int(pin.shape[0])
     rank = int(2 * n - g["free"] - g["n_virtual"])
     dof = 2 * (n - n_pin) - rank
@@ -213,7 +261,10 @@ def decompose_torus(network, *, order="auto", triangularize=True) -> TorusDecomp
     return TorusDecomposition(
         n_sites=n, n_bonds=m, n_pinned=n_pin, windings=_ro(gains),
         independent=_ro(independent), rank=rank, n_redundant=m - rank, dof=dof,
-        n_trivial=n_trivial, n_floppy=dof - n_trivial, overconstrained=_ro(over),
+        n_trivial=n_trivial, n_floppy=dof - n_trivial, bond_cluster=_ro(bond_cluster),
+        n_clusters=int(ncl), cluster_ptr=_ro(new_ptr), cluster_sites=_ro(cl_sites),
+        cluster_torus=_ro(cl_torus), wraps_x=_ro(wx), wraps_y=_ro(wy),
+        overconstrained=_ro(over),
         bond_region=_ro(region), n_regions=int(nreg), work=g["work"],
     )
 
@@ -255,3 +306,26 @@ def _play(n, ends, gains, pin, triangularize):
         "slot_g": slot_g, "is_ground": is_ground,
         "work": {"search": int(state[3]), "regions": int(state[4]), "tests": int(state[5])},
     }
+
+
+def _burn(g, n, ends, gains, pin):
+    """Rigid clusters on the final game state."""
+    nn = max(n, 1)
+    indptr, nbr, nbr_bond = adjacency_kernel(n, ends)
+    w = [np.zeros(nn, dtype=np.int64) for _ in range(9)]
+    stamp, par, pslot, queue, wpar, wst, loc, xst, asg = w
+    woff = np.zeros((nn, 2), dtype=np.int64)
+    ptr = np.zeros(nn + 1, dtype=np.int64)
+    adj = np.zeros(4 * nn, dtype=np.int64)
+    bfs = np.zeros(nn, dtype=np.int64)
+    state = np.zeros(7, dtype=np.int64)
+    state[0] = 1
+    status, ncl, bond_cluster, cl_ptr, cl_sites, cl_torus = C.torus_clusters_kernel(
+        ends, gains, g["slot_site"], g["slot_elem"], g["slot_g"], g["is_ground"], pin,
+        indptr, nbr, nbr_bond, stamp, par, pslot, queue, wpar, woff, wst, loc, xst, ptr, adj,
+        bfs, asg, state, True,
+    )
+    if status != 0:  # pragma: no cover - internal consistency check
+        raise RuntimeError(f"torus rigid-cluster burn failed with status {status} (a bug)")
+    g["work"]["burn"] = int(state[5])
+    return bond_cluster, int(ncl), cl_ptr, cl_sites, cl_torus

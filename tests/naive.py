@@ -916,41 +916,94 @@ class TorusOracle:
             rig &= same
         return rig
 
-    def rigid_with_gain(self, u, v, h) -> bool:
-        """Is the row of a bond u-v with winding h in the row space (every good draw)?"""
+    def _rigid_gains(self, u, w, H):
+        """Boolean grid over windings h in [-H, H]^2: is a bond u-w with
+        winding h rigid (its row in the row space at every good draw)?"""
+        hs = np.arange(-H, H + 1, dtype=np.int64)
+        ok = np.ones((hs.size, hs.size), dtype=bool)
         for x, L, K in self._kernels():
-            d = x[v] - x[u] + np.asarray(h, dtype=np.int64) * L
-            r = np.zeros(2 * self.n, dtype=np.int64)
-            r[2 * v : 2 * v + 2] += d
-            r[2 * u : 2 * u + 2] -= d
-            if np.any((K @ (r % P)) % P):
-                return False
-        return True
+            if K.shape[0] == 0:
+                continue
+            r0 = np.zeros(2 * self.n, dtype=np.int64)
+            d = x[w] - x[u]
+            r0[2 * w : 2 * w + 2] += d
+            r0[2 * u : 2 * u + 2] -= d
+            rx = np.zeros(2 * self.n, dtype=np.int64)
+            ry = np.zeros(2 * self.n, dtype=np.int64)
+            rx[2 * w] += L[0]
+            rx[2 * u] -= L[0]
+            ry[2 * w + 1] += L[1]
+            ry[2 * u + 1] -= L[1]
+            c0, cx, cy = ((K @ (r % P)) % P for r in (r0, rx, ry))
+            tot = (c0[None, None, :] + (hs[:, None, None] * cx[None, None, :]) % P
+                   + (hs[None, :, None] * cy[None, None, :]) % P) % P
+            ok &= ~tot.any(axis=2)
+        return ok
 
-    def cluster_sites(self, e):
-        """Sites of the rigid cluster of bond e, with their windings relative
-        to the bond's first site: dict site -> set of windings h (all of
-        them, up to the bound, in a torus-rigid cluster)."""
-        a, b = self.bonds[e].tolist()
-        g = self.gains[e]
-        H = max(1, self.m)
-        hs = [np.array([hx, hy]) for hx in range(-H, H + 1) for hy in range(-H, H + 1)]
-        out = {}
-        for w in range(self.n):
-            for h in hs:
-                ok_a = w == a and not h.any() or w != a and self.rigid_with_gain(a, w, h)
-                ok_b = (w == b and not (h - g).any()) or (
-                    w != b and self.rigid_with_gain(b, w, h - g))
-                if ok_a and ok_b:
-                    out.setdefault(w, set()).add((int(h[0]), int(h[1])))
+    def bond_cluster_sites(self) -> list:
+        """For each bond: the frozenset of sites of its rigid cluster (see the
+        section comment), windings searched in [-n, n]^2."""
+        if "bcs" in self._cache:
+            return self._cache["bcs"]
+        H = max(self.n, 1)
+        out = []
+        for e, (a, b) in enumerate(self.bonds.tolist()):
+            g = self.gains[e]
+            sites = set()
+            for w in range(self.n):
+                if w == a or w == b:
+                    sites.add(w)
+                    continue
+                ga = self._rigid_gains(a, w, H)
+                gb = self._rigid_gains(b, w, 2 * H)
+                # (b, w, h - g) for h in [-H, H]: index shift by -g in the 2H grid
+                ix = np.arange(-H, H + 1) - g[0] + 2 * H
+                iy = np.arange(-H, H + 1) - g[1] + 2 * H
+                if np.any(ga & gb[np.ix_(ix, iy)]):
+                    sites.add(w)
+            out.append(frozenset(sites))
+        self._cache["bcs"] = out
         return out
 
     def clusters(self):
-        """Set of (frozenset of sites, torus_rigid) over the bonds' clusters."""
+        """Set of (sites, torus_rigid, wraps_x, wraps_y) over the bonds' clusters."""
         tr = self.torus_rigid_pairs()
         res = set()
-        for e in range(self.m):
-            sites = frozenset(self.cluster_sites(e))
+        for e, sites in enumerate(self.bond_cluster_sites()):
             a = int(self.bonds[e, 0])
-            res.add((sites, bool(all(tr[a, w] for w in sites))))
+            torus = bool(all(tr[a, w] for w in sites))
+            wx = wy = False
+            if torus:
+                wx, wy = self._wraps(sites)
+            res.add((sites, torus, wx, wy))
         return res
+
+    def _wraps(self, sites):
+        """Nonzero net winding of a cycle among the bonds inside ``sites``
+        (every winding: a torus-rigid cluster)."""
+        pot = {}
+        wx = wy = False
+        inside = [e for e, (u, v) in enumerate(self.bonds.tolist())
+                  if u in sites and v in sites]
+        adj = {}
+        for e in inside:
+            u, v = self.bonds[e].tolist()
+            adj.setdefault(u, []).append((v, self.gains[e]))
+            adj.setdefault(v, []).append((u, -self.gains[e]))
+        for s0 in adj:
+            if s0 in pot:
+                continue
+            pot[s0] = np.zeros(2, dtype=np.int64)
+            stack = [s0]
+            while stack:
+                u = stack.pop()
+                for v, g in adj[u]:
+                    if v not in pot:
+                        pot[v] = pot[u] + g
+                        stack.append(v)
+        for e in inside:
+            u, v = self.bonds[e].tolist()
+            c = pot[v] - pot[u] - self.gains[e]
+            wx |= bool(c[0])
+            wy |= bool(c[1])
+        return wx, wy
