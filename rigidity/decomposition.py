@@ -239,7 +239,7 @@ def _decompose_game(game: PebbleGame, perm=None) -> Decomposition:
 
 
 def decompose(network, k=2, l=3, *, pinned=None, order="auto",
-              triangularize=True) -> Decomposition:
+              triangularize=True, torus=False) -> Decomposition:
     """Decompose a network into rigid clusters and overconstrained regions.
 
     Parameters
@@ -262,10 +262,15 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
         or regions.  ``"given"`` keeps the order of ``bonds``.
     triangularize : bool, default True
         See :class:`~rigidity.PebbleGame` (changes speed, never the result).
+    torus : bool, default False
+        Count a periodic Network on the fixed torus instead (2 trivial
+        motions, Ross's count): returns a :class:`~rigidity.torus.TorusDecomposition`
+        from :func:`rigidity.torus.decompose_torus`.  Needs a Network with a
+        box and the default (k, l).
 
     Returns
     -------
-    Decomposition
+    Decomposition (TorusDecomposition with ``torus=True``)
 
     Raises
     ------
@@ -286,7 +291,7 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     (about a second for 10^6 sites, see ``benchmarks/``); memory O(n + m).
 
     A bond that crosses a periodic side is an ordinary edge of the graph: the
-    network is counted as a finite framework (no fixed-torus count), so a
+    network is counted as a finite framework unless ``torus=True``, so a
     periodic lattice has the 3 trivial motions of a finite body.
 
     Examples
@@ -304,6 +309,11 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     >>> d.n_redundant, int(d.overconstrained.sum()), d.is_rigid, d.is_isostatic
     (1, 6, True, False)
     """
+    if torus:
+        from .torus import check_torus_call, decompose_torus
+
+        check_torus_call(network, k, l, pinned)
+        return decompose_torus(network, order=order, triangularize=triangularize)
     positions = lengths = None
     if isinstance(network, Network):
         if pinned is not None:

@@ -29,7 +29,7 @@ from .exceptions import InvalidNetworkError, InvalidNetworkTypeError
 from .network import Network
 from .ordering import bond_order
 
-__all__ = ["TorusDecomposition", "decompose_torus", "bond_windings"]
+__all__ = ["TorusDecomposition", "decompose_torus", "bond_windings", "check_torus_call"]
 
 #: regions with at least this many sites are triangularized
 TRIANGULARIZE_MIN_SITES = 4
@@ -157,7 +157,26 @@ def bond_windings(network) -> np.ndarray:
     return g
 
 
+def check_torus_call(network, k, l, pinned):
+    """Validate ``decompose(network, k, l, pinned=..., torus=True)``."""
+    if (k, l) != (2, 3):
+        raise InvalidNetworkError(
+            f"torus=True is the 2D bar-joint count on the fixed torus; k, l cannot be "
+            f"changed (got k={k}, l={l})"
+        )
+    if pinned is not None:
+        raise InvalidNetworkError(
+            "pinned= is only for the (n_sites, bonds) form; a Network carries its own"
+        )
+    _check(network)
+
+
 def _check(network):
+    if isinstance(network, tuple):
+        raise InvalidNetworkError(
+            "the torus count needs a rigidity.Network with a periodic box (positions give "
+            "each bond's winding); got an (n_sites, bonds) tuple"
+        )
     if not isinstance(network, Network):
         raise InvalidNetworkTypeError(
             "the torus count needs a rigidity.Network with a periodic box; got "

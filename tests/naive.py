@@ -916,13 +916,15 @@ class TorusOracle:
             rig &= same
         return rig
 
-    def _rigid_gains(self, u, w, H):
-        """Boolean grid over windings h in [-H, H]^2: is a bond u-w with
-        winding h rigid (its row in the row space at every good draw)?"""
-        hs = np.arange(-H, H + 1, dtype=np.int64)
-        ok = np.ones((hs.size, hs.size), dtype=bool)
+    def _gain_sets(self, u, w):
+        """Per good draw, the windings h (over GF(P)) for which a bond u-w
+        with winding h is rigid: the solutions of ``K r(h) = 0``, linear in
+        h, as ("none",), ("all",), ("point", hx, hy) or ("line", c, a0, a1)
+        meaning h[c] = a0 - a1 * h[1 - c] (the other component free)."""
+        out = []
         for x, L, K in self._kernels():
             if K.shape[0] == 0:
+                out.append(("all",))
                 continue
             r0 = np.zeros(2 * self.n, dtype=np.int64)
             d = x[w] - x[u]
@@ -935,35 +937,77 @@ class TorusOracle:
             ry[2 * w + 1] += L[1]
             ry[2 * u + 1] -= L[1]
             c0, cx, cy = ((K @ (r % P)) % P for r in (r0, rx, ry))
-            tot = (c0[None, None, :] + (hs[:, None, None] * cx[None, None, :]) % P
-                   + (hs[None, :, None] * cy[None, None, :]) % P) % P
-            ok &= ~tot.any(axis=2)
-        return ok
+            E, piv = rref_mod(np.stack([cx, cy, (-c0) % P], axis=1))
+            if 2 in piv:
+                out.append(("none",))
+            elif len(piv) == 0:
+                out.append(("all",))
+            elif len(piv) == 2:
+                out.append(("point", int(E[0, 2]), int(E[1, 2])))
+            else:
+                c = piv[0]
+                out.append(("line", c, int(E[0, 2]), int(E[0, 1]) if c == 0 else 0))
+        return out
+
+    @staticmethod
+    def _member(sets, h):
+        """Is the integer winding h in every solution set?"""
+        hx, hy = int(h[0]) % P, int(h[1]) % P
+        for s in sets:
+            if s[0] == "none":
+                return False
+            if s[0] == "point" and (s[1], s[2]) != (hx, hy):
+                return False
+            if s[0] == "line":
+                c, a0, a1 = s[1], s[2], s[3]
+                hc, ho = (hx, hy) if c == 0 else (hy, hx)
+                if (a0 - a1 * ho - hc) % P:
+                    return False
+        return True
 
     def bond_cluster_sites(self) -> list:
         """For each bond: the frozenset of sites of its rigid cluster (see the
-        section comment), windings searched in [-n, n]^2."""
+        section comment).  The winding h of a site relative to the bond's
+        first end is solved for exactly (a point over GF(P), read as a
+        signed integer); only when no draw pins it down (lines, whole
+        planes) are the integer windings in [-n, n]^2 searched."""
         if "bcs" in self._cache:
             return self._cache["bcs"]
         H = max(self.n, 1)
+        grid = [(hx, hy) for hx in range(-H, H + 1) for hy in range(-H, H + 1)]
         out = []
         for e, (a, b) in enumerate(self.bonds.tolist()):
             g = self.gains[e]
-            sites = set()
+            sites = {a, b}
             for w in range(self.n):
                 if w == a or w == b:
-                    sites.add(w)
                     continue
-                ga = self._rigid_gains(a, w, H)
-                gb = self._rigid_gains(b, w, 2 * H)
-                # (b, w, h - g) for h in [-H, H]: index shift by -g in the 2H grid
-                ix = np.arange(-H, H + 1) - g[0] + 2 * H
-                iy = np.arange(-H, H + 1) - g[1] + 2 * H
-                if np.any(ga & gb[np.ix_(ix, iy)]):
+                sa = self._gain_sets(a, w)
+                sb = [s if s[0] != "point" else ("point", (s[1] + int(g[0])) % P,
+                                                 (s[2] + int(g[1])) % P)
+                      for s in self._gain_sets(b, w)]
+                sb = [s if s[0] != "line" else self._shift_line(s, g) for s in sb]
+                both = sa + sb
+                pts = [s for s in both if s[0] == "point"]
+                if pts:
+                    hx, hy = (v if v < P // 2 else v - P for v in pts[0][1:])
+                    cands = [(hx, hy)]
+                elif all(s[0] == "all" for s in both):
+                    cands = [(0, 0)]
+                else:
+                    cands = grid
+                if any(self._member(both, h) for h in cands):
                     sites.add(w)
             out.append(frozenset(sites))
         self._cache["bcs"] = out
         return out
+
+    @staticmethod
+    def _shift_line(s, g):
+        """The line {h: h - g on line s} (h[c] = a0 - a1 h[o] shifted by g)."""
+        c, a0, a1 = s[1], s[2], s[3]
+        gc, go = (int(g[0]), int(g[1])) if c == 0 else (int(g[1]), int(g[0]))
+        return ("line", c, (a0 + gc + a1 * go) % P, a1)
 
     def clusters(self):
         """Set of (sites, torus_rigid, wraps_x, wraps_y) over the bonds' clusters."""
@@ -1007,3 +1051,39 @@ class TorusOracle:
             wx |= bool(c[0])
             wy |= bool(c[1])
         return wx, wy
+
+    def region_labels(self) -> np.ndarray:
+        """Region label per bond (-1: in no circuit), from the fundamental
+        circuits of the greedy basis (columns of RREF(R^T)), merged over the
+        good draws whose greedy basis is the earliest (as MatrixOracle)."""
+        if "regions" in self._cache:
+            return self._cache["regions"]
+        data = []
+        for R in self._mats:
+            if self.m == 0 or R.shape[1] == 0:
+                data.append(((), np.zeros((0, self.m), dtype=np.int64)))
+            else:
+                A, piv = rref_mod(R.T)
+                data.append((tuple(piv), A))
+        basis = min(k for k, _ in data) if data else ()
+        uf = _UnionFind(self.m)
+        inc = np.zeros(self.m, dtype=bool)
+        for key, A in data:
+            if key != basis:
+                continue
+            inb = set(key)
+            for e in range(self.m):
+                if e in inb:
+                    continue
+                inc[e] = True
+                coef = A[: len(key), e] if A.size else np.zeros(0, dtype=np.int64)
+                for i in np.flatnonzero(coef).tolist():
+                    inc[key[i]] = True
+                    uf.union(e, key[i])
+        roots = {}
+        lab = np.full(self.m, -1, dtype=np.int64)
+        for e in range(self.m):
+            if inc[e]:
+                lab[e] = roots.setdefault(uf.find(e), len(roots))
+        self._cache["regions"] = lab
+        return lab
