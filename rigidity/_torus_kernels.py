@@ -463,7 +463,7 @@ def _unbalanced_cycle(r, a, queue, slot_site, slot_g, loc, ptr, adj, bfs, bpar, 
 @jit
 def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_flag, tri_min,
              stamp, par, pslot, queue, wpar, woff, wst, loc, ptr, adj, bfs, bpar, depth, pot,
-             cyc, cyc_e, state):
+             cyc, cyc_e, r2buf, state):
     """Decide bond ``el`` = (a, b) with gain g; cover it if independent,
     else record its circuit.  Returns True if independent."""
     fa, fb = _gather(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state)
@@ -491,6 +491,9 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
     if nc == 0:
         state[6] = 1  # a (2, 2)-tight region of F must be unbalanced
         return False
+    r2 = r
+    for i in range(r):
+        r2buf[i] = queue[i]
     for i in range(nc):
         s = cyc[i]
         cyc_e[i, 0] = s // K2
@@ -524,6 +527,17 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
             if red:
                 found = True
                 _union_region(el, r, queue, slot_elem, uf, uf_flag)
+                if (tri_min > 0 and r2 >= tri_min
+                        and (fel < 0 or _uf_find(uf, fel) == _uf_find(uf, el))
+                        and _one_class(el, r2, r2buf, slot_elem, uf)):
+                    # the whole (2, 2)-tight region (f included) now lies in
+                    # one overconstrained region, e.g. a new patch of a
+                    # wrapping rigid body: replace it by an unbalanced star,
+                    # whose 2 free pebbles stand for the 3 of F - f and f's
+                    _triangularize(r2, a, b, 2, 0, False, 0, el, r2buf, slot_site, slot_elem,
+                                   slot_g, is_ground, uf, uf_flag, wpar, woff, wst, state)
+                    state[2] -= 1
+                    return False
                 if tri_min > 0 and r >= tri_min:
                     _triangularize(r, a, b, fa, fb, True, wcur, el, queue, slot_site,
                                    slot_elem, slot_g, is_ground, uf, uf_flag, wpar, woff, wst,
@@ -537,17 +551,6 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
             return False
         _cover(u, w, hx, hy, fel, fu, slot_site, slot_elem, slot_g, state)
         if found:
-            if tri_min > 0:
-                # the (2, 2)-tight region may now lie in one overconstrained
-                # region (e.g. a new patch of a wrapping rigid body): then it
-                # can be triangularized too
-                fa, fb = _gather(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot,
-                                 queue, state)
-                r = _closure(a, b, slot_site, K2, stamp, queue, state)
-                state[4] += r
-                if r >= tri_min and _one_class(el, r, queue, slot_elem, uf):
-                    _triangularize(r, a, b, fa, fb, False, 0, el, queue, slot_site, slot_elem,
-                                   slot_g, is_ground, uf, uf_flag, wpar, woff, wst, state)
             return False
     # no balanced circuit: the circuit is the whole (2, 2)-tight region
     fa, fb = _gather(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state)
@@ -563,7 +566,7 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
 @jit
 def torus_game_kernel(ends, gains, slot_site, slot_elem, slot_g, is_ground, uf, uf_flag,
                       tri_min, stamp, par, pslot, queue, wpar, woff, wst, loc, ptr, adj, bfs,
-                      bpar, depth, pot, cyc, cyc_e, state, independent):
+                      bpar, depth, pot, cyc, cyc_e, r2buf, state, independent):
     """Play every bond ``i`` (element ``2 i``) in order; write ``independent``."""
     acc = 0
     for i in range(ends.shape[0]):
@@ -573,7 +576,7 @@ def torus_game_kernel(ends, gains, slot_site, slot_elem, slot_g, is_ground, uf, 
         ok = _add_one(ends[i, 0], ends[i, 1], gains[i, 0], gains[i, 1], el, slot_site,
                       slot_elem, slot_g, is_ground, uf, uf_flag, tri_min, stamp, par, pslot,
                       queue, wpar, woff, wst, loc, ptr, adj, bfs, bpar, depth, pot, cyc,
-                      cyc_e, state)
+                      cyc_e, r2buf, state)
         independent[i] = ok
         if ok:
             acc += 1

@@ -312,11 +312,12 @@ def _play(n, ends, gains, pin, triangularize):
     pot = np.zeros((nn, 2), dtype=np.int64)
     cyc = np.zeros(nn + 1, dtype=np.int64)
     cyc_e = np.zeros((nn + 1, 5), dtype=np.int64)
+    r2buf = np.zeros(nn, dtype=np.int64)
     independent = np.zeros(m, dtype=np.bool_)
     tri_min = TRIANGULARIZE_MIN_SITES if triangularize else 0
     T.torus_game_kernel(ends, gains, slot_site, slot_elem, slot_g, is_ground, uf, uf_flag,
                         tri_min, stamp, par, pslot, queue, wpar, woff, wst, loc, ptr, adj, bfs,
-                        bpar, depth, pot, cyc, cyc_e, state, independent)
+                        bpar, depth, pot, cyc, cyc_e, r2buf, state, independent)
     if state[6] != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"torus pebble game failed with status {int(state[6])} (a bug)")
     return {

@@ -921,7 +921,11 @@ class TorusOracle:
         with winding h is rigid: the solutions of ``K r(h) = 0``, linear in
         h, as ("none",), ("all",), ("point", hx, hy) or ("line", c, a0, a1)
         meaning h[c] = a0 - a1 * h[1 - c] (the other component free)."""
+        key = ("gs", u, w)
+        if key in self._cache:
+            return self._cache[key]
         out = []
+        self._cache[key] = out
         for x, L, K in self._kernels():
             if K.shape[0] == 0:
                 out.append(("all",))

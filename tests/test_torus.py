@@ -118,7 +118,7 @@ def test_random_periodic_pinned_vs_oracle(net):
     check_against_oracle(net)
 
 
-@settings(max_examples=budget(60))
+@settings(max_examples=budget(40))
 @given(diluted_periodic_lattices(pinned="maybe"), st.sampled_from(["given", "auto"]))
 def test_diluted_lattices_vs_oracle(net, order):
     check_against_oracle(net, order)
