@@ -226,6 +226,29 @@ def _one_class(el, r, queue, slot_elem, uf):
 
 
 @jit
+def _region_element(r, queue, slot_elem, uf, uf_flag):
+    """An element of the region ``queue[:r]`` if all its elements share one
+    overconstrained region (and there is one), else -1."""
+    e0 = -1
+    root = -1
+    for i in range(r):
+        v = queue[i]
+        for s in range(v * K2, v * K2 + K2):
+            e2 = slot_elem[s]
+            if e2 < 0:
+                continue
+            r2 = _uf_find(uf, e2)
+            if root < 0:
+                root = r2
+                e0 = e2
+            elif r2 != root:
+                return -1
+    if root < 0 or not uf_flag[root]:
+        return -1
+    return e0
+
+
+@jit
 def _star(r, c1, c2, pa, pb, balanced, wcur, blk, queue, slot_site, slot_elem, slot_g,
           is_ground, wpar, woff, wst):
     """Rewrite the out-edges of ``queue[:r]`` as a star on c1 (pa free
@@ -336,13 +359,14 @@ def _triangularize(r, a, b, fa, fb, balanced, wcur, el, queue, slot_site, slot_e
 @jit
 def _three_case(a, b, gx, gy, r, queue, slot_site, slot_g, wpar, woff, wst, state):
     """With exactly 3 pebbles on {a, b} and region ``queue[:r]``: is the bond
-    redundant (balanced region, consistent gain)?  Returns (redundant, wcur)."""
+    redundant (balanced region, consistent gain)?  Returns (redundant, balanced,
+    wcur)."""
     bal, wcur = _region_balance(r, queue, slot_site, slot_g, wpar, woff, wst, state)
     if not bal:
-        return False, wcur
+        return False, bal, wcur
     pax, pay = _pot(a, wpar, woff, wst, wcur)
     pbx, pby = _pot(b, wpar, woff, wst, wcur)
-    return (pbx - pax == gx and pby - pay == gy), wcur
+    return (pbx - pax == gx and pby - pay == gy), bal, wcur
 
 
 @jit
@@ -473,9 +497,17 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
     if fa + fb == 3:
         r = _closure(a, b, slot_site, K2, stamp, queue, state)
         state[4] += r
-        red, wcur = _three_case(a, b, gx, gy, r, queue, slot_site, slot_g, wpar, woff, wst,
-                                state)
+        red, bal, wcur = _three_case(a, b, gx, gy, r, queue, slot_site, slot_g, wpar, woff,
+                                     wst, state)
         if not red:
+            if bal and tri_min > 0 and r >= tri_min:
+                # a balanced region inside one overconstrained region: a star
+                # keeps later searches short (the bond is then covered on it)
+                e0 = _region_element(r, queue, slot_elem, uf, uf_flag)
+                if e0 >= 0:
+                    _triangularize(r, a, b, fa, fb, True, wcur, e0, queue, slot_site,
+                                   slot_elem, slot_g, is_ground, uf, uf_flag, wpar, woff, wst,
+                                   state)
             _cover(a, b, gx, gy, el, fa, slot_site, slot_elem, slot_g, state)
             return True
         _union_region(el, r, queue, slot_elem, uf, uf_flag)
@@ -522,8 +554,8 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
         if fa + fb == 3:
             r = _closure(a, b, slot_site, K2, stamp, queue, state)
             state[4] += r
-            red, wcur = _three_case(a, b, gx, gy, r, queue, slot_site, slot_g, wpar, woff,
-                                    wst, state)
+            red, bal, wcur = _three_case(a, b, gx, gy, r, queue, slot_site, slot_g, wpar,
+                                         woff, wst, state)
             if red:
                 found = True
                 _union_region(el, r, queue, slot_elem, uf, uf_flag)
