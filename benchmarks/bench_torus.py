@@ -57,8 +57,8 @@ def main(argv=None):
             net = triangular_lattice(L, p, seed=args.seed)
             tf, tt = [], []
             for _ in range(args.repeats):
-                a, f = _time(lambda: decompose(net), 1)
-                b, t = _time(lambda: decompose(net, torus=True), 1)
+                a, f = _time(lambda net=net: decompose(net), 1)
+                b, t = _time(lambda net=net: decompose(net, torus=True), 1)
                 tf.append(a)
                 tt.append(b)
             mf, mt = statistics.median(tf), statistics.median(tt)

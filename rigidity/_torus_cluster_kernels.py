@@ -26,7 +26,8 @@ import numpy as np
 
 from ._numba import jit
 from ._pebble_kernels import _first_free, _n_free
-from ._torus_kernels import K2, _gather, _pot, _region_balance, _reverse_path, _wfind
+from ._torus_kernels import K2, _gather, _reverse_path
+from ._torus_region_kernels import _pot, _region_balance, _wfind
 
 
 @jit

@@ -11,7 +11,9 @@ that of its minimum image, as for :meth:`Network.bond_vectors`.
 
 :func:`decompose_torus` counts (rank, degrees of freedom, redundant bonds)
 and finds the overconstrained bonds and regions with a (2, 2) pebble game on
-the gain graph (:mod:`rigidity._torus_kernels`); ``rigidity.decompose(net,
+the gain graph (:mod:`rigidity._torus_kernels`), then the rigid clusters and
+whether each wraps around the box with a burn on the final pebble state
+(:mod:`rigidity._torus_cluster_kernels`); ``rigidity.decompose(net,
 torus=True)`` calls it.
 """
 
@@ -157,7 +159,7 @@ def bond_windings(network) -> np.ndarray:
     return g
 
 
-def check_torus_call(network, k, l, pinned):
+def check_torus_call(network, k, l, pinned):  # noqa: E741
     """Validate ``decompose(network, k, l, pinned=..., torus=True)``."""
     if (k, l) != (2, 3):
         raise InvalidNetworkError(
@@ -225,9 +227,14 @@ def decompose_torus(network, *, order="auto", triangularize=True) -> TorusDecomp
     (see :mod:`rigidity._torus_kernels`).  All decisions are exact integer
     operations on the graph and its windings (generic positions, fixed
     periods): no tolerance.  Overconstrained regions: union-find over the
-    exact circuits.  Memory O(n + m); time near-linear on lattices with
-    triangularization (see ``benchmarks/bench_torus.py``); a (2, 2)-circuit
-    costs (length of an unbalanced cycle) x (region size) in the worst case.
+    exact circuits.  Rigid clusters: one burn per cluster on the final
+    pebble state, balanced clusters also checked for consistent windings
+    (see :mod:`rigidity._torus_cluster_kernels`); wrapping from the net
+    windings of the cycles of each cluster's bonds.  Memory O(n + m); time
+    near-linear on lattices (see ``benchmarks/bench_torus.py``), but a
+    (2, 2)-circuit costs (length of an unbalanced cycle) x (region size) in
+    the worst case, and regions that mix overconstrained and isostatic bonds
+    are not triangularized (searches through them stay long).
 
     Examples
     --------

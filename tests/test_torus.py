@@ -3,12 +3,12 @@ rigidity-matrix oracle of ``naive.py`` (:class:`naive.TorusOracle`)."""
 
 from __future__ import annotations
 
+import naive
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import naive
 from rigidity import InvalidNetworkError, Network, decompose, triangular_lattice
 from rigidity.exceptions import InvalidNetworkTypeError
 from rigidity.lattices import triangular_lattice_bonds
@@ -31,7 +31,7 @@ def periodic_networks(draw, max_sites=8, pinned="maybe"):
     pos = np.array(pts, dtype=float) / 16.0 * np.array([lx, ly])
     pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
     keep = draw(st.lists(st.booleans(), min_size=len(pairs), max_size=len(pairs)))
-    bonds = [pq for pq, k in zip(pairs, keep) if k]
+    bonds = [pq for pq, k in zip(pairs, keep, strict=True) if k]
     if bonds:
         order = draw(st.permutations(range(len(bonds))))
         bonds = [bonds[i][::-1] if i % 3 == 0 else bonds[i] for i in order]
