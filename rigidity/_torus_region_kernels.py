@@ -240,7 +240,27 @@ def _unbalanced_cycle(r, a, queue, slot_site, slot_g, loc, ptr, adj, bfs, bpar, 
     """Edges (as slots) of a short cycle of nonzero winding among the edges
     with tail in the region ``queue[:r]``, written to ``cyc``; returns its
     length (0 if the region is balanced).  Breadth-first tree from ``a``,
-    then the inconsistent non-tree edge closing the shortest tree cycle."""
+    then the inconsistent non-tree edge closing the shortest tree cycle.  A
+    cycle of two parallel edges (as in every unbalanced star) is taken at
+    once."""
+    for i in range(r):
+        v = queue[i]
+        s0 = v * K2
+        for s in range(s0, s0 + K2):
+            w = slot_site[s]
+            if w < 0:
+                continue
+            if s == s0 and slot_site[s0 + 1] == w and (
+                    slot_g[s0, 0] != slot_g[s0 + 1, 0] or slot_g[s0, 1] != slot_g[s0 + 1, 1]):
+                cyc[0] = s0
+                cyc[1] = s0 + 1
+                return 2
+            for t in range(w * K2, w * K2 + K2):
+                if slot_site[t] == v and (slot_g[s, 0] + slot_g[t, 0] != 0
+                                          or slot_g[s, 1] + slot_g[t, 1] != 0):
+                    cyc[0] = s
+                    cyc[1] = t
+                    return 2
     for i in range(r):
         loc[queue[i]] = i
         ptr[i] = 0
