@@ -31,10 +31,14 @@ graph after gathering):
   the first test that finds it redundant (3-pebble case) gives the balanced
   circuit; none does iff the circuit is unbalanced.
 
-Regions whose edges all lie in the circuit found are *triangularized*
-(replaced by a star with the same span: balanced with the region's windings
-as gains, or unbalanced through two parallel centre edges of different
-gains), which keeps searches short and changes no answer.  Kernels hold no
+Regions whose edges all lie in the circuit found, or all in one
+overconstrained region, are *triangularized* (replaced by a star with the
+same span: balanced with the region's windings as gains, or unbalanced
+through two parallel centre edges of different gains), which keeps searches
+short and changes no answer: the virtual edges lie in the span of one
+connected part of the matroid, so the union-find of circuits still gives the
+overconstrained regions exactly.  Regions mixing regions and isostatic
+bonds are left as they are (a star there would merge regions).  Kernels hold no
 ``raise``: inconsistencies set ``state[6]``.
 """
 
