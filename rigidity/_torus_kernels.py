@@ -37,7 +37,7 @@ same span: balanced with the region's windings as gains, or unbalanced
 through two parallel centre edges of different gains), which keeps searches
 short and changes no answer: the virtual edges lie in the span of one
 connected part of the matroid, so the union-find of circuits still gives the
-overconstrained regions exactly.  Regions mixing regions and isostatic
+overconstrained regions exactly.  Regions mixing overconstrained and isostatic
 bonds are left as they are (a star there would merge regions).  Kernels hold no
 ``raise``: inconsistencies set ``state[6]``.
 """
