@@ -30,7 +30,14 @@ from .mechanics import (
     stiffness_scaling,
 )
 from .network import Network
-from .pebble import Decomposition, PebbleGame, SweepResult, decompose, percolation_sweep
+from .pebble import (
+    Decomposition,
+    PebbleGame,
+    SweepResult,
+    TorusDecomposition,
+    decompose,
+    percolation_sweep,
+)
 
 __all__ = [
     "Decomposition",
@@ -44,6 +51,7 @@ __all__ = [
     "StiffnessScaling",
     "percolation_sweep",
     "SweepResult",
+    "TorusDecomposition",
     "solve_unilateral",
     "rigid_limit",
     "ContactState",

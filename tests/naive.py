@@ -705,3 +705,332 @@ def sweep(n_sites, bonds, at, bottom=(), top=()) -> dict:
         rows["n_overconstrained"].append(int(o.overconstrained().sum()))
         rows["spanning"].append(any(s & bottom and s & top for s in groups))
     return rows
+
+
+# ============================================================================
+# Periodic networks on the fixed torus (issue 15)
+# ============================================================================
+# The periodic (fixed-torus) rigidity matrix: one row per bond (i, j) with
+# winding (gain) g in Z^2, ``d = x_j - x_i + g * L`` (L the box lengths, held
+# fixed) in j's columns and ``-d`` in i's; the columns of pinned sites are
+# deleted.  Positions and box lengths are random integers, the rank is taken
+# over GF(P) as for MatrixOracle (best of DRAWS draws; a bad draw can only
+# lower ranks).  The trivial motions are the 2 translations (no rotation:
+# rotating would change the fixed periods).
+#
+# Definitions (the package's documented semantics on the torus):
+# * overconstrained[e]: e lies in a circuit (deleting it keeps the rank);
+# * a *torus-rigid pair* (u, v): u and v have the same velocity in every
+#   infinitesimal motion (u, v in one rigid body that cannot rotate: a bond
+#   u-v with *any* winding would be redundant);
+# * a *rigid pair with winding h* (u, v, h): the row of a bond u-v with
+#   winding h lies in the row space;
+# * the rigid cluster of bond (a, b, g): the sites w with a winding h such
+#   that (a, w, h) and (b, w, h - g) are rigid pairs (|h| bounded by the
+#   number of bonds, as a winding along a path of bonds);
+# * a cluster wraps along x (y) when the bonds joining its sites with
+#   consistent windings hold a cycle of nonzero net x (y) winding.
+
+def torus_coordinates(n_sites, seed=0, draw=0):
+    """Integer positions in [0, COORD_MAX)^2 and integer box lengths in
+    [1, COORD_MAX)^2 for one draw."""
+    rng = np.random.default_rng([int(seed), int(draw), 15150])
+    x = rng.integers(0, COORD_MAX, size=(n_sites, 2), dtype=np.int64)
+    L = rng.integers(1, COORD_MAX, size=2, dtype=np.int64)
+    return x, L
+
+
+def torus_rigidity_matrix(n_sites, bonds, gains, coords, lengths, pinned=None):
+    """Periodic rigidity matrix (int64 entries, not reduced)."""
+    bonds = as_bonds(bonds)
+    gains = np.asarray(gains, dtype=np.int64).reshape(-1, 2)
+    R = np.zeros((bonds.shape[0], 2 * n_sites), dtype=np.int64)
+    for e, (i, j) in enumerate(bonds.tolist()):
+        d = coords[j] - coords[i] + gains[e] * lengths
+        R[e, 2 * j : 2 * j + 2] += d
+        R[e, 2 * i : 2 * i + 2] -= d
+    free = np.ones(n_sites, dtype=bool)
+    free[as_pinned(pinned)] = False
+    return R[:, np.repeat(free, 2)]
+
+
+def null_space_mod(M, ncols, p=P):
+    """Basis of the right null space of M over GF(p), shape (ncols - rank, ncols)."""
+    if M.size == 0:
+        return np.eye(ncols, dtype=np.int64)
+    A, piv = rref_mod(M, p)
+    free = [c for c in range(ncols) if c not in set(piv)]
+    K = np.zeros((len(free), ncols), dtype=np.int64)
+    for t, c in enumerate(free):
+        K[t, c] = 1
+        for i, pc in enumerate(piv):
+            K[t, pc] = (-A[i, c]) % p
+    return K
+
+
+def bond_gains(positions, bonds, box):
+    """Winding of each bond's minimum image: ``g`` with ``d = x_j - x_i + g L``."""
+    pos = np.asarray(positions, dtype=float)
+    bonds = as_bonds(bonds)
+    plain = pos[bonds[:, 1]] - pos[bonds[:, 0]]
+    g = np.zeros(plain.shape, dtype=np.int64)
+    for ax in range(2):
+        L = box[ax]
+        if L is not None and not np.isnan(L):
+            g[:, ax] = -np.round(plain[:, ax] / L).astype(np.int64)
+    return g
+
+
+class TorusOracle:
+    """Exact fixed-torus answers for a periodic network (gains given per bond).
+
+    Draws are combined as in :class:`MatrixOracle`: the maximal rank over the
+    draws, and the "good" draws reaching it; overconstrained if deleting the
+    row keeps the rank at some good draw; pairs rigid at every good draw.
+    """
+
+    def __init__(self, n_sites, bonds, gains, pinned=None, seed=0):
+        self.n = int(n_sites)
+        self.bonds = as_bonds(bonds)
+        self.gains = np.asarray(gains, dtype=np.int64).reshape(-1, 2)
+        self.m = self.bonds.shape[0]
+        self.pinned = as_pinned(pinned)
+        self.n_free = self.n - self.pinned.size
+        draws = [torus_coordinates(self.n, seed, d) for d in range(DRAWS)]
+        mats = [torus_rigidity_matrix(self.n, self.bonds, self.gains, x, L, self.pinned) % P
+                for x, L in draws]
+        ranks = [rank_mod(R) for R in mats]
+        self.rank = max(ranks) if ranks else 0
+        good = [i for i, r in enumerate(ranks) if r == self.rank]
+        self._draws = [draws[i] for i in good]
+        self._mats = [mats[i] for i in good]
+        self._cache = {}
+
+    @property
+    def dof(self) -> int:
+        return 2 * self.n_free - self.rank
+
+    @property
+    def n_trivial(self) -> int:
+        return 0 if self.pinned.size or self.n == 0 else 2
+
+    @property
+    def n_redundant(self) -> int:
+        return self.m - self.rank
+
+    def is_basis(self, mask) -> bool:
+        mask = np.asarray(mask, dtype=bool)
+        if int(mask.sum()) != self.rank:
+            return False
+        return self.rank == 0 or any(rank_mod(R[mask]) == self.rank for R in self._mats)
+
+    def overconstrained(self) -> np.ndarray:
+        if "over" not in self._cache:
+            out = np.zeros(self.m, dtype=bool)
+            for e in range(self.m):
+                keep = np.ones(self.m, dtype=bool)
+                keep[e] = False
+                out[e] = any(rank_mod(R[keep]) == self.rank for R in self._mats)
+            self._cache["over"] = out
+        return self._cache["over"]
+
+    def _kernels(self):
+        """Per good draw: (positions, lengths, null-space basis over the
+        columns of *all* sites, pinned columns zero)."""
+        if "ker" not in self._cache:
+            out = []
+            free = np.ones(self.n, dtype=bool)
+            free[self.pinned] = False
+            cols = np.flatnonzero(np.repeat(free, 2))
+            for (x, L), R in zip(self._draws, self._mats):
+                K = null_space_mod(R, cols.size)
+                full = np.zeros((K.shape[0], 2 * self.n), dtype=np.int64)
+                full[:, cols] = K
+                out.append((x, L, full))
+            self._cache["ker"] = out
+        return self._cache["ker"]
+
+    def torus_rigid_pairs(self) -> np.ndarray:
+        """(n, n) bool: same velocity in every motion, at every good draw."""
+        rig = np.ones((self.n, self.n), dtype=bool)
+        for _, _, K in self._kernels():
+            V = K.reshape(K.shape[0], self.n, 2)
+            same = np.all(V[:, :, None, :] == V[:, None, :, :], axis=(0, 3))
+            rig &= same
+        return rig
+
+    def _gain_sets(self, u, w):
+        """Per good draw, the windings h (over GF(P)) for which a bond u-w
+        with winding h is rigid: the solutions of ``K r(h) = 0``, linear in
+        h, as ("none",), ("all",), ("point", hx, hy) or ("line", c, a0, a1)
+        meaning h[c] = a0 - a1 * h[1 - c] (the other component free)."""
+        key = ("gs", u, w)
+        if key in self._cache:
+            return self._cache[key]
+        out = []
+        self._cache[key] = out
+        for x, L, K in self._kernels():
+            if K.shape[0] == 0:
+                out.append(("all",))
+                continue
+            r0 = np.zeros(2 * self.n, dtype=np.int64)
+            d = x[w] - x[u]
+            r0[2 * w : 2 * w + 2] += d
+            r0[2 * u : 2 * u + 2] -= d
+            rx = np.zeros(2 * self.n, dtype=np.int64)
+            ry = np.zeros(2 * self.n, dtype=np.int64)
+            rx[2 * w] += L[0]
+            rx[2 * u] -= L[0]
+            ry[2 * w + 1] += L[1]
+            ry[2 * u + 1] -= L[1]
+            c0, cx, cy = ((K @ (r % P)) % P for r in (r0, rx, ry))
+            E, piv = rref_mod(np.stack([cx, cy, (-c0) % P], axis=1))
+            if 2 in piv:
+                out.append(("none",))
+            elif len(piv) == 0:
+                out.append(("all",))
+            elif len(piv) == 2:
+                out.append(("point", int(E[0, 2]), int(E[1, 2])))
+            else:
+                c = piv[0]
+                out.append(("line", c, int(E[0, 2]), int(E[0, 1]) if c == 0 else 0))
+        return out
+
+    @staticmethod
+    def _member(sets, h):
+        """Is the integer winding h in every solution set?"""
+        hx, hy = int(h[0]) % P, int(h[1]) % P
+        for s in sets:
+            if s[0] == "none":
+                return False
+            if s[0] == "point" and (s[1], s[2]) != (hx, hy):
+                return False
+            if s[0] == "line":
+                c, a0, a1 = s[1], s[2], s[3]
+                hc, ho = (hx, hy) if c == 0 else (hy, hx)
+                if (a0 - a1 * ho - hc) % P:
+                    return False
+        return True
+
+    def bond_cluster_sites(self) -> list:
+        """For each bond: the frozenset of sites of its rigid cluster (see the
+        section comment).  The winding h of a site relative to the bond's
+        first end is solved for exactly (a point over GF(P), read as a
+        signed integer); only when no draw pins it down (lines, whole
+        planes) are the integer windings in [-n, n]^2 searched."""
+        if "bcs" in self._cache:
+            return self._cache["bcs"]
+        H = max(self.n, 1)
+        grid = [(hx, hy) for hx in range(-H, H + 1) for hy in range(-H, H + 1)]
+        out = []
+        for e, (a, b) in enumerate(self.bonds.tolist()):
+            g = self.gains[e]
+            sites = {a, b}
+            for w in range(self.n):
+                if w == a or w == b:
+                    continue
+                sa = self._gain_sets(a, w)
+                sb = [s if s[0] != "point" else ("point", (s[1] + int(g[0])) % P,
+                                                 (s[2] + int(g[1])) % P)
+                      for s in self._gain_sets(b, w)]
+                sb = [s if s[0] != "line" else self._shift_line(s, g) for s in sb]
+                both = sa + sb
+                pts = [s for s in both if s[0] == "point"]
+                if pts:
+                    hx, hy = (v if v < P // 2 else v - P for v in pts[0][1:])
+                    cands = [(hx, hy)]
+                elif all(s[0] == "all" for s in both):
+                    cands = [(0, 0)]
+                else:
+                    cands = grid
+                if any(self._member(both, h) for h in cands):
+                    sites.add(w)
+            out.append(frozenset(sites))
+        self._cache["bcs"] = out
+        return out
+
+    @staticmethod
+    def _shift_line(s, g):
+        """The line {h: h - g on line s} (h[c] = a0 - a1 h[o] shifted by g)."""
+        c, a0, a1 = s[1], s[2], s[3]
+        gc, go = (int(g[0]), int(g[1])) if c == 0 else (int(g[1]), int(g[0]))
+        return ("line", c, (a0 + gc + a1 * go) % P, a1)
+
+    def clusters(self):
+        """Set of (sites, torus_rigid, wraps_x, wraps_y) over the bonds' clusters."""
+        tr = self.torus_rigid_pairs()
+        res = set()
+        for e, sites in enumerate(self.bond_cluster_sites()):
+            a = int(self.bonds[e, 0])
+            torus = bool(all(tr[a, w] for w in sites))
+            wx = wy = False
+            if torus:
+                wx, wy = self._wraps(sites)
+            res.add((sites, torus, wx, wy))
+        return res
+
+    def _wraps(self, sites):
+        """Nonzero net winding of a cycle among the bonds inside ``sites``
+        (every winding: a torus-rigid cluster)."""
+        pot = {}
+        wx = wy = False
+        inside = [e for e, (u, v) in enumerate(self.bonds.tolist())
+                  if u in sites and v in sites]
+        adj = {}
+        for e in inside:
+            u, v = self.bonds[e].tolist()
+            adj.setdefault(u, []).append((v, self.gains[e]))
+            adj.setdefault(v, []).append((u, -self.gains[e]))
+        for s0 in adj:
+            if s0 in pot:
+                continue
+            pot[s0] = np.zeros(2, dtype=np.int64)
+            stack = [s0]
+            while stack:
+                u = stack.pop()
+                for v, g in adj[u]:
+                    if v not in pot:
+                        pot[v] = pot[u] + g
+                        stack.append(v)
+        for e in inside:
+            u, v = self.bonds[e].tolist()
+            c = pot[v] - pot[u] - self.gains[e]
+            wx |= bool(c[0])
+            wy |= bool(c[1])
+        return wx, wy
+
+    def region_labels(self) -> np.ndarray:
+        """Region label per bond (-1: in no circuit), from the fundamental
+        circuits of the greedy basis (columns of RREF(R^T)), merged over the
+        good draws whose greedy basis is the earliest (as MatrixOracle)."""
+        if "regions" in self._cache:
+            return self._cache["regions"]
+        data = []
+        for R in self._mats:
+            if self.m == 0 or R.shape[1] == 0:
+                data.append(((), np.zeros((0, self.m), dtype=np.int64)))
+            else:
+                A, piv = rref_mod(R.T)
+                data.append((tuple(piv), A))
+        basis = min(k for k, _ in data) if data else ()
+        uf = _UnionFind(self.m)
+        inc = np.zeros(self.m, dtype=bool)
+        for key, A in data:
+            if key != basis:
+                continue
+            inb = set(key)
+            for e in range(self.m):
+                if e in inb:
+                    continue
+                inc[e] = True
+                coef = A[: len(key), e] if A.size else np.zeros(0, dtype=np.int64)
+                for i in np.flatnonzero(coef).tolist():
+                    inc[key[i]] = True
+                    uf.union(e, key[i])
+        roots = {}
+        lab = np.full(self.m, -1, dtype=np.int64)
+        for e in range(self.m):
+            if inc[e]:
+                lab[e] = roots.setdefault(uf.find(e), len(roots))
+        self._cache["regions"] = lab
+        return lab

@@ -24,6 +24,7 @@ from rigidity.network import Network
 from . import _game_kernels as K
 from .decomposition import Decomposition, burn_clusters
 from .ordering import bond_order
+from .torus import check_torus_call, decompose_torus
 
 __all__ = ["PebbleGame", "decompose"]
 
@@ -360,7 +361,7 @@ def _check_clusters_defined(k, l, n_pinned):
 
 
 def decompose(network, k=2, l=3, *, pinned=None, order="auto",
-              triangularize=True) -> Decomposition:
+              triangularize=True, torus=False) -> Decomposition:
     """Decompose a network into rigid clusters and overconstrained regions.
 
     Parameters
@@ -383,10 +384,16 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
         or regions.  ``"given"`` keeps the order of ``bonds``.
     triangularize : bool, default True
         See :class:`~rigidity.PebbleGame` (changes speed, never the result).
+    torus : bool, default False
+        Count a periodic Network on the fixed torus instead (2 trivial
+        motions, Ross's count): returns a
+        :class:`~rigidity.pebble.torus.TorusDecomposition` from
+        :func:`~rigidity.pebble.torus.decompose_torus`.  Needs a Network with
+        a box and the default (k, l).
 
     Returns
     -------
-    Decomposition
+    Decomposition (TorusDecomposition with ``torus=True``)
 
     Raises
     ------
@@ -407,7 +414,7 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     (about a second for 10^6 sites, see ``benchmarks/``); memory O(n + m).
 
     A bond that crosses a periodic side is an ordinary edge of the graph: the
-    network is counted as a finite framework (no fixed-torus count), so a
+    network is counted as a finite framework unless ``torus=True``, so a
     periodic lattice has the 3 trivial motions of a finite body.
 
     Examples
@@ -425,6 +432,9 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     >>> d.n_redundant, int(d.overconstrained.sum()), d.is_rigid, d.is_isostatic
     (1, 6, True, False)
     """
+    if torus:
+        check_torus_call(network, k, l, pinned)
+        return decompose_torus(network, order=order, triangularize=triangularize)
     positions = lengths = None
     if isinstance(network, Network):
         if pinned is not None:
