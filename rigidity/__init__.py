@@ -11,6 +11,12 @@ them into load and self stresses under ``k -> lambda k``.
 from .contacts import ContactState, disk_contacts, rigid_limit, solve_unilateral
 from .decomposition import Decomposition, decompose
 from .elastic import ElasticSolution, rigidity_matrix, solve_elastic
+from .frictional import (
+    FrictionalDecomposition,
+    FrictionalNetwork,
+    decompose_frictional,
+    plain_33_count,
+)
 from .exceptions import (
     ConvergenceError,
     FloppyNetworkError,
@@ -39,6 +45,10 @@ __all__ = [
     "disk_contacts",
     "triangular_lattice",
     "triangular_lattice_bonds",
+    "FrictionalNetwork",
+    "FrictionalDecomposition",
+    "decompose_frictional",
+    "plain_33_count",
     "RigidityError",
     "InvalidNetworkError",
     "InvalidNetworkTypeError",

@@ -304,6 +304,10 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     >>> d.n_redundant, int(d.overconstrained.sum()), d.is_rigid, d.is_isostatic
     (1, 6, True, False)
     """
+    if getattr(network, "_is_frictional", False):  # a rigidity.FrictionalNetwork
+        from .frictional import decompose_frictional
+
+        return decompose_frictional(network)
     positions = lengths = None
     if isinstance(network, Network):
         if pinned is not None:

@@ -762,3 +762,388 @@ def stiffness_condition(positions, bonds, pinned=None, stiffness=1.0, box=None,
         return 1.0
     nz = ev[ev > null_rtol * top]
     return float(top / nz[0])
+
+
+# =====================================================================
+# Frictional disk packings (oracles for rigidity.frictional)
+# =====================================================================
+# Everything below is independent of rigidity.frictional and of every package
+# kernel: numpy only.
+#
+# * frictional_matrix: the frictional rigidity matrix in the unit-vector form
+#   of the definition.  Per contact (i, j) with unit normal n = (x_j - x_i)/|.|
+#   and tangent t = perp(n) = (-n_y, n_x): the normal row n.(u_j - u_i) and,
+#   for a sticking contact, the tangential row t.(u_j - u_i) - r_i th_i -
+#   r_j th_j.  Columns (u_x, u_y, th) per disk; pinned disks lose their three.
+# * fr_svd: its rank by SVD with a checked gap (the largest dropped singular
+#   value must be below FR_DROP * s_max and the smallest kept one above
+#   FR_KEEP * s_max, else AssertionError: the packing is too close to special
+#   to be judged by floats), with bases of the right and left null spaces.
+# * fr_clusters / fr_overconstrained: rigid clusters (disks moving as one
+#   rigid body, rotation included, in every motion of the null space) and
+#   contacts in the support of the left null space (self-stress).
+# * builders of exactly touching packings (contact gaps ~1e-15, every other
+#   gap > FR_CLEAR): two-contact growth with or without a pinned floor,
+#   three-contact (Apollonius) placements, closed rings anchored to pinned
+#   disks.
+# * fr_count_rank: the count rule of issue 16 by brute force over subsets
+#   (tiny packings), and fr_plain33_rank: the plain (3,3) multigraph count.
+
+#: singular values below FR_DROP * s_max are zero ...
+FR_DROP = 1e-9
+#: ... and those kept must exceed FR_KEEP * s_max (else the gap is unclear)
+FR_KEEP = 1e-5
+#: every pair of disks that is not a contact has a gap above FR_CLEAR
+FR_CLEAR = 1e-4
+#: a pair of disks with |gap| below FR_TOUCH is a contact
+FR_TOUCH = 1e-9
+
+
+def frictional_matrix(positions, radii, contacts, sliding=None, pinned=None):
+    """Unit-vector frictional rigidity matrix; returns (M, row_contact)."""
+    x = np.asarray(positions, dtype=float)
+    r = np.asarray(radii, dtype=float)
+    c = as_bonds(contacts)
+    n = x.shape[0]
+    sl = np.zeros(c.shape[0], bool) if sliding is None else np.asarray(sliding, bool)
+    rows, owner = [], []
+    for e, (i, j) in enumerate(c.tolist()):
+        d = x[j] - x[i]
+        nv = d / np.hypot(*d)
+        tv = np.array([-nv[1], nv[0]])
+        row = np.zeros(3 * n)
+        row[3 * i : 3 * i + 2] = -nv
+        row[3 * j : 3 * j + 2] = nv
+        rows.append(row)
+        owner.append(e)
+        if not sl[e]:
+            row = np.zeros(3 * n)
+            row[3 * i : 3 * i + 2] = -tv
+            row[3 * j : 3 * j + 2] = tv
+            row[3 * i + 2] -= r[i]
+            row[3 * j + 2] -= r[j]
+            rows.append(row)
+            owner.append(e)
+    M = np.array(rows).reshape(len(rows), 3 * n)
+    free = np.ones(n, bool)
+    free[as_pinned(pinned)] = False
+    return M[:, np.repeat(free, 3)], np.array(owner, dtype=np.int64)
+
+
+def fr_svd(positions, radii, contacts, sliding=None, pinned=None):
+    """SVD rank with a checked gap; returns (rank, right_null, left_null, M, owner)."""
+    M, owner = frictional_matrix(positions, radii, contacts, sliding, pinned)
+    m, k = M.shape
+    if m == 0 or k == 0:
+        return 0, np.eye(k), np.eye(m), M, owner
+    U, s, Vt = np.linalg.svd(M)
+    top = s[0]
+    rank = int(np.count_nonzero(s > FR_DROP * top))
+    if rank < s.size:
+        assert s[rank] < FR_DROP * top
+    if rank:
+        assert s[rank - 1] > FR_KEEP * top, f"unclear SVD gap: {s[rank - 1] / top:.3g}"
+    return rank, Vt[rank:].T, U[:, rank:], M, owner
+
+
+def fr_clusters(positions, radii, contacts, sliding=None, pinned=None, tol=1e-7):
+    """Partition of the disks into rigid clusters (frozenset of frozensets).
+
+    Each disk i follows, in a motion (u, th), the rigid motion of the plane
+    with angular velocity th_i and velocity field v_i + th_i perp(y), where
+    v_i = u_i - th_i perp(x_i); two disks are in one cluster iff these agree
+    for every vector of the null space.  Pinned disks follow the zero motion."""
+    x = np.asarray(positions, dtype=float)
+    n = x.shape[0]
+    _, K, _, _, _ = fr_svd(positions, radii, contacts, sliding, pinned)
+    free = np.ones(n, bool)
+    free[as_pinned(pinned)] = False
+    full = np.zeros((3 * n, K.shape[1]))
+    full[np.repeat(free, 3)] = K
+    sig = np.zeros((n, 3, K.shape[1]))
+    for i in range(n):
+        u = full[3 * i : 3 * i + 2]
+        th = full[3 * i + 2]
+        sig[i, 0] = th
+        sig[i, 1] = u[0] + th * x[i, 1]
+        sig[i, 2] = u[1] - th * x[i, 0]
+    labels = list(range(n))
+    for i in range(n):
+        for j in range(i):
+            if labels[j] == j and np.abs(sig[i] - sig[j]).max(initial=0) < tol:
+                labels[i] = j
+                break
+    return partition(labels)
+
+
+def fr_overconstrained(positions, radii, contacts, sliding=None, pinned=None, tol=1e-7):
+    """Contacts with a row in the support of the left null space (self-stress)."""
+    c = as_bonds(contacts)
+    _, _, L, _, owner = fr_svd(positions, radii, contacts, sliding, pinned)
+    out = np.zeros(c.shape[0], bool)
+    if L.shape[1]:
+        hit = np.abs(L).max(axis=1) > tol
+        out[owner[hit]] = True
+    return out
+
+
+# ------------------------------------------------------------- builders
+def touching_contacts(positions, radii, touch=FR_TOUCH):
+    """All pairs whose gap |x_i - x_j| - r_i - r_j is below ``touch`` in size;
+    asserts every other gap exceeds FR_CLEAR."""
+    x = np.asarray(positions, float)
+    r = np.asarray(radii, float)
+    out = []
+    for i in range(x.shape[0]):
+        for j in range(i + 1, x.shape[0]):
+            g = np.hypot(*(x[j] - x[i])) - r[i] - r[j]
+            if abs(g) < touch:
+                out.append((i, j))
+            else:
+                assert g > FR_CLEAR, f"disks {i}, {j} neither touch nor clear: gap {g}"
+    return np.array(out, dtype=np.int64).reshape(-1, 2)
+
+
+def _clear_of(x, r, pos, rad, skip):
+    for k in range(len(pos)):
+        if k in skip:
+            continue
+        if np.hypot(*(x - pos[k])) - r - rad[k] <= FR_CLEAR:
+            return False
+    return True
+
+
+def _touch_two(xi, ri, xj, rj, r, upper=True):
+    a, b = ri + r, rj + r
+    d = xj - xi
+    D = np.hypot(*d)
+    if not abs(a - b) < D < a + b:
+        return None
+    t = (a * a - b * b + D * D) / (2 * D)
+    h = np.sqrt(max(a * a - t * t, 0.0))
+    e = d / D
+    p = np.array([-e[1], e[0]])
+    c1, c2 = xi + t * e + h * p, xi + t * e - h * p
+    return max(c1, c2, key=lambda c: c[1]) if upper else (c1, c2)
+
+
+def _touch_three(X, R):
+    """Disk externally tangent to three disks (centres X, radii R): a list of
+    (centre, radius) with radius > 0, Newton-polished."""
+    (x1, x2, x3), (r1, r2, r3) = X, R
+    A = np.array([2 * (x2 - x1), 2 * (x3 - x1)])
+    bb = np.array([r2 - r1, r3 - r1]) * 2
+    c = np.array([x2 @ x2 - x1 @ x1 - r2 * r2 + r1 * r1, x3 @ x3 - x1 @ x1 - r3 * r3 + r1 * r1])
+    if abs(np.linalg.det(A)) < 1e-12:
+        return []
+    Ai = np.linalg.inv(A)
+    x0, x1d = Ai @ c, Ai @ (-bb)  # centre = x0 + r * x1d  (from A x + bb r = c)
+    q = x0 - x1
+    qa = x1d @ x1d - 1.0
+    qb = 2 * (q @ x1d) - 2 * r1
+    qc = q @ q - r1 * r1
+    out = []
+    disc = qb * qb - 4 * qa * qc
+    if disc < 0 or abs(qa) < 1e-14:
+        return out
+    for s in (1, -1):
+        rr = (-qb + s * np.sqrt(disc)) / (2 * qa)
+        if rr <= 0:
+            continue
+        z = np.array([*(x0 + rr * x1d), rr])
+        for _ in range(6):  # Newton on |x - x_a| - r - r_a = 0
+            F = np.array([np.hypot(*(z[:2] - Xa)) - z[2] - Ra for Xa, Ra in zip(X, R)])
+            J = np.array([[*((z[:2] - Xa) / np.hypot(*(z[:2] - Xa))), -1.0] for Xa in X])
+            if abs(np.linalg.det(J)) < 1e-9:
+                break
+            z = z - np.linalg.solve(J, F)
+        F = np.array([np.hypot(*(z[:2] - Xa)) - z[2] - Ra for Xa, Ra in zip(X, R)])
+        if np.abs(F).max() < 1e-13 and z[2] > 0:
+            out.append((z[:2].copy(), float(z[2])))
+    return out
+
+
+def build_growth(n, seed, floor=0, pin_floor=True, three=0.0, rmin=0.5, rmax=1.0):
+    """Touching packing grown by placements touching two disks (the upper
+    solution, as in deposition) or, with probability ``three``, three disks
+    (Apollonius).  ``floor`` disks on y = 0 (pinned if ``pin_floor``) start it;
+    without a floor, two touching disks do.  Returns (positions, radii, pinned)."""
+    rng = np.random.default_rng([seed, 16])
+    pos, rad = [], []
+    if floor:
+        xcur = 0.0
+        for _ in range(floor):
+            r = rng.uniform(rmin, rmax)
+            pos.append(np.array([xcur + r, 0.0]))
+            rad.append(r)
+            xcur += 2 * r + rng.uniform(0.2, 1.2) * rmin
+    else:
+        r0, r1 = rng.uniform(rmin, rmax, 2)
+        pos += [np.array([0.0, 0.0]), np.array([r0 + r1, 0.0])]
+        rad += [r0, r1]
+    pinned = list(range(floor)) if (floor and pin_floor) else []
+    tries = 0
+    while len(pos) < n + (floor if floor else 0) and tries < 200 * n:
+        tries += 1
+        m = len(pos)
+        i = int(rng.integers(m))
+        near = [j for j in range(m) if j != i and np.hypot(*(pos[j] - pos[i])) < rad[i] + rad[j]
+                + 2 * rmax]
+        if not near:
+            continue
+        if rng.random() < three and len(near) >= 2:
+            j, k = rng.choice(near, 2, replace=False)
+            sols = _touch_three([pos[i], pos[j], pos[k]], [rad[i], rad[j], rad[k]])
+            sols = [s for s in sols if rmin * 0.2 <= s[1] <= rmax * 1.5]
+            if not sols:
+                continue
+            x, r = sols[int(rng.integers(len(sols)))]
+            skip = {i, int(j), int(k)}
+        else:
+            j = int(rng.choice(near))
+            r = rng.uniform(rmin, rmax)
+            x = _touch_two(pos[i], rad[i], pos[j], rad[j], r)
+            if x is None:
+                continue
+            skip = {i, j}
+        if floor and x[1] < 0:
+            continue
+        if _clear_of(x, r, pos, rad, skip):
+            pos.append(x)
+            rad.append(r)
+    return np.array(pos), np.array(rad), np.array(pinned, dtype=np.int64)
+
+
+def build_ring(m, seed, anchored=True, r_ring=1.0):
+    """A closed ring of m equal disks (regular polygon of touching disks);
+    with ``anchored``, each ring disk touches two pinned disks outside.
+    Returns (positions, radii, pinned, ring_contacts_mask_fn) where the
+    contacts of the ring itself are those between two ring disks."""
+    rng = np.random.default_rng([seed, 61])
+    rho = r_ring / np.sin(np.pi / m)
+    phase = rng.uniform(0, 2 * np.pi)
+    pos = [rho * np.array([np.cos(phase + 2 * np.pi * k / m), np.sin(phase + 2 * np.pi * k / m)])
+           for k in range(m)]
+    rad = [r_ring] * m
+    pinned = []
+    if anchored:
+        for k in range(m):
+            a = phase + 2 * np.pi * k / m
+            for s in (-1, 1):
+                ra = r_ring * rng.uniform(0.2, 0.35)
+                b = a + s * rng.uniform(0.4, 0.7)
+                pos.append(pos[k] + (r_ring + ra) * np.array([np.cos(b), np.sin(b)]))
+                rad.append(ra)
+                pinned.append(len(pos) - 1)
+    return np.array(pos), np.array(rad), np.array(pinned, dtype=np.int64)
+
+
+def random_sliding(contacts, seed, p_slide):
+    """Boolean sliding mask, each contact sliding with probability p_slide."""
+    rng = np.random.default_rng([seed, 7])
+    return rng.random(as_bonds(contacts).shape[0]) < p_slide
+
+
+# ------------------------------------------------------- count rules (tiny)
+def _elements(contacts, sliding):
+    c = as_bonds(contacts)
+    sl = np.zeros(c.shape[0], bool) if sliding is None else np.asarray(sliding, bool)
+    el = []  # (i, j, is_tangent)
+    for e, (i, j) in enumerate(c.tolist()):
+        el.append((i, j, False))
+        if not sl[e]:
+            el.append((i, j, True))
+    return el
+
+
+def _bipartite_pieces(verts, tangent_edges, odd_loops=()):
+    """Number of connected pieces without odd cycle (and without an odd loop)
+    of the graph (verts, tangent_edges)."""
+    verts = list(verts)
+    adj = {v: [] for v in verts}
+    for a, b in tangent_edges:
+        adj[a].append(b)
+        adj[b].append(a)
+    colour = {}
+    count = 0
+    for v0 in verts:
+        if v0 in colour:
+            continue
+        colour[v0] = 0
+        stack, ok = [v0], v0 not in odd_loops
+        while stack:
+            v = stack.pop()
+            for w in adj[v]:
+                if w not in colour:
+                    colour[w] = 1 - colour[v]
+                    ok = ok and w not in odd_loops
+                    stack.append(w)
+                elif colour[w] == colour[v]:
+                    ok = False
+        count += ok
+    return count
+
+
+def fr_count_rank(n, contacts, sliding=None, pinned=None):
+    """Rank of the count rule of issue 16 (greedy, brute force over subsets):
+    a set F of elements (normal per contact, tangent per sticking contact) is
+    independent iff |F[X]| <= 3|X| - 3 - beta_F(X) for every set X of vertices
+    spanning an element.  Pinned disks: contracted to one ground vertex g that
+    carries an odd loop (never bipartite) -- see the test for how this
+    extension is checked.  Exponential: n (after contraction) <= ~10."""
+    pin = set(as_pinned(pinned).tolist())
+    if len(pin) >= 2:
+        g = min(pin)
+        relabel = {v: (g if v in pin else v) for v in range(n)}
+        odd = {g}
+    else:
+        relabel = {v: v for v in range(n)}
+        odd = set()
+    els = [(relabel[i], relabel[j], t) for i, j, t in _elements(contacts, sliding)]
+    verts = sorted(set(relabel.values()))
+    F = []
+    for el in els:
+        if el[0] == el[1] and el[0] in odd:
+            continue  # two pinned disks: a zero row
+        F.append(el)
+        ok = True
+        ends = {el[0], el[1]}
+        others = [v for v in verts if v not in ends]
+        for k in range(len(others) + 1):
+            for extra in itertools.combinations(others, k):
+                X = ends | set(extra)
+                inside = [f for f in F if f[0] in X and f[1] in X]
+                beta = _bipartite_pieces(X, [(a, b) for a, b, t in inside if t],
+                                         odd & X)
+                if len(inside) > 3 * len(X) - 3 - beta:
+                    ok = False
+                    break
+            if not ok:
+                break
+        if not ok:
+            F.pop()
+    return len(F)
+
+
+def fr_plain33_rank(n, contacts, sliding=None, pinned=None):
+    """The plain (3,3) multigraph count (RigidLibrary's rule): one edge per
+    contact plus a parallel one per sticking contact; |F[X]| <= 3|X| - 3.
+    Pinned disks contracted to one vertex whose elements are discarded when
+    both ends are pinned; brute force (tiny n)."""
+    pin = set(as_pinned(pinned).tolist())
+    g = min(pin) if pin else None
+    relabel = {v: (g if v in pin else v) for v in range(n)}
+    edges = [(relabel[i], relabel[j]) for i, j, _ in _elements(contacts, sliding)]
+    edges = [e for e in edges if e[0] != e[1]]
+    nv = len(set(relabel.values()))
+    vmap = {v: k for k, v in enumerate(sorted(set(relabel.values())))}
+    edges = [(vmap[a], vmap[b]) for a, b in edges]
+    rank = 0
+    F = []
+    for e in edges:
+        F.append(e)
+        if is_sparse(nv, F, 3, 3):
+            rank += 1
+        else:
+            F.pop()
+    return rank

@@ -1,0 +1,574 @@
+"""Rigidity of frictional disk packings.
+
+A :class:`FrictionalNetwork` is a packing of disks in contact: each contact
+is *sticking* (the contact points may not slip: a normal and a tangential
+constraint) or *sliding* (fully mobilised friction: the normal constraint
+only).  Each free disk has three degrees of freedom (two translations and a
+rotation); pinned disks are one immobile ground.  The frictional rigidity
+matrix has, per contact i-j with unit normal ``n`` (from i to j) and tangent
+``t = perp(n)``, the row ``n.(u_j - u_i)`` and, if sticking, the row
+``t.(u_j - u_i) - r_i th_i - r_j th_j``; pinned disks lose their columns.
+
+:func:`decompose_frictional` (also reached through :func:`rigidity.decompose`)
+returns its rank, degrees of freedom, redundant constraints, rigid clusters
+(disks moving as one rigid body, rotation included) and overconstrained
+contacts, computed by exact linear algebra (see its Notes for what is exact
+and what is only verified).  :func:`plain_33_count` is the count the field
+uses (a (3, 3) pebble game on a multigraph), kept for comparison: it is not
+exact for disks.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+
+import numpy as np
+
+from rigidity import _frictional_kernels as K
+from rigidity._arrays import readonly as _ro
+from rigidity._validation import (
+    validate_bonds,
+    validate_box,
+    validate_disks,
+    validate_pinned,
+)
+from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
+
+__all__ = [
+    "TOUCH_RTOL",
+    "FrictionalDecomposition",
+    "FrictionalNetwork",
+    "decompose_frictional",
+    "plain_33_count",
+]
+
+#: default tolerance of the touching test: a contact must satisfy
+#: ``| |x_j - x_i| - r_i - r_j | <= TOUCH_RTOL * (r_i + r_j)``
+TOUCH_RTOL = 1e-6
+#: number of random primes at which the rank is computed (the largest is kept)
+N_PRIMES = 2
+
+
+class FrictionalNetwork:
+    """Disks in contact, each contact sticking or sliding.
+
+    Parameters
+    ----------
+    positions : array_like of float, shape (n, 2)
+        Disk centres; finite.
+    radii : array_like of float, shape (n,)
+        Disk radii; finite and > 0.
+    contacts : array_like of int, shape (m, 2)
+        Pairs of touching disks.  Out-of-range indices, self-contacts,
+        duplicates (in either orientation) and pairs that do not touch are
+        errors.
+    sliding : array_like of bool, shape (m,), optional
+        True for a sliding (fully mobilised) contact; default: all sticking.
+    pinned : array_like of int or bool mask, optional
+        Disks fixed to one immobile ground (translations and rotation).
+    box : float, or sequence of two (float or None), optional
+        Periodic box lengths (None: open axis); contact vectors use the
+        minimum image.
+    touch_rtol : float, default :data:`TOUCH_RTOL`
+        A contact (i, j) must have ``| |d| - r_i - r_j | <= touch_rtol (r_i + r_j)``
+        (``d`` the minimum-image centre vector), else InvalidNetworkError.
+
+    Examples
+    --------
+    >>> from rigidity import FrictionalNetwork
+    >>> fn = FrictionalNetwork([[0, 0], [2, 0]], [1, 1], [[0, 1]], sliding=[True])
+    >>> fn
+    FrictionalNetwork(n_disks=2, n_contacts=1, n_sliding=1, n_pinned=0, box=None)
+    """
+
+    _is_frictional = True
+
+    def __init__(self, positions, radii, contacts, sliding=None, pinned=None, box=None,
+                 *, touch_rtol=TOUCH_RTOL):
+        pos, rad, tol = validate_disks(positions, radii, touch_rtol)
+        n = pos.shape[0]
+        ends = validate_bonds(contacts, n).copy()
+        m = ends.shape[0]
+        if sliding is None:
+            sl = np.zeros(m, dtype=bool)
+        else:
+            sl = np.asarray(sliding)
+            if sl.dtype != np.bool_:
+                raise InvalidNetworkTypeError(
+                    f"sliding must be a boolean mask; got dtype {sl.dtype}")
+            if sl.shape != (m,):
+                raise InvalidNetworkError(
+                    f"sliding must have shape ({m},) (one flag per contact); got {sl.shape}")
+            sl = sl.copy()
+        self._positions = pos.copy()
+        self._radii = rad.copy()
+        self._contacts = ends
+        self._sliding = sl
+        self._pinned = validate_pinned(pinned, n).copy()
+        self._box = validate_box(box)
+        self._touch_rtol = tol
+        self._shift = self._image_shifts()
+        d = self.contact_vectors()
+        if m:
+            gap = np.hypot(d[:, 0], d[:, 1]) - rad[ends[:, 0]] - rad[ends[:, 1]]
+            bad = np.abs(gap) > tol * (rad[ends[:, 0]] + rad[ends[:, 1]])
+            if bad.any():
+                e = int(np.flatnonzero(bad)[0])
+                raise InvalidNetworkError(
+                    f"contact {e} = {ends[e].tolist()} does not touch: gap |d| - r_i - r_j "
+                    f"= {gap[e]:.3g}, beyond touch_rtol * (r_i + r_j) = "
+                    f"{tol * (rad[ends[e, 0]] + rad[ends[e, 1]]):.3g}")
+        for a in (self._positions, self._radii, self._contacts, self._sliding,
+                  self._pinned, self._shift):
+            a.setflags(write=False)
+
+    def _image_shifts(self):
+        """Integer box shifts k (per contact, per axis): d = x_j - x_i - k L."""
+        sh = np.zeros((self._contacts.shape[0], 2), dtype=np.int64)
+        if self._box is not None and self._contacts.shape[0]:
+            raw = self._positions[self._contacts[:, 1]] - self._positions[self._contacts[:, 0]]
+            for ax in range(2):
+                L = self._box[ax]
+                if not np.isnan(L):
+                    sh[:, ax] = np.round(raw[:, ax] / L).astype(np.int64)
+        return sh
+
+    # ------------------------------------------------------------ accessors
+    positions = property(lambda self: self._positions, doc="Disk centres (read-only).")
+    radii = property(lambda self: self._radii, doc="Disk radii (read-only).")
+    contacts = property(lambda self: self._contacts, doc="Contact pairs (read-only).")
+    sliding = property(lambda self: self._sliding, doc="Sliding mask (read-only).")
+    pinned = property(lambda self: self._pinned, doc="Sorted pinned disks (read-only).")
+    touch_rtol = property(lambda self: self._touch_rtol, doc="Touching tolerance used.")
+
+    @property
+    def box(self):
+        """Periodic box lengths (NaN for an open axis), or None."""
+        return None if self._box is None else self._box.copy()
+
+    @property
+    def n_disks(self) -> int:
+        """Number of disks."""
+        return int(self._positions.shape[0])
+
+    @property
+    def n_contacts(self) -> int:
+        """Number of contacts."""
+        return int(self._contacts.shape[0])
+
+    @property
+    def n_constraints(self) -> int:
+        """Rows of the frictional matrix: one per contact plus one per sticking one."""
+        return 2 * self.n_contacts - int(self._sliding.sum())
+
+    def contact_vectors(self) -> np.ndarray:
+        """``x_j - x_i`` for each contact (minimum image)."""
+        c = self._contacts
+        d = self._positions[c[:, 1]] - self._positions[c[:, 0]]
+        if self._box is not None:
+            for ax in range(2):
+                if not np.isnan(self._box[ax]):
+                    d[:, ax] -= self._shift[:, ax] * self._box[ax]
+        return d
+
+    def __repr__(self):
+        box = None if self._box is None else [None if np.isnan(x) else float(x) for x in self._box]
+        return (f"FrictionalNetwork(n_disks={self.n_disks}, n_contacts={self.n_contacts}, "
+                f"n_sliding={int(self._sliding.sum())}, n_pinned={self._pinned.shape[0]}, "
+                f"box={box})")
+
+
+@dataclass(frozen=True, repr=False, eq=False)
+class FrictionalDecomposition:
+    """Result of :func:`decompose_frictional` (arrays are read-only).
+
+    Attributes
+    ----------
+    n_disks, n_contacts, n_pinned, n_constraints : int
+        Sizes (constraints: rows of the frictional matrix).
+    rank, n_redundant : int
+        Rank of the frictional matrix and ``n_constraints - rank``.
+    dof, n_trivial, n_floppy : int
+        ``3 n_free - rank``; trivial motions (3 with no pinned disk and at
+        least one disk, else 0); ``dof - n_trivial``.
+    normal_independent, tangent_independent : ndarray of bool, shape (n_contacts,)
+        Whether each row was independent of the rows met before it (rows in
+        the elimination order; the count of True is the rank whatever the
+        order).  ``tangent_independent`` is False for sliding contacts.
+    disk_cluster : ndarray of int, shape (n_disks,)
+        Rigid cluster of each disk (labels 0.., by first appearance):
+        disks share a label iff they move as one rigid body, rotation
+        included, in every motion.  Pinned disks share one label.
+    contact_cluster : ndarray of int, shape (n_contacts,)
+        The cluster of both ends of a contact, -1 if its ends differ.
+    overconstrained : ndarray of bool, shape (n_contacts,)
+        Contacts with a row that can carry a self-stress (support of the left
+        null space).
+    contact_region : ndarray of int, shape (n_contacts,)
+        Overconstrained contacts joined through shared free disks (labels 0..,
+        -1 for the others): each region is a union of components of the
+        matroid of the rows.
+    """
+
+    n_disks: int
+    n_contacts: int
+    n_pinned: int
+    n_constraints: int
+    rank: int
+    n_redundant: int
+    dof: int
+    n_trivial: int
+    n_floppy: int
+    normal_independent: np.ndarray
+    tangent_independent: np.ndarray
+    disk_cluster: np.ndarray
+    n_clusters: int
+    contact_cluster: np.ndarray
+    overconstrained: np.ndarray
+    contact_region: np.ndarray
+    n_regions: int
+
+    @property
+    def is_rigid(self) -> bool:
+        """No floppy mode."""
+        return self.n_floppy == 0
+
+    @property
+    def cluster_sizes(self) -> np.ndarray:
+        """Number of disks of each rigid cluster."""
+        return np.bincount(self.disk_cluster, minlength=self.n_clusters)
+
+    def __repr__(self):
+        return (f"FrictionalDecomposition(n_disks={self.n_disks}, n_contacts={self.n_contacts}, "
+                f"rank={self.rank}, n_redundant={self.n_redundant}, dof={self.dof}, "
+                f"n_floppy={self.n_floppy}, n_clusters={self.n_clusters}, "
+                f"n_regions={self.n_regions})")
+
+
+# ------------------------------------------------------------ exact algebra
+def _is_prime(q: int) -> bool:
+    if q < 2:
+        return False
+    for s in (2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37):
+        if q % s == 0:
+            return q == s
+    d, k = q - 1, 0
+    while d % 2 == 0:
+        d, k = d // 2, k + 1
+    for a in (2, 7, 61):  # deterministic for q < 4.7e9
+        y = pow(a, d, q)
+        if y in (1, q - 1):
+            continue
+        for _ in range(k - 1):
+            y = y * y % q
+            if y == q - 1:
+                break
+        else:
+            return False
+    return True
+
+
+def _random_prime(rng: random.Random) -> int:
+    while True:
+        q = rng.randrange(2**30, 2**31) | 1
+        if _is_prime(q):
+            return q
+
+
+def _residues(values, p):
+    v = np.ascontiguousarray(values, dtype=np.float64).ravel()
+    mant, expo = np.frexp(v)
+    m = np.round(mant * 2.0**53).astype(np.int64)
+    return K.dyadic_residues_kernel(m, (expo - 53).astype(np.int64), p).reshape(np.shape(values))
+
+
+def _disk_order(fn):
+    """Reverse Cuthill-McKee order of the contact graph (low fill)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    n, c = fn.n_disks, fn.contacts
+    if c.shape[0] == 0:
+        return np.arange(n, dtype=np.int64)
+    A = coo_matrix((np.ones(c.shape[0]), (c[:, 0], c[:, 1])), shape=(n, n)).tocsr()
+    return np.asarray(reverse_cuthill_mckee(A + A.T, symmetric_mode=True), dtype=np.int64)
+
+
+def _unwrap_shifts(fn):
+    """Integer box shifts per disk that unwrap the positions along a
+    breadth-first tree of the contacts (disk j = disk i + contact vector)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order
+
+    n, c = fn.n_disks, fn.contacts
+    wind = np.zeros((n, 2), dtype=np.int64)
+    if c.shape[0] == 0:
+        return wind
+    m = c.shape[0]
+    # edge ids +1 as data (both directions), to recover the contact of each tree edge
+    A = coo_matrix((np.concatenate([np.arange(1, m + 1), -np.arange(1, m + 1)]),
+                    (np.concatenate([c[:, 0], c[:, 1]]), np.concatenate([c[:, 1], c[:, 0]]))),
+                   shape=(n, n)).tocsr()
+    seen = np.zeros(n, dtype=bool)
+    for root in range(n):
+        if seen[root]:
+            continue
+        order, pred = breadth_first_order(A, root, directed=True, return_predecessors=True)
+        seen[order] = True
+        for v in order[1:]:
+            u = pred[v]
+            e = int(A[u, v])
+            # e > 0: contact (u, v) with d = x_v - x_u - s L; else contact (v, u)
+            s = fn._shift[abs(e) - 1]
+            wind[v] = wind[u] - s if e > 0 else wind[u] + s
+    return wind
+
+
+def _transpose_csr(ptr, cols, vals, ncols):
+    rows = np.repeat(np.arange(ptr.shape[0] - 1, dtype=np.int64), np.diff(ptr))
+    order = np.argsort(cols, kind="stable")
+    tptr = np.zeros(ncols + 1, dtype=np.int64)
+    np.cumsum(np.bincount(cols, minlength=ncols), out=tptr[1:])
+    return tptr, rows[order], vals[order]
+
+
+def _system(fn, p):
+    """Residues and CSR rows of the frictional matrix mod p."""
+    n = fn.n_disks
+    free = np.ones(n, dtype=bool)
+    free[fn.pinned] = False
+    order = _disk_order(fn)
+    pos_in = np.empty(n, dtype=np.int64)
+    pos_in[order] = np.arange(n)
+    colbase = np.full(n, -1, dtype=np.int64)
+    fo = order[free[order]]
+    colbase[fo] = 3 * np.arange(fo.shape[0], dtype=np.int64)
+    ncols = 3 * fo.shape[0]
+    c = fn.contacts
+    rx = _residues(fn.positions[:, 0], p)
+    ry = _residues(fn.positions[:, 1], p)
+    dx = (rx[c[:, 1]] - rx[c[:, 0]]) % p
+    dy = (ry[c[:, 1]] - ry[c[:, 0]]) % p
+    if fn._box is not None:
+        for ax, d in ((0, dx), (1, dy)):
+            if not np.isnan(fn._box[ax]):
+                L = int(_residues(np.array([fn._box[ax]]), p)[0])
+                d -= (fn._shift[:, ax] % p) * L % p
+                d %= p
+    rad = _residues(fn.radii, p)
+    if fn._box is not None:  # unwrapped coordinates (for the rigid-motion signatures)
+        wind = _unwrap_shifts(fn)
+        for ax, r in ((0, rx), (1, ry)):
+            if not np.isnan(fn._box[ax]):
+                L = int(_residues(np.array([fn._box[ax]]), p)[0])
+                r += (wind[:, ax] % p) * L % p
+                r %= p
+    # contacts in the order of their first disk: rows meet pivots near them
+    corder = np.argsort(np.minimum(pos_in[c[:, 0]], pos_in[c[:, 1]]), kind="stable")
+    ptr, cols, vals, owner = K.assemble_kernel(
+        np.ascontiguousarray(c[corder]), np.ascontiguousarray(~fn.sliding[corder]),
+        np.ascontiguousarray(dx[corder]), np.ascontiguousarray(dy[corder]), rad, colbase, p)
+    return ptr, cols, vals, corder[owner], ncols, colbase, rx, ry
+
+
+def _solve_mod_p(fn, primes, gen):
+    """Rank at each prime; clusters and self-stress support at the best one."""
+    best = None
+    for p in primes:
+        ptr, cols, vals, owner, ncols, colbase, rx, ry = _system(fn, p)
+        elim = K.echelon_kernel(ptr, cols, vals, ncols, p)
+        rank = int(elim[0].sum())
+        if best is None or rank > best[0]:
+            best = (rank, p, elim, (ptr, cols, vals, owner, ncols, colbase, rx, ry))
+    rank, p, (indep, ls, ll, pc, pv, _), (ptr, cols, vals, owner, ncols, colbase, rx, ry) = best
+    # two random motions -> per-disk rigid-motion signatures
+    sig = np.concatenate([
+        K.disk_signature_kernel(
+            K.kernel_vector_kernel(ls, ll, pc, pv, gen.integers(0, p, ncols), p),
+            colbase, rx, ry, p)
+        for _ in range(2)], axis=1)
+    # two random self-stresses (null vectors of M^T) -> overconstrained rows
+    tptr, tcols, tvals = _transpose_csr(ptr, cols, vals, ncols)
+    nrows = ptr.shape[0] - 1
+    tindep, tls, tll, tpc, tpv, _ = K.echelon_kernel(tptr, tcols, tvals, nrows, p)
+    if int(tindep.sum()) != rank:  # pragma: no cover - internal consistency check
+        raise RuntimeError("row and column ranks differ mod p (a bug)")
+    over_rows = np.zeros(nrows, dtype=bool)
+    for _ in range(2):
+        over_rows |= K.kernel_vector_kernel(tls, tll, tpc, tpv, gen.integers(0, p, nrows), p) != 0
+    return rank, indep, owner, sig, over_rows
+
+
+def decompose_frictional(fnet, *, seed=0) -> FrictionalDecomposition:
+    """Rank, degrees of freedom, rigid clusters and overconstrained contacts
+    of a frictional disk packing.
+
+    Parameters
+    ----------
+    fnet : FrictionalNetwork
+    seed : int, default 0
+        Seed of the random primes and random null-space vectors.
+
+    Returns
+    -------
+    FrictionalDecomposition
+
+    Notes
+    -----
+    Method: exact linear algebra over GF(p) for two random primes p in
+    [2^30, 2^31).  Each float of the input is a dyadic rational, mapped
+    exactly to GF(p).  Rows, scaled to be polynomial: ``d.(u_j - u_i)`` and
+    ``(r_i + r_j) perp(d).(u_j - u_i) - |d|^2 (r_i th_i + r_j th_j)``,
+    ``d = x_j - x_i``.  For exactly touching disks (``|d| = r_i + r_j``)
+    these are the unit-vector rows times ``|d|`` and ``|d|^2``, so the rank
+    is that of the frictional matrix.  For disks that touch only within
+    ``touch_rtol`` it is the same matrix with the contact point at
+    ``x_i + d r_i / (r_i + r_j)``: the three rigid motions and the gear
+    (bearing) modes of the exactly touching packing remain exact motions.
+
+    Exactness: a rank mod p is never above the rational rank, and is below
+    it only if p divides one particular nonzero integer minor.  Each random
+    prime misses with probability below about (number of digits of that
+    minor) / 10^8; the larger of the two ranks is kept.  Rigid clusters
+    compare, per disk, the rigid motion of the plane the disk follows
+    (rotation, and the velocity at the origin) in two random null vectors;
+    overconstrained rows are the support of two random left null vectors.
+    Each can err only with probability about 1/p per disk pair or row.
+
+    What is exact here is the matrix at the given centres and radii.  A
+    special packing (e.g. collinear centres) given in floats is a slightly
+    perturbed packing, and its rank is that of the perturbed one, which
+    is the generic answer.
+
+    Cost: sparse elimination along a reverse Cuthill-McKee order of the
+    contact graph, twice (rows, then columns for the self-stresses).  Fill
+    grows like the bandwidth, about sqrt(n) disks for a 2D packing, so time
+    grows like n^2 in the worst case.  This is not the near-linear pebble
+    game asked for in issue 16 (see ``benchmarks/bench_frictional.py``).
+
+    Examples
+    --------
+    Three mutually touching disks with sticking contacts form one rigid
+    body.  With sliding contacts, each keeps a free rotation:
+
+    >>> import numpy as np
+    >>> from rigidity import FrictionalNetwork, decompose_frictional
+    >>> h = np.sqrt(3.0)
+    >>> pos, rad, c = [[0, 0], [2, 0], [1, h]], [1, 1, 1], [[0, 1], [1, 2], [2, 0]]
+    >>> d = decompose_frictional(FrictionalNetwork(pos, rad, c))
+    >>> d.rank, d.n_floppy, d.n_clusters
+    (6, 0, 1)
+    >>> d = decompose_frictional(FrictionalNetwork(pos, rad, c, sliding=[True] * 3))
+    >>> d.rank, d.n_floppy, d.n_clusters
+    (3, 3, 3)
+    """
+    if not isinstance(fnet, FrictionalNetwork):
+        raise InvalidNetworkTypeError(
+            f"decompose_frictional needs a FrictionalNetwork; got {type(fnet).__name__}")
+    rng = random.Random(int(seed) * 1000003 + 16)
+    primes = [_random_prime(rng) for _ in range(N_PRIMES)]
+    gen = np.random.default_rng([int(seed), 16])
+    rank, indep, owner, sig, over_rows = _solve_mod_p(fnet, primes, gen)
+    n, m = fnet.n_disks, fnet.n_contacts
+    n_free = n - fnet.pinned.shape[0]
+    nindep = np.zeros(m, dtype=bool)
+    tindep = np.zeros(m, dtype=bool)
+    first = np.ones(owner.shape[0], dtype=bool)
+    first[1:] = owner[1:] != owner[:-1]
+    nindep[owner[first]] = indep[first]
+    tindep[owner[~first]] = indep[~first]
+    over = np.zeros(m, dtype=bool)
+    over[owner[over_rows]] = True
+    if n:
+        _, inv = np.unique(sig, axis=0, return_inverse=True)
+        inv = inv.ravel()
+        relabel = {}
+        disk_cluster = np.array([relabel.setdefault(int(v), len(relabel)) for v in inv],
+                                dtype=np.int64)
+    else:
+        disk_cluster = np.zeros(0, dtype=np.int64)
+    c = fnet.contacts
+    same = disk_cluster[c[:, 0]] == disk_cluster[c[:, 1]] if m else np.zeros(0, bool)
+    contact_cluster = np.where(same, disk_cluster[c[:, 0]] if m else 0, -1).astype(np.int64)
+    region, nreg = _regions(n, c, over, fnet.pinned)
+    ntriv = 3 if (n and fnet.pinned.shape[0] == 0) else 0
+    dof = 3 * n_free - rank
+    return FrictionalDecomposition(
+        n_disks=n, n_contacts=m, n_pinned=int(fnet.pinned.shape[0]),
+        n_constraints=fnet.n_constraints, rank=rank, n_redundant=fnet.n_constraints - rank,
+        dof=dof, n_trivial=ntriv, n_floppy=dof - ntriv,
+        normal_independent=_ro(nindep), tangent_independent=_ro(tindep),
+        disk_cluster=_ro(disk_cluster), n_clusters=int(disk_cluster.max(initial=-1) + 1),
+        contact_cluster=_ro(contact_cluster), overconstrained=_ro(over),
+        contact_region=_ro(region), n_regions=nreg)
+
+
+def _regions(n, c, over, pinned):
+    """Overconstrained contacts joined through shared free disks."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = c.shape[0]
+    region = np.full(m, -1, dtype=np.int64)
+    idx = np.flatnonzero(over)
+    if idx.size == 0:
+        return region, 0
+    freeflag = np.ones(n, dtype=bool)
+    freeflag[pinned] = False
+    # bipartite graph contacts (0..m-1) -- free disks (m..m+n-1)
+    rows, cols = [], []
+    for side in range(2):
+        v = c[idx, side]
+        keep = freeflag[v]
+        rows.append(idx[keep])
+        cols.append(m + v[keep])
+    r = np.concatenate(rows)
+    q = np.concatenate(cols)
+    A = coo_matrix((np.ones(r.size), (r, q)), shape=(m + n, m + n))
+    _, lab = connected_components(A, directed=False)
+    lab = lab[idx]
+    relabel = {}
+    region[idx] = [relabel.setdefault(int(v), len(relabel)) for v in lab]
+    return region, len(relabel)
+
+
+# ------------------------------------------------------------ comparison
+def plain_33_count(fnet):
+    """The plain (3, 3) multigraph count of the field (not exact for disks).
+
+    One edge per contact plus a parallel second edge per sticking contact,
+    on 3 pebbles per disk, in a (3, 3) pebble game (the rule of RigidLibrary's
+    ``Pebbles.py``, Henkes et al. PRL 2016); pinned disks are one rigid ground
+    (as in :class:`rigidity.PebbleGame`).  It ignores that normal constraints
+    pass through the centres and the parity of sticking cycles, so it can be
+    wrong (never too low in the cases tested): four mutually touching disks
+    with sliding contacts, or even gear rings with held centres.
+
+    Returns
+    -------
+    dict
+        ``rank``, ``dof`` (``3 n_free - rank``) and ``n_redundant``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rigidity import FrictionalNetwork, plain_33_count
+    >>> h = np.sqrt(3.0)
+    >>> fn = FrictionalNetwork([[0, 0], [2, 0], [1, h]], [1, 1, 1],
+    ...                        [[0, 1], [1, 2], [2, 0]], sliding=[True] * 3)
+    >>> plain_33_count(fn)["rank"]      # the true rank is 3
+    3
+    """
+    from rigidity.pebble import PebbleGame
+
+    if not isinstance(fnet, FrictionalNetwork):
+        raise InvalidNetworkTypeError(
+            f"plain_33_count needs a FrictionalNetwork; got {type(fnet).__name__}")
+    c = fnet.contacts
+    ends = np.ascontiguousarray(np.concatenate([c, c[~fnet.sliding]]), dtype=np.int64)
+    game = PebbleGame(fnet.n_disks, k=3, l=3, pinned=fnet.pinned)
+    game._add_validated(ends)  # parallel edges are meant here; validated by the network
+    n_free = fnet.n_disks - fnet.pinned.shape[0]
+    return {"rank": game.rank, "dof": 3 * n_free - game.rank,
+            "n_redundant": ends.shape[0] - game.rank}
