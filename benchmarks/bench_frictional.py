@@ -14,7 +14,7 @@ two-contact growth packings from ``tests/naive.py``.  Each sticking or
 sliding label is drawn at random.
 
     OMP_NUM_THREADS=1 python benchmarks/bench_frictional.py [--sizes 1e3 1e4 1e5]
-        [--rigidlib /path/to/RigidLibrary]
+        [--disordered 1e3 1e4] [--small 60] [--rigidlib /path/to/RigidLibrary]
 """
 
 from __future__ import annotations
@@ -44,6 +44,76 @@ def crystal(n_target, seed, vacancy=0.1, p_slide=0.3, pin_floor=True):
     sliding = rng.random(len(pairs)) < p_slide
     pinned = np.flatnonzero(pos[:, 1] < 0.5) if pin_floor else None
     return FrictionalNetwork(pos, np.ones(len(pos)), pairs, sliding=sliding, pinned=pinned)
+
+
+def disordered(n, seed, p_slide=0.3):
+    """Polydisperse touching packing (radii U(0.5, 1)) grown in a square by
+    two-contact placements, with a cell grid: every contact touches to
+    rounding, every other pair is clear by more than 1e-4.  Disks with
+    centre y < 2 are pinned."""
+    rng = np.random.default_rng([seed, 99])
+    W = 1.45 * np.sqrt(n)
+    cell = 2.0
+    grid = {}
+    pos = np.zeros((n, 2))
+    rad = np.zeros(n)
+
+    def add(k, x, r):
+        pos[k], rad[k] = x, r
+        grid.setdefault((int(x[0] // cell), int(x[1] // cell)), []).append(k)
+
+    def near(x, reach):
+        cx, cy = int(x[0] // cell), int(x[1] // cell)
+        span = int(np.ceil(reach / cell))
+        out = []
+        for a in range(cx - span, cx + span + 1):
+            for b in range(cy - span, cy + span + 1):
+                out += grid.get((a, b), ())
+        return np.array(out, dtype=np.int64)
+
+    add(0, np.array([W / 2, W / 2]), 0.75)
+    add(1, np.array([W / 2 + 0.75 + 0.6, W / 2]), 0.6)
+    m, active, contacts = 2, [0, 1], [(0, 1)]
+    while m < n and active:
+        a = int(rng.integers(len(active)))
+        i = active[a]
+        r = rng.uniform(0.5, 1.0)
+        nb = near(pos[i], 4.0)
+        dist = np.hypot(*(pos[nb] - pos[i]).T)
+        cand = nb[(nb != i) & (dist < rad[i] + rad[nb] + 2 * r)]
+        ok = False
+        for _ in range(4):
+            if not cand.size:
+                break
+            j = int(cand[rng.integers(cand.size)])
+            a_, b_ = rad[i] + r, rad[j] + r
+            d = pos[j] - pos[i]
+            D = np.hypot(*d)
+            if not abs(a_ - b_) < D < a_ + b_:
+                continue
+            t = (a_ * a_ - b_ * b_ + D * D) / (2 * D)
+            h = np.sqrt(a_ * a_ - t * t)
+            e = d / D
+            x = pos[i] + t * e + rng.choice([-1, 1]) * h * np.array([-e[1], e[0]])
+            if not (0 < x[0] < W and 0 < x[1] < W):
+                continue
+            ks = near(x, 3.0)
+            ks = ks[(ks != i) & (ks != j)]
+            if not ks.size or (np.hypot(*(pos[ks] - x).T) - r - rad[ks]).min() > 1e-4:
+                add(m, x, r)
+                contacts += [(i, m), (j, m)]
+                active.append(m)
+                m += 1
+                ok = True
+                break
+        if not ok and rng.random() < 0.3:
+            active[a] = active[-1]
+            active.pop()
+    pos, rad = pos[:m], rad[:m]
+    c = np.array(contacts, dtype=np.int64)
+    sliding = rng.random(len(c)) < p_slide
+    return FrictionalNetwork(pos, rad, c, sliding=sliding,
+                             pinned=np.flatnonzero(pos[:, 1] < 2.0))
 
 
 def growth(n, seed, p_slide=0.3):
@@ -83,6 +153,8 @@ def main():
     ap.add_argument("--rigidlib", default=None)
     ap.add_argument("--rigidlib-max", type=int, default=1500)
     ap.add_argument("--small", type=int, default=40, help="small growth packings compared")
+    ap.add_argument("--disordered", nargs="*", type=float, default=[1e3, 1e4],
+                    help="sizes of the disordered packings (their pure-Python builder is slow)")
     args = ap.parse_args()
     decompose_frictional(crystal(50, 0))  # compile / load the kernels
     plain_33_count(crystal(50, 0))
@@ -95,6 +167,13 @@ def main():
         p, t2 = timed(plain_33_count, fn)
         print(f"{fn.n_disks:8d} {fn.n_contacts:9d} {d.rank:8d} {d.dof:5d} {t1:8.2f} "
               f"{p['dof']:9d} {t2:8.3f}", flush=True)
+    print("\ndisordered two-contact growth packings (pinned bottom strip):")
+    for size in args.disordered:
+        fn, tb = timed(disordered, int(size), 3)
+        d, t1 = timed(decompose_frictional, fn)
+        p, t2 = timed(plain_33_count, fn)
+        print(f"{fn.n_disks:8d} {fn.n_contacts:9d} {d.rank:8d} {d.dof:5d} {t1:8.2f} "
+              f"{p['dof']:9d} {t2:8.3f}   (built in {tb:.0f} s)", flush=True)
     print(f"\ngrowth packings, no pinned disk, 10-60 disks, {args.small} of them:")
     wrong33 = wrong_rl = n_rl = 0
     t_ex = t_33 = t_rl = 0.0

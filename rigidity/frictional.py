@@ -16,6 +16,47 @@ contacts, computed by exact linear algebra (see its Notes for what is exact
 and what is only verified).  :func:`plain_33_count` is the count the field
 uses (a (3, 3) pebble game on a multigraph), kept for comparison: it is not
 exact for disks.
+
+What is proven, what is only verified
+-------------------------------------
+Proven (elementary linear algebra):
+
+* The polynomial rows used by :func:`decompose_frictional` are the
+  unit-vector rows times ``|d|`` and ``|d|^2`` when ``|d| = r_i + r_j``, so
+  they have the same rank.  For any centres they keep the three rigid
+  motions and the gear modes (a bipartite sticking piece with fixed centres
+  and ``th_i = +-c / r_i``) as exact null vectors.
+* A rank mod p is never above the rational rank (a lower bound).
+* The count of issue 16 is an upper bound: rows spanned by a disk set X
+  vanish on the 3 rigid motions of X and on one gear mode per bipartite
+  piece of the sticking graph on X, so ``rank F[X] <= 3|X| - 3 - beta_F(X)``.
+  The plain (3, 3) count, ``3|X| - 3``, is a weaker upper bound.  It is
+  never too low for this reason.
+
+Only verified, not proven:
+
+* That the count is exact (the upper bound is reached), with pinned disks
+  contracted to one ground vertex that is never bipartite
+  (``tests/naive.py::fr_count_rank``).  It matched the SVD rank on 240
+  random touching packings of 5-10 disks (with and without pinned floors,
+  three-contact placements, sliding fractions 0.2-0.8) and on the gear
+  rings m = 3..8, plus the property test ``test_count_rule_...``.
+* That :func:`decompose_frictional` equals the SVD oracle in rank, rigid
+  clusters and overconstrained contacts.  It did on 384 packings of 5-44
+  disks (growth with or without pinned floor, Apollonius placements,
+  rings), plus the property tests.  There the plain (3, 3) count was right
+  on 174 of 384.
+
+Not done: a near-linear combinatorial algorithm for the count, i.e. a pebble
+game with parity.  The count gives this criterion, derived but neither
+implemented nor tested.  Add the normals first: they form the (2, 3)
+bar-joint game on the centres, and the tight sets are its rigid clusters.
+Next add a frame basis of the sticking graph (spanning trees plus one odd
+cycle per piece): each of its tangents is independent and no tight set
+changes.  A remaining tangent i-j is then independent iff it is not in the
+frame (even-cycle matroid) closure of the accepted tangents inside the
+largest tight set containing i and j.  The difficulty is updating the tight
+sets after such a tangent is accepted.
 """
 
 from __future__ import annotations
@@ -436,16 +477,22 @@ def decompose_frictional(fnet, *, seed=0) -> FrictionalDecomposition:
     overconstrained rows are the support of two random left null vectors.
     Each can err only with probability about 1/p per disk pair or row.
 
-    What is exact here is the matrix at the given centres and radii.  A
-    special packing (e.g. collinear centres) given in floats is a slightly
-    perturbed packing, and its rank is that of the perturbed one, which
-    is the generic answer.
+    What is exact is the matrix at the given centres and radii.  Centres
+    given exactly in floats are taken as they are, special or not (three
+    collinear centres keep their first-order transverse motion).  A special
+    packing whose coordinates are rounded (a triangular crystal, with its
+    sqrt(3)) becomes a slightly perturbed packing, and the answer is the
+    perturbed one's, i.e. the generic one.  A float SVD of the ideal crystal
+    can then find a lower rank: in 1 of 180 small crystals with vacancies
+    it was lower by 1.
 
-    Cost: sparse elimination along a reverse Cuthill-McKee order of the
-    contact graph, twice (rows, then columns for the self-stresses).  Fill
-    grows like the bandwidth, about sqrt(n) disks for a 2D packing, so time
-    grows like n^2 in the worst case.  This is not the near-linear pebble
-    game asked for in issue 16 (see ``benchmarks/bench_frictional.py``).
+    Cost: sparse elimination mod p with a reverse Cuthill-McKee order of
+    the contact graph.  The rows are eliminated once per prime, the columns
+    once, for the self-stresses.  Fill, and so time, depends on the
+    packing's bandwidth (about sqrt(n) disks in 2D): roughly linear on
+    crystals and dense piles, up to n^2 in the worst case.  Memory is the
+    fill.  This is not a combinatorial near-linear algorithm (see the
+    module notes and ``benchmarks/bench_frictional.py``).
 
     Examples
     --------

@@ -250,3 +250,15 @@ def test_arrays_are_read_only():
               d.overconstrained, d.normal_independent):
         with pytest.raises(ValueError):
             a[0] = a[0]
+
+
+def test_exact_on_exactly_representable_special_geometry():
+    """Centres given exactly in floats are taken exactly, special or not:
+    a free disk between two pinned ones on a straight line, sliding
+    contacts, keeps its transverse first-order motion (rank 1, not the
+    generic 2)."""
+    pos, rad = [[0.0, 0.0], [2.0, 0.0], [4.0, 0.0]], [1.0, 1.0, 1.0]
+    c, sl, pin = [[0, 1], [1, 2]], np.array([True, True]), [0, 2]
+    _, d = check_against_svd(pos, rad, c, sl, pin)
+    assert (d.rank, d.dof, d.n_redundant) == (1, 2, 1)
+    assert d.overconstrained.all()
