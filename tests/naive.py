@@ -1147,3 +1147,59 @@ def fr_plain33_rank(n, contacts, sliding=None, pinned=None):
         else:
             F.pop()
     return rank
+
+
+def fr_residue(value, p=P) -> int:
+    """A float as the exact dyadic rational it is, reduced mod p (fractions)."""
+    from fractions import Fraction
+
+    q = Fraction(float(value))
+    return q.numerator % p * pow(q.denominator % p, p - 2, p) % p
+
+
+def fr_poly_matrix_mod(positions, radii, contacts, sliding=None, pinned=None, p=P):
+    """The polynomial rows of rigidity.frictional, exactly (Fractions, then
+    mod p), dense, columns (u_x, u_y, th) per free disk in disk order, rows
+    per contact (normal, then tangential if sticking):
+    d.(u_j - u_i) and (r_i + r_j) perp(d).(u_j - u_i) - |d|^2 (r_i th_i + r_j th_j)."""
+    from fractions import Fraction
+
+    x = [[Fraction(float(a)) for a in row] for row in np.asarray(positions, float)]
+    r = [Fraction(float(a)) for a in np.asarray(radii, float)]
+    c = as_bonds(contacts)
+    n = len(r)
+    sl = np.zeros(c.shape[0], bool) if sliding is None else np.asarray(sliding, bool)
+    rows = []
+
+    def red(q):
+        return q.numerator % p * pow(q.denominator % p, p - 2, p) % p
+
+    for e, (i, j) in enumerate(c.tolist()):
+        d = (x[j][0] - x[i][0], x[j][1] - x[i][1])
+        row = [Fraction(0)] * (3 * n)
+        row[3 * i], row[3 * i + 1] = -d[0], -d[1]
+        row[3 * j], row[3 * j + 1] = d[0], d[1]
+        rows.append(row)
+        if not sl[e]:
+            s, pd, d2 = r[i] + r[j], (-d[1], d[0]), d[0] ** 2 + d[1] ** 2
+            row = [Fraction(0)] * (3 * n)
+            row[3 * i], row[3 * i + 1] = -s * pd[0], -s * pd[1]
+            row[3 * j], row[3 * j + 1] = s * pd[0], s * pd[1]
+            row[3 * i + 2] = -d2 * r[i]
+            row[3 * j + 2] = -d2 * r[j]
+            rows.append(row)
+    free = np.ones(n, bool)
+    free[as_pinned(pinned)] = False
+    keep = np.repeat(free, 3)
+    M = np.array([[red(q) for q, k in zip(row, keep) if k] for row in rows], dtype=np.int64)
+    return M.reshape(len(rows), int(keep.sum()))
+
+
+def fr_greedy_independent(M, p=P):
+    """Row k is independent iff it raises the GF(p) rank of rows 0..k."""
+    out, prev = [], 0
+    for k in range(M.shape[0]):
+        rk = rank_mod(M[: k + 1], p)
+        out.append(rk > prev)
+        prev = rk
+    return np.array(out, dtype=bool)

@@ -262,3 +262,54 @@ def test_exact_on_exactly_representable_special_geometry():
     _, d = check_against_svd(pos, rad, c, sl, pin)
     assert (d.rank, d.dof, d.n_redundant) == (1, 2, 1)
     assert d.overconstrained.all()
+
+
+# ---------------------------------------------------------------- kernels
+@settings(max_examples=budget(40))
+@given(st.lists(st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False), min_size=1,
+                max_size=20) | st.lists(st.floats(-1e-30, 1e-30), min_size=1, max_size=5))
+def test_dyadic_residues_kernel_matches_fractions(values):
+    from rigidity.frictional import _residues
+
+    got = _residues(np.array(values), naive.P)
+    assert got.tolist() == [naive.fr_residue(v) for v in values]
+
+
+@settings(max_examples=budget(30))
+@given(packings)
+def test_assembly_and_elimination_kernels_match_dense_mod_p(pk):
+    """Kernel matrix (as dense) = the Fraction-built polynomial matrix; the
+    echelon kernel's independence flags = greedy prefix ranks; kernel
+    vectors are null vectors."""
+    from rigidity import _frictional_kernels as K
+    from rigidity.frictional import _system
+
+    pos, rad, c, sl, pin = pk
+    if len(rad) > 14:
+        pos, rad, pin = pos[:14], rad[:14], pin[pin < 14]
+        c = c[(c < 14).all(axis=1)]
+        sl = naive.random_sliding(c, 1, 0.4)
+    fn = FrictionalNetwork(pos, rad, c, sliding=sl, pinned=pin)
+    p = naive.P
+    ptr, cols, vals, owner, ncols, colbase, rx, ry = _system(fn, p)
+    dense = np.zeros((ptr.size - 1, ncols), dtype=np.int64)
+    for r in range(ptr.size - 1):
+        for q in range(ptr[r], ptr[r + 1]):
+            dense[r, cols[q]] = (dense[r, cols[q]] + vals[q]) % p
+    ref = naive.fr_poly_matrix_mod(pos, rad, c, sl, pin)
+    # the kernel orders rows by contact and columns by disk differently
+    ref_rows = []
+    for e in range(len(c)):
+        ref_rows += [e] if sl[e] else [e, e]
+    ref_rows = np.array(ref_rows, dtype=np.int64)
+    row_map = np.concatenate([np.flatnonzero(ref_rows == e) for e in owner[
+        np.r_[True, owner[1:] != owner[:-1]]]])
+    free = np.setdiff1d(np.arange(len(rad)), pin)
+    col_map = np.concatenate([[colbase[v], colbase[v] + 1, colbase[v] + 2] for v in free]
+                             ).astype(np.int64) if free.size else np.zeros(0, np.int64)
+    assert (dense[:, col_map] == ref[row_map]).all()
+    indep, ls, ll, pc, pv, _ = K.echelon_kernel(ptr, cols, vals, ncols, p)
+    assert (indep == naive.fr_greedy_independent(dense)).all()
+    x = K.kernel_vector_kernel(ls, ll, pc, pv, np.arange(ncols, dtype=np.int64) * 7919 % p, p)
+    prod = dense.astype(object) @ x.astype(object)  # Python ints: no overflow
+    assert all(int(v) % p == 0 for v in prod)
