@@ -175,7 +175,7 @@ def main():
         print(f"{fn.n_disks:8d} {fn.n_contacts:9d} {d.rank:8d} {d.dof:5d} {t1:8.2f} "
               f"{p['dof']:9d} {t2:8.3f}   (built in {tb:.0f} s)", flush=True)
     print(f"\ngrowth packings, no pinned disk, 10-60 disks, {args.small} of them:")
-    wrong33 = wrong_rl = n_rl = 0
+    wrong33 = wrong_rl = n_rl = rl_vs_33 = 0
     t_ex = t_33 = t_rl = 0.0
     for s in range(args.small):
         fn = growth(10 + s % 51, s, p_slide=(0.2, 0.5, 0.8)[s % 3])
@@ -189,10 +189,12 @@ def main():
             t_rl += t3
             n_rl += 1
             wrong_rl += r != d.rank
+            rl_vs_33 += r != p["rank"]
     print(f"  plain (3,3) wrong on {wrong33}/{args.small}; time exact {t_ex:.2f} s, "
           f"(3,3) {t_33:.2f} s")
     if args.rigidlib:
-        print(f"  RigidLibrary wrong on {wrong_rl}/{n_rl}; time {t_rl:.2f} s")
+        print(f"  RigidLibrary wrong on {wrong_rl}/{n_rl}, differs from plain_33_count on "
+              f"{rl_vs_33}/{n_rl}; time {t_rl:.2f} s")
         print("\ncrystals without pinned disks, RigidLibrary side by side:")
         for size in (200, 500, args.rigidlib_max):
             fn = crystal(size, 2, pin_floor=False)

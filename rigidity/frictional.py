@@ -115,6 +115,15 @@ class FrictionalNetwork:
         A contact (i, j) must have ``| |d| - r_i - r_j | <= touch_rtol (r_i + r_j)``
         (``d`` the minimum-image centre vector), else InvalidNetworkError.
 
+    Raises
+    ------
+    InvalidNetworkError
+        Malformed positions, radii, contacts, sliding mask, pinned disks or
+        box, or a contact whose disks do not touch within ``touch_rtol``; the
+        message names the first offender.
+    InvalidNetworkTypeError
+        Non-numeric arrays, or a sliding mask that is not boolean.
+
     Examples
     --------
     >>> from rigidity import FrictionalNetwork
@@ -441,7 +450,7 @@ def _solve_mod_p(fn, primes, gen):
     return rank, indep, owner, sig, over_rows
 
 
-def decompose_frictional(fnet, *, seed=0) -> FrictionalDecomposition:
+def decompose_frictional(fnet, *, seed=0, n_primes=N_PRIMES) -> FrictionalDecomposition:
     """Rank, degrees of freedom, rigid clusters and overconstrained contacts
     of a frictional disk packing.
 
@@ -450,10 +459,19 @@ def decompose_frictional(fnet, *, seed=0) -> FrictionalDecomposition:
     fnet : FrictionalNetwork
     seed : int, default 0
         Seed of the random primes and random null-space vectors.
+    n_primes : int, default :data:`N_PRIMES`
+        Independent random primes at which the rank is computed.
 
     Returns
     -------
     FrictionalDecomposition
+
+    Raises
+    ------
+    InvalidNetworkTypeError
+        ``fnet`` is not a :class:`FrictionalNetwork`.
+    InvalidNetworkError
+        ``n_primes`` is not a positive integer.
 
     Notes
     -----
@@ -468,10 +486,16 @@ def decompose_frictional(fnet, *, seed=0) -> FrictionalDecomposition:
     ``x_i + d r_i / (r_i + r_j)``: the three rigid motions and the gear
     (bearing) modes of the exactly touching packing remain exact motions.
 
-    Exactness: a rank mod p is never above the rational rank, and is below
-    it only if p divides one particular nonzero integer minor.  Each random
-    prime misses with probability below about (number of digits of that
-    minor) / 10^8; the larger of the two ranks is kept.  Rigid clusters
+    Exactness: a rank mod p is never above the rational rank.  It is below
+    it only if p divides one particular nonzero integer minor D of the
+    matrix with its rows cleared of denominators.  D has at most
+    log2|D| / 30 prime factors in [2^30, 2^31), a range holding about
+    5 * 10^7 primes, so a random prime fails with probability at most
+    log2|D| / (1.5 * 10^9).  Hadamard's bound gives log2|D| <= rank *
+    (bits per entry + 2), and the bits per entry are about three times the
+    binary span of the input coordinates.  The bound is far from tight.
+    The largest rank over ``n_primes`` independent primes is kept; each
+    extra prime multiplies the bound by itself.  Rigid clusters
     compare, per disk, the rigid motion of the plane the disk follows
     (rotation, and the velocity at the origin) in two random null vectors;
     overconstrained rows are the support of two random left null vectors.
@@ -513,8 +537,10 @@ def decompose_frictional(fnet, *, seed=0) -> FrictionalDecomposition:
     if not isinstance(fnet, FrictionalNetwork):
         raise InvalidNetworkTypeError(
             f"decompose_frictional needs a FrictionalNetwork; got {type(fnet).__name__}")
+    if isinstance(n_primes, bool) or not isinstance(n_primes, (int, np.integer)) or n_primes < 1:
+        raise InvalidNetworkError(f"n_primes must be a positive integer; got {n_primes!r}")
     rng = random.Random(int(seed) * 1000003 + 16)
-    primes = [_random_prime(rng) for _ in range(N_PRIMES)]
+    primes = [_random_prime(rng) for _ in range(int(n_primes))]
     gen = np.random.default_rng([int(seed), 16])
     rank, indep, owner, sig, over_rows = _solve_mod_p(fnet, primes, gen)
     n, m = fnet.n_disks, fnet.n_contacts

@@ -291,7 +291,7 @@ def test_assembly_and_elimination_kernels_match_dense_mod_p(pk):
         sl = naive.random_sliding(c, 1, 0.4)
     fn = FrictionalNetwork(pos, rad, c, sliding=sl, pinned=pin)
     p = naive.P
-    ptr, cols, vals, owner, ncols, colbase, rx, ry = _system(fn, p)
+    ptr, cols, vals, owner, ncols, colbase, _, _ = _system(fn, p)
     dense = np.zeros((ptr.size - 1, ncols), dtype=np.int64)
     for r in range(ptr.size - 1):
         for q in range(ptr[r], ptr[r + 1]):
@@ -313,3 +313,16 @@ def test_assembly_and_elimination_kernels_match_dense_mod_p(pk):
     x = K.kernel_vector_kernel(ls, ll, pc, pv, np.arange(ncols, dtype=np.int64) * 7919 % p, p)
     prod = dense.astype(object) @ x.astype(object)  # Python ints: no overflow
     assert all(int(v) % p == 0 for v in prod)
+
+
+@settings(max_examples=budget(10))
+@given(packings, st.integers(1, 3))
+def test_number_of_primes_does_not_change_answers(pk, n_primes):
+    pos, rad, c, sl, pin = pk
+    fn = FrictionalNetwork(pos, rad, c, sliding=sl, pinned=pin)
+    a, b = decompose_frictional(fn), decompose_frictional(fn, n_primes=n_primes, seed=5)
+    assert (a.rank, a.dof) == (b.rank, b.dof)
+    assert naive.partition(a.disk_cluster) == naive.partition(b.disk_cluster)
+    assert (a.overconstrained == b.overconstrained).all()
+    with pytest.raises(InvalidNetworkError, match="n_primes"):
+        decompose_frictional(fn, n_primes=0)
