@@ -247,7 +247,9 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     network : Network or tuple ``(n_sites, bonds)``
         The pebble game needs only the graph, so a pair of a site count and a
         bond array (shape (m, 2)) is accepted as well as a
-        :class:`~rigidity.Network`.
+        :class:`~rigidity.Network`.  A :class:`~rigidity.FrictionalNetwork`
+        is passed to :func:`~rigidity.decompose_frictional` (and returns its
+        result).
     k, l : int, default (2, 3)
         The (k, l) pebble game; (2, 3) is generic bar-joint rigidity in 2D.
     pinned : array_like, optional
@@ -307,6 +309,10 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     if getattr(network, "_is_frictional", False):  # a rigidity.FrictionalNetwork
         from .frictional import decompose_frictional
 
+        if (k, l) != (2, 3) or pinned is not None:
+            raise InvalidNetworkError(
+                "a FrictionalNetwork is decomposed by decompose_frictional; k, l and pinned= "
+                "do not apply")
         return decompose_frictional(network)
     positions = lengths = None
     if isinstance(network, Network):

@@ -326,3 +326,9 @@ def test_number_of_primes_does_not_change_answers(pk, n_primes):
     assert (a.overconstrained == b.overconstrained).all()
     with pytest.raises(InvalidNetworkError, match="n_primes"):
         decompose_frictional(fn, n_primes=0)
+
+
+def test_decompose_rejects_options_for_frictional():
+    pos, rad, c = TRIANGLE
+    with pytest.raises(InvalidNetworkError, match="decompose_frictional"):
+        decompose(FrictionalNetwork(pos, rad, c), k=3, l=3)
