@@ -37,15 +37,16 @@ Only verified, not proven:
 
 * That the count is exact (the upper bound is reached), with pinned disks
   contracted to one ground vertex that is never bipartite
-  (``tests/naive.py::fr_count_rank``).  It matched the SVD rank on 240
-  random touching packings of 5-10 disks (with and without pinned floors,
-  three-contact placements, sliding fractions 0.2-0.8) and on the gear
-  rings m = 3..8, plus the property test ``test_count_rule_...``.
+  (``tests/naive.py::fr_count_rank``).  It matched the SVD rank on
+  1140 random touching packings of 4-10 disks and on the gear rings
+  m = 3..8, plus the property test ``test_count_rule_...``.  The packings
+  mixed two-contact growth and three-contact (Apollonius) placements, with
+  sliding fractions 0.2-0.8; 570 of them had a pinned floor.
 * That :func:`decompose_frictional` equals the SVD oracle in rank, rigid
-  clusters and overconstrained contacts.  It did on 384 packings of 5-44
-  disks (growth with or without pinned floor, Apollonius placements,
-  rings), plus the property tests.  There the plain (3, 3) count was right
-  on 174 of 384.
+  clusters and overconstrained contacts.  It did on 684 packings of 5-60
+  disks (growth with or without a pinned floor, Apollonius placements,
+  rings), plus the property tests.  On those the plain (3, 3) count was
+  right on only 279 of 684.
 
 Not done: a near-linear combinatorial algorithm for the count, i.e. a pebble
 game with parity.  The count gives this criterion, derived but neither
