@@ -269,7 +269,7 @@ def test_exact_on_exactly_representable_special_geometry():
 @given(st.lists(st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False), min_size=1,
                 max_size=20) | st.lists(st.floats(-1e-30, 1e-30), min_size=1, max_size=5))
 def test_dyadic_residues_kernel_matches_fractions(values):
-    from rigidity.frictional import _residues
+    from rigidity._frictional_linalg import residues as _residues
 
     got = _residues(np.array(values), naive.P)
     assert got.tolist() == [naive.fr_residue(v) for v in values]
@@ -282,7 +282,7 @@ def test_assembly_and_elimination_kernels_match_dense_mod_p(pk):
     echelon kernel's independence flags = greedy prefix ranks; kernel
     vectors are null vectors."""
     from rigidity import _frictional_kernels as K
-    from rigidity.frictional import _system
+    from rigidity._frictional_linalg import system as _system
 
     pos, rad, c, sl, pin = pk
     if len(rad) > 14:

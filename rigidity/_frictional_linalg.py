@@ -1,0 +1,203 @@
+"""Exact linear algebra of the frictional decomposition (used by
+:mod:`rigidity.frictional`): random primes, exact residues of floats, the
+rows of the frictional matrix mod p, elimination and random null vectors,
+positions unwrapped across periodic sides, overconstrained regions."""
+
+from __future__ import annotations
+
+import random
+
+import numpy as np
+
+from rigidity import _frictional_kernels as K
+
+__all__ = ["random_prime", "regions", "residues", "solve_mod_p", "system"]
+
+
+def _is_prime(q: int) -> bool:
+    if q < 2:
+        return False
+    for s in (2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37):
+        if q % s == 0:
+            return q == s
+    d, k = q - 1, 0
+    while d % 2 == 0:
+        d, k = d // 2, k + 1
+    for a in (2, 7, 61):  # deterministic for q < 4.7e9
+        y = pow(a, d, q)
+        if y in (1, q - 1):
+            continue
+        for _ in range(k - 1):
+            y = y * y % q
+            if y == q - 1:
+                break
+        else:
+            return False
+    return True
+
+
+def _random_prime(rng: random.Random) -> int:
+    while True:
+        q = rng.randrange(2**30, 2**31) | 1
+        if _is_prime(q):
+            return q
+
+
+def _residues(values, p):
+    v = np.ascontiguousarray(values, dtype=np.float64).ravel()
+    mant, expo = np.frexp(v)
+    m = np.round(mant * 2.0**53).astype(np.int64)
+    return K.dyadic_residues_kernel(m, (expo - 53).astype(np.int64), p).reshape(np.shape(values))
+
+
+def _disk_order(fn):
+    """Reverse Cuthill-McKee order of the contact graph (low fill)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    n, c = fn.n_disks, fn.contacts
+    if c.shape[0] == 0:
+        return np.arange(n, dtype=np.int64)
+    A = coo_matrix((np.ones(c.shape[0]), (c[:, 0], c[:, 1])), shape=(n, n)).tocsr()
+    return np.asarray(reverse_cuthill_mckee(A + A.T, symmetric_mode=True), dtype=np.int64)
+
+
+def _unwrap_shifts(fn):
+    """Integer box shifts per disk that unwrap the positions along a
+    breadth-first tree of the contacts (disk j = disk i + contact vector)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order
+
+    n, c = fn.n_disks, fn.contacts
+    wind = np.zeros((n, 2), dtype=np.int64)
+    if c.shape[0] == 0:
+        return wind
+    m = c.shape[0]
+    # edge ids +1 as data (both directions), to recover the contact of each tree edge
+    A = coo_matrix((np.concatenate([np.arange(1, m + 1), -np.arange(1, m + 1)]),
+                    (np.concatenate([c[:, 0], c[:, 1]]), np.concatenate([c[:, 1], c[:, 0]]))),
+                   shape=(n, n)).tocsr()
+    seen = np.zeros(n, dtype=bool)
+    for root in range(n):
+        if seen[root]:
+            continue
+        order, pred = breadth_first_order(A, root, directed=True, return_predecessors=True)
+        seen[order] = True
+        for v in order[1:]:
+            u = pred[v]
+            e = int(A[u, v])
+            # e > 0: contact (u, v) with d = x_v - x_u - s L; else contact (v, u)
+            s = fn._shift[abs(e) - 1]
+            wind[v] = wind[u] - s if e > 0 else wind[u] + s
+    return wind
+
+
+def _transpose_csr(ptr, cols, vals, ncols):
+    rows = np.repeat(np.arange(ptr.shape[0] - 1, dtype=np.int64), np.diff(ptr))
+    order = np.argsort(cols, kind="stable")
+    tptr = np.zeros(ncols + 1, dtype=np.int64)
+    np.cumsum(np.bincount(cols, minlength=ncols), out=tptr[1:])
+    return tptr, rows[order], vals[order]
+
+
+def _system(fn, p):
+    """Residues and CSR rows of the frictional matrix mod p."""
+    n = fn.n_disks
+    free = np.ones(n, dtype=bool)
+    free[fn.pinned] = False
+    order = _disk_order(fn)
+    pos_in = np.empty(n, dtype=np.int64)
+    pos_in[order] = np.arange(n)
+    colbase = np.full(n, -1, dtype=np.int64)
+    fo = order[free[order]]
+    colbase[fo] = 3 * np.arange(fo.shape[0], dtype=np.int64)
+    ncols = 3 * fo.shape[0]
+    c = fn.contacts
+    rx = _residues(fn.positions[:, 0], p)
+    ry = _residues(fn.positions[:, 1], p)
+    dx = (rx[c[:, 1]] - rx[c[:, 0]]) % p
+    dy = (ry[c[:, 1]] - ry[c[:, 0]]) % p
+    if fn._box is not None:
+        for ax, d in ((0, dx), (1, dy)):
+            if not np.isnan(fn._box[ax]):
+                L = int(_residues(np.array([fn._box[ax]]), p)[0])
+                d -= (fn._shift[:, ax] % p) * L % p
+                d %= p
+    rad = _residues(fn.radii, p)
+    if fn._box is not None:  # unwrapped coordinates (for the rigid-motion signatures)
+        wind = _unwrap_shifts(fn)
+        for ax, r in ((0, rx), (1, ry)):
+            if not np.isnan(fn._box[ax]):
+                L = int(_residues(np.array([fn._box[ax]]), p)[0])
+                r += (wind[:, ax] % p) * L % p
+                r %= p
+    # contacts in the order of their first disk: rows meet pivots near them
+    corder = np.argsort(np.minimum(pos_in[c[:, 0]], pos_in[c[:, 1]]), kind="stable")
+    ptr, cols, vals, owner = K.assemble_kernel(
+        np.ascontiguousarray(c[corder]), np.ascontiguousarray(~fn.sliding[corder]),
+        np.ascontiguousarray(dx[corder]), np.ascontiguousarray(dy[corder]), rad, colbase, p)
+    return ptr, cols, vals, corder[owner], ncols, colbase, rx, ry
+
+
+def _solve_mod_p(fn, primes, gen):
+    """Rank at each prime; clusters and self-stress support at the best one."""
+    best = None
+    for p in primes:
+        ptr, cols, vals, owner, ncols, colbase, rx, ry = _system(fn, p)
+        elim = K.echelon_kernel(ptr, cols, vals, ncols, p)
+        rank = int(elim[0].sum())
+        if best is None or rank > best[0]:
+            best = (rank, p, elim, (ptr, cols, vals, owner, ncols, colbase, rx, ry))
+    rank, p, (indep, ls, ll, pc, pv, _), (ptr, cols, vals, owner, ncols, colbase, rx, ry) = best
+    # two random motions -> per-disk rigid-motion signatures
+    sig = np.concatenate([
+        K.disk_signature_kernel(
+            K.kernel_vector_kernel(ls, ll, pc, pv, gen.integers(0, p, ncols), p),
+            colbase, rx, ry, p)
+        for _ in range(2)], axis=1)
+    # two random self-stresses (null vectors of M^T) -> overconstrained rows
+    tptr, tcols, tvals = _transpose_csr(ptr, cols, vals, ncols)
+    nrows = ptr.shape[0] - 1
+    tindep, tls, tll, tpc, tpv, _ = K.echelon_kernel(tptr, tcols, tvals, nrows, p)
+    if int(tindep.sum()) != rank:  # pragma: no cover - internal consistency check
+        raise RuntimeError("row and column ranks differ mod p (a bug)")
+    over_rows = np.zeros(nrows, dtype=bool)
+    for _ in range(2):
+        over_rows |= K.kernel_vector_kernel(tls, tll, tpc, tpv, gen.integers(0, p, nrows), p) != 0
+    return rank, indep, owner, sig, over_rows
+
+
+def _regions(n, c, over, pinned):
+    """Overconstrained contacts joined through shared free disks."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = c.shape[0]
+    region = np.full(m, -1, dtype=np.int64)
+    idx = np.flatnonzero(over)
+    if idx.size == 0:
+        return region, 0
+    freeflag = np.ones(n, dtype=bool)
+    freeflag[pinned] = False
+    # bipartite graph contacts (0..m-1) -- free disks (m..m+n-1)
+    rows, cols = [], []
+    for side in range(2):
+        v = c[idx, side]
+        keep = freeflag[v]
+        rows.append(idx[keep])
+        cols.append(m + v[keep])
+    r = np.concatenate(rows)
+    q = np.concatenate(cols)
+    A = coo_matrix((np.ones(r.size), (r, q)), shape=(m + n, m + n))
+    _, lab = connected_components(A, directed=False)
+    lab = lab[idx]
+    relabel = {}
+    region[idx] = [relabel.setdefault(int(v), len(relabel)) for v in lab]
+    return region, len(relabel)
+
+
+random_prime = _random_prime
+residues = _residues
+system = _system
+solve_mod_p = _solve_mod_p
+regions = _regions
