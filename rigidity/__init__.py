@@ -17,6 +17,12 @@ from .exceptions import (
     MemoryLimitError,
     RigidityError,
 )
+from .frictional import (
+    FrictionalDecomposition,
+    FrictionalNetwork,
+    decompose_frictional,
+    plain_33_count,
+)
 from .lattices import triangular_lattice, triangular_lattice_bonds
 from .mechanics import (
     ContactState,
@@ -52,6 +58,10 @@ __all__ = [
     "percolation_sweep",
     "SweepResult",
     "TorusDecomposition",
+    "FrictionalNetwork",
+    "FrictionalDecomposition",
+    "decompose_frictional",
+    "plain_33_count",
     "solve_unilateral",
     "rigid_limit",
     "ContactState",

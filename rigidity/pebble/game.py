@@ -19,6 +19,7 @@ import numpy as np
 
 from rigidity._validation import validate_bonds, validate_kl, validate_n_sites, validate_pinned
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
+from rigidity.frictional.decomposition import FrictionalNetwork, decompose_frictional
 from rigidity.network import Network
 
 from . import _game_kernels as K
@@ -369,7 +370,9 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     network : Network or tuple ``(n_sites, bonds)``
         The pebble game needs only the graph, so a pair of a site count and a
         bond array (shape (m, 2)) is accepted as well as a
-        :class:`~rigidity.Network`.
+        :class:`~rigidity.Network`.  A :class:`~rigidity.FrictionalNetwork`
+        is passed to :func:`~rigidity.decompose_frictional` (and returns its
+        result).
     k, l : int, default (2, 3)
         The (k, l) pebble game; (2, 3) is generic bar-joint rigidity in 2D.
     pinned : array_like, optional
@@ -432,6 +435,12 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     >>> d.n_redundant, int(d.overconstrained.sum()), d.is_rigid, d.is_isostatic
     (1, 6, True, False)
     """
+    if isinstance(network, FrictionalNetwork):
+        if (k, l) != (2, 3) or pinned is not None or torus:
+            raise InvalidNetworkError(
+                "a FrictionalNetwork is decomposed by decompose_frictional; k, l, pinned= and "
+                "torus= do not apply")
+        return decompose_frictional(network)
     if torus:
         check_torus_call(network, k, l, pinned)
         return decompose_torus(network, order=order, triangularize=triangularize)
