@@ -124,8 +124,8 @@ def phase_length(n_contacts):
     return max(BLOCK_MAXITER, int(math.ceil(math.sqrt(n_contacts))))
 
 
-def _block_phase(R, ks, eps, F, B0, n_sites, bonds, pinned, count):
-    """At most :func:`phase_length` semismooth Newton iterations from the working
+def _block_phase(R, ks, eps, F, B0, n_sites, bonds, pinned, count, cap=None):
+    """At most :func:`phase_length` (or ``cap``) semismooth Newton iterations from the working
     set ``B0`` (see :func:`block_active_set`).  Returns ``(True, f, u)`` at a
     KKT point, else ``(False, why, x, qx, unbounded)``: the reason, the best
     feasible forces met (``None`` if none) and their objective."""
@@ -133,7 +133,7 @@ def _block_phase(R, ks, eps, F, B0, n_sites, bonds, pinned, count):
     escale = float(np.abs(eps).max()) if m else 0.0
     Fscale = float(np.abs(F).max()) if F.size else 0.0
     x = qx = None  # best feasible forces so far and their objective
-    cap = phase_length(R.shape[0])
+    cap = phase_length(R.shape[0]) if cap is None else cap
     why = f"{cap} block iterations"
     A = np.asarray(B0, dtype=bool).copy()
     u = None

@@ -49,13 +49,15 @@ def lp_forces(R, eps, F, method="highs-ipm"):
 
 class Counter:
     """Work done by one solve: linear solves (each one sparse factorisation,
-    or a MINRES run), pebble games, block and single-pivot iterations."""
+    or a MINRES run), pebble games, block and single-pivot iterations,
+    interior-point iterations."""
 
     __slots__ = ("factorizations", "pebble_games", "block", "pivots", "fallback", "lp",
-                 "escapes", "continuation")
+                 "escapes", "continuation", "ipm")
 
     def __init__(self):
         self.factorizations = self.pebble_games = self.block = self.pivots = self.escapes = 0
+        self.ipm = 0
         self.continuation = False
         self.fallback = ""
         self.lp = False

@@ -79,6 +79,9 @@ class ContactState:
         Linear programs solved by the active-set method because a working set
         recurred at a degenerate point (cycling; see
         :func:`solve_unilateral`); 0 in every run we have seen.
+    ipm_iterations : int
+        Interior-point (Clarabel) iterations of the default methods
+        (``method`` starting with ``"ipm"``), not counted in ``iterations``.
     """
 
     active: np.ndarray
@@ -97,6 +100,7 @@ class ContactState:
     pebble_games: int = 0
     used_lp: bool = True
     degeneracy_lps: int = 0
+    ipm_iterations: int = 0
 
     def __repr__(self):
         return (
@@ -117,7 +121,8 @@ def _setup(network, mismatch, loads):
     return eps, F_all, free, R
 
 
-def _state(network, R, free, eps, F_all, f, u, ks_inv, iterations, method, scale, work=None):
+def _state(network, R, free, eps, F_all, f, u, ks_inv, iterations, method, scale, work=None,
+           ipm_iterations=0):
     n = network.n_sites
     F = F_all[free].reshape(-1)
     gaps = eps - R @ u
@@ -138,6 +143,7 @@ def _state(network, R, free, eps, F_all, f, u, ks_inv, iterations, method, scale
         **({} if work is None else dict(factorizations=work.factorizations,
                                         pebble_games=work.pebble_games, used_lp=work.lp,
                                         degeneracy_lps=work.escapes)),
+        ipm_iterations=int(ipm_iterations if work is None else work.ipm),
     )
 
 

@@ -419,16 +419,17 @@ def validate_lp_method(lp_method, methods):
 
 
 def validate_unilateral_start(method, initial, n_bonds):
-    """Check ``method`` (``"block"`` or ``"active-set"``) and ``initial`` (None,
+    """Check ``method`` (``"ipm"``, ``"block"`` or ``"active-set"``) and ``initial`` (None,
     a :class:`~rigidity.ContactState` of the same contacts, or a bool array
     of closed contacts) of :func:`~rigidity.solve_unilateral`; return the
     initial working set (bool array, shape ``(n_bonds,)``) or None."""
-    if method not in ("block", "active-set"):
-        raise InvalidNetworkError(f"method must be 'block' or 'active-set'; got {method!r}")
+    if method not in ("ipm", "block", "active-set"):
+        raise InvalidNetworkError(
+            f"method must be 'ipm', 'block' or 'active-set'; got {method!r}")
     if initial is None:
         return None
-    if method != "block":
-        raise InvalidNetworkError("initial= is used by method='block' only")
+    if method == "active-set":
+        raise InvalidNetworkError("initial= is used by method='ipm' and 'block' only")
     act = getattr(initial, "active", initial)
     arr = np.asarray(act)
     if arr.dtype != np.bool_ or arr.shape != (n_bonds,):

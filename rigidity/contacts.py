@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _contact_ipm as _ipm
 from ._contact_block import (  # noqa: F401  (constants re-exported)
     BLOCK_MAXITER,
     BLOCK_STALL,
@@ -65,7 +66,7 @@ __all__ = ["ContactState", "solve_unilateral", "rigid_limit", "disk_contacts"]
 
 # ------------------------------------------------------------------ soft
 def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *,
-                     maxiter=None, method="block", initial=None) -> ContactState:
+                     maxiter=None, method="ipm", initial=None) -> ContactState:
     """Equilibrium of push-only elastic contacts (small displacements).
 
     Every bond is a candidate contact with force ``f_b = scale k_b max(0,
@@ -88,22 +89,33 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
         ``50 + 4 n_bonds`` plus the block phases: at most ``2 +
         CONTINUATION_DEPTH = 4`` phases of ``max(60, ceil(sqrt(n_bonds)))``
         iterations).
-    method : {"block", "active-set"}, default "block"
-        ``"block"``: the primal-dual active-set method with its safeguard;
+    method : {"ipm", "block", "active-set"}, default "ipm"
+        ``"ipm"``: an interior point (Clarabel) identifies the closed
+        contacts, the block method makes the answer exact from there (see
+        Notes); ``"block"``: the primal-dual active-set method with its
+        safeguard, from ``initial`` or all contacts closed;
         ``"active-set"``: the single-pivot primal active-set method from the
-        rigid-limit LP vertex (slower; kept as a reference).
+        rigid-limit LP vertex (slowest).  The last two are kept as
+        references.
     initial : ContactState or ndarray of bool, optional
-        ``"block"`` only: the first working set (closed contacts), e.g. the
-        state at the previous scale of a sweep (a warm start); default all
-        candidate contacts closed.  It changes the path, not the answer.
+        ``"ipm"`` and ``"block"``: a first working set (closed contacts),
+        e.g. the state at the previous scale of a sweep (a warm start).
+        ``"ipm"`` runs at most ``WARM_MAXITER = 10`` block iterations from it
+        and calls the interior point only if they do not converge;
+        ``"block"`` starts there (default all candidate contacts closed).
+        It changes the path, not the answer.
 
     Returns
     -------
     ContactState
-        ``method`` names what ran (``"primal-dual-active-set"``, or
-        ``"primal-dual-active-set+active-set"`` when the safeguard took
-        over, or ``"active-set"``); ``iterations`` the steps, and
-        ``factorizations``, ``pebble_games``, ``used_lp`` the work.
+        ``method`` names what ran: ``"ipm+polish"`` (the exact solve on
+        the interior point's contacts passed the KKT test), ``"ipm+block"``
+        (block iterations corrected that set), ``"warm+block"`` (converged
+        from ``initial``), ``"primal-dual-active-set"``, with
+        ``"+continuation"`` / ``"+active-set"`` when those phases ran, or
+        ``"active-set"``; ``iterations`` the active-set steps, and
+        ``ipm_iterations``, ``factorizations``, ``pebble_games``,
+        ``used_lp`` the work.
 
     Raises
     ------
@@ -117,7 +129,8 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
         candidate contacts, or unbalanced loads without pinned sites); the
         energy would decrease without bound.
     ConvergenceError
-        ``maxiter`` reached.
+        ``maxiter`` reached, or the interior point stopped without the
+        status ``Solved`` (the message names its status).
 
     Notes
     -----
@@ -250,9 +263,24 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     times the force scale (rounding of a contact exactly at its threshold)
     are reported as 0, so ``active`` does not depend on rounding.
 
-    Cost (``benchmarks/bench_contacts.py``): one or two sparse
-    factorisations of a 2D sub-network per block iteration; see the README
-    section "Unilateral contacts: speed" for measured times.
+    ``method="ipm"`` (the default): Clarabel solves the force QP to its
+    default tolerance (1e-8; :mod:`rigidity._contact_ipm`), and a contact is
+    taken as closed when its force, relative to the force scale, exceeds its
+    multiplier ``(R u - eps)_b + f_b / (scale k_b)`` relative to the length
+    scale; contacts where both are below ``10 sqrt(accuracy)`` (Clarabel's
+    reported residuals and gap) are *ambiguous* and taken as closed.  That
+    set is only a start: the block method above runs from it, so its first
+    iteration is the exact sub-network solve on that set with the KKT test
+    (``"ipm+polish"`` when it passes); a contact put on the wrong side costs
+    further iterations, never a wrong answer.  Clarabel reporting the loads
+    infeasible is checked by the rigid-limit LP (HiGHS), which raises
+    :class:`FloppyNetworkError`.
+
+    Cost (``benchmarks/bench_contacts.py``): one interior point (about 15-25
+    iterations, each a sparse factorisation of the ``(2 m + N)``-square KKT
+    matrix) and one or two sparse factorisations of a 2D sub-network per
+    block iteration; see the README section "Unilateral contacts: speed"
+    for measured times.
 
     Examples
     --------
@@ -268,18 +296,15 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     >>> st.active.tolist(), np.round(st.forces, 6).tolist()
     ([True, False], [1.0, 0.0])
     >>> st.method, st.iterations, st.n_redundant, bool(st.relative_residual < 1e-12)
-    ('primal-dual-active-set', 1, 0, True)
-
-    (With both contacts closed the far disk is pulled by exactly zero: a
-    degenerate KKT point, found by the first block iteration.)
+    ('ipm+polish', 1, 0, True)
 
     Warm start at a larger scale from that state; the single-pivot method
     agrees:
 
     >>> st2 = solve_unilateral(net, 100.0, [0.01, -0.2], [[0, 0], [0, 0], [0, -1]],
     ...                        scale=10.0, initial=st)
-    >>> st2.iterations, st2.used_lp
-    (1, False)
+    >>> st2.method, st2.iterations, st2.used_lp
+    ('warm+block', 1, False)
     >>> old = solve_unilateral(net, 100.0, [0.01, -0.2], [[0, 0], [0, 0], [0, -1]],
     ...                        scale=10.0, method="active-set")
     >>> old.method, bool(np.allclose(old.forces, st2.forces, rtol=1e-12, atol=0))
@@ -302,6 +327,10 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     try:
         if F.size == 0:  # nothing free: nothing moves
             f, u, iters, name = np.zeros(m), np.zeros(0), 0, "active-set"
+        elif method == "ipm":
+            f, u, iters, name = _ipm.unilateral(
+                R, ks, eps, F, B0, *args, maxiter, lambda: _lp(network, R, eps, F)[0], work,
+                gauge, lambda: _lp(network, R, eps, F))
         elif method == "active-set":
             f0 = _lp(network, R, eps, F)[0]
             work.lp = True
@@ -320,6 +349,10 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
         raise ConvergenceError(
             f"solve_unilateral stopped after {exc.iterations} active-set iterations: "
             f"{exc.why}") from None
+    except _ipm.IpmFailed as exc:
+        raise ConvergenceError(f"solve_unilateral: the interior point (Clarabel) stopped "
+                               f"after {exc.iterations} iterations with status "
+                               f"{exc.status!r}") from None
     if network.pinned.size == 0 and free.size:
         pos = _unwrapped(network.positions, network.bonds, network.bond_vectors(), network.box)
         u = _project_out(u, _trivial_motions(pos, free, R))
@@ -340,7 +373,7 @@ def _free_gauge(network, R, free):
 
 # ----------------------------------------------------------------- rigid
 def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL,
-                lp_method="highs-ipm") -> ContactState:
+                lp_method="ipm") -> ContactState:
     """Contact forces of rigid grains: the limit ``scale -> infinity`` of
     :func:`solve_unilateral`, as a linear program.
 
@@ -353,10 +386,16 @@ def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL,
     active_rtol : float, default 1e-9
         A contact is active when its force exceeds ``active_rtol`` times the
         largest load or force; smaller LP forces are set to 0.
-    lp_method : {"highs-ipm", "highs-ds"}, default "highs-ipm"
-        ``scipy.optimize.linprog`` method: HiGHS interior point followed by
-        its crossover to a basic solution (the default, also what
-        :func:`solve_unilateral` uses), or the HiGHS dual simplex.  Both return a vertex (checked: an
+    lp_method : {"ipm", "highs-ipm", "highs-ds"}, default "ipm"
+        ``"ipm"``: Clarabel's interior point identifies the closed contacts,
+        extended by a pebble game to a basis, whose square solve gives a
+        vertex accepted by an exact KKT test (``method = "ipm+vertex"``);
+        when it fails (or without pinned sites) the HiGHS interior point
+        runs (``"ipm+highs-ipm"``).  Else a ``scipy.optimize.linprog``
+        method: HiGHS interior point followed by
+        its crossover to a basic solution (also what
+        :func:`solve_unilateral` uses for its LP), or the HiGHS dual simplex.
+        Both return a vertex (checked: an
         interior-point result with more positive forces than equations is
         re-solved by the dual simplex, and ``method`` says so) to HiGHS'
         default feasibility tolerance 1e-7; on the layered piles of
@@ -367,8 +406,8 @@ def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL,
     -------
     ContactState
         ``scale = inf``, ``method`` the LP method that ran, ``iterations``
-        its iterations; ``displacements`` are the LP dual variables (one optimal
-        choice) and ``gaps = eps - R u <= 0``.
+        its iterations (``"ipm+vertex"``: Clarabel's); ``displacements`` are
+        the LP dual variables (one optimal choice) and ``gaps = eps - R u <= 0``.
 
     Raises
     ------
@@ -412,8 +451,9 @@ def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL,
     is unique and non-degenerate.  The interior point alone would not do:
     without crossover its optimum of a degenerate LP is interior to the
     optimal face (every contact active, redundant); crossover moves it to a
-    vertex.  Cost: the LP dominates; 0.9 s (interior point) and 6.6 s (dual
-    simplex) for 3025 disks, 9184 candidate contacts.
+    vertex, and so does the basis solve of ``lp_method="ipm"`` (a square,
+    regular ``R_B``: at most ``N`` positive forces).  Cost: the LP
+    dominates (see ``benchmarks/bench_contacts.py``).
 
     Examples
     --------
@@ -430,19 +470,37 @@ def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL,
     ([True, False, True], 0)
     >>> bool(st.relative_residual < 1e-12), bool(st.gaps.max() < 1e-12)
     (True, True)
-    >>> ipm = rigid_limit(net, [0.01, -0.02, 0.005], loads=[[0, 0]] * 3 + [[0, -1]],
-    ...                   lp_method="highs-ipm")
-    >>> ipm.method, bool(np.abs(ipm.forces - st.forces).max() < 1e-9)
-    ('highs-ipm', True)
+    >>> hi = rigid_limit(net, [0.01, -0.02, 0.005], loads=[[0, 0]] * 3 + [[0, -1]],
+    ...                  lp_method="highs-ipm")
+    >>> st.method, hi.method, bool(np.abs(hi.forces - st.forces).max() < 1e-9)
+    ('ipm+vertex', 'highs-ipm', True)
     """
     eps, F_all, free, R = _setup(network, mismatch, loads)
     if not (isinstance(active_rtol, (int, float)) and 0 < active_rtol < 1):
         raise InvalidNetworkError(f"active_rtol must be a number in (0, 1); got {active_rtol!r}")
-    lp_method = validate_lp_method(lp_method, LP_METHODS)
+    lp_method = validate_lp_method(lp_method, ("ipm",) + LP_METHODS)
     check_elastic_range(np.ones(1), eps, F_all)
     F = F_all[free].reshape(-1)
     m = network.n_bonds
-    f, u, nit, lp_method = _lp(network, R, eps, F, lp_method)
+    out = None
+    if lp_method == "ipm":
+        _check_pinned_overlap(network, eps)
+        try:
+            out = _ipm.rigid(R, eps, F, network.n_sites, network.bonds, network.pinned,
+                             lambda: _lp(network, R, eps, F))
+        except _ipm.IpmFailed as exc:
+            raise ConvergenceError(f"rigid_limit: the interior point (Clarabel) stopped after "
+                                   f"{exc.iterations} iterations with status "
+                                   f"{exc.status!r}") from None
+    if out is not None:
+        f, u, nit = out
+        lp_method = "ipm+vertex"
+    else:
+        ran = lp_method == "ipm" and network.pinned.size and F.size
+        f, u, nit, lp_method = _lp(network, R, eps, F,
+                                   "highs-ipm" if lp_method == "ipm" else lp_method)
+        lp_method = ("ipm+" if ran else "") + lp_method
     top = max(float(np.abs(F).max()) if F.size else 0.0, float(f.max()) if m else 0.0)
     f = np.where(f > active_rtol * top, f, 0.0)
-    return _state(network, R, free, eps, F_all, f, u, np.zeros(m), nit, lp_method, np.inf)
+    return _state(network, R, free, eps, F_all, f, u, np.zeros(m), nit, lp_method, np.inf,
+                  ipm_iterations=nit if lp_method == "ipm+vertex" else 0)

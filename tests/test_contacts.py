@@ -232,7 +232,7 @@ def test_rigid_limit_example_and_repr():
     st_ = rigid_limit(net, [0.01, -0.02, 0.005], F)
     assert isinstance(st_, ContactState)
     assert "ContactState(" in repr(st_) and "n_active=2" in repr(st_)
-    assert st_.scale == np.inf and st_.method == "highs-ipm"
+    assert st_.scale == np.inf and st_.method == "ipm+vertex"
     for a in (st_.forces, st_.gaps, st_.active, st_.displacements):
         with pytest.raises(ValueError):
             a[0] = 0

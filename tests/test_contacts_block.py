@@ -78,7 +78,7 @@ def test_block_matches_slsqp(seed, scale):
 @given(packings(max_layers=3, max_cols=5), st.sampled_from([1e-2, 1.0, 30.0, 1e3]))
 def test_block_agrees_with_single_pivot(p, s):
     net, eps, F = p.network, p.mismatch, p.loads
-    new = solve_unilateral(net, 1.0, eps, F, scale=s)
+    new = solve_unilateral(net, 1.0, eps, F, scale=s, method="block")
     old = solve_unilateral(net, 1.0, eps, F, scale=s, method="active-set")
     assert old.method == "active-set" and new.method.startswith("primal-dual")
     ks = s * np.ones(net.n_bonds)
@@ -95,8 +95,8 @@ def test_warm_start_sweep_and_safeguard(monkeypatch):
     net, eps, F = p.network, p.mismatch, p.loads
     prev, warm_iters = None, []
     for s in (0.01, 0.1, 1.0):
-        cold = solve_unilateral(net, 1.0, eps, F, scale=s)
-        warm = solve_unilateral(net, 1.0, eps, F, scale=s, initial=prev)
+        cold = solve_unilateral(net, 1.0, eps, F, scale=s, method="block")
+        warm = solve_unilateral(net, 1.0, eps, F, scale=s, initial=prev, method="block")
         check_contact_law(warm, net, eps, F, ks=s * np.ones(net.n_bonds))
         np.testing.assert_allclose(warm.forces, cold.forces, rtol=0,
                                    atol=1e-9 * float(cold.forces.max()))
@@ -106,7 +106,7 @@ def test_warm_start_sweep_and_safeguard(monkeypatch):
     assert min(warm_iters) < 20
     # the safeguard: one block iteration only, then the single-pivot method
     monkeypatch.setattr(block, "phase_length", lambda m: 1)
-    forced = solve_unilateral(net, 1.0, eps, F, scale=1.0)
+    forced = solve_unilateral(net, 1.0, eps, F, scale=1.0, method="block")
     assert forced.method == "primal-dual-active-set+active-set" and forced.used_lp
     check_contact_law(forced, net, eps, F, ks=np.ones(net.n_bonds))
     np.testing.assert_allclose(forced.forces, prev.forces, rtol=0,
@@ -166,12 +166,12 @@ def test_continuation_from_softer_grains(monkeypatch):
     from rigidity import rigid_limit
     rl = rigid_limit(net, eps, F)
     lam = float(np.mean(rl.forces[rl.active])) / float(np.abs(eps).mean())  # I = 1
-    cont = solve_unilateral(net, 1.0, eps, F, scale=lam)
+    cont = solve_unilateral(net, 1.0, eps, F, scale=lam, method="block")
     assert cont.method == "primal-dual-active-set+continuation"
     check_contact_law(cont, net, eps, F, ks=lam * np.ones(net.n_bonds))
     single = solve_unilateral(net, 1.0, eps, F, scale=lam, method="active-set")
     monkeypatch.setattr(block, "CONTINUATION_DEPTH", 0)
-    off = solve_unilateral(net, 1.0, eps, F, scale=lam)
+    off = solve_unilateral(net, 1.0, eps, F, scale=lam, method="block")
     assert "+continuation" not in off.method
     fs = float(single.forces.max())
     for st_ in (cont, off):

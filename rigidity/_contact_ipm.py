@@ -1,0 +1,219 @@
+"""Interior-point start for unilateral contacts and the rigid limit (private).
+
+The force QP of :func:`rigidity.solve_unilateral` (and its ``scale ->
+infinity`` limit, the LP of :func:`rigidity.rigid_limit`) is solved by the
+interior-point method Clarabel to moderate accuracy; its output only
+*identifies* the closed contacts.  The answer is then made exact on that
+set by the existing machinery: the sub-network solve and KKT test of the
+block method (soft contacts), or a square basis solve with its KKT test
+(rigid limit).  Arrays in, arrays out.
+
+Formulation (forces ``x = f``, Clarabel's ``min 1/2 x'Px + q'x`` s.t. ``Ax
++ s = b``, ``s`` in a cone)::
+
+    P = diag(1 / ks)  (0 in the rigid limit),   q = -eps,
+    [ R^T ] f + s = [ -F ],   s[:N] = 0 (equilibrium),  s[N:] >= 0 (f >= 0).
+    [ -I  ]         [  0 ]
+
+Clarabel's dual variables are then ``z[:N] = u`` (displacements) and ``z[N:]
+= lam = (R u)_b - eps_b + f_b / ks_b`` (minus the gap ``h`` left once a
+contact's own compliance is removed): at the solution ``f_b lam_b = 0``
+with ``f_b > 0`` on the closed contacts and ``lam_b > 0`` on the open ones.
+(The equivalent displacement form ``x = [u, s]``, ``min 1/2 sum ks s^2 - F
+. u`` s.t. ``s >= eps - R u``, ``s >= 0``, has ``m`` more variables and ran
+no faster on the benchmark piles; ``benchmarks/bench_contacts.py`` times it
+as the plain Clarabel reference.)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from rigidity._contact_block import _block_phase, block_active_set
+from rigidity._contact_linalg import GAP_RTOL, STEP_RTOL, spanning_working_set
+
+#: a contact is *ambiguous* (its state not told by the interior point)
+#: when both ``f_b / f_scale`` and ``lam_b / l_scale`` are below ``BAND_FACTOR
+#: * sqrt(accuracy)``, ``accuracy`` the largest of Clarabel's reported
+#: relative primal and dual residuals and duality gap (each complementary
+#: product ``f_b lam_b`` is of the order of that accuracy at the end)
+BAND_FACTOR = 10.0
+#: with ``initial=`` the block method first runs at most this many
+#: iterations from that working set (a sweep's warm start) before the
+#: interior point is called
+WARM_MAXITER = 10
+#: the relative equilibrium residual a rigid-limit basis solve must reach
+VERTEX_RTOL = 1e-12
+
+
+class IpmFailed(Exception):
+    """Clarabel stopped without ``Solved``; ``status`` names how."""
+
+    def __init__(self, status, iterations):
+        super().__init__(status)
+        self.status = status
+        self.iterations = iterations
+
+
+@dataclass(frozen=True)
+class IpmPoint:
+    """Clarabel's (approximate) solution: forces, displacements, ``lam``,
+    iterations and the accuracy it reports."""
+
+    f: np.ndarray
+    u: np.ndarray
+    lam: np.ndarray
+    iterations: int
+    accuracy: float
+
+
+def clarabel_forces(R, ks_inv, eps, F):
+    """The force QP (``ks_inv = 1 / ks``) or, with ``ks_inv = 0``, the LP, by
+    Clarabel with its default tolerances (1e-8).  Returns an
+    :class:`IpmPoint`; raises :class:`IpmFailed` unless the status is
+    ``Solved``."""
+    import clarabel
+
+    m, N = R.shape
+    P = sp.diags(np.asarray(ks_inv, dtype=np.float64)).tocsc() if np.any(ks_inv) \
+        else sp.csc_matrix((m, m))
+    A = sp.vstack([R.T, -sp.identity(m, format="csr")]).tocsc()
+    b = np.concatenate([-F, np.zeros(m)])
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    cones = [clarabel.ZeroConeT(N), clarabel.NonnegativeConeT(m)]
+    sol = clarabel.DefaultSolver(P, -eps, A, b, cones, settings).solve()
+    status = str(sol.status)
+    if status != "Solved":
+        raise IpmFailed(status, int(sol.iterations))
+    x = np.asarray(sol.x, dtype=np.float64)
+    z = np.asarray(sol.z, dtype=np.float64)
+    gap = abs(sol.obj_val - sol.obj_val_dual) / max(1.0, abs(sol.obj_val))
+    acc = max(float(sol.r_prim), float(sol.r_dual), float(gap), np.finfo(float).eps)
+    return IpmPoint(f=x, u=z[:N], lam=z[N:], iterations=int(sol.iterations), accuracy=acc)
+
+
+def _scales(R, eps, F, pt):
+    fscale = max(float(np.abs(F).max()) if F.size else 0.0,
+                 float(np.abs(pt.f).max()) if pt.f.size else 0.0)
+    lscale = (float(np.abs(eps).max()) if eps.size else 0.0) + \
+        (float(np.abs(R @ pt.u).max()) if eps.size else 0.0)
+    return fscale or 1.0, lscale or 1.0
+
+
+def closed_contacts(R, eps, F, pt):
+    """The closed contacts told by the interior point ``pt``: ``f_b / f_scale
+    >= lam_b / l_scale`` (the larger member of the complementary pair), and
+    every *ambiguous* contact (both below ``BAND_FACTOR *
+    sqrt(pt.accuracy)``).  Returns ``(closed, ambiguous)``, bool arrays.
+
+    This is a start, not a decision: the KKT test of the exact solve that
+    follows accepts or corrects it, so no contact's state is decided by
+    the interior point's rounding."""
+    fscale, lscale = _scales(R, eps, F, pt)
+    a = np.maximum(pt.f, 0.0) / fscale
+    c = np.maximum(pt.lam, 0.0) / lscale
+    band = BAND_FACTOR * np.sqrt(pt.accuracy)
+    ambiguous = np.maximum(a, c) <= band
+    return (a >= c) | ambiguous, ambiguous
+
+
+def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, count, gauge,
+               infeasible):
+    """Soft contacts: ``(f, u, iterations, name)``.
+
+    With a warm start ``B0``: at most ``WARM_MAXITER`` block iterations
+    from it (``"warm+block"`` when they reach the KKT point).  Otherwise (or
+    if they do not) the interior point, then the block method of
+    :func:`rigidity._contact_block.block_active_set` from its closed
+    contacts: the first iteration is the exact solve on that set and its
+    KKT test (``"ipm+polish"`` when it passes), later ones correct the set
+    (``"ipm+block"``, with ``"+continuation"`` / ``"+active-set"`` when
+    those ran).  ``infeasible()`` is called when Clarabel reports the loads
+    infeasible (it raises the diagnosis); any other status but ``Solved``
+    raises :class:`IpmFailed`."""
+    args = (n_sites, bonds, pinned)
+    if B0 is not None:
+        res = _block_phase(R, ks, eps, F, B0, *args, count, cap=WARM_MAXITER)
+        if res[0]:
+            return res[1], res[2], count.block, "warm+block"
+    try:
+        pt = clarabel_forces(R, 1.0 / ks, eps, F)
+    except IpmFailed as exc:
+        if "Infeasible" in exc.status:
+            infeasible()
+        raise
+    count.ipm += pt.iterations
+    closed, _ = closed_contacts(R, eps, F, pt)
+    before = count.block
+    f, u, iters = block_active_set(R, ks, eps, F, closed, *args, maxiter, feasible, count,
+                                   gauge=gauge)
+    if count.block - before == 1 and not count.continuation and not count.fallback:
+        name = "ipm+polish"
+    else:
+        name = ("ipm+block" + ("+continuation" if count.continuation else "")
+                + ("+active-set" if count.fallback else ""))
+    return f, u, iters, name
+
+
+def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
+    """Rigid limit: ``(f, u, ipm_iterations)`` at an exactly checked vertex,
+    or ``None`` when the interior point's contacts do not give one (the
+    caller then runs the HiGHS LP).
+
+    The closed contacts of :func:`closed_contacts`, extended (pebble game,
+    the nearest open contacts first) to a set ``B`` spanning the free
+    coordinates, must be a basis: ``|B| = N`` and no floppy mode.  Then
+    ``R_B^T f_B = -F`` and ``R_B u = eps_B`` (one sparse LU, one
+    refinement step) give a basic solution, accepted when it is optimal:
+    ``f_B >= -STEP_RTOL f_scale``, the other gaps ``eps - R u <=
+    GAP_RTOL l_scale`` and the relative equilibrium residual ``<=
+    VERTEX_RTOL``.  Without pinned sites (trivial motions) ``None``."""
+    import scipy.sparse.linalg as spla
+
+    m, N = R.shape
+    if N == 0 or pinned.size == 0:
+        return None
+    try:
+        pt = clarabel_forces(R, np.zeros(m), eps, F)
+    except IpmFailed as exc:
+        if "Infeasible" in exc.status:
+            infeasible()
+        raise
+    closed, ambiguous = closed_contacts(R, eps, F, pt)
+    if closed.sum() > N:
+        closed &= ~ambiguous
+    if closed.sum() > N:
+        return None
+    fscale, lscale = _scales(R, eps, F, pt)
+    B, floppy = spanning_working_set(closed, -np.maximum(pt.lam, 0.0) / lscale, n_sites, bonds,
+                                     pinned)
+    if floppy or int(B.sum()) != N:
+        return None
+    M = R[B].T.tocsc()
+    try:
+        lu = spla.splu(M, permc_spec="MMD_AT_PLUS_A")
+    except RuntimeError:  # singular basis (degenerate positions)
+        return None
+    fB = lu.solve(-F)
+    fB += lu.solve(-F - M @ fB)
+    uB = lu.solve(eps[B], trans="T")
+    uB += lu.solve(eps[B] - M.T @ uB, trans="T")
+    if not (np.all(np.isfinite(fB)) and np.all(np.isfinite(uB))):
+        return None
+    f = np.zeros(m)
+    f[B] = fB
+    Ru = R @ uB
+    gaps = eps - Ru
+    lscale = float(np.abs(eps).max()) + float(np.abs(Ru).max())
+    r = R.T @ f + F
+    s = float((abs(R.T) @ np.abs(f) + np.abs(F)).max())
+    ok = (fB.min(initial=0.0) >= -STEP_RTOL * fscale
+          and gaps[~B].max(initial=-np.inf) <= GAP_RTOL * lscale
+          and float(np.abs(r).max()) <= VERTEX_RTOL * s)
+    if not ok:
+        return None
+    return np.maximum(f, 0.0), uB, pt.iterations
