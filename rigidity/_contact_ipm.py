@@ -41,6 +41,8 @@ from rigidity._contact_linalg import GAP_RTOL, STEP_RTOL, spanning_working_set
 #: relative primal and dual residuals and duality gap (each complementary
 #: product ``f_b lam_b`` is of the order of that accuracy at the end)
 BAND_FACTOR = 10.0
+#: Clarabel's stopping tolerances (relative duality gap, feasibility)
+IPM_TOL = 1e-8
 #: with ``initial=`` the block method first runs at most this many
 #: iterations from that working set (a sweep's warm start) before the
 #: interior point is called
@@ -70,7 +72,7 @@ class IpmPoint:
     accuracy: float
 
 
-def clarabel_forces(R, ks_inv, eps, F):
+def clarabel_forces(R, ks_inv, eps, F, tol=None):
     """The force QP (``ks_inv = 1 / ks``) or, with ``ks_inv = 0``, the LP, by
     Clarabel with its default tolerances (1e-8).  Returns an
     :class:`IpmPoint`; raises :class:`IpmFailed` unless the status is
@@ -84,6 +86,9 @@ def clarabel_forces(R, ks_inv, eps, F):
     b = np.concatenate([-F, np.zeros(m)])
     settings = clarabel.DefaultSettings()
     settings.verbose = False
+    tol = IPM_TOL if tol is None else tol
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = tol
+    settings.tol_ktratio = min(settings.tol_ktratio, tol)
     cones = [clarabel.ZeroConeT(N), clarabel.NonnegativeConeT(m)]
     sol = clarabel.DefaultSolver(P, -eps, A, b, cones, settings).solve()
     status = str(sol.status)
@@ -118,7 +123,7 @@ def closed_contacts(R, eps, F, pt):
     c = np.maximum(pt.lam, 0.0) / lscale
     band = BAND_FACTOR * np.sqrt(pt.accuracy)
     ambiguous = np.maximum(a, c) <= band
-    return (a >= c) | ambiguous, ambiguous
+    return a >= c, ambiguous
 
 
 def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, count, gauge,

@@ -1,0 +1,202 @@
+""":func:`rigidity.solve_unilateral` and :func:`rigidity.rigid_limit` with the
+interior-point default (``method="ipm"``, ``lp_method="ipm"``) against
+independent references and the previous methods as oracles:
+
+* the brute-force enumeration of :mod:`test_contacts` on tiny networks;
+* the block and single-pivot methods (``method="block"``, ``"active-set"``)
+  on random packings: the same active contacts and forces;
+* the HiGHS dual simplex for the rigid limit;
+* the KKT conditions (``check_contact_law``) and a relative residual
+  ``<= 1e-12`` on every result;
+* a wrong start (the interior point's set perturbed) still ends at the same
+  answer: the KKT test, not the interior point, decides.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from test_contacts import (
+    brute_force_forces,
+    check_contact_law,
+    check_vertex,
+    make_small,
+    small_problems,
+)
+
+import rigidity._contact_ipm as ipm
+from rigidity import FloppyNetworkError, Network, rigid_limit, solve_unilateral
+from rigidity.exceptions import ConvergenceError, InvalidNetworkError
+from rigidity.testing.strategies import budget, layered_packing, packings
+
+RES = 1e-12
+
+
+def same_answer(a, b, fs):
+    assert np.array_equal(a.active, b.active)
+    np.testing.assert_allclose(a.forces, b.forces, rtol=0, atol=1e-9 * fs)
+
+
+@settings(max_examples=budget(40))
+@given(small_problems)
+def test_ipm_matches_brute_force(case):
+    n_free, seed, s = case
+    net, k, eps, F = make_small(n_free, seed)
+    ref = brute_force_forces(net, s * k, eps, F)
+    if ref is None:
+        with pytest.raises(FloppyNetworkError):
+            solve_unilateral(net, k, eps, F, scale=s)
+        return
+    st_ = solve_unilateral(net, k, eps, F, scale=s)
+    assert st_.method.startswith(("ipm+", "active-set"))
+    check_contact_law(st_, net, eps, F, ks=s * k)
+    assert st_.relative_residual <= RES
+    fs = max(float(np.abs(F).max()), float(ref.max()))
+    np.testing.assert_allclose(st_.forces, ref, rtol=0, atol=1e-8 * fs)
+
+
+@settings(max_examples=budget(25), deadline=None)
+@given(packings(max_layers=3, max_cols=5), st.sampled_from([1e-2, 1.0, 30.0, 1e3]))
+def test_ipm_agrees_with_block_and_single_pivot(p, s):
+    net, eps, F = p.network, p.mismatch, p.loads
+    new = solve_unilateral(net, 1.0, eps, F, scale=s)
+    blk = solve_unilateral(net, 1.0, eps, F, scale=s, method="block")
+    old = solve_unilateral(net, 1.0, eps, F, scale=s, method="active-set")
+    assert new.method in ("ipm+polish", "ipm+block") or new.method.startswith("ipm+block+")
+    assert new.ipm_iterations > 0 and new.iterations >= 1 and new.factorizations >= 1
+    assert (new.method == "ipm+polish") == (new.iterations == 1)
+    check_contact_law(new, net, eps, F, ks=s * np.ones(net.n_bonds))
+    assert new.relative_residual <= RES
+    fs = float(old.forces.max())
+    same_answer(new, old, fs)
+    same_answer(new, blk, fs)
+    assert new.n_redundant == old.n_redundant
+
+
+@settings(max_examples=budget(25), deadline=None)
+@given(packings(max_layers=3, max_cols=5), st.booleans())
+def test_rigid_ipm_vertex_matches_dual_simplex(p, touching):
+    net, eps, F = p.network, p.mismatch, p.loads
+    """``touching``: every candidate just touches (eps = 0), every feasible
+    force is optimal: the interior point ends inside the optimal face and
+    the pebble game must complete a basis (or HiGHS takes over)."""
+    if touching:
+        eps = np.zeros(net.n_bonds)
+    ref = rigid_limit(net, eps, F, lp_method="highs-ds")
+    new = rigid_limit(net, eps, F)
+    assert new.method in ("ipm+vertex", "ipm+highs-ipm", "ipm+highs-ds", "highs-ipm")
+    check_contact_law(new, net, eps, F)
+    check_vertex(new, net)
+    assert new.relative_residual <= RES
+    if new.method == "ipm+vertex":
+        assert new.ipm_iterations == new.iterations > 0
+    if not touching:
+        same_answer(new, ref, max(float(np.abs(F).max()), float(ref.forces.max())))
+
+
+def test_rigid_ipm_vertex_on_a_pile_is_the_simplex_vertex():
+    p = layered_packing(6, 8, seed=4, periodic=False, gapped=True, margin=0.3)
+    net, eps, F = p.network, p.mismatch, p.loads
+    new, ref = rigid_limit(net, eps, F), rigid_limit(net, eps, F, lp_method="highs-ds")
+    assert new.method == "ipm+vertex"
+    same_answer(new, ref, float(ref.forces.max()))
+    assert new.relative_residual <= RES
+
+
+def test_a_wrong_start_is_corrected_by_the_kkt_test(monkeypatch):
+    """Flip the interior point's verdict on a third of the contacts: the
+    polish fails its KKT test and the block iterations find the same
+    answer ("ipm+block")."""
+    p = layered_packing(5, 7, seed=2, periodic=False, gapped=True, margin=0.3)
+    net, eps, F = p.network, p.mismatch, p.loads
+    ref = solve_unilateral(net, 1.0, eps, F, scale=30.0, method="active-set")
+    real = ipm.closed_contacts
+
+    def flipped(*a, **kw):
+        closed, amb = real(*a, **kw)
+        closed = closed.copy()
+        closed[::3] = ~closed[::3]
+        return closed, amb
+
+    monkeypatch.setattr(ipm, "closed_contacts", flipped)
+    st_ = solve_unilateral(net, 1.0, eps, F, scale=30.0)
+    assert st_.method.startswith("ipm+block") and st_.iterations > 1
+    same_answer(st_, ref, float(ref.forces.max()))
+
+
+def test_ambiguous_band_is_derived_from_the_reported_accuracy():
+    p = layered_packing(4, 6, seed=1, periodic=False, gapped=True, margin=0.3)
+    net, eps, F = p.network, p.mismatch, p.loads
+    from rigidity._contact_state import _setup
+    e, Fa, free, R = _setup(net, eps, F)
+    Ff = Fa[free].reshape(-1)
+    ks = np.full(net.n_bonds, 10.0)
+    loose = ipm.clarabel_forces(R, 1 / ks, e, Ff, tol=1e-5)
+    tight = ipm.clarabel_forces(R, 1 / ks, e, Ff, tol=1e-11)
+    assert tight.accuracy < loose.accuracy
+    n_loose = int(ipm.closed_contacts(R, e, Ff, loose)[1].sum())
+    n_tight = int(ipm.closed_contacts(R, e, Ff, tight)[1].sum())
+    assert n_tight <= n_loose
+    ref = solve_unilateral(net, 1.0, eps, F, scale=10.0, method="block")
+    # the tight interior point tells every contact right
+    assert np.array_equal(ipm.closed_contacts(R, e, Ff, tight)[0], ref.active)
+
+
+def test_warm_start_sweep():
+    p = layered_packing(4, 8, seed=3, periodic=False, gapped=True)
+    net, eps, F = p.network, p.mismatch, p.loads
+    prev = None
+    for s in (0.01, 0.1, 1.0, 10.0):
+        cold = solve_unilateral(net, 1.0, eps, F, scale=s)
+        warm = solve_unilateral(net, 1.0, eps, F, scale=s, initial=prev)
+        assert cold.method.startswith("ipm+")
+        if prev is not None and warm.method == "warm+block":
+            assert warm.ipm_iterations == 0 and warm.iterations <= ipm.WARM_MAXITER
+        check_contact_law(warm, net, eps, F, ks=s * np.ones(net.n_bonds))
+        same_answer(warm, cold, float(cold.forces.max()))
+        prev = warm
+    # a warm start that is all wrong (every contact open) still ends right
+    bad = solve_unilateral(net, 1.0, eps, F, scale=1.0, initial=np.zeros(net.n_bonds, bool))
+    same_answer(bad, solve_unilateral(net, 1.0, eps, F, scale=1.0), float(prev.forces.max()))
+
+
+def test_ipm_status_other_than_solved_is_a_convergence_error(monkeypatch):
+    import clarabel
+
+    real = clarabel.DefaultSettings
+
+    def one_iteration():
+        s = real()
+        s.max_iter = 1
+        return s
+
+    monkeypatch.setattr(clarabel, "DefaultSettings", one_iteration)
+    p = layered_packing(3, 5, seed=0, periodic=False, gapped=True)
+    net, eps, F = p.network, p.mismatch, p.loads
+    with pytest.raises(ConvergenceError, match="MaxIterations"):
+        solve_unilateral(net, 1.0, eps, F, scale=1.0)
+    with pytest.raises(ConvergenceError, match="MaxIterations"):
+        rigid_limit(net, eps, F)
+    # the other methods do not use it
+    assert solve_unilateral(net, 1.0, eps, F, scale=1.0, method="block").method.startswith(
+        "primal-dual")
+    assert rigid_limit(net, eps, F, lp_method="highs-ds").method == "highs-ds"
+
+
+def test_infeasible_loads_and_options():
+    net = Network([[0, 0], [2.2, 0], [0, 1]], [[0, 2], [1, 2]], pinned=[0, 1])
+    up = [[0, 0], [0, 0], [0, 1]]  # pulled upward: no push holds it
+    with pytest.raises(FloppyNetworkError):
+        solve_unilateral(net, 1.0, [0.01, -0.2], up)
+    with pytest.raises(FloppyNetworkError):
+        rigid_limit(net, [0.01, -0.2], up)
+    # a compressive self stress on overlapping contacts: no rigid limit
+    pinned_pair = Network([[0, 0], [1, 0], [2, 0]], [[0, 1], [1, 2], [0, 2]], pinned=[0, 2])
+    with pytest.raises(InvalidNetworkError):
+        rigid_limit(pinned_pair, [0.1, 0.1, -0.5], [[0, 0], [0, 0], [0, 0]])
+    with pytest.raises(InvalidNetworkError, match="method"):
+        solve_unilateral(net, 1.0, [0.01, -0.2], [[0, 0], [0, 0], [0, -1]], method="clarabel")
+    with pytest.raises(InvalidNetworkError, match="lp_method"):
+        rigid_limit(net, [0.01, -0.2], [[0, 0], [0, 0], [0, -1]], lp_method="clarabel")
