@@ -1,9 +1,26 @@
-"""Unilateral contacts: speed of ``solve_unilateral``, block vs single-pivot.
+"""Unilateral contacts: speed of ``solve_unilateral``: the interior-point
+default against a plain Clarabel call, the block and single-pivot methods.
 
 Run (from the repository root)::
 
     python benchmarks/bench_contacts.py                          # 300, 3000, 10^4 disks
     python benchmarks/bench_contacts.py --n 300 --repeats 3 --json out.json
+    # the interior-point targets (10^3 ... 10^5 disks, plain Clarabel beside):
+    python benchmarks/bench_contacts.py --n 1000 10000 --I 1e-3 1 1e3 \
+        --methods clarabel ipm --lp-method clarabel ipm --repeats 1
+    python benchmarks/bench_contacts.py --n 100000 --I 1e-3 1 1e3 \
+        --methods clarabel ipm --lp-method clarabel ipm --repeats 1
+
+``clarabel`` (a column of its own, same packings, same run): one plain
+Clarabel call on the displacement form of the QP, ``x = [u, s]``, ``min 1/2
+sum k s^2 - F . u`` s.t. ``s >= eps - R u``, ``s >= 0`` (default settings),
+or on the LP ``max F . u`` s.t. ``R u >= eps`` for the rigid limit; its raw
+relative residual and the number of contacts whose state its raw output
+tells wrongly (the larger of ``f_b / f_scale`` and the multiplier ``/
+l_scale``, against the exact answer) are printed.  ``ipm``: the default
+``solve_unilateral`` / ``rigid_limit(lp_method="ipm")``; ``ipm warm``:
+``initial=`` the previous I's state.  ``peak RSS`` is the process's
+maximum resident memory so far (``resource.getrusage``).
 
 Packings: the layered polydisperse piles of ``examples/isostatic_transition.py``
 (:func:`rigidity.testing.strategies.layered_packing`, walls and floor
@@ -42,6 +59,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import resource
 import statistics
 import sys
 import time
@@ -76,71 +94,164 @@ def rel(f, ref):
     return float(np.abs(f - ref).max()) / s if s > 0 else float(np.abs(f).max())
 
 
+def peak_rss_gb():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2
+
+
+def plain_clarabel(net, eps, F, lam):
+    """One Clarabel call (default settings) on the displacement form; ``lam``
+    None: the rigid-limit LP.  Returns ``(time, status, iterations, forces,
+    multipliers, relative residual)``."""
+    import clarabel
+    import scipy.sparse as sp
+
+    from rigidity._contact_state import _setup
+
+    eps, F_all, free, R = _setup(net, eps, F)
+    Ff = F_all[free].reshape(-1)
+    m, N = R.shape
+    t0 = time.perf_counter()
+    if lam is None:
+        P, q, A, b = sp.csc_matrix((N, N)), -Ff, (-R).tocsc(), -eps
+        cones = [clarabel.NonnegativeConeT(m)]
+    else:
+        eye = sp.identity(m)
+        P = sp.block_diag([sp.csc_matrix((N, N)), lam * eye]).tocsc()
+        q = np.concatenate([-Ff, np.zeros(m)])
+        A = sp.vstack([sp.hstack([-R, -eye]), sp.hstack([sp.csr_matrix((m, N)), -eye])]).tocsc()
+        b = np.concatenate([-eps, np.zeros(m)])
+        cones = [clarabel.NonnegativeConeT(2 * m)]
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    sol = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
+    t = time.perf_counter() - t0
+    x, z, sl = np.asarray(sol.x), np.asarray(sol.z), np.asarray(sol.s)
+    f, mult = z[:m], sl[:m]  # the force and minus the compliance-free gap of each contact
+    r = R.T @ f + Ff
+    scale = float((abs(R.T) @ np.abs(f) + np.abs(Ff)).max())
+    del x
+    return t, str(sol.status), int(sol.iterations), f, mult, float(np.abs(r).max()) / scale, R
+
+
+def wrong_states(f, mult, R, eps, F_free, u, exact_active):
+    fs = max(float(np.abs(F_free).max()), float(np.abs(f).max()))
+    ls = float(np.abs(eps).max()) + float(np.abs(R @ u).max())
+    told = np.maximum(f, 0) / fs >= np.maximum(mult, 0) / ls
+    return int(np.sum(told != exact_active))
+
+
 def run(args):
-    rows, prev_old = [], None
+    rows = []
     rigid_limit(*packing(10, args.seed, args.margin))  # compile (numba) before timing
     for n in args.n:
+        prev_old = None
         net, eps, F = packing(n, args.seed, args.margin)
         n_free = int((~net.is_pinned).sum())
         print(f"\n{n_free} free disks, {net.n_bonds} candidate contacts", flush=True)
-        lps, rl = {}, None
+        base = dict(n_free=n_free, bonds=net.n_bonds)
+        lps, rl, plain_lp = {}, None, None
         for meth in args.lp_method:
-            st, t = timed(lambda: rigid_limit(net, eps, F, lp_method=meth), args.repeats)
+            if meth == "clarabel":
+                plain_lp = meth
+                continue
+            st, t = timed(lambda meth=meth, net=net, eps=eps, F=F: rigid_limit(
+                net, eps, F, lp_method=meth),
+                          args.repeats)
             rl = st if rl is None else rl
             same = bool(np.array_equal(np.asarray(st.active), np.asarray(rl.active)))
             diff = rel(np.asarray(st.forces), np.asarray(rl.forces))
             lps[meth] = dict(time=t, method=st.method, iterations=st.iterations,
                              n_active=int(st.active.sum()), n_redundant=st.n_redundant,
-                             same_active=same, force_diff=diff)
+                             same_active=same, force_diff=diff,
+                             relative_residual=st.relative_residual, peak_rss_gb=peak_rss_gb())
             print(f"  rigid_limit(lp_method={meth!r}): {t:.3g} s (ran {st.method}, "
                   f"{st.iterations} it.), {int(st.active.sum())} active of <= {2 * n_free}, "
-                  f"n_redundant {st.n_redundant}; vs {args.lp_method[0]}: same active {same}, "
-                  f"max rel. force diff {diff:.1e}", flush=True)
-        fl_mean = float(np.asarray(rl.forces)[np.asarray(rl.active)].mean())
-        eps_mean = float(np.abs(eps).mean())
-        base = dict(n_free=n_free, bonds=net.n_bonds, lp=lps)
+                  f"n_redundant {st.n_redundant}, rel. residual {st.relative_residual:.1e}; "
+                  f"vs {args.lp_method[0] if rl is st else lps_first(lps)}: same active {same}, "
+                  f"max rel. force diff {diff:.1e}; peak RSS {peak_rss_gb():.2f} GB", flush=True)
+        if plain_lp:
+            t, status, it, f, mult, rr, R = plain_clarabel(net, eps, F, None)
+            wrong = "—"
+            if rl is not None:
+                wrong = wrong_states(f, mult, R, eps, np.asarray(F)[~net.is_pinned].reshape(-1),
+                                     np.asarray(rl.displacements)[~net.is_pinned].reshape(-1),
+                                     np.asarray(rl.active))
+            lps["clarabel"] = dict(time=t, status=status, iterations=it,
+                                   relative_residual=rr, wrong_states=wrong)
+            print(f"  plain Clarabel LP: {t:.3g} s ({status}, {it} it.), raw rel. residual "
+                  f"{rr:.1e}, contacts told wrongly {wrong}; peak RSS {peak_rss_gb():.2f} GB",
+                  flush=True)
+        base["lp"] = lps
         if not args.I:
             rows.append(base)
-        warm = None
+            continue
+        if rl is None:
+            rl = rigid_limit(net, eps, F)
+        fl_mean = float(np.asarray(rl.forces)[np.asarray(rl.active)].mean())
+        eps_mean = float(np.abs(eps).mean())
+        warm = {}
         for I in args.I:
             lam = I * fl_mean / eps_mean
             res = {}
-            skip_old = net.n_bonds > args.old_max_bonds
+            skip_old = net.n_bonds > args.old_max_bonds or "active-set" not in args.methods
             if prev_old is not None and not skip_old:
                 mb, tb = prev_old
                 skip_old = tb is None or tb * (net.n_bonds / mb) ** 2 > args.time_limit
-            todo = [("block", {}), ("block warm", {"initial": warm})]
+            todo = {"ipm": {}, "ipm warm": {"initial": warm.get("ipm")},
+                    "block": {"method": "block"},
+                    "block warm": {"method": "block", "initial": warm.get("block")}}
             if not skip_old:
-                todo.insert(0, ("active-set", {"method": "active-set"}))
-            for name, kw in todo:
-                if name == "block warm" and warm is None:
+                todo["active-set"] = {"method": "active-set"}
+            plain = None
+            if "clarabel" in args.methods:
+                plain = plain_clarabel(net, eps, F, lam)
+            for name, kw in todo.items():
+                if name not in args.methods or ("initial" in kw and kw["initial"] is None):
                     continue
-                st, t = timed(lambda kw=kw: solve_unilateral(net, 1.0, eps, F, scale=lam, **kw),
+                st, t = timed(lambda kw=kw, net=net, eps=eps, F=F, lam=lam: solve_unilateral(
+                    net, 1.0, eps, F, scale=lam, **kw),
                               args.repeats)
                 res[name] = (st, t)
             if "active-set" in res:
-                prev_old = (net.n_bonds, max(prev_old[1] if prev_old and prev_old[0] ==
-                                             net.n_bonds else 0.0, res["active-set"][1]))
-            elif prev_old is not None and prev_old[0] != net.n_bonds:
-                prev_old = (net.n_bonds, None)
-            refname = "active-set" if "active-set" in res else "block"
-            ref = np.asarray(res[refname][0].forces)
+                prev_old = (net.n_bonds, res["active-set"][1])
+            refname = next((r for r in ("active-set", "block", "ipm") if r in res), None)
+            ref = None if refname is None else res[refname][0]
+            if plain is not None:
+                t, status, it, f, mult, rr, R = plain
+                wrong = "—" if ref is None else wrong_states(
+                    f, mult, R, eps, np.asarray(F)[~net.is_pinned].reshape(-1),
+                    np.asarray(ref.displacements)[~net.is_pinned].reshape(-1),
+                    np.asarray(ref.active))
+                row = dict(base, I=I, scale=lam, method="clarabel", solver=status, time=t,
+                           iterations=it, relative_residual=rr, wrong_states=wrong,
+                           reference=refname, peak_rss_gb=peak_rss_gb())
+                rows.append(row)
+                _print(row)
             for name, (st, t) in res.items():
                 row = dict(base, I=I, scale=lam, method=name, solver=st.method, time=t,
-                           iterations=st.iterations, factorizations=st.factorizations,
+                           iterations=st.iterations, ipm_iterations=st.ipm_iterations,
+                           factorizations=st.factorizations,
                            pebble_games=st.pebble_games, used_lp=st.used_lp,
                            n_active=int(st.active.sum()), n_redundant=st.n_redundant,
                            relative_residual=st.relative_residual, reference=refname,
-                           force_diff=rel(np.asarray(st.forces), ref))
+                           same_active=bool(np.array_equal(st.active, ref.active)),
+                           force_diff=rel(np.asarray(st.forces), np.asarray(ref.forces)),
+                           peak_rss_gb=peak_rss_gb())
                 rows.append(row)
                 _print(row)
-            if skip_old:
+            if skip_old and "active-set" in args.methods:
                 why = (f"skipped (> {args.old_max_bonds} bonds)" if net.n_bonds >
                        args.old_max_bonds else f"skipped (predicted > {args.time_limit:g} s)")
                 rows.append(dict(base, I=I, scale=lam, method="active-set", time=None, note=why))
                 _print(rows[-1])
-            warm = res["block"][0]
+            for name in ("ipm", "block"):
+                if name in res:
+                    warm[name] = res[name][0]
     return rows
+
+
+def lps_first(lps):
+    return next(iter(lps))
 
 
 _hdr = [False]
@@ -148,27 +259,37 @@ _hdr = [False]
 
 def _print(r):
     if not _hdr[0]:
-        print("| disks | contacts | I | method | time [s] | iterations | factorisations | "
-              "pebble games | LP | active | redundant | rel. residual | force diff (vs) |")
-        print("|---:|---:|---:|---|---:|---:|---:|---:|---|---:|---:|---:|---|")
+        print("| disks | contacts | I | method | ran | time [s] | IPM it. | iterations | "
+              "factorisations | LP | active | redundant | rel. residual | "
+              "same active, force diff (vs) | peak RSS [GB] |")
+        print("|---:|---:|---:|---|---|---:|---:|---:|---:|---|---:|---:|---:|---|---:|")
         _hdr[0] = True
+    head = f"| {r['n_free']} | {r['bonds']} | {r['I']:g} | {r['method']} |"
     if r.get("time") is None:
-        print(f"| {r['n_free']} | {r['bonds']} | {r['I']:g} | {r['method']} | — | — | — | — | "
-              f"— | — | — | — | {r['note']} |", flush=True)
+        print(head + f" — | — | — | — | — | — | — | — | — | {r['note']} | — |", flush=True)
         return
-    print(f"| {r['n_free']} | {r['bonds']} | {r['I']:g} | {r['method']} | {r['time']:.3g} | "
-          f"{r['iterations']} | {r['factorizations']} | {r['pebble_games']} | "
+    if r["method"] == "clarabel":
+        print(head + f" {r['solver']} | {r['time']:.3g} | {r['iterations']} | — | — | no | — | "
+              f"— | {r['relative_residual']:.1e} (raw) | {r['wrong_states']} contacts told "
+              f"wrongly ({r['reference']}) | {r['peak_rss_gb']:.2f} |", flush=True)
+        return
+    print(head + f" {r['solver']} | {r['time']:.3g} | {r['ipm_iterations']} | "
+          f"{r['iterations']} | {r['factorizations']} | "
           f"{'yes' if r['used_lp'] else 'no'} | {r['n_active']} | {r['n_redundant']} | "
-          f"{r['relative_residual']:.1e} | {r['force_diff']:.1e} ({r['reference']}) |",
-          flush=True)
+          f"{r['relative_residual']:.1e} | {'yes' if r['same_active'] else 'NO'}, "
+          f"{r['force_diff']:.1e} ({r['reference']}) | {r['peak_rss_gb']:.2f} |", flush=True)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, nargs="+", default=[300, 3000, 10000])
     ap.add_argument("--I", type=float, nargs="*", default=[1e-3, 1e-1, 1.0, 10.0, 1e3])
-    ap.add_argument("--lp-method", nargs="+", default=["highs-ds", "highs-ipm"],
-                    choices=["highs-ds", "highs-ipm"])
+    ap.add_argument("--methods", nargs="+",
+                    default=["clarabel", "ipm", "ipm warm", "block", "block warm", "active-set"],
+                    choices=["clarabel", "ipm", "ipm warm", "block", "block warm", "active-set"])
+    ap.add_argument("--lp-method", nargs="+", default=["ipm", "highs-ipm", "highs-ds", "clarabel"],
+                    choices=["ipm", "highs-ds", "highs-ipm", "clarabel"],
+                    help="rigid-limit LPs (clarabel: the plain call)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--margin", type=float, default=0.3)
     ap.add_argument("--repeats", type=int, default=3)

@@ -49,6 +49,11 @@ IPM_TOL = 1e-8
 WARM_MAXITER = 10
 #: the relative equilibrium residual a rigid-limit basis solve must reach
 VERTEX_RTOL = 1e-12
+#: Clarabel's tolerances for the rigid-limit LP: tighter, as its verdict must
+#: give a feasible basis (at 1e-8 the 10^4-disk pile's basis was not)
+RIGID_IPM_TOL = 1e-11
+#: at most this many primal simplex pivots from the interior point's basis
+VERTEX_PIVOTS = 50
 
 
 class IpmFailed(Exception):
@@ -169,56 +174,92 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     or ``None`` when the interior point's contacts do not give one (the
     caller then runs the HiGHS LP).
 
-    The closed contacts of :func:`closed_contacts`, extended (pebble game,
-    the nearest open contacts first) to a set ``B`` spanning the free
-    coordinates, must be a basis: ``|B| = N`` and no floppy mode.  Then
-    ``R_B^T f_B = -F`` and ``R_B u = eps_B`` (one sparse LU, one
-    refinement step) give a basic solution, accepted when it is optimal:
-    ``f_B >= -STEP_RTOL f_scale``, the other gaps ``eps - R u <=
-    GAP_RTOL l_scale`` and the relative equilibrium residual ``<=
-    VERTEX_RTOL``.  Without pinned sites (trivial motions) ``None``."""
-    import scipy.sparse.linalg as spla
-
+    The basis ``B``: the closed contacts of :func:`closed_contacts` (less
+    the ambiguous ones if they are more than ``N``), extended by the pebble
+    game with the nearest open contacts (smallest ``lam``) until it spans
+    the free coordinates; it must be a basis, ``|B| = N`` and no floppy
+    mode.  Then ``R_B^T f_B = -F`` and ``R_B u = eps_B`` (one sparse LU of
+    ``R_B^T R_B``, two refinement steps on the square systems) give a basic
+    solution; while it is feasible
+    (``f_B >= -STEP_RTOL f_scale``) but some open contact overlaps, primal
+    simplex pivots (:func:`_vertex`, at most ``VERTEX_PIVOTS``).  It is
+    accepted when every other gap ``eps - R u <= GAP_RTOL l_scale`` and the
+    relative equilibrium residual is ``<= VERTEX_RTOL``.  Without pinned
+    sites (trivial motions) ``None``."""
     m, N = R.shape
     if N == 0 or pinned.size == 0:
         return None
     try:
-        pt = clarabel_forces(R, np.zeros(m), eps, F)
+        pt = clarabel_forces(R, np.zeros(m), eps, F, tol=RIGID_IPM_TOL)
     except IpmFailed as exc:
         if "Infeasible" in exc.status:
             infeasible()
         raise
+    fscale, lscale = _scales(R, eps, F, pt)
     closed, ambiguous = closed_contacts(R, eps, F, pt)
     if closed.sum() > N:
         closed &= ~ambiguous
-    if closed.sum() > N:
-        return None
-    fscale, lscale = _scales(R, eps, F, pt)
     B, floppy = spanning_working_set(closed, -np.maximum(pt.lam, 0.0) / lscale, n_sites, bonds,
                                      pinned)
     if floppy or int(B.sum()) != N:
         return None
-    M = R[B].T.tocsc()
-    try:
-        lu = spla.splu(M, permc_spec="MMD_AT_PLUS_A")
-    except RuntimeError:  # singular basis (degenerate positions)
-        return None
-    fB = lu.solve(-F)
-    fB += lu.solve(-F - M @ fB)
-    uB = lu.solve(eps[B], trans="T")
-    uB += lu.solve(eps[B] - M.T @ uB, trans="T")
-    if not (np.all(np.isfinite(fB)) and np.all(np.isfinite(uB))):
-        return None
-    f = np.zeros(m)
-    f[B] = fB
-    Ru = R @ uB
-    gaps = eps - Ru
-    lscale = float(np.abs(eps).max()) + float(np.abs(Ru).max())
-    r = R.T @ f + F
-    s = float((abs(R.T) @ np.abs(f) + np.abs(F)).max())
-    ok = (fB.min(initial=0.0) >= -STEP_RTOL * fscale
-          and gaps[~B].max(initial=-np.inf) <= GAP_RTOL * lscale
-          and float(np.abs(r).max()) <= VERTEX_RTOL * s)
-    if not ok:
-        return None
-    return np.maximum(f, 0.0), uB, pt.iterations
+    out = _vertex(R, eps, F, B, fscale)
+    return None if out is None else (*out, pt.iterations)
+
+
+def _vertex(R, eps, F, B, fscale):
+    """From the basis ``B``: the basic solution, then at most
+    ``VERTEX_PIVOTS`` primal simplex pivots (the most overlapping open
+    contact enters, the ratio test picks the one that opens) while it is
+    feasible but not optimal.  ``(f, u)`` at a KKT-checked vertex, or None."""
+    import scipy.sparse.linalg as spla
+
+    m, N = R.shape
+    B = B.copy()
+    for it in range(VERTEX_PIVOTS + 1):
+        RB = R[B]
+        try:  # R_B^T f = g and R_B u = h through H = R_B^T R_B (a 2D stiffness pattern)
+            lu = spla.splu((RB.T @ RB).tocsc(), permc_spec="MMD_AT_PLUS_A",
+                           options={"SymmetricMode": True})
+        except RuntimeError:  # singular basis (degenerate positions)
+            return None
+
+        def fsolve(g, RB=RB, lu=lu):
+            x = RB @ lu.solve(g)
+            for _ in range(2):
+                x += RB @ lu.solve(g - RB.T @ x)
+            return x
+
+        def usolve(h, RB=RB, lu=lu):
+            x = lu.solve(RB.T @ h)
+            for _ in range(2):
+                x += lu.solve(RB.T @ (h - RB @ x))
+            return x
+
+        fB = fsolve(-F)
+        uB = usolve(eps[B])
+        if not (np.all(np.isfinite(fB)) and np.all(np.isfinite(uB))):
+            return None
+        if fB.min(initial=0.0) < -STEP_RTOL * fscale:
+            return None  # not primal feasible: no simplex from here
+        f = np.zeros(m)
+        f[B] = np.maximum(fB, 0.0)
+        Ru = R @ uB
+        gaps = eps - Ru
+        gaps[B] = -np.inf
+        lscale = float(np.abs(eps).max()) + float(np.abs(Ru).max())
+        j = int(np.argmax(gaps))
+        if gaps[j] <= GAP_RTOL * lscale:
+            r = R.T @ f + F
+            s = float((abs(R.T) @ np.abs(f) + np.abs(F)).max())
+            return (f, uB) if float(np.abs(r).max()) <= VERTEX_RTOL * s else None
+        if it == VERTEX_PIVOTS:
+            return None
+        w = fsolve(R[j].toarray().ravel())  # f_B moves by -t w as f_j grows by t
+        pos = np.flatnonzero(w > 1e-14 * np.abs(w).max())
+        if pos.size == 0:
+            return None
+        k = pos[np.argmin(np.maximum(fB[pos], 0.0) / w[pos])]
+        B[np.flatnonzero(B)[k]] = False
+        B[j] = True
+    return None  # pragma: no cover
