@@ -74,9 +74,9 @@ class StiffPileResult:
         Equilibrium residual of the contact state.
     method : str
         :attr:`rigidity.ContactState.method`: what
-        :func:`rigidity.solve_unilateral` ran (e.g.
-        ``"primal-dual-active-set"``), or the LP of the rigid limit
-        (``"highs-ipm"``; ``"highs-ds"`` if its vertex check fell back).
+        :func:`rigidity.solve_unilateral` ran (e.g. ``"ipm+polish"``,
+        ``"warm+block"``), or the LP of the rigid limit (``"ipm+vertex"``;
+        ``"ipm+highs-ipm"`` if the interior point's basis failed its check).
     """
 
     I: float
@@ -168,7 +168,7 @@ def overconstraint_sweep(H, I_values, width=None, dR=0.1, seed=None, *, maxiter=
     >>> from granular.stiff_pile import overconstraint_sweep
     >>> lo, hi = overconstraint_sweep(6, [1e-3, float("inf")], seed=2)
     >>> bool(lo.O_v > 0.5), hi.O_v, hi.method
-    (True, 0.0, 'highs-ipm')
+    (True, 0.0, 'ipm+vertex')
     """
     H, W = check_pile_size(H, width)
     Is = _check(dR, I_values)

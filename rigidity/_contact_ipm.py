@@ -46,7 +46,7 @@ IPM_TOL = 1e-8
 #: with ``initial=`` the block method first runs at most this many
 #: iterations from that working set (a sweep's warm start) before the
 #: interior point is called
-WARM_MAXITER = 10
+WARM_MAXITER = 5
 #: the relative equilibrium residual a rigid-limit basis solve must reach
 VERTEX_RTOL = 1e-12
 #: Clarabel's tolerances for the rigid-limit LP: tighter, as its verdict must

@@ -100,7 +100,7 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     initial : ContactState or ndarray of bool, optional
         ``"ipm"`` and ``"block"``: a first working set (closed contacts),
         e.g. the state at the previous scale of a sweep (a warm start).
-        ``"ipm"`` runs at most ``WARM_MAXITER = 10`` block iterations from it
+        ``"ipm"`` runs at most ``WARM_MAXITER = 5`` block iterations from it
         and calls the interior point only if they do not converge;
         ``"block"`` starts there (default all candidate contacts closed).
         It changes the path, not the answer.
