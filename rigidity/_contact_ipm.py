@@ -43,6 +43,9 @@ from rigidity._contact_linalg import GAP_RTOL, STEP_RTOL, spanning_working_set
 BAND_FACTOR = 10.0
 #: Clarabel's stopping tolerances (relative duality gap, feasibility)
 IPM_TOL = 1e-8
+#: ... and, when ``WARM_MAXITER`` block iterations from its verdict do not
+#: converge, once more at this tolerance (a sharper verdict)
+RETRY_IPM_TOL = 1e-12
 #: with ``initial=`` the block method first runs at most this many
 #: iterations from that working set (a sweep's warm start) before the
 #: interior point is called
@@ -137,12 +140,14 @@ def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, cou
 
     With a warm start ``B0``: at most ``WARM_MAXITER`` block iterations
     from it (``"warm+block"`` when they reach the KKT point).  Otherwise (or
-    if they do not) the interior point, then the block method of
-    :func:`rigidity._contact_block.block_active_set` from its closed
-    contacts: the first iteration is the exact solve on that set and its
-    KKT test (``"ipm+polish"`` when it passes), later ones correct the set
-    (``"ipm+block"``, with ``"+continuation"`` / ``"+active-set"`` when
-    those ran).  ``infeasible()`` is called when Clarabel reports the loads
+    if they do not) the interior point at ``IPM_TOL``, then at most
+    ``WARM_MAXITER`` block iterations from its closed contacts: the first is
+    the exact solve on that set and its KKT test (``"ipm+polish"`` when it
+    passes), later ones correct the set (``"ipm+block"``).  If they do not
+    converge, the same with the interior point at ``RETRY_IPM_TOL``; then
+    :func:`rigidity._contact_block.block_active_set` from its set
+    (``"ipm+block"`` with ``"+continuation"`` / ``"+active-set"`` when those
+    ran).  ``infeasible()`` is called when Clarabel reports the loads
     infeasible (it raises the diagnosis); any other status but ``Solved``
     raises :class:`IpmFailed`."""
     args = (n_sites, bonds, pinned)
@@ -150,22 +155,25 @@ def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, cou
         res = _block_phase(R, ks, eps, F, B0, *args, count, cap=WARM_MAXITER)
         if res[0]:
             return res[1], res[2], count.block, "warm+block"
-    try:
-        pt = clarabel_forces(R, 1.0 / ks, eps, F)
-    except IpmFailed as exc:
-        if "Infeasible" in exc.status:
-            infeasible()
-        raise
-    count.ipm += pt.iterations
-    closed, _ = closed_contacts(R, eps, F, pt)
-    before = count.block
-    f, u, iters = block_active_set(R, ks, eps, F, closed, *args, maxiter, feasible, count,
-                                   gauge=gauge)
-    if count.block - before == 1 and not count.continuation and not count.fallback:
-        name = "ipm+polish"
-    else:
-        name = ("ipm+block" + ("+continuation" if count.continuation else "")
-                + ("+active-set" if count.fallback else ""))
+    for tol in (IPM_TOL, RETRY_IPM_TOL):
+        try:
+            pt = clarabel_forces(R, 1.0 / ks, eps, F, tol=tol)
+        except IpmFailed as exc:
+            if "Infeasible" in exc.status:
+                infeasible()
+            raise
+        count.ipm += pt.iterations
+        closed, _ = closed_contacts(R, eps, F, pt)
+        res = _block_phase(R, ks, eps, F, closed, *args, count, cap=WARM_MAXITER)
+        if res[0]:
+            return res[1], res[2], count.block, \
+                "ipm+polish" if count.block == 1 else "ipm+block"
+    # a nearly right set on which the block iterations stall (stiff grains): the full
+    # block method (continuation, then its single-pivot safeguard)
+    f, u, iters = block_active_set(R, ks, eps, F, closed, *args, maxiter, feasible,
+                                   count, gauge=gauge)
+    name = ("ipm+block" + ("+continuation" if count.continuation else "")
+            + ("+active-set" if count.fallback else ""))
     return f, u, iters, name
 
 
