@@ -177,6 +177,51 @@ def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, cou
     return f, u, iters, name
 
 
+def equilibrium_polish(R, ks, F, f, u, count):
+    """Remove the rounding of ``f = ks (eps - R u)`` from the equilibrium.
+
+    For stiff contacts ``eps - R u`` cancels (the gaps are ``~1/I`` of
+    ``eps``), so ``R^T f + F`` is ``ks`` times the rounding of ``u``: a
+    relative residual above 1e-12 at ``I ~ 1e3``.  While it exceeds
+    ``VERTEX_RTOL / 10`` (at most two steps): solve ``H_A du = -(R^T f +
+    F)`` with ``H_A = R_A^T K_A R_A`` on the active contacts (one sparse LU)
+    and update ``u += du``, ``f_A += K_A R_A du`` (the update, not a new
+    difference, so the cancellation is not repeated).  Skipped when ``H_A``
+    is singular (a floppy active network) or a step does not lower the
+    residual.  Returns ``(f, u)``."""
+    import scipy.sparse.linalg as spla
+
+    def rel(f):
+        r = R.T @ f + F
+        s = float((abs(R.T) @ np.abs(f) + np.abs(F)).max()) if r.size else 0.0
+        return (float(np.abs(r).max()) / s if s > 0 else 0.0), r
+
+    A = f > 0
+    res, r = rel(f)
+    if res <= VERTEX_RTOL / 10 or not A.any():
+        return f, u
+    RA = R[A]
+    count.factorizations += 1
+    try:
+        lu = spla.splu((RA.T @ sp.diags(ks[A]) @ RA).tocsc(), permc_spec="MMD_AT_PLUS_A",
+                       options={"SymmetricMode": True})
+    except RuntimeError:
+        return f, u
+    for _ in range(2):
+        du = lu.solve(-r)
+        if not np.all(np.isfinite(du)):
+            break
+        g = f.copy()
+        g[A] += ks[A] * (RA @ du)
+        new, r_new = rel(g)
+        if not new < res or g[A].min() < 0:
+            break
+        f, u, res, r = g, u + du, new, r_new
+        if res <= VERTEX_RTOL / 10:
+            break
+    return f, u
+
+
 def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     """Rigid limit: ``(f, u, ipm_iterations)`` at an exactly checked vertex,
     or ``None`` when the interior point's contacts do not give one (the

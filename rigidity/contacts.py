@@ -272,7 +272,13 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     set is only a start: the block method above runs from it, so its first
     iteration is the exact sub-network solve on that set with the KKT test
     (``"ipm+polish"`` when it passes); a contact put on the wrong side costs
-    further iterations, never a wrong answer.  Clarabel reporting the loads
+    further iterations, never a wrong answer (if 5 block iterations do not
+    converge, Clarabel runs once more at tolerance 1e-12, and only then the
+    full block method).  Last, the rounding of ``f = scale k (eps - R u)``
+    (``eps - R u`` cancels for stiff grains) is removed from the equilibrium
+    by up to two refinement steps on the active network that update ``f``
+    directly (:func:`rigidity._contact_ipm.equilibrium_polish`): relative
+    residual ~1e-16 instead of ~1e-12 at ``I = 1e3``.  Clarabel reporting the loads
     infeasible is checked by the rigid-limit LP (HiGHS), which raises
     :class:`FloppyNetworkError`.
 
@@ -331,6 +337,8 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
             f, u, iters, name = _ipm.unilateral(
                 R, ks, eps, F, B0, *args, maxiter, lambda: _lp(network, R, eps, F)[0], work,
                 gauge, lambda: _lp(network, R, eps, F))
+            if network.pinned.size:  # (without: trivial motions, H_A singular)
+                f, u = _ipm.equilibrium_polish(R, ks, F, f, u, work)
         elif method == "active-set":
             f0 = _lp(network, R, eps, F)[0]
             work.lp = True
