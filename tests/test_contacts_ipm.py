@@ -200,3 +200,18 @@ def test_infeasible_loads_and_options():
         solve_unilateral(net, 1.0, [0.01, -0.2], [[0, 0], [0, 0], [0, -1]], method="clarabel")
     with pytest.raises(InvalidNetworkError, match="lp_method"):
         rigid_limit(net, [0.01, -0.2], [[0, 0], [0, 0], [0, -1]], lp_method="clarabel")
+
+
+def test_stiff_pile_residual_is_polished_and_matches_single_pivot():
+    """A ~1000-disk layered pile of stiff grains (I = 1e3): ``eps - R u``
+    cancels, the unpolished forces had a relative residual near 1e-12; the
+    equilibrium polish brings it to rounding, with the single-pivot forces."""
+    p = layered_packing(31, 34, seed=0, periodic=False, gapped=True, margin=0.3)
+    net, eps, F = p.network, p.mismatch, p.loads
+    rl = rigid_limit(net, eps, F)
+    lam = 1e3 * float(rl.forces[rl.active].mean()) / float(np.abs(eps).mean())
+    new = solve_unilateral(net, 1.0, eps, F, scale=lam)
+    old = solve_unilateral(net, 1.0, eps, F, scale=lam, method="active-set")
+    assert new.method.startswith("ipm+") and new.relative_residual <= 1e-14
+    check_contact_law(new, net, eps, F, ks=lam * np.ones(net.n_bonds))
+    same_answer(new, old, float(old.forces.max()))
