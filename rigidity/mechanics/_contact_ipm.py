@@ -1,0 +1,318 @@
+"""Interior-point start for unilateral contacts and the rigid limit (private).
+
+The force QP of :func:`rigidity.solve_unilateral` (and its ``scale ->
+infinity`` limit, the LP of :func:`rigidity.rigid_limit`) is solved by the
+interior-point method Clarabel to moderate accuracy; its output only
+*identifies* the closed contacts.  The answer is then made exact on that
+set by the existing machinery: the sub-network solve and KKT test of the
+block method (soft contacts), or a square basis solve with its KKT test
+(rigid limit).  Arrays in, arrays out.
+
+Formulation (forces ``x = f``, Clarabel's ``min 1/2 x'Px + q'x`` s.t. ``Ax
++ s = b``, ``s`` in a cone)::
+
+    P = diag(1 / ks)  (0 in the rigid limit),   q = -eps,
+    [ R^T ] f + s = [ -F ],   s[:N] = 0 (equilibrium),  s[N:] >= 0 (f >= 0).
+    [ -I  ]         [  0 ]
+
+Clarabel's dual variables are then ``z[:N] = u`` (displacements) and ``z[N:]
+= lam = (R u)_b - eps_b + f_b / ks_b`` (minus the gap ``h`` left once a
+contact's own compliance is removed): at the solution ``f_b lam_b = 0``
+with ``f_b > 0`` on the closed contacts and ``lam_b > 0`` on the open ones.
+(The equivalent displacement form ``x = [u, s]``, ``min 1/2 sum ks s^2 - F
+. u`` s.t. ``s >= eps - R u``, ``s >= 0``, has ``m`` more variables and ran
+no faster on the benchmark piles; ``benchmarks/bench_contacts.py`` times it
+as the plain Clarabel reference.)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from ._contact_block import _block_phase, block_active_set
+from ._contact_linalg import GAP_RTOL, STEP_RTOL, spanning_working_set
+
+#: a contact is *ambiguous* (its state not told by the interior point)
+#: when both ``f_b / f_scale`` and ``lam_b / l_scale`` are below ``BAND_FACTOR
+#: * sqrt(accuracy)``, ``accuracy`` the largest of Clarabel's reported
+#: relative primal and dual residuals and duality gap (each complementary
+#: product ``f_b lam_b`` is of the order of that accuracy at the end)
+BAND_FACTOR = 10.0
+#: Clarabel's stopping tolerances (relative duality gap, feasibility)
+IPM_TOL = 1e-8
+#: ... and, when ``WARM_MAXITER`` block iterations from its verdict do not
+#: converge, once more at this tolerance (a sharper verdict)
+RETRY_IPM_TOL = 1e-12
+#: with ``initial=`` the block method first runs at most this many
+#: iterations from that working set (a sweep's warm start) before the
+#: interior point is called
+WARM_MAXITER = 5
+#: the relative equilibrium residual a rigid-limit basis solve must reach
+VERTEX_RTOL = 1e-12
+#: Clarabel's tolerances for the rigid-limit LP: tighter, as its verdict must
+#: give a feasible basis (at 1e-8 the 10^4-disk pile's basis was not)
+RIGID_IPM_TOL = 1e-11
+#: at most this many primal simplex pivots from the interior point's basis
+VERTEX_PIVOTS = 50
+
+
+class IpmFailed(Exception):
+    """Clarabel stopped without ``Solved``; ``status`` names how."""
+
+    def __init__(self, status, iterations):
+        super().__init__(status)
+        self.status = status
+        self.iterations = iterations
+
+
+@dataclass(frozen=True)
+class IpmPoint:
+    """Clarabel's (approximate) solution: forces, displacements, ``lam``,
+    iterations and the accuracy it reports."""
+
+    f: np.ndarray
+    u: np.ndarray
+    lam: np.ndarray
+    iterations: int
+    accuracy: float
+
+
+def clarabel_forces(R, ks_inv, eps, F, tol=None):
+    """The force QP (``ks_inv = 1 / ks``) or, with ``ks_inv = 0``, the LP, by
+    Clarabel with its default tolerances (1e-8).  Returns an
+    :class:`IpmPoint`; raises :class:`IpmFailed` unless the status is
+    ``Solved``."""
+    import clarabel
+
+    m, N = R.shape
+    P = sp.diags(np.asarray(ks_inv, dtype=np.float64)).tocsc() if np.any(ks_inv) \
+        else sp.csc_matrix((m, m))
+    A = sp.vstack([R.T, -sp.identity(m, format="csr")]).tocsc()
+    b = np.concatenate([-F, np.zeros(m)])
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    tol = IPM_TOL if tol is None else tol
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = tol
+    settings.tol_ktratio = min(settings.tol_ktratio, tol)
+    cones = [clarabel.ZeroConeT(N), clarabel.NonnegativeConeT(m)]
+    sol = clarabel.DefaultSolver(P, -eps, A, b, cones, settings).solve()
+    status = str(sol.status)
+    if status != "Solved":
+        raise IpmFailed(status, int(sol.iterations))
+    x = np.asarray(sol.x, dtype=np.float64)
+    z = np.asarray(sol.z, dtype=np.float64)
+    gap = abs(sol.obj_val - sol.obj_val_dual) / max(1.0, abs(sol.obj_val))
+    acc = max(float(sol.r_prim), float(sol.r_dual), float(gap), np.finfo(float).eps)
+    return IpmPoint(f=x, u=z[:N], lam=z[N:], iterations=int(sol.iterations), accuracy=acc)
+
+
+def _scales(R, eps, F, pt):
+    fscale = max(float(np.abs(F).max()) if F.size else 0.0,
+                 float(np.abs(pt.f).max()) if pt.f.size else 0.0)
+    lscale = (float(np.abs(eps).max()) if eps.size else 0.0) + \
+        (float(np.abs(R @ pt.u).max()) if eps.size else 0.0)
+    return fscale or 1.0, lscale or 1.0
+
+
+def closed_contacts(R, eps, F, pt):
+    """The closed contacts told by the interior point ``pt``: ``f_b / f_scale
+    >= lam_b / l_scale`` (the larger member of the complementary pair), and
+    every *ambiguous* contact (both below ``BAND_FACTOR *
+    sqrt(pt.accuracy)``).  Returns ``(closed, ambiguous)``, bool arrays.
+
+    This is a start, not a decision: the KKT test of the exact solve that
+    follows accepts or corrects it, so no contact's state is decided by
+    the interior point's rounding."""
+    fscale, lscale = _scales(R, eps, F, pt)
+    a = np.maximum(pt.f, 0.0) / fscale
+    c = np.maximum(pt.lam, 0.0) / lscale
+    band = BAND_FACTOR * np.sqrt(pt.accuracy)
+    ambiguous = np.maximum(a, c) <= band
+    return a >= c, ambiguous
+
+
+def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, count, gauge,
+               infeasible):
+    """Soft contacts: ``(f, u, iterations, name)``.
+
+    With a warm start ``B0``: at most ``WARM_MAXITER`` block iterations
+    from it (``"warm+block"`` when they reach the KKT point).  Otherwise (or
+    if they do not) the interior point at ``IPM_TOL``, then at most
+    ``WARM_MAXITER`` block iterations from its closed contacts: the first is
+    the exact solve on that set and its KKT test (``"ipm+polish"`` when it
+    passes), later ones correct the set (``"ipm+block"``).  If they do not
+    converge, the same with the interior point at ``RETRY_IPM_TOL``; then
+    :func:`rigidity.mechanics._contact_block.block_active_set` from its set
+    (``"ipm+block"`` with ``"+continuation"`` / ``"+active-set"`` when those
+    ran).  ``infeasible()`` is called when Clarabel reports the loads
+    infeasible (it raises the diagnosis); any other status but ``Solved``
+    raises :class:`IpmFailed`."""
+    args = (n_sites, bonds, pinned)
+    if B0 is not None:
+        res = _block_phase(R, ks, eps, F, B0, *args, count, cap=WARM_MAXITER)
+        if res[0]:
+            return res[1], res[2], count.block, "warm+block"
+    for tol in (IPM_TOL, RETRY_IPM_TOL):
+        try:
+            pt = clarabel_forces(R, 1.0 / ks, eps, F, tol=tol)
+        except IpmFailed as exc:
+            if "Infeasible" in exc.status:
+                infeasible()
+            raise
+        count.ipm += pt.iterations
+        closed, _ = closed_contacts(R, eps, F, pt)
+        res = _block_phase(R, ks, eps, F, closed, *args, count, cap=WARM_MAXITER)
+        if res[0]:
+            return res[1], res[2], count.block, \
+                "ipm+polish" if count.block == 1 else "ipm+block"
+    # a nearly right set on which the block iterations stall (stiff grains): the full
+    # block method (continuation, then its single-pivot safeguard)
+    f, u, iters = block_active_set(R, ks, eps, F, closed, *args, maxiter, feasible,
+                                   count, gauge=gauge)
+    name = ("ipm+block" + ("+continuation" if count.continuation else "")
+            + ("+active-set" if count.fallback else ""))
+    return f, u, iters, name
+
+
+def equilibrium_polish(R, ks, F, f, u, count):
+    """Remove the rounding of ``f = ks (eps - R u)`` from the equilibrium.
+
+    For stiff contacts ``eps - R u`` cancels (the gaps are ``~1/I`` of
+    ``eps``), so ``R^T f + F`` is ``ks`` times the rounding of ``u``: a
+    relative residual above 1e-12 at ``I ~ 1e3``.  While it exceeds
+    ``VERTEX_RTOL / 10`` (at most two steps): solve ``H_A du = -(R^T f +
+    F)`` with ``H_A = R_A^T K_A R_A`` on the active contacts (one sparse LU)
+    and update ``u += du``, ``f_A += K_A R_A du`` (the update, not a new
+    difference, so the cancellation is not repeated).  Skipped when ``H_A``
+    is singular (a floppy active network) or a step does not lower the
+    residual.  Returns ``(f, u)``."""
+    import scipy.sparse.linalg as spla
+
+    def rel(f):
+        r = R.T @ f + F
+        s = float((abs(R.T) @ np.abs(f) + np.abs(F)).max()) if r.size else 0.0
+        return (float(np.abs(r).max()) / s if s > 0 else 0.0), r
+
+    A = f > 0
+    res, r = rel(f)
+    if res <= VERTEX_RTOL / 10 or not A.any():
+        return f, u
+    RA = R[A]
+    count.factorizations += 1
+    try:
+        lu = spla.splu((RA.T @ sp.diags(ks[A]) @ RA).tocsc(), permc_spec="MMD_AT_PLUS_A",
+                       options={"SymmetricMode": True})
+    except RuntimeError:
+        return f, u
+    for _ in range(2):
+        du = lu.solve(-r)
+        if not np.all(np.isfinite(du)):
+            break
+        g = f.copy()
+        g[A] += ks[A] * (RA @ du)
+        new, r_new = rel(g)
+        if not new < res or g[A].min() < 0:
+            break
+        f, u, res, r = g, u + du, new, r_new
+        if res <= VERTEX_RTOL / 10:
+            break
+    return f, u
+
+
+def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
+    """Rigid limit: ``(f, u, ipm_iterations)`` at an exactly checked vertex,
+    or ``None`` when the interior point's contacts do not give one (the
+    caller then runs the HiGHS LP).
+
+    The basis ``B``: the closed contacts of :func:`closed_contacts` (less
+    the ambiguous ones if they are more than ``N``), extended by the pebble
+    game with the nearest open contacts (smallest ``lam``) until it spans
+    the free coordinates; it must be a basis, ``|B| = N`` and no floppy
+    mode.  Then ``R_B^T f_B = -F`` and ``R_B u = eps_B`` (one sparse LU of
+    ``R_B^T R_B``, two refinement steps on the square systems) give a basic
+    solution; while it is feasible
+    (``f_B >= -STEP_RTOL f_scale``) but some open contact overlaps, primal
+    simplex pivots (:func:`_vertex`, at most ``VERTEX_PIVOTS``).  It is
+    accepted when every other gap ``eps - R u <= GAP_RTOL l_scale`` and the
+    relative equilibrium residual is ``<= VERTEX_RTOL``.  Without pinned
+    sites (trivial motions) ``None``."""
+    m, N = R.shape
+    if N == 0 or pinned.size == 0:
+        return None
+    try:
+        pt = clarabel_forces(R, np.zeros(m), eps, F, tol=RIGID_IPM_TOL)
+    except IpmFailed as exc:
+        if "Infeasible" in exc.status:
+            infeasible()
+        raise
+    fscale, lscale = _scales(R, eps, F, pt)
+    closed, ambiguous = closed_contacts(R, eps, F, pt)
+    if closed.sum() > N:
+        closed &= ~ambiguous
+    B, floppy = spanning_working_set(closed, -np.maximum(pt.lam, 0.0) / lscale, n_sites, bonds,
+                                     pinned)
+    if floppy or int(B.sum()) != N:
+        return None
+    out = _vertex(R, eps, F, B, fscale)
+    return None if out is None else (*out, pt.iterations)
+
+
+def _vertex(R, eps, F, B, fscale):
+    """From the basis ``B``: the basic solution, then at most
+    ``VERTEX_PIVOTS`` primal simplex pivots (the most overlapping open
+    contact enters, the ratio test picks the one that opens) while it is
+    feasible but not optimal.  ``(f, u)`` at a KKT-checked vertex, or None."""
+    import scipy.sparse.linalg as spla
+
+    m, N = R.shape
+    B = B.copy()
+    for it in range(VERTEX_PIVOTS + 1):
+        RB = R[B]
+        try:  # R_B^T f = g and R_B u = h through H = R_B^T R_B (a 2D stiffness pattern)
+            lu = spla.splu((RB.T @ RB).tocsc(), permc_spec="MMD_AT_PLUS_A",
+                           options={"SymmetricMode": True})
+        except RuntimeError:  # singular basis (degenerate positions)
+            return None
+
+        def fsolve(g, RB=RB, lu=lu):
+            x = RB @ lu.solve(g)
+            for _ in range(2):
+                x += RB @ lu.solve(g - RB.T @ x)
+            return x
+
+        def usolve(h, RB=RB, lu=lu):
+            x = lu.solve(RB.T @ h)
+            for _ in range(2):
+                x += lu.solve(RB.T @ (h - RB @ x))
+            return x
+
+        fB = fsolve(-F)
+        uB = usolve(eps[B])
+        if not (np.all(np.isfinite(fB)) and np.all(np.isfinite(uB))):
+            return None
+        if fB.min(initial=0.0) < -STEP_RTOL * fscale:
+            return None  # not primal feasible: no simplex from here
+        f = np.zeros(m)
+        f[B] = np.maximum(fB, 0.0)
+        Ru = R @ uB
+        gaps = eps - Ru
+        gaps[B] = -np.inf
+        lscale = float(np.abs(eps).max()) + float(np.abs(Ru).max())
+        j = int(np.argmax(gaps))
+        if gaps[j] <= GAP_RTOL * lscale:
+            r = R.T @ f + F
+            s = float((abs(R.T) @ np.abs(f) + np.abs(F)).max())
+            return (f, uB) if float(np.abs(r).max()) <= VERTEX_RTOL * s else None
+        if it == VERTEX_PIVOTS:
+            return None
+        w = fsolve(R[j].toarray().ravel())  # f_B moves by -t w as f_j grows by t
+        pos = np.flatnonzero(w > 1e-14 * np.abs(w).max())
+        if pos.size == 0:
+            return None
+        k = pos[np.argmin(np.maximum(fB[pos], 0.0) / w[pos])]
+        B[np.flatnonzero(B)[k]] = False
+        B[j] = True
+    return None  # pragma: no cover
