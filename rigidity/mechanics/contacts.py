@@ -163,131 +163,31 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     shifted least-norm solve of :func:`~rigidity.solve_elastic` when ``B``
     is floppy.
 
-    ``method="block"``: a semismooth Newton method for the contact law
-    (the primal-dual active-set method of Hintermüller, Ito & Kunisch, SIAM
-    J. Optim. 13, 865, 2002, which changes any number of contacts per
-    iteration), globalised by an exact line search on the energy ``E``.
-    From the working set ``A`` (default: all candidates closed, or
-    ``initial``) solve the equality QP on ``A``, giving ``u_A``.  If its
-    forces are ``>= 0`` and no other contact overlaps at ``u_A``, that is
-    the KKT point.  Otherwise step ``u <- u + t (u_A - u)`` with ``t`` the
-    exact minimiser of the convex piecewise-quadratic ``E`` on that line
-    (sorted breakpoints, ``O(m log m)``; ``u_A`` minimises a convex
-    quadratic model touching ``E`` to first order at ``u``, so the
-    direction is a descent direction), and let ``A`` be the contacts closed
-    at the new ``u``.  When ``A`` cannot carry the loads (a loaded
-    mechanism: grains that would fall) the direction is the regularised
-    Newton step ``(H_A + mu W) d = -grad E`` (``mu = MU_RTOL = 1e-2`` times
-    the largest site stiffness), so the grains fall until the line search
-    stops them on contacts.  ``E`` never increases.  A phase ends after
-    ``max(BLOCK_MAXITER, ceil(sqrt(n_bonds)))`` iterations (``BLOCK_MAXITER
-    = 60``; falling grains need about one per layer), or ``BLOCK_STALL = 6``
-    without a new
-    minimum of the number of violated conditions, or on a direction along
-    which ``E`` is unbounded.  **Continuation** (not after an unbounded
-    direction): the block phase is run for grains ``CONTINUATION_FACTOR **
-    CONTINUATION_DEPTH = 100`` times softer, where it usually converges
-    cold, then back up one factor of 10 at a time, each phase warm-started
-    from the last, and a last phase at ``scale`` starts from the closed
-    contacts of ``scale / 10`` (``method`` then includes
-    ``"+continuation"``; if the softest phase stalls too, continuation
-    gives up at once).  **Safeguard**: if that fails too, the
-    active-set method below continues from the rigid-limit LP vertex or
-    the best feasible block iterate, whichever has the lower ``q``.  No
-    pebble game is needed to choose the solver: the LU is tried unless a
-    free site has fewer than two closed contacts, and a singular or
-    unacceptable LU (residual, amplification checks) falls back to the
-    shifted solve.  At ``I << 1`` it took 14-38 iterations cold and 1-2
-    warm (``initial=`` the state of the neighbouring scale) on 306- and
-    3025-disk piles; at ``I ~ 1`` continuation turns 216 s (safeguard,
-    11 945 steps) into 12 s on the 3025-disk pile; at ``I >> 1`` (stiff
-    grains, few contacts change from the LP vertex) the block phases stall
-    and the safeguard does the work (the continuation phases cost 4 % at
-    3025 disks, I = 1e3, and 2.4x at 306 disks).
+    Methods, in short (the full discussion, with why each terminates, is the
+    "contact solver" section of the mechanics page of the documentation):
 
-    ``method="active-set"`` (and the safeguard):
+    * ``"ipm"`` (default): Clarabel's interior point solves the force QP to
+      1e-8; a contact is taken as closed when its force outweighs its
+      complementary gap (contacts where both are below ``10 sqrt(accuracy)``
+      are reported as ambiguous, not forced); the exact sub-network solve and
+      KKT test on that set decide, and a set that fails goes to at most 5
+      block iterations, then once more from a 1e-12 interior point, and only
+      then to the full block method.  An equilibrium polish (two refinement
+      steps on the active network) brings the relative residual to ~1e-16.
+    * ``"block"``: the primal-dual active-set (semismooth Newton) method of
+      Hintermüller, Ito & Kunisch (SIAM J. Optim. 13, 865, 2002), globalised
+      by an exact line search on ``E``, with continuation from softer grains
+      and the single-pivot method as its safeguard.
+    * ``"active-set"``: the primal active-set method for convex QP from the
+      rigid-limit LP vertex (Nocedal & Wright, Alg. 16.3), with spanning
+      working sets, Bland's rule in degenerate runs and a cycling watch
+      whose LP certifies optimality or leaves the point: finite in exact
+      arithmetic; one contact per step (slow on soft packings).
 
-    1. phase 1: a feasible vertex ``f0``, the rigid-limit LP of
-       :func:`rigid_limit` (HiGHS interior point and crossover), which is
-       also the answer as ``scale -> infinity``;
-    2. the primal active-set method for convex QP (Nocedal & Wright,
-       *Numerical Optimization*, 2nd ed., Alg. 16.3).  The working set
-       ``B`` holds the contacts free to carry force, the others have the
-       active bound ``f_b = 0``.  Each step solves the equality QP on ``B``,
-       then moves toward its solution until a force reaches 0 (that contact
-       opens).  When the step is zero and an open contact has a negative
-       multiplier ``(R u)_b - eps_b`` (an overlap), one closes; when none
-       has, the KKT conditions hold.
-
-    What makes it terminate (and be exact):
-
-    * **Independent active bounds.**  ``B`` starts as the support of the LP
-      vertex extended by zero-force contacts until it spans the rigidity
-      matroid of all candidates (pebble game; the extra contacts by
-      decreasing overlap).  A blocking contact lies on a self stress of
-      ``B``, so opening it keeps ``B`` spanning, and closing one trivially:
-      the active constraints stay linearly independent, so the multipliers
-      ``u`` are unique and each equality QP is a regular sparse LU with the
-      trivial motions gauge-fixed.  (At degenerate positions, e.g. the
-      lattice piles of :mod:`granular.observables.stiff_limit` with collinear contacts, a
-      generically spanning ``B`` may still be singular; the shifted
-      least-norm solve is used, polished by MINRES to a relative residual of
-      ``EQP_RTOL = 1e-13``.  The earlier design used floppy working sets and
-      accepted the shifted solve at 1e-8: its error, read as a step, made
-      the method cycle on H = 16 stiff piles.)
-    * **Rounding is not a step**: step components below ``STEP_RTOL =
-      1e-12`` times the force scale are set to zero, so they neither block
-      nor move.
-    * **No cycling**: the objective ``q`` never increases and decreases
-      strictly at every step of positive length, so a working set cannot
-      recur across such a step.  In a run of zero-length steps the
-      least-index rule is used (Bland's rule of the simplex method): the open
-      contact of smallest index with a negative multiplier closes, and of
-      tied blocking contacts the one of smallest index opens; outside such
-      runs the most overlapping contact closes (Dantzig's rule, faster).
-      Bland's rule alone is not proved to prevent cycling in a QP (see
-      Fletcher, Ann. Oper. Res. 46, 307, 1993), so the run is watched: if a
-      working set recurs while ``f`` has not moved, a linear program
-      (HiGHS dual simplex) for the steepest feasible direction at ``f``
-      (:func:`rigidity.mechanics._contact_linalg.degenerate_escape`) either proves
-      ``f`` optimal, its multipliers giving ``u``, or gives a direction
-      along which a step of positive length lowers ``q``; the method then
-      restarts from there.  ``degeneracy_lps`` counts these LPs (none were
-      needed in any of our tests and sweeps: with the two rules above the
-      lattice stiff piles that used to cycle terminate).
-
-    So the method stops after finitely many steps in exact arithmetic
-    (``maxiter`` remains a guard, with :class:`ConvergenceError`).  It
-    changes one contact per step, each step costing a sparse factorisation:
-    thousands of steps for a large soft packing, whose active set is far
-    from the LP vertex (hence the block method).  Forces below ``STEP_RTOL``
-    times the force scale (rounding of a contact exactly at its threshold)
-    are reported as 0, so ``active`` does not depend on rounding.
-
-    ``method="ipm"`` (the default): Clarabel solves the force QP to its
-    default tolerance (1e-8; :mod:`rigidity.mechanics._contact_ipm`), and a contact is
-    taken as closed when its force, relative to the force scale, exceeds its
-    multiplier ``(R u - eps)_b + f_b / (scale k_b)`` relative to the length
-    scale; contacts where both are below ``10 sqrt(accuracy)`` (Clarabel's
-    reported residuals and gap) are *ambiguous* and taken as closed.  That
-    set is only a start: the block method above runs from it, so its first
-    iteration is the exact sub-network solve on that set with the KKT test
-    (``"ipm+polish"`` when it passes); a contact put on the wrong side costs
-    further iterations, never a wrong answer (if 5 block iterations do not
-    converge, Clarabel runs once more at tolerance 1e-12, and only then the
-    full block method).  Last, the rounding of ``f = scale k (eps - R u)``
-    (``eps - R u`` cancels for stiff grains) is removed from the equilibrium
-    by up to two refinement steps on the active network that update ``f``
-    directly (:func:`rigidity.mechanics._contact_ipm.equilibrium_polish`): relative
-    residual ~1e-16 instead of ~1e-12 at ``I = 1e3``.  Clarabel reporting the loads
-    infeasible is checked by the rigid-limit LP (HiGHS), which raises
-    :class:`FloppyNetworkError`.
-
-    Cost (``benchmarks/bench_contacts.py``): one interior point (about 15-25
-    iterations, each a sparse factorisation of the ``(2 m + N)``-square KKT
-    matrix) and one or two sparse factorisations of a 2D sub-network per
-    block iteration; see the README section "Unilateral contacts: speed"
-    for measured times.
+    Cost: one interior-point solve (sparse, about the cost of a few sparse
+    factorisations of the 2D network) plus one or two sub-network solves;
+    the block and active-set methods cost one or two factorisations per
+    iteration (``benchmarks/bench_contacts.py``).
 
     Examples
     --------
