@@ -9,8 +9,10 @@ file of positions and bonds, or a LAMMPS text dump of disks whose contacts
 are found by overlap (formats: :mod:`rigidity.io.formats`).  It prints the summary
 and writes the per-bond labels (``bond,i,j,independent,overconstrained,
 cluster,region``) to ``--out`` (default ``FILE`` without its extension plus
-``.labels.csv``).  Bad input exits with status 2 and a message naming the
-file and line.
+``.labels.csv``); ``--torus`` counts a periodic network on the fixed torus
+of its box (:func:`rigidity.pebble.decompose_torus`) and reports the clusters
+that wrap.  Bad input exits with status 2 and a message naming the file and
+line.
 """
 
 from __future__ import annotations
@@ -44,6 +46,9 @@ def main(argv=None) -> int:
     pin.add_argument("--pinned", metavar="IDS",
                      help="pin these 0-based site indices, comma separated (replaces pinned "
                           "sites of the file; LAMMPS sites are in atom id order)")
+    dec_p.add_argument("--torus", action="store_true",
+                       help="count the network on the fixed torus of its periodic box (2 trivial "
+                            "motions, clusters that wrap); needs periodic bounds")
     dec_p.add_argument("--out", help="labels file, .csv or .npz "
                                      "(default: FILE stem + .labels.csv)")
     args = parser.parse_args(argv)
@@ -94,14 +99,20 @@ def _decompose_file(args, parser) -> int:
             net = Network(net.positions, net.bonds, net.positions[:, 1] < args.pinned_below,
                           box)
         t0 = time.perf_counter()
-        dec = decompose(net)
+        dec = decompose(net, torus=args.torus)
         t1 = time.perf_counter()
         write_labels(out, dec, net)
     except (RigidityError, OSError) as e:
         print(f"rigidity decompose: error: {e}", file=sys.stderr)
         return 2
     print(f"{args.file}: {net!r}")
-    print(dec.summary())
+    if args.torus:
+        wraps = np.asarray(dec.wraps_x) | np.asarray(dec.wraps_y)
+        print(f"{dec!r}\nclusters wrapping the torus: {int(wraps.sum())} "
+              f"(in x: {int(np.asarray(dec.wraps_x).sum())}, "
+              f"in y: {int(np.asarray(dec.wraps_y).sum())})")
+    else:
+        print(dec.summary())
     print(f"labels written to {out} (decompose {t1 - t0:.3f} s)")
     return 0
 

@@ -275,3 +275,22 @@ def test_cli_default_and_lattice_still_work():
     r = _cli(timeout=120)                      # no arguments: the built-in L = 256 lattice
     assert r.returncode == 0, r.stderr
     assert "L=256, p=0.66, seed=0" in r.stdout and "network is" in r.stdout
+
+
+def test_cli_decompose_torus(tmp_path):
+    """``rigidity decompose FILE --torus``: the fixed-torus count of a periodic
+    LAMMPS dump, equal to decompose(net, torus=True); open bounds are refused."""
+    L = 8.0
+    pos, rad = _disks(70, L, seed=3)
+    (tmp_path / "t.dump").write_text(_dump([(0, pos, rad, L, range(70))], flags="pp pp pp"))
+    r = _cli("decompose", tmp_path / "t.dump", "--margin", 0.2, "--torus")
+    assert r.returncode == 0, r.stderr
+    net = Network(pos, _brute(pos, rad, 0.2, [L, L]), box=[L, L])
+    t = decompose(net, torus=True)
+    assert repr(t) in r.stdout and "clusters wrapping the torus" in r.stdout
+    lab = read_labels(tmp_path / "t.labels.csv")
+    assert np.array_equal(lab["independent"], t.independent)
+    assert np.array_equal(lab["cluster"], t.bond_cluster)
+    (tmp_path / "o.dump").write_text(_dump([(0, pos, rad, L, range(70))], flags="ff ff ff"))
+    r = _cli("decompose", tmp_path / "o.dump", "--torus")
+    assert r.returncode == 2 and "box" in r.stderr
