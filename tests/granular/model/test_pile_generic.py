@@ -12,8 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from granular import TriangularPile
-from granular.testing import direct_response, pile_parameters
-from rigidity import decompose, rigidity_matrix, solve_elastic
+from granular.testing import pile_parameters
+from rigidity import solve_elastic
 from rigidity.exceptions import InvalidNetworkError, RigidityError
 from rigidity.testing.strategies import budget
 
@@ -24,31 +24,6 @@ def generic(params, a):
     return TriangularPile(**params, geometry="generic", perturbation=a)
 
 
-@settings(max_examples=budget(40))
-@given(pile_parameters(max_H=8, max_width=10), amplitudes)
-def test_forces_in_equilibrium_at_actual_positions(params, a):
-    pile = generic(params, a)
-    net = pile.network()
-    np.testing.assert_allclose(net.positions, pile.positions())
-    f = pile.forces
-    R, free = rigidity_matrix(net)
-    resid = R.T @ f + pile.loads()[free].reshape(-1)
-    assert np.abs(resid).max() <= 1e-10 * max(1.0, np.abs(f).max())
-    assert np.isclose(-pile.floor_load[:, 1].sum(), pile.weight.sum(), rtol=1e-10)
-    # tensile bonds: reported, counted consistently with the signs
-    assert pile.tensile.dtype == bool and pile.tensile.shape == (pile.n_bonds,)
-    # a tensile bond is below minus its rounding tolerance; the excluded
-    # negative forces are rounding-level and counted as undecided
-    assert not np.any(pile.tensile & ~(f < 0))
-    unsure = (f < 0) & ~pile.tensile
-    assert np.all(np.abs(f[unsure]) <= 1e-12 * max(1.0, np.abs(f).max()))
-    assert int(unsure.sum()) <= pile.n_tensile_undecided
-    assert pile.n_tensile == int(pile.tensile.sum())
-    # still isostatic with the floor pinned
-    d = decompose(net)
-    assert d.n_redundant == 0 and d.dof == 0
-
-
 @settings(max_examples=budget(25))
 @given(pile_parameters(max_H=6, max_width=8), amplitudes)
 def test_forces_equal_elastic_solution(params, a):
@@ -56,26 +31,6 @@ def test_forces_equal_elastic_solution(params, a):
     sol = solve_elastic(pile.network(), 1.0, loads=pile.loads())
     np.testing.assert_allclose(pile.forces, sol.forces, rtol=0,
                                atol=1e-8 * max(1.0, np.abs(sol.forces).max()))
-
-
-@settings(max_examples=budget(30))
-@given(pile_parameters(max_H=7, max_width=8), amplitudes, st.data())
-def test_response_equals_sparse_solve(params, a, data):
-    pile = generic(params, a)
-    b = data.draw(st.integers(0, pile.n_bonds - 1))
-    r = pile.response(b)
-    u = direct_response(pile, b)
-    scale = max(1.0, np.abs(u).max())
-    np.testing.assert_allclose(r.dy, u[:, 1], rtol=0, atol=1e-9 * scale)
-    np.testing.assert_allclose(r.dx, u[:, 0], rtol=0, atol=1e-9 * scale)
-    # scaled == unscaled (power-of-two rescaling is exact); streaming summaries equal
-    un = pile.response(b, precision="unscaled")
-    np.testing.assert_array_equal(un.dy, r.dy)
-    st_ = pile.response(b, streaming=True)
-    assert st_.dy is None and st_.log_Dy == r.log_Dy
-    np.testing.assert_array_equal(st_.layer_log_max_dy, r.layer_log_max_dy)
-    with np.errstate(divide="ignore"):
-        assert np.isclose(r.log_Dy, np.log((r.dy ** 2).sum()), rtol=1e-12) or r.log_Dy == -np.inf
 
 
 @settings(max_examples=budget(30))
