@@ -15,7 +15,7 @@ import scipy.sparse.linalg as spla
 
 from granular.model.pile import TriangularPile
 from rigidity import decompose, rigidity_matrix, solve_elastic
-from rigidity.exceptions import InvalidNetworkError
+from rigidity.exceptions import InvalidInputError
 
 from .rows import AccuracyRow, check_float_list, check_int_list, check_repeats, timed
 
@@ -87,12 +87,12 @@ def overconstrained_solvers(heights, *, overconstraint=0.05, tolerances=(1e-4, 1
     """
     heights = check_int_list(heights, "heights", 2)
     if not (isinstance(overconstraint, (int, float)) and 0 < overconstraint <= 1):
-        raise InvalidNetworkError(f"overconstraint must be in (0, 1]; got {overconstraint!r}")
+        raise InvalidInputError(f"overconstraint must be in (0, 1]; got {overconstraint!r}")
     tolerances = check_float_list(tolerances, "tolerances")
     n_bonds = check_int_list([n_bonds], "n_bonds")[0]
     repeats = check_repeats(repeats)
     if not (isinstance(time_limit, (int, float)) and time_limit > 0):
-        raise InvalidNetworkError(f"time_limit must be a number > 0; got {time_limit!r}")
+        raise InvalidInputError(f"time_limit must be a number > 0; got {time_limit!r}")
     rows = []
     for H in heights:
         pile = TriangularPile(H, overconstraint=overconstraint, seed=seed)

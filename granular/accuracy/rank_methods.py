@@ -11,7 +11,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from rigidity import Network, decompose, rigidity_matrix, triangular_lattice
-from rigidity.exceptions import InvalidNetworkError
+from rigidity.exceptions import InvalidInputError
 
 from .rows import AccuracyRow, check_float_list, check_int_list, check_repeats, timed
 
@@ -120,7 +120,7 @@ def rank_methods(sizes, *, p_values=(0.66, 1.0), samples=2, jitter=0.02, dense_m
     p_values = check_float_list(p_values, "p_values", 0.0, 1.0 + 1e-12)
     samples = check_int_list([samples], "samples")[0]
     if not (isinstance(jitter, (int, float)) and 0 < jitter < 0.2):
-        raise InvalidNetworkError(f"jitter must be in (0, 0.2); got {jitter!r}")
+        raise InvalidInputError(f"jitter must be in (0, 0.2); got {jitter!r}")
     rel_tols = check_float_list(rel_tols, "rel_tols")
     repeats = check_repeats(repeats)
     rows = []

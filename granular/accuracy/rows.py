@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
+from rigidity.exceptions import InvalidInputError, InvalidNetworkTypeError
 
 __all__ = ["AccuracyRow", "timed", "check_int_list", "check_float_list", "check_repeats"]
 
@@ -105,12 +105,12 @@ def check_int_list(values, name, minimum=1):
         raise InvalidNetworkTypeError(
             f"{name} must be a sequence of integers; got {values!r}") from None
     if not vals:
-        raise InvalidNetworkError(f"{name} must not be empty")
+        raise InvalidInputError(f"{name} must not be empty")
     for v in vals:
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
             raise InvalidNetworkTypeError(f"{name} must hold integers; got {v!r}")
         if v < minimum:
-            raise InvalidNetworkError(f"{name} must hold integers >= {minimum}; got {v}")
+            raise InvalidInputError(f"{name} must hold integers >= {minimum}; got {v}")
     return [int(v) for v in vals]
 
 
@@ -122,12 +122,12 @@ def check_float_list(values, name, low=0.0, high=1.0):
         raise InvalidNetworkTypeError(
             f"{name} must be a sequence of numbers; got {values!r}") from None
     if not vals:
-        raise InvalidNetworkError(f"{name} must not be empty")
+        raise InvalidInputError(f"{name} must not be empty")
     for v in vals:
         if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
             raise InvalidNetworkTypeError(f"{name} must hold numbers; got {v!r}")
         if not low < v < high:
-            raise InvalidNetworkError(f"{name} must hold numbers in ({low}, {high}); got {v}")
+            raise InvalidInputError(f"{name} must hold numbers in ({low}, {high}); got {v}")
     return [float(v) for v in vals]
 
 

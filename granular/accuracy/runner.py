@@ -174,16 +174,16 @@ def run_accuracy(parts=(1, 2, 3, 4), *, quick=False, max_H=None, progress=None):
     >>> [(r.method, r.error) for r in rep.part(1) if r.table == "lnDy" and r.size == 8][:2]
     [('exact', 0.0), ('float streaming', 0.0)]
     """
-    from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
+    from rigidity.exceptions import InvalidInputError, InvalidNetworkTypeError
     try:
         parts = sorted(set(int(k) for k in parts))
     except (TypeError, ValueError):
         raise InvalidNetworkTypeError(f"parts must be integers in 1..4; got {parts!r}") from None
     if not parts or any(k not in _RUNNERS for k in parts):
-        raise InvalidNetworkError(f"parts must be a non-empty subset of 1..4; got {parts!r}")
+        raise InvalidInputError(f"parts must be a non-empty subset of 1..4; got {parts!r}")
     if max_H is not None and (isinstance(max_H, bool) or not isinstance(max_H, int)
                               or max_H < 1):
-        raise InvalidNetworkError(f"max_H must be a positive integer; got {max_H!r}")
+        raise InvalidInputError(f"max_H must be a positive integer; got {max_H!r}")
     table = QUICK if quick else DEFAULTS
     _warm_up()
     rows, config = [], {}

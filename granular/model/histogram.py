@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rigidity.arrays import readonly as _ro
-from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
+from rigidity.exceptions import InvalidInputError, InvalidNetworkTypeError, RigidityError
 
 from . import _lattice_kernels
 from .response import Response
@@ -56,9 +56,9 @@ def check_edges(bins, name="bins"):
     """
     e = np.asarray(bins, dtype=float)
     if e.ndim != 1 or e.size < 2:
-        raise InvalidNetworkError(f"{name} must be a 1-d array of at least 2 edges")
+        raise InvalidInputError(f"{name} must be a 1-d array of at least 2 edges")
     if not np.all(np.isfinite(e)) or not np.all(np.diff(e) > 0):
-        raise InvalidNetworkError(f"{name} must be finite and strictly increasing")
+        raise InvalidInputError(f"{name} must be finite and strictly increasing")
     return _ro(np.ascontiguousarray(e))
 
 
@@ -74,7 +74,7 @@ def check_heights(heights):
     if h.ndim != 1 or h.size == 0 or h.dtype.kind not in "iu":
         raise InvalidNetworkTypeError("heights must be a non-empty 1-d array of integers")
     if np.any(h < 0):
-        raise InvalidNetworkError("heights must be >= 0")
+        raise InvalidInputError("heights must be >= 0")
     return _ro(h.astype(np.int64))
 
 
@@ -153,7 +153,7 @@ class DisplacementHistogram:
             return NotImplemented
         if not (np.array_equal(self.heights, other.heights)
                 and np.array_equal(self.edges, other.edges)):
-            raise InvalidNetworkError("histograms with different heights or edges cannot be added")
+            raise InvalidInputError("histograms with different heights or edges cannot be added")
         return DisplacementHistogram(
             self.heights, self.edges, *(_ro(getattr(self, f) + getattr(other, f)) for f in
                                         ("positive", "negative", "zeros", "below", "above",
@@ -206,7 +206,7 @@ class DisplacementHistogramEnsemble:
         self.edges = check_edges(bins)
         self.heights = check_heights(heights)
         if not isinstance(base_layer, (int, np.integer)) or base_layer < 0:
-            raise InvalidNetworkError(f"base_layer must be an integer >= 0; got {base_layer!r}")
+            raise InvalidInputError(f"base_layer must be an integer >= 0; got {base_layer!r}")
         self.base_layer = int(base_layer)
         n_h, nb = self.heights.size, self.edges.size - 1
         self._pos = np.zeros((n_h, nb), np.int64)
@@ -226,7 +226,7 @@ class DisplacementHistogramEnsemble:
         W = response.dy.size // (H + 1)
         layers = self.heights + self.base_layer
         if np.any(layers >= H):
-            raise InvalidNetworkError(
+            raise InvalidInputError(
                 f"heights {self.heights.tolist()} above layer {self.base_layer} exceed the "
                 f"pile's {H} layers")
         if response.exact is None:
@@ -258,7 +258,7 @@ class DisplacementHistogramEnsemble:
         base = response.histogram_base_layer
         if not (np.array_equal(h.heights, self.heights) and np.array_equal(h.edges, self.edges)
                 and base == self.base_layer):
-            raise InvalidNetworkError(
+            raise InvalidInputError(
                 "the streamed histogram has other heights, edges or base layer "
                 f"(layer {base}) than this ensemble (layer {self.base_layer})")
         self._pos += h.positive

@@ -23,7 +23,7 @@ from granular.accuracy.runner import (
 )
 from granular.accuracy.sampling import _one_sample
 from granular.study.cli import main as cli_main
-from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
+from rigidity.exceptions import InvalidInputError, InvalidNetworkTypeError
 
 EPS = np.finfo(float).eps
 EXAMPLE = Path(__file__).resolve().parents[3] / "examples" / "accuracy_vs_time.py"
@@ -169,19 +169,19 @@ def test_sparse_qr_rank():
 
 
 def test_validation():
-    with pytest.raises(InvalidNetworkError, match="heights"):
+    with pytest.raises(InvalidInputError, match="heights"):
         precision_modes([0])
     with pytest.raises(InvalidNetworkTypeError, match="heights"):
         precision_modes(["8"])
-    with pytest.raises(InvalidNetworkError, match="heights must not be empty"):
+    with pytest.raises(InvalidInputError, match="heights must not be empty"):
         samples_per_point([], [1])
-    with pytest.raises(InvalidNetworkError, match="jitter"):
+    with pytest.raises(InvalidInputError, match="jitter"):
         rank_methods([4], jitter=0.0)
-    with pytest.raises(InvalidNetworkError, match="time_limit"):
+    with pytest.raises(InvalidInputError, match="time_limit"):
         overconstrained_solvers([8], time_limit=0)
-    with pytest.raises(InvalidNetworkError, match="parts"):
+    with pytest.raises(InvalidInputError, match="parts"):
         run_accuracy([5], quick=True)
-    with pytest.raises(InvalidNetworkError, match="max_H"):
+    with pytest.raises(InvalidInputError, match="max_H"):
         run_accuracy([1], quick=True, max_H=0)
 
 

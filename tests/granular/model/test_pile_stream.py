@@ -15,7 +15,12 @@ from granular import TriangularPile
 from granular.model.lean import LeanPile
 from granular.observables import DisplacementHistogramEnsemble, displacement_histogram
 from granular.testing import pile_parameters
-from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
+from rigidity.exceptions import (
+    InvalidInputError,
+    InvalidNetworkError,
+    InvalidNetworkTypeError,
+    RigidityError,
+)
 from rigidity.testing.strategies import budget
 
 
@@ -164,7 +169,7 @@ def test_streamed_histogram_beyond_float64_and_ensemble():
     assert n_big > 0
     assert ens_stream.histogram.equal_counts(ens_full.histogram)
     assert ens_full.histogram.nonfinite.sum() == 0
-    with pytest.raises(InvalidNetworkError):
+    with pytest.raises(InvalidInputError):
         DisplacementHistogramEnsemble([0, 1]).add(lean.response(0, heights=[0]))
     with pytest.raises(RigidityError):
         DisplacementHistogramEnsemble([0]).add(lean.response(0))
@@ -180,25 +185,25 @@ def test_elastic_and_exact_responses_carry_histograms():
 
 def test_stream_options_validation():
     pile = TriangularPile(6, seed=0)
-    with pytest.raises(InvalidNetworkError):
+    with pytest.raises(InvalidInputError):
         pile.response(0, heights=[6])
-    with pytest.raises(InvalidNetworkError):
+    with pytest.raises(InvalidInputError):
         pile.response(2 * pile.width, streaming=True, heights=[5])   # layer 1 + 5 > 5
-    with pytest.raises(InvalidNetworkError):
+    with pytest.raises(InvalidInputError):
         pile.response(0, bins=EDGES)
     with pytest.raises(InvalidNetworkTypeError):
         pile.response(0, heights=[0.5])
-    with pytest.raises(InvalidNetworkError):
+    with pytest.raises(InvalidInputError):
         pile.response(0, heights=[0], bins=[1.0, 0.0])
-    with pytest.raises(InvalidNetworkError, match="TriangularPile"):
+    with pytest.raises(InvalidInputError, match="TriangularPile"):
         LeanPile(4, weight=np.ones(16))
-    with pytest.raises(InvalidNetworkError, match="TriangularPile"):
+    with pytest.raises(InvalidInputError, match="TriangularPile"):
         LeanPile(4, overconstraint=0.1)
-    with pytest.raises(InvalidNetworkError):
+    with pytest.raises(InvalidInputError):
         LeanPile(4, store="field")
-    with pytest.raises(InvalidNetworkError):
+    with pytest.raises(InvalidInputError):
         LeanPile(4, checkpoint_layers=2)
-    with pytest.raises(InvalidNetworkError):
+    with pytest.raises(InvalidInputError):
         LeanPile(4, store="checkpoints", checkpoint_layers=0)
-    with pytest.raises(InvalidNetworkError):
+    with pytest.raises(InvalidInputError):
         LeanPile(4, seed=0).response(0, heights=[4])

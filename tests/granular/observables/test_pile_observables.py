@@ -25,7 +25,12 @@ from granular.observables import (
     stress_distribution,
 )
 from granular.testing import pile_parameters, piles
-from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
+from rigidity.exceptions import (
+    InvalidInputError,
+    InvalidNetworkError,
+    InvalidNetworkTypeError,
+    RigidityError,
+)
 from rigidity.testing.strategies import budget
 
 # edges chosen off the logs of small dyadic numbers, so no value sits on an edge
@@ -146,13 +151,13 @@ def test_histogram_nonfinite_counted_and_validation():
     assert h.nonfinite.tolist() == [2] and h.total.tolist() == [8]
     with pytest.raises(RigidityError):
         displacement_histogram(pile.response(0, streaming=True), [0])
-    with pytest.raises(InvalidNetworkError):
+    with pytest.raises(InvalidInputError):
         displacement_histogram(r, [8])
-    with pytest.raises(InvalidNetworkError):
+    with pytest.raises(InvalidInputError):
         displacement_histogram(r, [0], bins=[1.0, 0.0])
     with pytest.raises(InvalidNetworkTypeError):
         displacement_histogram(r, [0.5])
-    with pytest.raises(InvalidNetworkError):
+    with pytest.raises(InvalidInputError):
         displacement_histogram(r, [0]) + displacement_histogram(r, [1])
 
 
