@@ -48,7 +48,7 @@ def lp_forces(R, eps, F, method="highs-ipm"):
     return res, method
 
 
-class Counter:
+class WorkCounter:
     """Work done by one solve: linear solves (each one sparse factorisation,
     or a MINRES run), pebble games, block and single-pivot iterations,
     interior-point iterations."""
@@ -210,7 +210,7 @@ def active_set(R, ks, eps, F, f0, n_sites, bonds, pinned, maxiter, gauge=(), cou
       strictly decreases between runs: finite termination.
 
     Returns ``(f, u, iterations)``; raises :class:`_Failed`."""
-    count = Counter() if count is None else count
+    count = WorkCounter() if count is None else count
     m = R.shape[0]
     f = np.where(f0 > 0, f0, 0.0)
     B, floppy = spanning_working_set(f > 0, eps, n_sites, bonds, pinned)

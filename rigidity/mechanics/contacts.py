@@ -47,7 +47,7 @@ from ._contact_linalg import (  # noqa: F401  (constants re-exported)
     GAP_RTOL,
     LP_METHODS,
     STEP_RTOL,
-    Counter,
+    WorkCounter,
     _Failed,
     active_set,
 )
@@ -228,7 +228,7 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     check_elastic_range(ks, eps, F_all)
     F = F_all[free].reshape(-1)
     _check_pinned_overlap(network, eps)
-    work = Counter()
+    work = WorkCounter()
     args = (network.n_sites, network.bonds, network.pinned)
     gauge = _free_gauge(network, R, free)
     try:
