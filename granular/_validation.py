@@ -1,4 +1,6 @@
-"""Checks shared by the :mod:`granular` constructors and studies.
+"""The input checks of :mod:`granular`, shared by its constructors and studies:
+sizes, bond indices, response arguments, histogram edges and heights, lists of
+parameters, old spellings, and the memory model below.
 
 Memory model of a pile (upper bounds of what the code allocates, in bytes;
 ``N = H W`` pile sites, ``n = N + W`` sites with the floor, ``m <= (2 +
@@ -17,10 +19,17 @@ Memory model of a pile (upper bounds of what the code allocates, in bytes;
 
 from __future__ import annotations
 
-from rigidity.exceptions import InvalidInputError
+import math
+
+import numpy as np
+
+from rigidity.arrays import readonly as _ro
+from rigidity.exceptions import InvalidInputError, InvalidNetworkError, InvalidNetworkTypeError
 from rigidity.memory import check_memory
 
-__all__ = ["pile_memory", "check_pile_memory", "NETWORK_BYTES_PER_BOND", "resolve_alias"]
+__all__ = ["pile_memory", "check_pile_memory", "NETWORK_BYTES_PER_BOND", "resolve_alias",
+           "check_pile_size", "check_bond_index", "check_response_args", "check_edges",
+           "check_heights", "check_int_list", "check_float_list", "check_repeats"]
 
 #: bytes per bond allowed for a Network, its pebble game and its elastic solve
 NETWORK_BYTES_PER_BOND = 600
@@ -79,3 +88,116 @@ def resolve_alias(value, old_value, name, old_name, default=None):
     if default is None:
         raise InvalidInputError(f"{name} is required")
     return default
+
+
+def check_edges(bins, name="bins"):
+    """Validate histogram edges (1-d, >= 2, finite, strictly increasing);
+    return them as a read-only float array.
+
+    Examples
+    --------
+    >>> check_edges([0.0, 1.0, 2.5]).tolist()
+    [0.0, 1.0, 2.5]
+    """
+    e = np.asarray(bins, dtype=float)
+    if e.ndim != 1 or e.size < 2:
+        raise InvalidInputError(f"{name} must be a 1-d array of at least 2 edges")
+    if not np.all(np.isfinite(e)) or not np.all(np.diff(e) > 0):
+        raise InvalidInputError(f"{name} must be finite and strictly increasing")
+    return _ro(np.ascontiguousarray(e))
+
+
+def check_heights(heights):
+    """Validate heights (non-empty 1-d integers >= 0); return int64, read-only.
+
+    Examples
+    --------
+    >>> check_heights([0, 5]).tolist()
+    [0, 5]
+    """
+    h = np.asarray(heights)
+    if h.ndim != 1 or h.size == 0 or h.dtype.kind not in "iu":
+        raise InvalidNetworkTypeError("heights must be a non-empty 1-d array of integers")
+    if np.any(h < 0):
+        raise InvalidInputError("heights must be >= 0")
+    return _ro(h.astype(np.int64))
+
+
+def check_bond_index(bond, n_bonds):
+    """``bond`` as an int in ``[0, n_bonds)``
+    (:class:`~rigidity.exceptions.InvalidNetworkTypeError` for a non-integer,
+    :class:`~rigidity.exceptions.InvalidNetworkError` out of range)."""
+    if not isinstance(bond, (int, np.integer)) or isinstance(bond, bool):
+        raise InvalidNetworkTypeError(f"bond must be an integer; got {bond!r}")
+    if not 0 <= bond < n_bonds:
+        raise InvalidNetworkError(f"bond {bond} out of range [0, {n_bonds})")
+    return int(bond)
+
+
+def check_response_args(precision, precisions, dl, grow_threshold):
+    """Validate the arguments every ``response`` method shares: ``precision``
+    one of ``precisions``, ``dl`` a finite number, ``grow_threshold > 0``
+    (:class:`rigidity.exceptions.InvalidNetworkError` otherwise)."""
+    if precision not in precisions:
+        raise InvalidNetworkError(f"precision must be one of {precisions}; got {precision!r}")
+    if not (isinstance(dl, (int, float)) and math.isfinite(dl)):
+        raise InvalidNetworkError(f"dl must be a finite number; got {dl!r}")
+    if not (isinstance(grow_threshold, (int, float)) and grow_threshold > 0):
+        raise InvalidNetworkError(f"grow_threshold must be > 0; got {grow_threshold!r}")
+
+
+def check_pile_size(H, width):
+    """Validate the pile height and width; return ``(H, W)`` as ints.
+
+    ``width=None`` gives ``W = H`` rounded up to even, at least 4 (periodic
+    sides need an even width and LL != LR)."""
+    if not isinstance(H, (int, np.integer)) or isinstance(H, bool) or H < 1:
+        raise InvalidNetworkError(f"H must be an integer >= 1; got {H!r}")
+    H = int(H)
+    if width is None:
+        return H, max(4, H + (H % 2))
+    if not isinstance(width, (int, np.integer)) or isinstance(width, bool):
+        raise InvalidNetworkTypeError(f"width must be an integer; got {width!r}")
+    W = int(width)
+    if W < 4 or W % 2:
+        raise InvalidNetworkError(f"width must be even and >= 4 (periodic sides); got {W}")
+    return H, W
+
+
+def check_int_list(values, name, minimum=1):
+    """Validate a non-empty sequence of integers ``>= minimum``; return a list."""
+    try:
+        vals = list(values)
+    except TypeError:
+        raise InvalidNetworkTypeError(
+            f"{name} must be a sequence of integers; got {values!r}") from None
+    if not vals:
+        raise InvalidInputError(f"{name} must not be empty")
+    for v in vals:
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+            raise InvalidNetworkTypeError(f"{name} must hold integers; got {v!r}")
+        if v < minimum:
+            raise InvalidInputError(f"{name} must hold integers >= {minimum}; got {v}")
+    return [int(v) for v in vals]
+
+
+def check_float_list(values, name, low=0.0, high=1.0):
+    """Validate a non-empty sequence of numbers in the open interval (low, high)."""
+    try:
+        vals = list(values)
+    except TypeError:
+        raise InvalidNetworkTypeError(
+            f"{name} must be a sequence of numbers; got {values!r}") from None
+    if not vals:
+        raise InvalidInputError(f"{name} must not be empty")
+    for v in vals:
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+            raise InvalidNetworkTypeError(f"{name} must hold numbers; got {v!r}")
+        if not low < v < high:
+            raise InvalidInputError(f"{name} must hold numbers in ({low}, {high}); got {v}")
+    return [float(v) for v in vals]
+
+
+def check_repeats(repeats):
+    """Validate a repeat count (integer >= 1)."""
+    return check_int_list([repeats], "repeats")[0]

@@ -17,7 +17,8 @@ from granular.model.pile import TriangularPile
 from rigidity import decompose, rigidity_matrix, solve_elastic
 from rigidity.exceptions import InvalidInputError
 
-from .rows import AccuracyRow, check_float_list, check_int_list, check_repeats, timed
+from .._validation import check_float_list, check_int_list, check_repeats
+from .rows import AccuracyRow, timed
 
 __all__ = ["overconstrained_solvers"]
 

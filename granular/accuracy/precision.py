@@ -12,7 +12,8 @@ import numpy as np
 from granular.model.pile import TriangularPile
 from granular.observables.identity import response_identity
 
-from .rows import AccuracyRow, check_int_list, check_repeats, timed
+from .._validation import check_int_list, check_repeats
+from .rows import AccuracyRow, timed
 
 __all__ = ["precision_modes", "growing_bottom_bond"]
 

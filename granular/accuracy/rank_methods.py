@@ -13,7 +13,8 @@ import scipy.sparse as sp
 from rigidity import Network, decompose, rigidity_matrix, triangular_lattice
 from rigidity.exceptions import InvalidInputError
 
-from .rows import AccuracyRow, check_float_list, check_int_list, check_repeats, timed
+from .._validation import check_float_list, check_int_list, check_repeats
+from .rows import AccuracyRow, timed
 
 __all__ = ["numerical_ranks", "sparse_qr_rank", "rank_methods"]
 

@@ -10,9 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rigidity.exceptions import InvalidInputError, InvalidNetworkTypeError
-
-__all__ = ["AccuracyRow", "timed", "check_int_list", "check_float_list", "check_repeats"]
+__all__ = ["AccuracyRow", "timed"]
 
 
 @dataclass(frozen=True, repr=False, eq=False)
@@ -97,40 +95,3 @@ def timed(fn, repeats, *, long=2.0):
     return statistics.median(ts), len(ts), out
 
 
-def check_int_list(values, name, minimum=1):
-    """Validate a non-empty sequence of integers ``>= minimum``; return a list."""
-    try:
-        vals = list(values)
-    except TypeError:
-        raise InvalidNetworkTypeError(
-            f"{name} must be a sequence of integers; got {values!r}") from None
-    if not vals:
-        raise InvalidInputError(f"{name} must not be empty")
-    for v in vals:
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-            raise InvalidNetworkTypeError(f"{name} must hold integers; got {v!r}")
-        if v < minimum:
-            raise InvalidInputError(f"{name} must hold integers >= {minimum}; got {v}")
-    return [int(v) for v in vals]
-
-
-def check_float_list(values, name, low=0.0, high=1.0):
-    """Validate a non-empty sequence of numbers in the open interval (low, high)."""
-    try:
-        vals = list(values)
-    except TypeError:
-        raise InvalidNetworkTypeError(
-            f"{name} must be a sequence of numbers; got {values!r}") from None
-    if not vals:
-        raise InvalidInputError(f"{name} must not be empty")
-    for v in vals:
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-            raise InvalidNetworkTypeError(f"{name} must hold numbers; got {v!r}")
-        if not low < v < high:
-            raise InvalidInputError(f"{name} must hold numbers in ({low}, {high}); got {v}")
-    return [float(v) for v in vals]
-
-
-def check_repeats(repeats):
-    """Validate a repeat count (integer >= 1)."""
-    return check_int_list([repeats], "repeats")[0]

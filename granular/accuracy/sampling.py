@@ -10,7 +10,8 @@ import numpy as np
 
 from granular.model.pile import TriangularPile
 
-from .rows import AccuracyRow, check_int_list
+from .._validation import check_int_list
+from .rows import AccuracyRow
 
 __all__ = ["samples_per_point"]
 

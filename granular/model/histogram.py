@@ -34,6 +34,7 @@ import numpy as np
 from rigidity.arrays import readonly as _ro
 from rigidity.exceptions import InvalidInputError, InvalidNetworkTypeError, RigidityError
 
+from .._validation import check_edges, check_heights
 from . import _lattice_kernels
 from .response import Response
 
@@ -43,39 +44,6 @@ __all__ = ["DEFAULT_LOG_BINS", "DisplacementHistogram", "DisplacementHistogramEn
 #: Default edges in ``ln |dy|``: width 0.5 from -50 to 1000 (|dy| up to e^1000).
 DEFAULT_LOG_BINS = np.arange(-50.0, 1000.0 + 0.25, 0.5)
 DEFAULT_LOG_BINS.setflags(write=False)
-
-
-def check_edges(bins, name="bins"):
-    """Validate histogram edges (1-d, >= 2, finite, strictly increasing);
-    return them as a read-only float array.
-
-    Examples
-    --------
-    >>> check_edges([0.0, 1.0, 2.5]).tolist()
-    [0.0, 1.0, 2.5]
-    """
-    e = np.asarray(bins, dtype=float)
-    if e.ndim != 1 or e.size < 2:
-        raise InvalidInputError(f"{name} must be a 1-d array of at least 2 edges")
-    if not np.all(np.isfinite(e)) or not np.all(np.diff(e) > 0):
-        raise InvalidInputError(f"{name} must be finite and strictly increasing")
-    return _ro(np.ascontiguousarray(e))
-
-
-def check_heights(heights):
-    """Validate heights (non-empty 1-d integers >= 0); return int64, read-only.
-
-    Examples
-    --------
-    >>> check_heights([0, 5]).tolist()
-    [0, 5]
-    """
-    h = np.asarray(heights)
-    if h.ndim != 1 or h.size == 0 or h.dtype.kind not in "iu":
-        raise InvalidNetworkTypeError("heights must be a non-empty 1-d array of integers")
-    if np.any(h < 0):
-        raise InvalidInputError("heights must be >= 0")
-    return _ro(h.astype(np.int64))
 
 
 def _bin_counts(values, edges):

@@ -47,10 +47,9 @@ from rigidity.arrays import readonly as _ro
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
 from rigidity.memory import check_memory
 
+from .._validation import check_bond_index, check_pile_size, check_response_args
 from . import _lattice_kernels, _lean_kernels
-from .pile import check_pile_size
 from .propagation import histogram_arrays, response_from_kernel
-from .response import check_bond_index, check_response_args
 
 __all__ = ["LeanPile"]
 

@@ -49,12 +49,13 @@ import numpy as np
 from granular._validation import check_pile_memory
 from rigidity import Network, solve_elastic
 from rigidity.arrays import readonly as _ro
-from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
+from rigidity.exceptions import InvalidNetworkError, RigidityError
 
+from .._validation import check_bond_index, check_pile_size
 from . import _geometry_kernels, _lattice_kernels, _rational
 from ._response_dispatch import DIRECTIONS, pile_response
 from .geometry import site_geometry
-from .response import Response, check_bond_index
+from .response import Response
 
 __all__ = ["TriangularPile", "Response", "CONFIG_NAMES", "DIRECTIONS"]
 
@@ -65,24 +66,6 @@ _TIES = ("coin", "R", "L", "S")   # codes 0..3 of _lattice_kernels.srl_choice
 
 
 # --------------------------------------------------------------------- pile
-def check_pile_size(H, width):
-    """Validate the pile height and width; return ``(H, W)`` as ints.
-
-    ``width=None`` gives ``W = H`` rounded up to even, at least 4 (periodic
-    sides need an even width and LL != LR)."""
-    if not isinstance(H, (int, np.integer)) or isinstance(H, bool) or H < 1:
-        raise InvalidNetworkError(f"H must be an integer >= 1; got {H!r}")
-    H = int(H)
-    if width is None:
-        return H, max(4, H + (H % 2))
-    if not isinstance(width, (int, np.integer)) or isinstance(width, bool):
-        raise InvalidNetworkTypeError(f"width must be an integer; got {width!r}")
-    W = int(width)
-    if W < 4 or W % 2:
-        raise InvalidNetworkError(f"width must be even and >= 4 (periodic sides); got {W}")
-    return H, W
-
-
 class TriangularPile:
     """A triangular pile of ``H`` layers built top-down by the S/R/L rule.
 

@@ -57,7 +57,8 @@ def histogram_arrays(heights, bins, base_layer, H):
         z = np.zeros((0, 1), np.int64)
         return None, np.array([0.0, 1.0]), np.zeros(0, np.int64), z, z, np.zeros((0, 6),
                                                                                 np.int64)
-    from .histogram import DEFAULT_LOG_BINS, check_edges, check_heights
+    from .._validation import check_edges, check_heights
+    from .histogram import DEFAULT_LOG_BINS
     h = check_heights(heights)
     edges = check_edges(DEFAULT_LOG_BINS if bins is None else bins)
     layers = h + base_layer

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
+from .._validation import check_bond_index, check_response_args
 
 __all__ = ["Response", "check_response_args", "check_bond_index", "classify_growth"]
 
@@ -152,28 +152,5 @@ class Response:
             f"streaming={self.streaming}, log_Dy={self.log_Dy:.6g}, "
             f"log_D={self.log_D:.6g}, log_max_dy={self.log_max_dy:.6g}, grows={self.grows})"
         )
-
-
-def check_bond_index(bond, n_bonds):
-    """``bond`` as an int in ``[0, n_bonds)``
-    (:class:`~rigidity.exceptions.InvalidNetworkTypeError` for a non-integer,
-    :class:`~rigidity.exceptions.InvalidNetworkError` out of range)."""
-    if not isinstance(bond, (int, np.integer)) or isinstance(bond, bool):
-        raise InvalidNetworkTypeError(f"bond must be an integer; got {bond!r}")
-    if not 0 <= bond < n_bonds:
-        raise InvalidNetworkError(f"bond {bond} out of range [0, {n_bonds})")
-    return int(bond)
-
-
-def check_response_args(precision, precisions, dl, grow_threshold):
-    """Validate the arguments every ``response`` method shares: ``precision``
-    one of ``precisions``, ``dl`` a finite number, ``grow_threshold > 0``
-    (:class:`rigidity.exceptions.InvalidNetworkError` otherwise)."""
-    if precision not in precisions:
-        raise InvalidNetworkError(f"precision must be one of {precisions}; got {precision!r}")
-    if not (isinstance(dl, (int, float)) and math.isfinite(dl)):
-        raise InvalidNetworkError(f"dl must be a finite number; got {dl!r}")
-    if not (isinstance(grow_threshold, (int, float)) and grow_threshold > 0):
-        raise InvalidNetworkError(f"grow_threshold must be > 0; got {grow_threshold!r}")
 
 

@@ -364,7 +364,9 @@ def motif_profile(H, width=None, p_S=0.5, n_samples=10, seed=None) -> MotifProfi
     >>> m.mean.shape, bool(m.overall > 0)
     ((16,), True)
     """
-    from granular.model.pile import TriangularPile, check_pile_size
+    from granular.model.pile import TriangularPile
+
+    from .._validation import check_pile_size
     H, W = check_pile_size(H, width)
     if not (isinstance(n_samples, (int, np.integer)) and n_samples >= 1):
         raise InvalidNetworkError(f"n_samples must be an integer >= 1; got {n_samples!r}")

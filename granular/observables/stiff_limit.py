@@ -44,11 +44,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from granular.model.pile import TriangularPile, check_pile_size
+from granular.model.pile import TriangularPile
 from rigidity import rigid_limit, solve_unilateral
 from rigidity.exceptions import InvalidNetworkError
 
-from .._validation import resolve_alias
+from .._validation import check_pile_size, resolve_alias
 
 __all__ = ["StiffPileResult", "stiff_pile_problem", "overconstraint_density",
            "overconstraint_sweep"]

@@ -15,10 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from granular.model.histogram import check_edges
 from granular.model.pile import TriangularPile
 from rigidity.arrays import readonly as _ro
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
+
+from .._validation import check_edges
 
 __all__ = ["StressDistribution", "stress_distribution", "exponential_tail_slope"]
 
