@@ -21,7 +21,7 @@ parameters, the command) and ``one_dimensional_model.png`` in ``--out``
 
 Usage::
 
-    python examples/one_dimensional_model.py              # examples/figures (about 10 s)
+    python examples/one_dimensional_model.py              # examples/figures (about 15 s)
     python examples/one_dimensional_model.py --quick --out /tmp/1d
 """
 import argparse
