@@ -1,7 +1,10 @@
 """The response identity ``f_b = sum_i W_i dy_i^(b)`` of Moukarzel (1998):
 both sides for a bond of an isostatic pile, exactly (rationals or
 multi-limb integers) or in float64 (:func:`response_identity`,
-:func:`response_identities`).  Re-exported by :mod:`granular.observables`.
+:func:`response_identities`), and its overconstrained form, Eq. (1) of the
+paper, ``sum_ov f_ov dl_ov/dl_b' = sum_i W_i dy_i/dl_b'`` over the
+overconstrained graph of ``b'``, in float64 with a tolerance from the
+solvers' accuracy.  Re-exported by :mod:`granular.observables`.
 """
 
 from __future__ import annotations
@@ -12,8 +15,11 @@ from fractions import Fraction
 
 import numpy as np
 
+from granular.model.elastic_response import CHECK_RTOL as _LOCAL_RTOL
 from granular.model.pile import TriangularPile
+from rigidity import rigidity_matrix
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError, RigidityError
+from rigidity.mechanics.elastic import CHECK_RTOL as _ELASTIC_RTOL
 
 from . import _identity_kernels
 
@@ -47,7 +53,13 @@ class ResponseIdentity:
         Its natural log.
     holds : bool or None
         ``"exact"``, ``"integer"``: whether the identity holds exactly; None
-        in float mode.
+        in float mode on an isostatic pile.  ``"elastic"`` (``O_v > 0``):
+        whether ``|force - weighted_sum|`` is within the derived bound
+        (``tolerance * |force|``); None on a tie (within a relative
+        ``2**-20`` of the bound).
+    tolerance : float or None
+        ``"elastic"`` only: the relative error the solvers' accuracy allows
+        (see :func:`response_identity`); None otherwise.
     """
 
     bond: int
@@ -58,11 +70,13 @@ class ResponseIdentity:
     cancellation: object
     log_cancellation: float
     holds: bool | None
+    tolerance: float | None = None
 
     def __repr__(self):
+        tol = "" if self.tolerance is None else f", tolerance={self.tolerance:.3g}"
         return (f"ResponseIdentity(bond={self.bond}, precision={self.precision!r}, "
                 f"force={float(self.force):.6g}, weighted_sum={float(self.weighted_sum):.6g}, "
-                f"relative_error={self.relative_error:.3g}, "
+                f"relative_error={self.relative_error:.3g}{tol}, "
                 f"log_cancellation={self.log_cancellation:.6g}, holds={self.holds})")
 
 
@@ -109,6 +123,58 @@ def _identity_one(pile, b, precision, exact_forces):
     with np.errstate(over="ignore"):
         ratio = float(np.exp(lr))
     return ResponseIdentity(b, precision, f, rhs, rel, ratio, lr, None)
+
+
+#: Relative width of the tie window around the derived bound.
+_TIE = 2.0 ** -20
+
+
+def _identities_elastic(pile, bonds):
+    """Eq. (1) at ``O_v > 0`` for every bond of ``bonds`` (see
+    :func:`response_identity`): float64, the gravity forces of the elastic
+    network and its response to a unit mismatch on each bond."""
+    f = np.asarray(pile.forces, dtype=float)
+    R, free = rigidity_matrix(pile.network())
+    w = pile.weight[free]
+    # force scale of the gravity solve, per coordinate: |F| + |R|^T |f|
+    scale_g = float((np.abs(R).T @ np.abs(f)
+                     + np.repeat(np.abs(w), 2) * np.tile([0.0, 1.0], free.size)).max())
+    m = f.size
+    eps = np.finfo(float).eps
+    solver = pile.local_solver()
+    out = []
+    for b in bonds:
+        r = solver.solve(b, 1.0)
+        u = np.asarray(r.displacements)[free]            # (n_free, 2)
+        ext = np.asarray(r.extensions)                    # R u, every bond
+        q = np.asarray(r.region_bonds)
+        lhs_terms = f[q] * ext[q]
+        lhs = float(lhs_terms.sum())
+        rhs_terms = w * u[:, 1]
+        rhs = float(rhs_terms.sum())
+        outside = np.ones(m, bool)
+        outside[q] = False
+        scale_u = max(1.0, float(np.abs(u).max()) if u.size else 0.0)
+        absum = float(np.abs(rhs_terms).sum())
+        tol_abs = (_ELASTIC_RTOL * scale_g * float(np.abs(u).sum())
+                   + _LOCAL_RTOL * scale_u * float(np.abs(f[outside]).sum())
+                   + 2 * (m + u.size) * eps * (float(np.abs(lhs_terms).sum()) + absum))
+        diff = abs(lhs - rhs)
+        if abs(diff - tol_abs) <= _TIE * tol_abs:
+            holds = None
+        else:
+            holds = bool(diff <= tol_abs)
+        if lhs == 0:
+            rel = 0.0 if diff == 0 else math.inf
+            tol = math.inf
+            lr = -math.inf if absum == 0 else math.inf
+        else:
+            rel, tol = diff / abs(lhs), tol_abs / abs(lhs)
+            lr = (math.log(absum) if absum > 0 else -math.inf) - math.log(abs(lhs))
+        with np.errstate(over="ignore"):
+            ratio = float(np.exp(lr))
+        out.append(ResponseIdentity(int(b), "elastic", lhs, rhs, rel, ratio, lr, holds, tol))
+    return out
 
 
 _LIMB_BITS = 62
@@ -163,10 +229,13 @@ def response_identity(pile, bond, precision="exact"):
     Parameters
     ----------
     pile : TriangularPile
-        Isostatic (``overconstraint = 0``): otherwise the identity has extra
-        terms and :class:`~rigidity.exceptions.RigidityError` is raised.
+        Isostatic (``overconstraint = 0``) for ``"exact"``, ``"integer"``
+        and ``"unscaled"``; ``"float"`` also takes an overconstrained pile
+        (``O_v > 0``, below).
     bond : int
     precision : {"exact", "integer", "float", "unscaled"}, default "exact"
+        ``O_v > 0``: only ``"float"`` (the default ``"exact"`` and the
+        others raise :class:`~rigidity.exceptions.RigidityError`).
         ``"exact"``: rational forces and displacements (small H, e.g. <= 64).
         ``"integer"``: the same values as exact integers (perfect lattice,
         unit weights only): the forces and the displacements of a unit
@@ -185,6 +254,37 @@ def response_identity(pile, bond, precision="exact"):
     Returns
     -------
     ResponseIdentity
+        ``O_v > 0``: ``precision="elastic"``, ``force`` the left side of
+        Eq. (1), ``weighted_sum`` its right side, and ``tolerance``.
+
+    Notes
+    -----
+    *Overconstrained piles* (Eq. (1) of the paper).  With ``R`` the rigidity
+    matrix, ``f`` the gravity forces of the elastic network
+    (:attr:`~granular.TriangularPile.forces`: ``R^T f = (0, W_i)`` per
+    site) and ``u`` the response to a unit mismatch on ``b'``
+    (:meth:`~granular.TriangularPile.local_solver`), virtual work gives
+    ``f . (R u) = sum_i W_i u_y,i``, and ``R u`` (the change of length of
+    every bond, ``dl_b / dl_b'`` per unit mismatch) vanishes outside the
+    overconstrained graph ``Q`` of ``b'``, so ``sum_{b in Q} f_b (R u)_b =
+    sum_i W_i dy_i``.  Both sides are normalised per unit mismatch of
+    ``b'``; the paper's normalisation per unit change of the actual length
+    (``(R u)_b' < 1``) divides both by ``(R u)_b'``, which leaves the
+    relative error unchanged.  Because ``f`` and the self-stress of the
+    response share the stiffness, the left side also equals ``f_b'`` (the
+    response is the influence line of ``f_b'``, Mueller-Breslau); the
+    isostatic form without the other ``ov`` terms, ``f_b' (R u)_b' = sum_i
+    W_i dy_i``, does not hold.  The bound on ``|lhs - rhs|`` is
+    ``CHECK_RTOL_e * S_g * sum |u| + CHECK_RTOL_l * max(1, max |u|) *
+    sum_{b not in Q} |f_b| + 2 (m + 2 n) eps (sum_Q |f_b (R u)_b| + sum_i
+    W_i |u_y,i|)``: the equilibrium residual the elastic solve allows
+    (:data:`rigidity.mechanics.elastic.CHECK_RTOL` of the force scale
+    ``S_g = max(|F| + |R|^T |f|)``), the length changes outside ``Q`` the
+    local solver allows (:data:`granular.model.elastic_response.CHECK_RTOL`)
+    and the rounding of the two sums.  ``holds`` compares the error with
+    that bound; within ``2**-20`` of it, None (a tie).  Cost: one elastic
+    solve of the gravity forces per pile (cached), one local response per
+    bond.
 
     Examples
     --------
@@ -197,6 +297,10 @@ def response_identity(pile, bond, precision="exact"):
     >>> r2 = response_identity(pile, 3, precision="integer")
     >>> r2.holds, r2.force == r.force, r2.weighted_sum == r.weighted_sum
     (True, True, True)
+    >>> r3 = response_identity(TriangularPile(8, overconstraint=0.2, seed=5), 3,
+    ...                        precision="float")
+    >>> r3.precision, r3.holds, bool(r3.relative_error <= r3.tolerance < 1e-4)
+    ('elastic', True, True)
     """
     return response_identities(pile, [bond], precision)[0]
 
@@ -206,17 +310,19 @@ def response_identities(pile, bonds=None, precision="exact"):
     computing the exact forces once.  Returns a list of :class:`ResponseIdentity`."""
     if not isinstance(pile, TriangularPile):
         raise InvalidNetworkTypeError(f"expected a TriangularPile; got {type(pile).__name__}")
-    if pile.overconstraint > 0:
-        raise RigidityError("the identity f_b = sum_i W_i dy_i holds for isostatic piles "
-                            "(overconstraint = 0) only")
     if precision not in ("exact", "integer", "float", "unscaled"):
         raise InvalidNetworkError(
             f'precision must be "exact", "integer", "float" or "unscaled"; got {precision!r}')
+    if pile.overconstraint > 0 and precision != "float":
+        raise RigidityError('on an overconstrained pile (overconstraint > 0) the identity, '
+                            'Eq. (1), is checked in float64 only: use precision="float"')
     b = pile.bottom_bonds() if bonds is None else np.asarray(bonds)
     if b.ndim != 1 or (b.size and b.dtype.kind not in "iu"):
         raise InvalidNetworkTypeError("bonds must be a 1-d array of integers")
     for x in b.tolist():
         pile._check_bond(x)
+    if pile.overconstraint > 0:
+        return _identities_elastic(pile, b.tolist())
     if precision == "integer":
         return _identity_integer(pile, b.tolist())
     ef = pile.exact_forces()[0] if precision == "exact" else None
