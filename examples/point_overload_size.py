@@ -149,17 +149,18 @@ def main(argv=None):
         import matplotlib.pyplot as plt
         fig, axes = plt.subplots(1, 2, figsize=(10, 4))
         for ax, k, lab in ((axes[0], "floor_pull", "floor pull / F"),
-                           (axes[1], "max_tension", "largest tensile bond force / F")):
+                           (axes[1], "max_tension", "largest bond tension / F")):
             for ov in args.ov:
                 rr = [r for r in rows if r["O_v"] == ov and r[k]["mean_ln"] is not None]
                 ax.errorbar([r["H"] for r in rr], [r[k]["mean_ln"] / math.log(10) for r in rr],
                             yerr=[(r[k]["sem_ln"] or 0) / math.log(10) for r in rr],
                             marker="o", capsize=3, label=f"$O_v$ = {ov:g}")
             ax.set_xlabel("H (linear axis)")
-            ax.set_ylabel(f"<log10 {lab}> over the piles with a pull")
+            ax.set_ylabel(f"<log10 {lab}>")
             ax.legend()
         fig.suptitle(f"unit point overload on the top layer, width = H, {args.samples} "
-                     "piles per point (mean ± s.e. of log10 over the nonzero)", fontsize=10)
+                     "piles per point\nmean ± s.e. of log10 over the piles with a nonzero value "
+                     "(floor pull 0 on some small piles: see n_zero in the JSON)", fontsize=9)
         fig.tight_layout()
         fig.savefig(out / "point_overload_size.png", dpi=120)
     log(f"slopes (O_v = 0): {slopes}")
