@@ -8,9 +8,14 @@ measures
    over samples, and compares it with reference values (periodic L = 512);
 2. **The spanning threshold** on the *open* lattice: for each random bond
    order, the smallest number of bonds n_b at which some rigid cluster holds a
-   site of the bottom row and a site of the top row, found by bisection
-   (spanning is monotone in the number of bonds, since rigid clusters only
-   grow and merge as bonds are added).  A finite-size fit
+   site of the bottom row and a site of the top row, exactly, from one
+   :func:`rigidity.percolation_sweep` per sample with a checkpoint at every
+   bond count near the threshold (spanning is monotone in the number of
+   bonds, since rigid clusters only grow and merge as bonds are added; a
+   second sweep is made only if the threshold falls outside that window).
+   The same sweep gives, per size, the floppy modes F/N, the density of
+   overconstrained bonds n_over/M and the largest rigid cluster against p on
+   the open lattice.  A finite-size fit
    ``p_span(L) = p_c + a L^(-1/nu)`` with nu fixed (1.21, and 1.17 to show the
    systematic) gives p_c, with errors by bootstrap over samples;
 3. **The spanning-cluster fraction** P_inf(p) (sites of the largest spanning
@@ -20,7 +25,7 @@ measures
 
 Run it from the repository root::
 
-    python examples/rigidity_percolation.py              # full run, ~10 min
+    python examples/rigidity_percolation.py              # full run, ~5 min
     python examples/rigidity_percolation.py --quick      # a few seconds
     python examples/rigidity_percolation.py --sizes 64 128 --samples 40 20 \\
         --seed 7 --out /tmp/rp --no-plot
@@ -40,7 +45,9 @@ Conventions
   *includes* the 3 trivial motions of the plane (as the reference does);
   N = L^2.  With the first n bonds of the order present,
   ``F(n) = 2 N - (number of independent bonds among the first n)``, so one
-  ``add_bonds`` call gives F after every single bond.
+  ``add_bonds`` call gives F after every single bond; f(p) and the density
+  of overconstrained bonds on the periodic lattice come from one
+  :func:`rigidity.percolation_sweep` per sample.
 * A periodic bond is an ordinary edge of the graph (see
   :func:`rigidity.decompose`); only f(p) uses the periodic lattice.
 * Random bond orders come from ``numpy.random.default_rng([seed, part, L,
@@ -98,16 +105,17 @@ def random_order(L, periodic, seed, part, sample):
 # 1. floppy modes per site
 # ---------------------------------------------------------------------------
 def floppy_curve(L, seed, sample, p_grid):
-    """F/N at each p of ``p_grid`` for one random order on the periodic lattice."""
+    """(F/N, n_over/M) at each p of ``p_grid`` for one random order, periodic lattice.
+
+    One :func:`rigidity.percolation_sweep` with a checkpoint per grid point.
+    """
     order = random_order(L, True, seed, _PART_F, sample)
     n_sites, m = L * L, order.shape[0]
-    game = rigidity.PebbleGame(n_sites)
-    independent = game.add_bonds(order)  # one compiled call, flags for every bond
-    rank_after = np.concatenate([[0], np.cumsum(independent, dtype=np.int64)])
-    dof_after = 2 * n_sites - rank_after  # F after n bonds, n = 0 .. m
-    assert dof_after[-1] == game.dof
     n_bonds = np.rint(np.asarray(p_grid) * m).astype(np.int64)
-    return dof_after[n_bonds] / n_sites
+    at = np.unique(n_bonds)
+    sw = rigidity.percolation_sweep((n_sites, order), at)
+    k = np.searchsorted(at, n_bonds)
+    return sw.dof[k] / n_sites, sw.n_overconstrained[k] / m
 
 
 # ---------------------------------------------------------------------------
@@ -126,64 +134,92 @@ def spanning_clusters(d, L):
 
 
 def spans(order, n, L):
-    """Whether the first n bonds of ``order`` have a top-bottom spanning rigid cluster."""
+    """Whether the first n bonds of ``order`` have a top-bottom spanning rigid cluster.
+
+    One decomposition of the prefix (a cross-check of the sweep; the script
+    itself uses :func:`sweep_sample`).
+    """
     game = rigidity.PebbleGame(L * L)
     game.add_bonds(order[:n])
     return spanning_clusters(game.decompose(), L).size > 0
 
 
-def first_spanning(order, L, p_lo=None, p_hi=None):
-    """Smallest n such that the first n bonds of ``order`` span; (n, evaluations).
-
-    Bisection on an initial bracket [p_lo, p_hi] (fractions of the bonds),
-    widened by doubling steps if it does not hold the threshold, so the bracket
-    only changes the cost, never the answer.
-    """
-    m = order.shape[0]
-    if p_lo is None or p_hi is None:
-        p_lo, p_hi = 0.0, 1.0
-    lo = max(0, int(np.floor(p_lo * m)))
-    hi = min(m, int(np.ceil(p_hi * m)))
-    evals = 0
-    step = max(1, hi - lo)
-    # invariant sought: spans(hi) and not spans(lo); n = 0 never spans, n = m does
-    while lo > 0:
-        evals += 1
-        if not spans(order, lo, L):
-            break
-        hi, lo, step = lo, max(0, lo - step), 2 * step
-    while hi < m:
-        evals += 1
-        if spans(order, hi, L):
-            break
-        lo, hi, step = hi, min(m, hi + step), 2 * step
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        evals += 1
-        if spans(order, mid, L):
-            hi = mid
-        else:
-            lo = mid
-    return hi, evals
-
-
 def search_bracket(L, nu=1.21):
-    """A cheap starting bracket for p_span at size L (from the expected scaling)."""
+    """A cheap window of p expected to hold p_span at size L (from the scaling).
+
+    Only sets which bond counts the first sweep records one by one; the
+    answer of :func:`first_spanning` never depends on it.
+    """
     x = float(L) ** (-1.0 / nu)
     centre, half = 0.66 + 0.4 * x, max(1.2 * x, 0.01)
     return centre - half, centre + half
 
 
-def p_span_samples(L, n_samples, seed):
-    """p_span = n_b / M for ``n_samples`` random orders of the open L x L lattice."""
-    out, evals = [], 0
-    p_lo, p_hi = search_bracket(L)
-    for s in range(n_samples):
-        order = random_order(L, False, seed, _PART_SPAN, s)
-        n_b, e = first_spanning(order, L, p_lo, p_hi)
-        out.append(n_b / order.shape[0])
-        evals += e
-    return np.array(out), evals
+def _rows(L):
+    cols = np.arange(L, dtype=np.int64)
+    return cols, (L - 1) * L + cols  # bottom row 0, top row L - 1
+
+
+def first_spanning(order, L, p_lo=None, p_hi=None, grid=()):
+    """Smallest n such that the first n bonds of ``order`` span; (n, sweeps, sweep).
+
+    One :func:`rigidity.percolation_sweep` of the open lattice with
+    checkpoints at every bond count in the window ``[p_lo, p_hi]`` (fractions
+    of the bonds; default: all of them), at the bond counts ``grid`` and at
+    every 1/1000 of the bonds.  Spanning is monotone in the number of bonds
+    (rigid clusters only grow and merge), so the first spanning checkpoint
+    ``at[c]`` is the answer when ``at[c] - 1`` is a checkpoint too; otherwise
+    (the threshold fell outside the window) a second sweep records every bond
+    count in ``(at[c-1], at[c]]``.  The window thus changes the cost, never
+    the answer.  ``sweep`` is the first sweep's :class:`rigidity.SweepResult`
+    (its checkpoints include ``grid``).
+    """
+    m = order.shape[0]
+    if p_lo is None or p_hi is None:
+        p_lo, p_hi = 0.0, 1.0
+    lo = min(m, max(0, int(np.floor(p_lo * m))))
+    hi = min(m, max(lo, int(np.ceil(p_hi * m))))
+    at = np.unique(np.concatenate([
+        np.arange(lo, hi + 1, dtype=np.int64),
+        np.rint(np.linspace(0, m, 1001)).astype(np.int64),
+        np.asarray(grid, dtype=np.int64),
+    ]))
+    bottom, top = _rows(L)
+    sweep = rigidity.percolation_sweep((L * L, order), at, spanning=(bottom, top))
+    c = int(np.argmax(sweep.spanning))
+    if not sweep.spanning[c]:  # pragma: no cover - the full open lattice is rigid
+        raise RuntimeError("the full lattice does not span (a bug)")
+    if c > 0 and at[c - 1] == at[c] - 1:
+        return int(at[c]), 1, sweep
+    # n = 0 never spans for L >= 2, so c > 0 here
+    fine = np.arange(at[c - 1], at[c] + 1, dtype=np.int64)
+    second = rigidity.percolation_sweep((L * L, order), fine, spanning=(bottom, top))
+    return int(fine[int(np.argmax(second.spanning))]), 2, sweep
+
+
+def sweep_sample(L, seed, sample, p_grid):
+    """One random order of the open L x L lattice, one pass (rarely two).
+
+    Returns ``(p_span, sweeps, f, over, largest)``: p_span = n_b / M exactly
+    (:func:`first_spanning`), and at each p of ``p_grid`` the floppy modes per
+    site F/N, the overconstrained bonds per lattice bond n_over / M and the
+    largest rigid cluster's sites / N, all from the same sweep.
+    """
+    order = random_order(L, False, seed, _PART_SPAN, sample)
+    m, n_sites = order.shape[0], L * L
+    n_grid = np.rint(np.asarray(p_grid) * m).astype(np.int64)
+    n_b, sweeps, sw = first_spanning(order, L, *search_bracket(L), grid=n_grid)
+    k = np.searchsorted(sw.at, n_grid)
+    return (n_b / m, sweeps, sw.dof[k] / n_sites, sw.n_overconstrained[k] / m,
+            sw.largest_cluster_sites[k] / n_sites)
+
+
+def p_span_samples(L, n_samples, seed, p_grid=(0.5,)):
+    """:func:`sweep_sample` for ``n_samples`` orders; (p_span, sweeps, f, over, largest)."""
+    rows = [sweep_sample(L, seed, s, p_grid) for s in range(n_samples)]
+    ps = np.array([r[0] for r in rows])
+    sweeps = int(sum(r[1] for r in rows))
+    return (ps, sweeps, *(np.array([r[i] for r in rows]) for i in (2, 3, 4)))
 
 
 # ---------------------------------------------------------------------------
@@ -320,6 +356,27 @@ def make_plots(res, out):
     paths.append(os.path.join(out, "rigidity_percolation_pspan.png"))
     fig.savefig(paths[-1], dpi=100)
     plt.close(fig)
+
+    # (d) the same sweeps: overconstrained bonds and floppy modes on the open lattice
+    cv = sp["curves"]
+    pg = np.array(cv["p_grid"])
+    sel = (pg >= 0.5) & (pg <= 0.85)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.8))
+    for i, row in enumerate(cv["per_size"]):
+        lab = f"open L = {row['L']} ({row['n_samples']})"
+        a1.plot(pg[sel], np.array(row["overconstrained_mean"])[sel], "-", color=f"C{i}", lw=1.2,
+                label=lab)
+        a2.semilogy(pg[sel], np.array(row["f_mean"])[sel], "-", color=f"C{i}", lw=1.2, label=lab)
+    for ax in (a1, a2):
+        ax.axvline(PC_JAVERZAT_NOTARMUZI[0], color="gray", lw=0.7, ls="--")
+        ax.set_xlabel("p")
+    a1.set_ylabel("overconstrained bonds / M")
+    a2.set_ylabel("F / N")
+    a1.legend(frameon=False, fontsize=8)
+    fig.tight_layout()
+    paths.append(os.path.join(out, "rigidity_percolation_sweep.png"))
+    fig.savefig(paths[-1], dpi=100)
+    plt.close(fig)
     return paths
 
 
@@ -335,7 +392,7 @@ def parse_args(argv=None):
                     help="open-lattice sizes L for p_span (default 64 128 256 512)")
     ap.add_argument("--samples", type=int, nargs="+", default=None,
                     help="samples per size for p_span: one number for all sizes or one "
-                    "per size (default 40 20 10 6)")
+                    "per size (default 400 160 60 24)")
     ap.add_argument("--f-size", type=int, default=None,
                     help="periodic L for f(p) (even; default 512)")
     ap.add_argument("--f-samples", type=int, default=None, help="samples for f(p) (default 3)")
@@ -357,7 +414,7 @@ def parse_args(argv=None):
         defaults = dict(sizes=[16, 24, 32], samples=[8], f_size=32, f_samples=4,
                         pinf_size=32, pinf_samples=2)
     else:
-        defaults = dict(sizes=[64, 128, 256, 512], samples=[40, 20, 10, 6], f_size=512,
+        defaults = dict(sizes=[64, 128, 256, 512], samples=[400, 160, 60, 24], f_size=512,
                         f_samples=3, pinf_size=None, pinf_samples=2)
     for k, v in defaults.items():
         if getattr(args, k) is None:
@@ -398,7 +455,9 @@ def run(args):
     L = args.f_size
     ref_p = sorted(REFERENCE_F)
     p_grid = np.unique(np.round(np.concatenate([np.linspace(0.0, 1.0, 201), ref_p]), 10))
-    curves = np.array([floppy_curve(L, args.seed, s, p_grid) for s in range(args.f_samples)])
+    both = [floppy_curve(L, args.seed, s, p_grid) for s in range(args.f_samples)]
+    curves = np.array([c[0] for c in both])
+    over = np.array([c[1] for c in both])
     f_mean = curves.mean(axis=0)
     f_sem = curves.std(axis=0, ddof=1) / np.sqrt(len(curves)) if len(curves) > 1 else 0 * f_mean
     # The reference diluted each bond independently: its bond count fluctuates
@@ -422,23 +481,34 @@ def run(args):
              f"{row['diff']:+10.5f}  {ref_err:29.5f}")
     res["floppy"] = {"L": L, "periodic": True, "n_samples": args.f_samples,
                      "p_grid": p_grid.tolist(), "f_mean": f_mean.tolist(),
-                     "f_sem": f_sem.tolist(), "table": table}
+                     "f_sem": f_sem.tolist(), "overconstrained_mean": over.mean(axis=0).tolist(),
+                     "table": table}
     res["timing_s"]["floppy"] = time.perf_counter() - t0
 
     # 2. p_span(L) and p_c -------------------------------------------------------
     t0 = time.perf_counter()
-    _log("\n2. spanning threshold p_span = n_b / M on the open lattice (bisection)")
-    samples, per_size = [], []
+    _log("\n2. spanning threshold p_span = n_b / M on the open lattice (one sweep per sample,"
+         " a rigid cluster joining rows 0 and L-1, exact bond count)")
+    sweep_grid = np.round(np.linspace(0.0, 1.0, 201), 10)
+    samples, per_size, curves_open = [], [], []
     for L, ns in zip(args.sizes, args.samples):
         t1 = time.perf_counter()
-        ps, evals = p_span_samples(L, ns, args.seed)
+        ps, sweeps, f_o, over_o, big_o = p_span_samples(L, ns, args.seed, sweep_grid)
         samples.append(ps)
         sem = ps.std(ddof=1) / np.sqrt(ps.size)
         per_size.append({"L": L, "n_samples": ns, "mean": float(ps.mean()), "sem": float(sem),
                          "std": float(ps.std(ddof=1)), "samples": ps.tolist(),
-                         "evaluations": evals, "time_s": time.perf_counter() - t1})
+                         "sweeps": sweeps, "time_s": time.perf_counter() - t1})
+        curves_open.append({
+            "L": L, "n_samples": ns,
+            "f_mean": f_o.mean(axis=0).tolist(),
+            "f_sem": (f_o.std(axis=0, ddof=1) / np.sqrt(ns)).tolist(),
+            "overconstrained_mean": over_o.mean(axis=0).tolist(),
+            "overconstrained_sem": (over_o.std(axis=0, ddof=1) / np.sqrt(ns)).tolist(),
+            "largest_cluster_mean": big_o.mean(axis=0).tolist(),
+        })
         _log(f"   L = {L:4d}: p_span = {ps.mean():.5f} +- {sem:.5f}  (std {ps.std(ddof=1):.5f}, "
-             f"{ns} samples, {evals} decompositions, {time.perf_counter() - t1:.1f} s)")
+             f"{ns} samples, {sweeps} sweeps, {time.perf_counter() - t1:.1f} s)")
     rng = np.random.default_rng([args.seed, 99])
     fits = [bootstrap_fit(args.sizes, samples, nu, args.n_boot, rng) for nu in NU_VALUES]
     for ft in fits:
@@ -451,6 +521,9 @@ def run(args):
         "sizes": list(args.sizes), "per_size": per_size,
         "mean": [r["mean"] for r in per_size], "sem": [r["sem"] for r in per_size],
         "fits": fits,
+        "curves": {"p_grid": sweep_grid.tolist(), "per_size": curves_open,
+                   "overconstrained": "bonds in overconstrained regions / M",
+                   "largest_cluster": "sites of the largest rigid cluster / N"},
         "p_c_jacobs_thorpe_1995": list(PC_JACOBS_THORPE),
         "p_c_javerzat_notarmuzi_2025": list(PC_JAVERZAT_NOTARMUZI),
     }

@@ -75,10 +75,36 @@ def test_quick_spanning_threshold(quick_run):
         assert 0.55 < row["mean"] < 0.8
         assert all(0.5 < x < 0.9 for x in row["samples"])
         assert row["sem"] > 0
+        assert row["sweeps"] >= row["n_samples"]  # one sweep per sample, two if outside the window
     for fit in sp["fits"]:
         assert fit["nu"] in (1.21, 1.17)
         assert 0.55 < fit["p_c"] < 0.8
         assert np.isfinite(fit["p_c_err"]) and fit["p_c_err"] > 0
+
+
+def test_quick_sweep_curves(quick_run):
+    _, _, _, res = quick_run
+    cv = res["p_span"]["curves"]
+    p = np.array(cv["p_grid"])
+    assert [row["L"] for row in cv["per_size"]] == [16, 24, 32]
+    for row in cv["per_size"]:
+        L = row["L"]
+        n_sites, m = L * L, 3 * L * L - 4 * L + 1
+        f, over = np.array(row["f_mean"]), np.array(row["overconstrained_mean"])
+        big = np.array(row["largest_cluster_mean"])
+        # open lattice: F = 2N at p = 0, the 3 trivial motions at p = 1; Maxwell bound
+        assert f[0] == pytest.approx(2.0) and f[-1] == pytest.approx(3 / n_sites)
+        assert np.all(np.diff(f) <= 1e-12) and np.all(f >= 2 - 3 * p * m / n_sites - 1 / n_sites)
+        # no bond is overconstrained far below p_c; the full lattice's count (all
+        # bonds but those at the two acute corners) in every sample
+        full = rigidity.decompose((n_sites, rigidity.triangular_lattice_bonds(L, periodic=False)))
+        assert np.all(over[p <= 0.3] == 0)
+        assert over[-1] == pytest.approx(np.count_nonzero(full.overconstrained) / m)
+        assert np.all(np.diff(over) >= -1e-12)  # self-stressed regions only grow
+        assert big[-1] == pytest.approx(1.0) and np.all(np.diff(big) >= -1e-12)
+    # periodic lattice: density of overconstrained bonds from the same sweeps as f(p)
+    fo = np.array(res["floppy"]["overconstrained_mean"])
+    assert fo[0] == 0 and fo[-1] == pytest.approx(1.0) and np.all(np.diff(fo) >= -1e-12)
 
 
 def test_quick_spanning_fraction(quick_run):
@@ -91,7 +117,7 @@ def test_quick_spanning_fraction(quick_run):
     assert np.all(np.diff(curves, axis=1) >= 0)
     assert curves[:, -1].min() > 0.5  # p = 0.75 is well above p_c
     if plot:
-        for name in ("floppy", "pinf", "pspan"):
+        for name in ("floppy", "pinf", "pspan", "sweep"):
             assert (out / f"rigidity_percolation_{name}.png").stat().st_size > 1000
 
 
@@ -111,12 +137,42 @@ def test_first_spanning_matches_linear_scan(rp, L):
     for _ in range(3):
         order = bonds[rng.permutation(bonds.shape[0])]
         expected = _brute_first_spanning(rp, order, L)
-        # the bracket changes the cost, never the answer (even a wrong bracket)
-        for bracket in [(None, None), rp.search_bracket(L), (0.0, 0.05), (0.95, 1.0), (0.5, 0.5)]:
-            n_b, evals = rp.first_spanning(order, L, *bracket)
-            assert n_b == expected, bracket
-            assert evals >= 1
+        # the window changes the cost (one sweep or two), never the answer
+        for window in [(None, None), rp.search_bracket(L), (0.0, 0.05), (0.95, 1.0), (0.5, 0.5)]:
+            n_b, sweeps, _ = rp.first_spanning(order, L, *window)
+            assert n_b == expected, window
         assert rp.spans(order, expected, L) and not rp.spans(order, expected - 1, L)
+
+
+def test_first_spanning_second_sweep(rp):
+    """More bonds than the 1001-point grid: a window missing p_span costs a
+    second sweep, with the same exact answer (checked by decompositions)."""
+    L = 40
+    order = rp.random_order(L, False, 5, rp._PART_SPAN, 0)
+    assert order.shape[0] > 1001
+    n_b, sweeps, _ = rp.first_spanning(order, L)  # every bond count recorded
+    assert sweeps == 1
+    assert rp.spans(order, n_b, L) and not rp.spans(order, n_b - 1, L)
+    for window in [(0.0, 0.05), (0.95, 1.0)]:
+        assert rp.first_spanning(order, L, *window)[:2] == (n_b, 2), window
+    assert rp.first_spanning(order, L, *rp.search_bracket(L))[:2] == (n_b, 1)
+
+
+def test_sweep_sample_matches_decompose(rp):
+    """The curves of one sweep equal decompositions of the same prefixes."""
+    L, seed, sample = 12, 3, 1
+    p_grid = np.array([0.0, 0.4, 0.62, 0.66, 0.7, 0.9, 1.0])
+    ps, _, f, over, big = rp.sweep_sample(L, seed, sample, p_grid)
+    order = rp.random_order(L, False, seed, rp._PART_SPAN, sample)
+    m, n_sites = order.shape[0], L * L
+    n_b = _brute_first_spanning(rp, order, L)
+    assert ps == n_b / m
+    for q, fk, ok, bk in zip(p_grid, f, over, big):
+        n = int(round(q * m))
+        d = rigidity.decompose((n_sites, order[:n]), order="given")
+        assert fk == d.dof / n_sites
+        assert ok == int(np.count_nonzero(d.overconstrained)) / m
+        assert bk == (int(d.cluster_n_sites.max()) if n else 0) / n_sites
 
 
 def test_fit_recovers_exact_scaling(rp):
