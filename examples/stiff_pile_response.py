@@ -1,0 +1,181 @@
+"""The susceptibility of stiff piles: <ln D_y> of the active contact network against I and H.
+
+:func:`granular.observables.stiff_response.stiff_pile_responses` on ``--samples``
+stiff piles of ``H x H`` sites (candidate contacts V, LL, LR; radii ``(1 + dR
+u)/2``; unit weights; ``I = lambda k dR / (W H)``) at each ``I`` of ``--I``
+plus the rigid limit: every active bottom contact is stretched in turn by a
+unit mismatch on the active network (floor pinned, least-norm gauge for the
+floppy modes).  Reported per ``(H, I)``: ``<ln D_y>`` over all responses (mean of
+the per-sample means, +- s.e. over samples), the fraction of growing responses
+(top-layer ``|dy| > 0.5``), ``<ln D_y>`` over the growing ones, the gauge-free
+``<ln D_y>`` over the sites rigid with the floor, redundant contacts and floppy
+modes per site, and the sites not rigid with the floor.  Per ``I``: the slope of
+``<ln D_y>`` (all, and growing) against ``H`` (least squares over the ``H``'s).
+
+Finite ``I > --max-I-large`` are skipped at ``H >= 32`` and ``I > --max-I-huge`` at
+``H >= 64``: there the contact solve falls back to the single-pivot active-set
+method and takes minutes.
+
+Usage::
+
+    python examples/stiff_pile_response.py --H 8 16 32 64   # the docs' run (~6 min)
+    python examples/stiff_pile_response.py --quick --out /tmp/spr
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _figure_helpers import ensure_out, jsonable, log, meta  # noqa: E402
+
+from granular.observables.stiff_response import stiff_pile_responses  # noqa: E402
+
+
+def _mean_se(per_sample):
+    a = np.array([v for v in per_sample if math.isfinite(v)])
+    if a.size == 0:
+        return math.nan, math.nan
+    return float(a.mean()), float(a.std(ddof=1) / math.sqrt(a.size)) if a.size > 1 else math.nan
+
+
+def _fmean(x):
+    x = [v for v in x if math.isfinite(v)]
+    return float(np.mean(x)) if x else math.nan
+
+
+def _keep(I, H, max_I_large, max_I_huge):
+    return math.isinf(I) or H < 32 or I <= (max_I_large if H < 64 else max_I_huge)
+
+
+def study(Hs, Is, samples, dR, seed, max_I_large, max_I_huge=1.0, samples_huge=None):
+    rows = []
+    for H in Hs:
+        n_samples = samples if H < 64 or samples_huge is None else samples_huge
+        I_H = [I for I in Is if _keep(I, H, max_I_large, max_I_huge)]
+        per = {I: [] for I in I_H}
+        for j in range(n_samples):
+            t = time.time()
+            res = stiff_pile_responses(H, I_H, polydispersity=dR, seed=[seed, H, j])
+            for I, rs in zip(I_H, res):
+                per[I].append(rs)
+            log(f"H={H} sample {j}: {time.time() - t:.1f} s")
+        for I in I_H:
+            runs = per[I]
+            N = H * H
+            allr = [r for rs in runs for r in rs]
+            m, e = _mean_se([_fmean([r.ln_Dy for r in rs]) for rs in runs])
+            mg, eg = _mean_se([_fmean([r.ln_Dy for r in rs if r.grows]) for rs in runs])
+            mr, er = _mean_se([_fmean([r.ln_Dy_rigid for r in rs]) for rs in runs])
+            rows.append(dict(
+                H=H, I=I, samples=len(runs), responses=len(allr),
+                ln_Dy=m, ln_Dy_se=e, ln_Dy_growing=mg, ln_Dy_growing_se=eg,
+                ln_Dy_rigid=mr, ln_Dy_rigid_se=er,
+                fraction_growing=float(np.mean([bool(r.grows) for r in allr])),
+                n_ties=sum(r.grows is None for r in allr),
+                O_v=float(np.mean([rs[0].n_redundant / N for rs in runs])),
+                floppy_per_site=float(np.mean([rs[0].n_floppy / N for rs in runs])),
+                unheld_fraction=float(np.mean([rs[0].n_unheld / N for rs in runs])),
+                isostatic_samples=sum(rs[0].isostatic for rs in runs),
+                max_elastic_residual=max(r.elastic_residual for r in allr),
+                contact_methods=sorted({rs[0].contact_method for rs in runs})))
+    return rows
+
+
+def slopes(rows, key, log_h=False):
+    """Least-squares slope of ``key`` against ``H`` (or ``ln H``) at each ``I``."""
+    out = {}
+    for I in sorted({r["I"] for r in rows}):
+        pts = [(r["H"], r[key]) for r in rows if r["I"] == I and math.isfinite(r[key])]
+        if len(pts) >= 2:
+            h, y = np.array(pts).T
+            out[I] = float(np.polyfit(np.log(h) if log_h else h, y, 1)[0])
+    return out
+
+
+def plot(rows, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+    Hs = sorted({r["H"] for r in rows})
+    Is = sorted({r["I"] for r in rows})
+    big = 10 * max(I for I in Is if math.isfinite(I))
+    for H in Hs:
+        rr = [r for r in rows if r["H"] == H]
+        x = [big if math.isinf(r["I"]) else r["I"] for r in rr]
+        a.errorbar(x, [r["ln_Dy"] for r in rr], [r["ln_Dy_se"] for r in rr], marker="o",
+                   capsize=2, label=f"H = {H}")
+    a.set_xscale("log")
+    a.set_xlabel(f"I   (rigid limit plotted at {big:g})")
+    a.set_ylabel("<ln D_y>")
+    a.legend()
+    for I in Is:
+        rr = [r for r in rows if r["I"] == I]
+        b.errorbar([r["H"] for r in rr], [r["ln_Dy"] for r in rr], [r["ln_Dy_se"] for r in rr],
+                   marker="o", capsize=2, label=f"I = {I:g}")
+    b.set_xlabel("H")
+    b.set_ylabel("<ln D_y>")
+    b.legend(fontsize=8)
+    fig.suptitle("stiff piles: D_y of the active contact network")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--H", type=int, nargs="+", default=[8, 16, 32])
+    p.add_argument("--I", type=float, nargs="+", default=[1e-2, 1e-1, 1.0, 10.0, 100.0])
+    p.add_argument("--samples", type=int, default=3)
+    p.add_argument("--samples-huge", type=int, default=2, help="samples at H >= 64")
+    p.add_argument("--dR", type=float, default=0.1)
+    p.add_argument("--seed", type=int, default=17)
+    p.add_argument("--max-I-large", type=float, default=10.0, help="largest finite I at H >= 32")
+    p.add_argument("--max-I-huge", type=float, default=1.0, help="largest finite I at H >= 64")
+    p.add_argument("--quick", action="store_true", help="H = 4, 8; 2 samples; 3 I's")
+    p.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "figures"))
+    args = p.parse_args(argv)
+    if args.quick:
+        args.H, args.samples, args.I = [4, 8], 2, [1e-2, 1.0]
+    t0 = time.time()
+    Is = list(args.I) + [math.inf]
+    rows = study(args.H, Is, args.samples, args.dR, args.seed, args.max_I_large, args.max_I_huge,
+                 args.samples_huge)
+    out = ensure_out(args.out)
+    name = "stiff_pile_response" + (".quick" if args.quick else "")
+    s_all, s_gr = slopes(rows, "ln_Dy"), slopes(rows, "ln_Dy_growing")
+    p_all, p_gr = slopes(rows, "ln_Dy", True), slopes(rows, "ln_Dy_growing", True)
+    doc = {"meta": meta(args, t0), "rows": rows,
+           "slope_ln_Dy_per_layer": {("inf" if math.isinf(k) else k): v for k, v in s_all.items()},
+           "slope_ln_Dy_growing_per_layer": {("inf" if math.isinf(k) else k): v
+                                             for k, v in s_gr.items()},
+           "slope_ln_Dy_per_ln_H": {("inf" if math.isinf(k) else k): v for k, v in p_all.items()},
+           "slope_ln_Dy_growing_per_ln_H": {("inf" if math.isinf(k) else k): v
+                                            for k, v in p_gr.items()}}
+    with open(os.path.join(out, name + ".json"), "w") as fh:
+        json.dump(jsonable(doc), fh, indent=1)
+    plot(rows, os.path.join(out, name + ".png"))
+    log("| H | I | resp. | <ln D_y> | growing | <ln D_y> growing | <ln D_y> rigid-with-floor "
+        "| O_v | floppy/N | not held |")
+    log("|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        log(f"| {r['H']} | {r['I']:g} | {r['responses']} | {r['ln_Dy']:.2f} ± {r['ln_Dy_se']:.2f} "
+            f"| {r['fraction_growing']:.2f} | {r['ln_Dy_growing']:.2f} | {r['ln_Dy_rigid']:.2f} "
+            f"| {r['O_v']:.3f} | {r['floppy_per_site']:.3f} | {r['unheld_fraction']:.2f} |")
+    log("slope of <ln D_y> vs H per I: " + ", ".join(f"{k:g}: {v:.3f}" for k, v in s_all.items()))
+    log("slope, growing only: " + ", ".join(f"{k:g}: {v:.3f}" for k, v in s_gr.items()))
+    log("slope against ln H: " + ", ".join(f"{k:g}: {v:.3f}" for k, v in p_all.items()))
+    log("slope against ln H, growing only: "
+        + ", ".join(f"{k:g}: {v:.3f}" for k, v in p_gr.items()))
+    log(f"total {time.time() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
