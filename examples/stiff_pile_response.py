@@ -16,6 +16,10 @@ Finite ``I > --max-I-large`` are skipped at ``H >= 32`` and ``I > --max-I-huge``
 ``H >= 64``: there the contact solve falls back to the single-pivot active-set
 method and takes minutes.
 
+Writes ``OUT/stiff_pile_response.json`` and ``.png`` (``.quick.json`` / ``.quick.png`` with
+``--quick``); in the JSON rows the rigid limit ``I = inf`` is ``null`` (strict JSON), and the
+slopes are keyed ``"inf"``.
+
 Usage::
 
     python examples/stiff_pile_response.py --H 8 16 32 64   # the docs' run (~6 min)
