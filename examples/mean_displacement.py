@@ -241,7 +241,11 @@ def run(args):
 
 
 def plot(res, path):
-    import matplotlib
+    try:
+        import matplotlib
+    except ImportError:
+        print("figure skipped: matplotlib is not installed (pip install 'isostatic[plot]')")
+        return
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     rows = res["heights"]

@@ -100,7 +100,11 @@ def main(argv=None):
         json.dump(jsonable(res), fh, indent=1)
     print("saved", path)
 
-    import matplotlib
+    try:
+        import matplotlib
+    except ImportError:
+        print("figure skipped: matplotlib is not installed (pip install 'isostatic[plot]')")
+        return
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
