@@ -1,5 +1,6 @@
 """examples/stiff_pile_response.py runs (``--quick``) and writes sane numbers."""
 
+import importlib.util
 import json
 import os
 import subprocess
@@ -15,7 +16,8 @@ def test_stiff_pile_response_quick(tmp_path):
     subprocess.run([sys.executable, str(EXAMPLES / "stiff_pile_response.py"), "--quick",
                     "--out", str(tmp_path)], check=True, env=env, timeout=600,
                    capture_output=True)
-    assert (tmp_path / "stiff_pile_response.quick.png").stat().st_size > 1000
+    if importlib.util.find_spec("matplotlib") is not None:   # the figure needs it
+        assert (tmp_path / "stiff_pile_response.quick.png").stat().st_size > 1000
     doc = json.loads((tmp_path / "stiff_pile_response.quick.json").read_text())
     rows = doc["rows"]
     assert [r["H"] for r in rows] == [4, 4, 4, 8, 8, 8]

@@ -2,6 +2,7 @@
 (totals vs per-pile records, the response identity, certification, fits recomputed, and one
 pile's sums recomputed independently with rational arithmetic)."""
 
+import importlib.util
 import json
 import math
 import os
@@ -26,7 +27,8 @@ def quick(tmp_path_factory):
     proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--out", str(out)],
                           capture_output=True, text=True, env=env, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert (out / "mean_displacement.png").stat().st_size > 0
+    if importlib.util.find_spec("matplotlib") is not None:   # the figure needs it
+        assert (out / "mean_displacement.png").stat().st_size > 0
     return json.loads((out / "mean_displacement.json").read_text())
 
 

@@ -1,5 +1,6 @@
 """``examples/one_dimensional_model.py --quick``: runs, and its JSON is self-consistent."""
 
+import importlib.util
 import json
 import os
 import subprocess
@@ -18,7 +19,8 @@ def test_quick_json_consistent(tmp_path):
     proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--out", str(tmp_path)],
                           capture_output=True, text=True, env=env, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert (tmp_path / "one_dimensional_model.png").stat().st_size > 0
+    if importlib.util.find_spec("matplotlib") is not None:   # the figure needs it
+        assert (tmp_path / "one_dimensional_model.png").stat().st_size > 0
     res = json.loads((tmp_path / "one_dimensional_model.json").read_text())
     assert "one_dimensional_model.py" in res["meta"]["command"]
     for key in ("weak", "strong_finite_kappa", "pinned"):
