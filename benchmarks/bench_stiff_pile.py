@@ -2,8 +2,8 @@
 
 The stiff piles of :mod:`granular.observables.stiff_limit` (lattice positions, radii the
 only disorder: many equal gaps, loads along bond lines) are the hardest
-degenerate inputs we know for the active-set method; the single-pivot method
-used to cycle on some of them.  For every seed and every I this solves the
+degenerate inputs we know for the active-set method (degenerate cycling is
+possible on them; see the changelog).  For every seed and every I this solves the
 same problem cold with each method and prints one row per solve, then a
 summary: how many solves did not terminate (``ConvergenceError``), whether
 the methods agree on the active contacts and the forces, the largest

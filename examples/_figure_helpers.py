@@ -50,7 +50,7 @@ def meta(args, t0):
                      "scipy": scipy.__version__, "numba": numba.__version__,
                      "granular": getattr(granular, "__version__", "repo")},
         "machine": platform.machine(), "runtime_s": round(time.time() - t0, 2),
-        "note": "timings on a shared 2-core machine",
+        "cpus": os.cpu_count(), "load_average": list(os.getloadavg()),
     }
 
 
