@@ -19,8 +19,28 @@ from . import _cluster_kernels as C
 __all__ = ["Decomposition", "burn_clusters"]
 
 
+class ClusterLists:
+    """Cluster accessors shared by :class:`Decomposition` and
+    :class:`~rigidity.pebble.torus.TorusDecomposition`, which both hold
+    ``cluster_ptr``, ``cluster_sites``, ``bond_cluster`` and ``n_clusters``."""
+
+    def cluster_of(self, c) -> np.ndarray:
+        """Sites of rigid cluster ``c``."""
+        return self.cluster_sites[self.cluster_ptr[c] : self.cluster_ptr[c + 1]]
+
+    @property
+    def cluster_n_sites(self) -> np.ndarray:
+        """Number of sites of each rigid cluster."""
+        return np.diff(self.cluster_ptr)
+
+    @property
+    def cluster_n_bonds(self) -> np.ndarray:
+        """Number of bonds of each rigid cluster."""
+        return np.bincount(self.bond_cluster, minlength=self.n_clusters)
+
+
 @dataclass(frozen=True, repr=False, eq=False)
-class Decomposition:
+class Decomposition(ClusterLists):
     """Result of :func:`decompose` (arrays are read-only).
 
     Attributes
@@ -108,23 +128,9 @@ class Decomposition:
         """At least one redundant bond, i.e. a self-stress exists."""
         return self.n_redundant > 0
 
-    def cluster_of(self, c) -> np.ndarray:
-        """Sites of rigid cluster ``c``."""
-        return self.cluster_sites[self.cluster_ptr[c] : self.cluster_ptr[c + 1]]
-
     def clusters_of_site(self, v) -> np.ndarray:
         """Rigid clusters that contain site ``v``."""
         return self.site_clusters[self.site_ptr[v] : self.site_ptr[v + 1]]
-
-    @property
-    def cluster_n_sites(self) -> np.ndarray:
-        """Number of sites of each rigid cluster."""
-        return np.diff(self.cluster_ptr)
-
-    @property
-    def cluster_n_bonds(self) -> np.ndarray:
-        """Number of bonds of each rigid cluster."""
-        return np.bincount(self.bond_cluster, minlength=self.n_clusters)
 
     @property
     def pivots(self) -> np.ndarray:

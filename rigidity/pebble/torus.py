@@ -30,6 +30,7 @@ from rigidity.network import Network
 from . import _torus_cluster_kernels as C
 from . import _torus_kernels as T
 from ._cluster_kernels import adjacency_kernel, canonical_labels_kernel, region_labels_kernel
+from .decomposition import ClusterLists
 from .ordering import bond_order
 
 __all__ = ["TorusDecomposition", "decompose_torus", "bond_windings", "check_torus_call"]
@@ -39,7 +40,7 @@ TRIANGULARIZE_MIN_SITES = 4
 
 
 @dataclass(frozen=True, repr=False, eq=False)
-class TorusDecomposition:
+class TorusDecomposition(ClusterLists):
     """Result of :func:`decompose_torus` (arrays are read-only).
 
     Attributes
@@ -101,15 +102,6 @@ class TorusDecomposition:
     bond_region: np.ndarray
     n_regions: int
     work: dict
-
-    def cluster_of(self, c) -> np.ndarray:
-        """Sites of rigid cluster ``c``."""
-        return self.cluster_sites[self.cluster_ptr[c] : self.cluster_ptr[c + 1]]
-
-    @property
-    def cluster_n_sites(self) -> np.ndarray:
-        """Number of sites of each rigid cluster."""
-        return np.diff(self.cluster_ptr)
 
     @property
     def wraps(self) -> np.ndarray:
