@@ -9,6 +9,7 @@ import time
 import numpy as np
 
 from granular.model.pile import TriangularPile
+from granular.model.response import growth_counts
 
 from .._validation import check_int_list
 from .rows import AccuracyRow
@@ -65,8 +66,7 @@ def samples_per_point(heights, n_samples, *, pool=None, seed=2):
     for H in heights:
         out = [_one_sample(H, np.random.SeedSequence([seed, H, j])) for j in range(pool)]
         logs = np.array([o[0] for o in out])
-        grows = np.array([o[1] is True for o in out])
-        undecided = np.array([o[1] is None for o in out])
+        _, undecided, fraction = growth_counts([o[1] for o in out])
         secs = np.array([o[2] for o in out])
         fin = np.isfinite(logs)
         s = float(np.std(logs[fin], ddof=1)) if fin.sum() > 1 else math.nan
@@ -87,7 +87,7 @@ def samples_per_point(heights, n_samples, *, pool=None, seed=2):
                 dict(pool=pool, n_blocks=nb, n_blocks_all_zero=int((~ok).sum()),
                      se_formula=s / math.sqrt(n),
                      mean_log_Dy=float(np.mean(logs[fin])), std_log_Dy=s,
-                     fraction_growing=float(grows.sum() / max(1, pool - undecided.sum())),
+                     fraction_growing=fraction,
                      n_undecided_growth=int(undecided.sum()), n_zero=int(np.isneginf(logs).sum()),
                      n_nonfinite=int((np.isnan(logs) | np.isposinf(logs)).sum()),
                      time_per_sample=float(np.median(secs))),

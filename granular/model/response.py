@@ -13,7 +13,8 @@ import numpy as np
 
 from .._validation import check_bond_index, check_response_args
 
-__all__ = ["Response", "check_response_args", "check_bond_index", "classify_growth"]
+__all__ = ["Response", "check_response_args", "check_bond_index", "classify_growth",
+           "growth_counts"]
 
 _HALF_SQRT3 = math.sqrt(3.0) / 2.0
 
@@ -74,6 +75,23 @@ def classify_growth(top_max, threshold, window):
     if top_max < threshold - window:
         return False
     return None
+
+
+def growth_counts(verdicts):
+    """Masks and fraction of a list of growth verdicts (True, False, None).
+
+    Returns ``(grows, undecided, fraction)``: boolean arrays of the decided
+    growing responses and of the ties, and ``n_growing / n_decided`` (ties
+    left out; NaN when nothing is decided).
+
+    >>> g, u, f = growth_counts([True, None, False, True])
+    >>> g.tolist(), u.tolist(), f
+    ([True, False, False, True], [False, True, False, False], 0.6666666666666666)
+    """
+    grows = np.array([v is True for v in verdicts], dtype=bool)
+    undecided = np.array([v is None for v in verdicts], dtype=bool)
+    decided = int(grows.size - undecided.sum())
+    return grows, undecided, float(grows.sum() / decided) if decided else math.nan
 
 
 # ------------------------------------------------------------------- result

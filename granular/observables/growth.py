@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from granular.model.pile import TriangularPile
+from granular.model.response import growth_counts
 from rigidity.arrays import readonly as _ro
 from rigidity.exceptions import InvalidNetworkTypeError
 
@@ -103,11 +104,12 @@ def response_statistics(pile, bonds=None, *, precision="float"):
     if b.ndim != 1 or (b.size and b.dtype.kind not in "iu"):
         raise InvalidNetworkTypeError("bonds must be a 1-d array of integers")
     stream = precision != "exact" and pile.overconstraint == 0
-    logs, grows = np.empty(b.size), np.zeros(b.size, dtype=bool)
-    undecided = np.zeros(b.size, dtype=bool)
+    logs, verdicts = np.empty(b.size), []
     for j, bond in enumerate(b.tolist()):
         r = pile.response(bond, precision=precision, streaming=stream)
-        logs[j], grows[j], undecided[j] = r.log_Dy, r.grows is True, r.grows is None
+        logs[j] = r.log_Dy
+        verdicts.append(r.grows)
+    grows, undecided, fraction = growth_counts(verdicts)
     zero = np.isneginf(logs)
     bad = np.isnan(logs) | np.isposinf(logs)
     fin = ~zero & ~bad
@@ -115,5 +117,5 @@ def response_statistics(pile, bonds=None, *, precision="float"):
     return ResponseStatistics(
         _ro(b.astype(np.int64)), _ro(logs), _ro(grows), _ro(undecided), n, int(grows.sum()),
         int(undecided.sum()), int(zero.sum()), int(bad.sum()),
-        float(grows.sum() / (n - undecided.sum())) if n > undecided.sum() else math.nan,
+        fraction,
         _mean_or_nan(logs[fin]), _mean_or_nan(logs[fin & grows]))

@@ -28,6 +28,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from granular.model.response import growth_counts
 from granular.observables import exponential_tail_slope
 
 __all__ = ["summarise", "table", "legend", "write_results", "log_edges", "COLUMNS"]
@@ -81,8 +82,7 @@ def summarise(scene, pp, recs, arrays):
     if "log_Dy" in recs[0]:
         logs = np.concatenate([np.asarray(r["log_Dy"], float) for r in recs])
         verdicts = [g for r in recs for g in r["grows"]]
-        grows = np.array([g is True for g in verdicts], dtype=bool)
-        undecided = np.array([g is None for g in verdicts], dtype=bool)
+        grows, undecided, fraction = growth_counts(verdicts)
         if "D_y" in obs:
             row["mean_log_Dy"], row["sem_log_Dy"] = _finite_mean(logs)
             row["n_zero_Dy"] = int(np.isneginf(logs).sum())
@@ -90,8 +90,7 @@ def summarise(scene, pp, recs, arrays):
             row["mean_log_D"], row["sem_log_D"] = _finite_mean(
                 np.concatenate([np.asarray(r["log_D"], float) for r in recs]))
         if "growth_statistics" in obs:
-            decided = int(grows.size - undecided.sum())
-            row["fraction_growing"] = float(grows.sum() / decided) if decided else math.nan
+            row["fraction_growing"] = fraction
             row["n_undecided_growth"] = int(undecided.sum())
             row["mean_log_Dy_growing"] = _finite_mean(logs[grows])[0]
     if "P_h" in obs:
