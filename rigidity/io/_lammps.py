@@ -60,24 +60,32 @@ def _snapshot_items(path, snap):
     return items
 
 
-def read_lammps(path, margin, timestep):
-    """Positions, contact bonds and box of one snapshot of the dump ``path``."""
-    from rigidity.mechanics.contacts import disk_contacts
-
-    snaps = _lammps_blocks(path)
+def select_snapshot(path, snaps, timestep):
+    """The items of the snapshot of ``timestep`` (None: the last) of the blocks ``snaps``."""
     if timestep is None:
-        items = _snapshot_items(path, snaps[-1])
-    else:
-        found = {}
-        for snap in snaps:
-            its = _snapshot_items(path, snap)
-            found.setdefault(_one_int(path, its["TIMESTEP"]), its)
-        if int(timestep) not in found:
-            some = sorted(found)[:10]
-            raise _err(path, f"no snapshot with timestep {timestep} (timesteps: {some}"
-                             f"{' ...' if len(found) > 10 else ''})")
-        items = found[int(timestep)]
-    _one_int(path, items["TIMESTEP"])
+        return _snapshot_items(path, snaps[-1])
+    found = {}
+    for snap in snaps:
+        its = _snapshot_items(path, snap)
+        found.setdefault(_one_int(path, its["TIMESTEP"]), its)
+    if int(timestep) not in found:
+        some = sorted(found)[:10]
+        raise _err(path, f"no snapshot with timestep {timestep} (timesteps: {some}"
+                         f"{' ...' if len(found) > 10 else ''})")
+    return found[int(timestep)]
+
+
+def read_atoms(path, timestep, extra=()):
+    """Atoms of one snapshot of the dump ``path``, sorted by id.
+
+    Returns a dict: ``positions`` (n, 2), ``radii`` (n,), ``box`` (as for
+    :class:`~rigidity.Network`, or None), ``timestep``, ``ids`` (int, or
+    None without an ``id`` column) and the columns named in ``extra`` that
+    the dump has (float arrays).
+    """
+    snaps = _lammps_blocks(path)
+    items = select_snapshot(path, snaps, timestep)
+    step = _one_int(path, items["TIMESTEP"])
     n = _one_int(path, items["NUMBER OF ATOMS"])
     if n < 0:
         raise _err(path, f"negative number of atoms {n}", items["NUMBER OF ATOMS"][1])
@@ -115,7 +123,7 @@ def read_lammps(path, margin, timestep):
     if len(body) != n:
         raise _err(path, f"'ITEM: NUMBER OF ATOMS' says {n} atoms, 'ITEM: ATOMS' has "
                          f"{len(body)} lines", hline)
-    use = [c for c in ("id",) + xy + (rcol, "z") if c in cols]
+    use = [c for c in ("id",) + xy + (rcol, "z") + tuple(extra) if c in cols]
     where = [cols.index(c) for c in use]
     data = np.empty((n, len(use)))
     lines = np.empty(n, dtype=np.int64)
@@ -127,6 +135,7 @@ def read_lammps(path, margin, timestep):
         for q, (c, w) in enumerate(zip(use, where)):
             data[k, q] = _number(path, line, c, parts[w])
     col = {c: data[:, q] for q, c in enumerate(use)}
+    ids = None
     if "id" in col:
         ids = col["id"]
         bad = ids != np.round(ids)
@@ -141,6 +150,7 @@ def read_lammps(path, margin, timestep):
                              f"{int(lines[order][dup[0] + 1])})", int(lines[order][dup[0] + 1]))
         col = {c: v[order] for c, v in col.items()}
         lines = lines[order]
+        ids = col["id"].astype(np.int64)
     if "z" in col and n and np.ptp(col["z"]) > 0:
         k = int(np.flatnonzero(col["z"] != col["z"][0])[0])
         raise _err(path, f"column 'z': {col['z'][k]} differs from {col['z'][0]} on the first "
@@ -153,8 +163,64 @@ def read_lammps(path, margin, timestep):
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
         raise _err(path, f"column {rcol!r}: {col[rcol][k]} is not > 0", int(lines[k]))
+    out = dict(positions=pos, radii=rad, box=box, timestep=step, ids=ids)
+    out.update({c: col[c] for c in extra if c in col})
+    return out
+
+
+def read_lammps(path, margin, timestep):
+    """Positions, contact bonds and box of one snapshot of the dump ``path``."""
+    from rigidity.mechanics.contacts import disk_contacts
+
+    at = read_atoms(path, timestep)
+    pos, rad, box = at["positions"], at["radii"], at["box"]
     try:
         ends, _ = disk_contacts(pos, rad, margin=margin, box=box)
     except (InvalidNetworkError, InvalidNetworkTypeError) as e:
         raise type(e)(f"{path}: {e}") from None
     return pos, ends, box
+
+
+def read_entries(path, timestep):
+    """The ``ITEM: ENTRIES`` table of one snapshot of a ``dump local`` file.
+
+    Returns ``(step, names, tokens, lines, hline)``: the snapshot's timestep,
+    the lower-cased column names, the text fields (list of rows), the line
+    of each row and of the header.
+    """
+    snaps = _lammps_blocks(path)
+    if timestep is None:
+        snap = snaps[-1]
+    else:
+        snap = None
+        for s in snaps:
+            step_block = next((b for b in s if b[0].upper() == "TIMESTEP"), None)
+            if step_block is not None and _one_int(path, step_block) == int(timestep):
+                snap = s
+                break
+        if snap is None:
+            raise _err(path, f"no snapshot with timestep {timestep}")
+    items = {}
+    for block in snap:
+        key = block[0].split()[0].upper() if block[0] else ""
+        items[{"NUMBER": "NUMBER OF ENTRIES"}.get(key, key)] = block
+    for need in ("TIMESTEP", "NUMBER OF ENTRIES", "ENTRIES"):
+        if need not in items:
+            raise _err(path, f"snapshot lacks 'ITEM: {need}' (a 'dump local' file)", snap[0][1])
+    step = _one_int(path, items["TIMESTEP"])
+    n = _one_int(path, items["NUMBER OF ENTRIES"])
+    item, hline, body = items["ENTRIES"]
+    names = [c.lower() for c in item.split()[1:]]
+    if len(set(names)) != len(names):
+        raise _err(path, f"repeated column name in 'ITEM: {item}'", hline)
+    if len(body) != n:
+        raise _err(path, f"'ITEM: NUMBER OF ENTRIES' says {n}, 'ITEM: ENTRIES' has "
+                         f"{len(body)} lines", hline)
+    tokens, lines = [], []
+    for line, text in body:
+        parts = text.split()
+        if len(parts) != len(names):
+            raise _err(path, f"{len(parts)} fields, the ENTRIES header has {len(names)}", line)
+        tokens.append(parts)
+        lines.append(line)
+    return step, names, tokens, lines, hline
