@@ -180,7 +180,7 @@ def main(argv=None):
     ap.add_argument("--nrow", type=int, default=8)
     ap.add_argument("--mu", type=float, default=0.5)
     ap.add_argument("--rtols", type=float, nargs="+", default=list(RTOLS))
-    ap.add_argument("--figure-rtol", type=float, default=3e-2)
+    ap.add_argument("--figure-rtol", type=float, default=0.1)
     ap.add_argument("--figure-pile", type=int, default=0, help="index of the pile drawn")
     ap.add_argument("--workdir", default=None, help="LAMMPS files (default: a temp dir)")
     ap.add_argument("--from-data", default=None,
