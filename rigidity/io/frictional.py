@@ -243,8 +243,8 @@ def read_frictional(path, pairs=None, *, mu=None, timestep=None, columns=None, p
     ``touch_rtol`` is 1.5 times the largest relative gap (at least
     :data:`~rigidity.frictional.TOUCH_RTOL`); the decomposition uses the
     contact geometry as given (see :func:`rigidity.decompose_frictional`).
-    Cost: linear in the file size (pure Python parsing, about 1 s per 10^5
-    lines).
+    Cost: linear in the file size (pure-Python parsing; timings in
+    ``docs/frictional_packings.md``).
 
     Examples
     --------
