@@ -120,28 +120,41 @@ def fits(sel_piles, args):
     amp_h = np.full(hs.size, math.nan)
     for i in range(hs.size):
         if win[i].sum() >= 3:
-            s, c = np.polyfit(CENTRES[win[i]], ln_n[i, win[i]], 1)
+            s, c = np.polyfit(CENTRES[win[i]], ln_n[i, win[i]], 1, w=np.sqrt(nz[i, win[i]]))
             theta_h[i], amp_h[i] = 1 - s, c
     use = (hs >= args.fit_hmin) & (hs <= args.fit_hmax)
-    rows, ys = [], []
+    rows, ys, ws = [], [], []
     for i in np.flatnonzero(use):
         for k in np.flatnonzero(win[i]):
             rows.append((1.0, -math.log(hs[i]), CENTRES[k]))
             ys.append(ln_n[i, k])
+            ws.append(math.sqrt(nz[i, k]))
     joint = (math.nan, math.nan, math.nan)
     rms = math.nan
     if len(rows) >= 4:
-        A, y = np.array(rows), np.array(ys)
-        coef = np.linalg.lstsq(A, y, rcond=None)[0]
+        A, y, w = np.array(rows), np.array(ys), np.array(ws)
+        coef = np.linalg.lstsq(A * w[:, None], y * w, rcond=None)[0]
         joint = (float(coef[0]), float(coef[1]), 1 - float(coef[2]))
-        rms = float(np.sqrt(np.mean((A @ coef - y) ** 2)))
+        rms = float(np.sqrt(np.sum(w ** 2 * (A @ coef - y) ** 2) / np.sum(w ** 2)))
+    # rho at fixed |dy| (no theta assumed): slope of ln n_h(l) vs ln h at a fixed bin, over
+    # the heights of the joint-fit range whose window holds that bin
+    rho_l = []
+    for lv in args.rho_l:
+        k = int(np.argmin(np.abs(CENTRES - lv)))
+        hi = [i for i in np.flatnonzero(use) if win[i, k]]
+        rho_l.append(-float(np.polyfit(np.log(hs[hi]), ln_n[hi, k], 1,
+                                       w=np.sqrt(nz[hi, k]))[0]) if len(hi) >= 3 else math.nan)
+    # scaling test n_h(l) = F(l / h): n_h at fixed x = l / h (nearest bin), per height
+    collapse = np.array([[float(np.exp(ln_n[i, int(np.argmin(np.abs(CENTRES - x * hs[i])))]))
+                          for i in range(hs.size)] for x in args.collapse_x])
     # band diagnostic: mean/std of the nonzero ln|dy|
     tot = nz.sum(axis=1)
     mean = (nz * CENTRES).sum(axis=1) / np.maximum(tot, 1)
     std = np.sqrt((nz * (CENTRES - mean[:, None]) ** 2).sum(axis=1) / np.maximum(tot, 1))
     return {"theta_h": theta_h, "amp_h": amp_h, "cutoff": cut, "a": joint[0],
             "rho": joint[1], "theta": joint[2], "joint_rms": rms, "n_window_bins": len(rows),
-            "nonzero_log_mean": mean, "nonzero_log_std": std, "n_responses": n_resp}
+            "nonzero_log_mean": mean, "nonzero_log_std": std, "n_responses": n_resp,
+            "rho_at_l": np.array(rho_l), "n_at_fixed_l_over_h": collapse}
 
 
 def run_width(W, args, brng):
@@ -156,7 +169,8 @@ def run_width(W, args, brng):
             for _ in range(args.boot)]
     err = {k: pa.replica_std([r[k] for r in reps]).tolist() if np.ndim(f[k])
            else float(pa.replica_std([[r[k]] for r in reps])[0])
-           for k in ("theta_h", "amp_h", "cutoff", "a", "rho", "theta", "nonzero_log_std")}
+           for k in ("theta_h", "amp_h", "cutoff", "a", "rho", "theta", "nonzero_log_std",
+                     "nonzero_log_mean", "rho_at_l", "n_at_fixed_l_over_h")}
     ln_n, _, _, nz, n_resp = windows(piles, args)
     zeros = sum(p[1] for p in piles)
     grows = np.concatenate([p[3] for p in piles])
@@ -176,7 +190,8 @@ def plot(res, png):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     runs = res["runs"]
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8.4))
+    axes = axes.ravel()
     hs = np.asarray(res["heights"])
     cmap = plt.get_cmap("viridis")
     l10 = 1 / math.log(10)
@@ -211,6 +226,39 @@ def plot(res, png):
     c.set_ylabel(r"std of the nonzero $\ln|\delta y|$")
     c.set_title("width of the distribution")
     c.legend(fontsize=7)
+    d = axes[3]
+    C = np.asarray(wide["counts_per_response"], float)
+    cut = _f(wide["cutoff"])
+    for j, lv in enumerate(res["args"]["rho_l"]):
+        k = int(np.argmin(np.abs(CENTRES - lv)))
+        ok = (C[:, k] > 0) & (CENTRES[k] <= res["args"]["frac"] * cut)
+        d.plot(hs[ok], C[ok, k] / (DL * wide["W"]) * math.exp(-CENTRES[k]), "o-", ms=3, lw=0.6,
+               label=f"ln|δy| = {CENTRES[k]:g}: ρ = {_f(wide['rho_at_l'])[j]:.2f} "
+                     f"± {_f(wide['errors']['rho_at_l'])[j]:.2f}")
+    d.set_xscale("log")
+    d.set_yscale("log")
+    d.set_xlabel("h")
+    d.set_ylabel(r"$P_h(\delta y)$ at fixed $|\delta y|$")
+    d.set_title(f"h-dependence at fixed |δy| (W = {wide['W']})")
+    d.legend(fontsize=7)
+    e = axes[4]
+    for i, h in enumerate(hs):
+        ok = C[i] > 0
+        e.plot(CENTRES[ok] / h, C[i][ok] / DL, color=cmap(i / max(len(hs) - 1, 1)), lw=0.8,
+               label=f"h = {h}")
+    e.set_yscale("log")
+    e.set_xlabel(r"$\ln|\delta y| / h$")
+    e.set_ylabel(r"$n_h$: sites per response per unit $\ln|\delta y|$")
+    e.set_title(f"scaling test n_h(l) = F(l/h) (W = {wide['W']})")
+    e.legend(fontsize=6, ncol=2)
+    f = axes[5]
+    for key, lab in (("nonzero_log_mean", "mean"), ("nonzero_log_std", "std"),
+                     ("cutoff", "c(h)")):
+        f.plot(hs, _f(wide[key]) / hs, "o-", ms=3, lw=0.6, label=f"{lab} of ln|δy|, / h")
+    f.set_xlabel("h")
+    f.set_ylabel("per layer")
+    f.set_title(f"nonzero ln|δy| over h (W = {wide['W']})")
+    f.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(png, dpi=90)
     plt.close(fig)
@@ -228,6 +276,11 @@ def main(argv=None):
     ap.add_argument("--frac", type=float, default=0.5)
     ap.add_argument("--fit-hmin", dest="fit_hmin", type=int, default=200)
     ap.add_argument("--fit-hmax", dest="fit_hmax", type=int, default=1800)
+    ap.add_argument("--rho-l", dest="rho_l", type=float, nargs="+", default=[2.0, 5.0, 10.0, 20.0],
+                    help="ln|dy| values at which rho = -d ln n_h / d ln h is measured")
+    ap.add_argument("--collapse-x", dest="collapse_x", type=float, nargs="+",
+                    default=[0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07],
+                    help="values of ln|dy| / h for the scaling test n_h(l) = F(l / h)")
     ap.add_argument("--boot", type=int, default=200)
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--cache", default=os.path.join("/tmp", "ph_wide_piles_cache"))
@@ -247,7 +300,12 @@ def main(argv=None):
                f"{pa.fmt_pm(r['rho'], e['rho'], 3)} (h in [{args.fit_hmin}, {args.fit_hmax}],"
                f" rms {r['joint_rms']:.3f})")
         pa.log("  theta_h: " + ", ".join(f"{t:.2f}" for t in r["theta_h"]))
+        pa.log("  rho at ln|dy| = " + ", ".join(
+            f"{lv:g}: {pa.fmt_pm(v, ee, 2)}"
+            for lv, v, ee in zip(args.rho_l, r["rho_at_l"], e["rho_at_l"])))
         pa.log("  std nonzero ln|dy|: " + ", ".join(f"{t:.2f}" for t in r["nonzero_log_std"]))
+        for x, row in zip(args.collapse_x, r["n_at_fixed_l_over_h"]):
+            pa.log(f"  n_h(l = {x:g} h): " + ", ".join(f"{v:.3g}" for v in row))
     res = {"item": "issue 13 item 1", "heights": args.heights, "bin_width": DL,
            "normalisation": "counts per response per unit ln|dy|, signs pooled (= W P_h per "
                             "site); density per unit dy = that * exp(-l)",
