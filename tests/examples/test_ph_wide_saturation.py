@@ -57,7 +57,8 @@ def test_ph_theta_recomputed(ph):
             if r["theta_h"][i] is None:
                 continue
             win = (c >= a["lmin"]) & (c <= a["frac"] * cut) & (C[i] > 0)
-            s = np.polyfit(c[win], np.log(C[i][win] / dl), 1)[0]
+            # weighted by sqrt(count) (the scale of the weights does not matter)
+            s = np.polyfit(c[win], np.log(C[i][win] / dl), 1, w=np.sqrt(C[i][win]))[0]
             assert 1 - s == pytest.approx(r["theta_h"][i], abs=1e-9)
     # the wide run's cone always fits, the narrow one's does not at the top
     assert all(ph["runs"][-1]["cone_fits"]) and not ph["runs"][0]["cone_fits"][-1]
