@@ -82,8 +82,12 @@ def point(ov, H, args):
     return [(p[0], p[1]) for p in pp], sec
 
 
-def full_lattice(H, check):
-    """``<D_y>`` over the bottom bonds of the full triangular lattice (O_v = 1)."""
+def full_lattice(H, check, cache):
+    """``<D_y>`` over the bottom bonds of the full triangular lattice (O_v = 1; cached)."""
+    path = os.path.join(cache, f"full_H{H}_check{int(check)}.json")
+    if os.path.exists(path):
+        with open(path) as fh:
+            return json.load(fh)
     t = time.time()
     pile = TriangularPile(H, seed=1, overconstraint=1.0)
     W = pile.width
@@ -99,6 +103,9 @@ def full_lattice(H, check):
         out["check_other_seed_max_abs_diff"] = float(np.max(np.abs(
             np.array([other.response(b).log_Dy for b in six]) - logs)))
     pa.log(f"O_v=1 H={H}: <D_y> = {out['mean_Dy']:.6f} ({out['seconds']:.1f} s)")
+    os.makedirs(cache, exist_ok=True)
+    with open(path, "w") as fh:
+        json.dump(pa.jsonable(out), fh)
     return out
 
 
@@ -134,55 +141,98 @@ def analyse(data, args):
         series[ov] = ser
     stat = args.stat
     zero = series[0.0]
+    z_by_H = {r["H"]: r for r in zero}
     sel0 = [r for r in zero if r["H"] >= args.fit_min0]
     g0 = pa.fit_slope([r["H"] for r in sel0], [r["values"][stat] for r in sel0],
                       np.column_stack([r["_reps"][stat] for r in sel0]))
-    R0 = np.column_stack([r["_reps"][stat] for r in sel0])
-    x0 = np.array([r["H"] for r in sel0], float)
-    line_reps = np.array([np.polyfit(x0, row, 1) for row in R0])   # (slope, icpt)
     sat = []
     for ov, ser in series.items():
         if ov == 0:
             continue
-        last = ser[-3:]
-        tail = pa.fit_slope(np.log([r["H"] for r in last]), [r["values"][stat] for r in last],
-                            np.column_stack([r["_reps"][stat] for r in last]))
-        top = ser[-1]
-        lnD, lnD_reps = top["values"][stat], top["_reps"][stat]
-        Hs = (lnD - g0["intercept"]) / g0["slope"]
-        Hs_reps = (lnD_reps - line_reps[:, 1]) / line_reps[:, 0]
-        sat.append({"O_v": ov, "H_max": top["H"], "ln_D_sat": lnD,
-                    "ln_D_sat_err": top["errors"][stat], "tail_slope_vs_lnH": tail["slope"],
-                    "tail_slope_err": tail.get("slope_err", math.nan),
-                    "saturated": bool(abs(tail["slope"]) <= 2 * tail.get("slope_err", math.inf)),
-                    "H_star": float(Hs), "H_star_err": float(np.nanstd(Hs_reps, ddof=1)),
-                    "_reps": lnD_reps, "_Hs_reps": Hs_reps})
-    ok = [s for s in sat if s["saturated"]] if args.saturated_only else sat
-    fit = {"O_v_used": [s["O_v"] for s in ok]}
-    if len(ok) >= 3:
-        ovs = np.array([s["O_v"] for s in ok])
-        f = forms(ovs, [s["ln_D_sat"] for s in ok])
-        R = np.array([forms(ovs, [s["_reps"][k] for s in ok]) for k in range(args.boot)])
-        for name in f:
-            for p in ("a", "slope", "rms"):
-                f[name][p + "_err"] = float(np.std([r[name][p] for r in R], ddof=1))
-        fit["ln_D_sat"] = f
-        hs = np.array([s["H_star"] for s in ok])
-        good = hs > 0
-        if good.sum() >= 3:
-            b = np.polyfit(np.log(ovs[good]), np.log(hs[good]), 1)
-            HR = np.array([[s["_Hs_reps"][k] for s in ok] for k in range(args.boot)])[:, good]
-            br = [np.polyfit(np.log(ovs[good]), np.log(row), 1)[0] for row in HR
-                  if np.all(row > 0)]
-            fit["H_star_power"] = {"beta": float(-b[0]), "beta_err": float(np.std(br, ddof=1)),
-                                   "prefactor": float(math.exp(b[1])), "n_boot_used": len(br)}
+        H = np.array([r["H"] for r in ser], float)
+        v = np.array([r["values"][stat] for r in ser])
+        e = np.array([r["errors"][stat] for r in ser])
+        R = np.column_stack([r["_reps"][stat] for r in ser])          # (boot, n_H)
+        R0 = np.column_stack([z_by_H[int(h)]["_reps"][stat] for h in H])
+        v0 = np.array([z_by_H[int(h)]["values"][stat] for h in H])
+        k = int(np.argmax(v))
+        interior = 0 < k < H.size - 1
+        # the peak (crossover amplitude) and its height (vertex of the parabola in ln H)
+        hp, hp_reps = math.nan, []
+        if interior:
+            hp = _vertex(np.log(H[k - 1:k + 2]), v[k - 1:k + 2])
+            hp_reps = [_vertex(np.log(H[k - 1:k + 2]), row[k - 1:k + 2]) for row in R]
+        # departure: first height where the curve is e^-1 below the isostatic one
+        dep = _departure(np.log(H), v - v0, args.departure)
+        dep_reps = [_departure(np.log(H), a - b, args.departure) for a, b in zip(R, R0)]
+        # plateau: past the peak, the last two heights agree within 2 combined errors
+        plateau = bool(k < H.size - 1 and abs(v[-1] - v[-2]) <= 2 * math.hypot(e[-1], e[-2]))
+        sat.append({"O_v": ov, "H_max": int(H[-1]), "ln_D_last": float(v[-1]),
+                    "ln_D_last_err": float(e[-1]), "plateau": plateau,
+                    "peak_interior": bool(interior), "ln_D_peak": float(v[k]),
+                    "ln_D_peak_err": float(e[k]), "H_peak_grid": int(H[k]),
+                    "H_peak": float(math.exp(hp)) if interior else math.nan,
+                    "H_peak_err": _lnstd_to_err(hp, hp_reps),
+                    "H_departure": float(math.exp(dep)), "H_departure_err":
+                        _lnstd_to_err(dep, dep_reps),
+                    "_last": R[:, -1], "_peak": R[:, k], "_hp": np.array(hp_reps, float),
+                    "_dep": np.array(dep_reps, float)})
+    fit = {}
+    for key, sel, lab in (("ln_D_peak", [s for s in sat if s["peak_interior"]], "_peak"),
+                          ("ln_D_plateau", [s for s in sat if s["plateau"]], "_last")):
+        val = "ln_D_peak" if key == "ln_D_peak" else "ln_D_last"
+        fit[key] = {"O_v_used": [s["O_v"] for s in sel]}
+        if len(sel) >= 3:
+            ovs = np.array([s["O_v"] for s in sel])
+            f = forms(ovs, [s[val] for s in sel])
+            reps = [forms(ovs, [s[lab][b] for s in sel]) for b in range(args.boot)]
+            for name in f:
+                for p in ("a", "slope", "rms"):
+                    f[name][p + "_err"] = float(np.std([r[name][p] for r in reps], ddof=1))
+            fit[key].update(f)
+    for key, lab in (("H_peak", "_hp"), ("H_departure", "_dep")):
+        sel = [s for s in sat if math.isfinite(s[key]) and s[key] > 0]
+        fit[key + "_power"] = {"O_v_used": [s["O_v"] for s in sel]}
+        if len(sel) >= 3:
+            x = np.log([s["O_v"] for s in sel])
+            b = np.polyfit(x, np.log([s[key] for s in sel]), 1)
+            rows = np.column_stack([s[lab] for s in sel])        # ln H replicas
+            br = [np.polyfit(x, row, 1)[0] for row in rows if np.all(np.isfinite(row))]
+            fit[key + "_power"].update({"beta": float(-b[0]),
+                                        "beta_err": float(np.std(br, ddof=1)),
+                                        "prefactor": float(math.exp(b[1])),
+                                        "n_boot_used": len(br)})
     for ser in series.values():
         for r in ser:
             del r["_reps"]
     for s in sat:
-        del s["_reps"], s["_Hs_reps"]
+        for k in ("_last", "_peak", "_hp", "_dep"):
+            del s[k]
     return {"series": [{"O_v": ov, "rows": ser} for ov, ser in series.items()],
             "isostatic_line": g0, "saturation": sat, "fits": fit}
+
+
+def _vertex(x, y):
+    """x of the vertex of the parabola through three points, clipped to ``[x0, x2]``
+    (``x1`` if the parabola has no maximum)."""
+    a, b, _ = np.polyfit(x, y, 2)
+    return float(np.clip(-b / (2 * a), x[0], x[2])) if a < 0 else float(x[1])
+
+
+def _departure(lnH, d, level):
+    """ln H where ``d`` first drops below ``-level`` (linear in ln H; NaN if never)."""
+    for k in range(1, d.size):
+        if d[k] < -level <= d[k - 1]:
+            return float(lnH[k - 1] + (-level - d[k - 1]) / (d[k] - d[k - 1])
+                         * (lnH[k] - lnH[k - 1]))
+    return math.nan
+
+
+def _lnstd_to_err(x, reps):
+    """Error of exp(x) from replicas of x (std of exp over the finite replicas)."""
+    r = np.asarray(reps, float)
+    r = r[np.isfinite(r)]
+    return float(np.std(np.exp(r), ddof=1)) if math.isfinite(x) and r.size > 1 else math.nan
 
 
 def full_lattice_fits(fl):
@@ -206,6 +256,10 @@ def full_lattice_fits(fl):
                 c, r = _ols(np.column_stack([np.ones(k), np.log(H[-k:])]), D[-k:])
                 out[f"log_form_last{k}"] = {"a": float(c[0]), "b": float(c[1]), "rms": r}
     return out
+
+
+def _f(x):
+    return np.array(x, dtype=float)   # None (JSON null) -> NaN
 
 
 def plot(res, png):
@@ -232,26 +286,35 @@ def plot(res, png):
     a.set_title("D_y vs H (dotted: O_v = 0 line, linear in H)")
     a.legend(fontsize=6, ncol=2)
     sat = res["saturation"]
-    ov = np.array([s["O_v"] for s in sat])
-    b.errorbar(ov, [s["ln_D_sat"] for s in sat], [s["ln_D_sat_err"] for s in sat], marker="o",
-               ls="none", capsize=2, label="ln D_sat (largest H)")
-    f = res["fits"].get("ln_D_sat", {})
-    xs = np.geomspace(ov.min(), ov.max(), 100)
-    for name, fx, ls in (("power", lambda x: -np.log(x), "-"), ("exponential", lambda x: 1 / x,
-                                                                "--"),
-                         ("stretched_sqrt", lambda x: 1 / np.sqrt(x), ":")):
-        if name in f:
-            b.plot(xs, f[name]["a"] + f[name]["slope"] * fx(xs), ls, lw=0.8,
-                   label=f"{name}: rms {f[name]['rms']:.2f}")
-    open_ = [s for s in sat if not s["saturated"]]
-    if open_:
-        b.plot([s["O_v"] for s in open_], [s["ln_D_sat"] for s in open_], "rx",
-               label="not saturated at H_max")
+
+    def _pts(key, cond):
+        ss = [s for s in sat if cond(s)]
+        return ([s["O_v"] for s in ss], _f([s[key] for s in ss]),
+                _f([s[key + "_err"] for s in ss]))
+
+    x, y, ee = _pts("ln_D_peak", lambda s: s["peak_interior"])
+    b.errorbar(x, y, ee, marker="o", ls="none", capsize=2, color="C0", label="ln D_peak")
+    x2, y2, e2 = _pts("ln_D_last", lambda s: s["plateau"])
+    b.errorbar(x2, y2, e2, marker="s", ls="none", capsize=2, color="C1",
+               label="ln D plateau (largest H)")
+    x3, y3, _ = _pts("ln_D_last", lambda s: not s["plateau"])
+    if x3:
+        b.plot(x3, y3, "rx", label="largest H, no plateau yet")
+    for key, col in (("ln_D_peak", "C0"), ("ln_D_plateau", "C1")):
+        f = res["fits"].get(key, {})
+        if "power" not in f:
+            continue
+        xs = np.geomspace(min(f["O_v_used"]), max(f["O_v_used"]), 100)
+        for name, fx, ls in (("power", lambda q: -np.log(q), "-"),
+                             ("exponential", lambda q: 1 / q, "--"),
+                             ("stretched_sqrt", lambda q: 1 / np.sqrt(q), ":")):
+            b.plot(xs, f[name]["a"] + f[name]["slope"] * fx(xs), ls, color=col, lw=0.7,
+                   label=f"{key[5:]} {name}: rms {f[name]['rms']:.2f}")
     b.set_xscale("log")
     b.set_xlabel("O_v")
-    b.set_ylabel("ln D_sat")
-    b.set_title("saturated D_y")
-    b.legend(fontsize=6)
+    b.set_ylabel(r"$\ln\langle D_y\rangle$")
+    b.set_title("peak and plateau (- power, -- e^(c/O_v), : e^(c/sqrt O_v))")
+    b.legend(fontsize=5)
     fl = res["full_lattice"]
     c.plot(fl["H"], fl["mean_Dy"], "ko", label="O_v = 1 (exact bond average)")
     Hs = np.geomspace(min(fl["H"]), max(fl["H"]), 100)
@@ -287,8 +350,8 @@ def main(argv=None):
     ap.add_argument("--bonds", type=int, default=8)
     ap.add_argument("--stat", choices=("log_mean", "mean_all"), default="log_mean")
     ap.add_argument("--fit-min0", dest="fit_min0", type=int, default=32)
-    ap.add_argument("--all-ov", dest="saturated_only", action="store_false",
-                    help="fit the forms over every O_v, not only the saturated ones")
+    ap.add_argument("--departure", type=float, default=1.0,
+                    help="H*: where ln D_y(O_v) falls this far below ln D_y(0)")
     ap.add_argument("--boot", type=int, default=300)
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--cache", default=os.path.join("/tmp", "saturation_2d_cache"))
@@ -305,16 +368,16 @@ def main(argv=None):
         Hs = list(args.H) + (list(args.H_extra) if ov == 0 or ov in args.extra_ov else [])
         data[ov] = {H: point(ov, H, args) for H in Hs}
     res = analyse(data, args)
-    fl = [full_lattice(H, H <= args.check_H) for H in args.H_full]
+    fl = [full_lattice(H, H <= args.check_H, args.cache) for H in args.H_full]
     res["full_lattice_rows"] = fl
     res["full_lattice"] = full_lattice_fits(fl)
     res = {"item": "issue 13 item 3", "statistic": args.stat, **res, **pa.meta(args, t0)}
     for s in res["saturation"]:
-        tail = pa.fmt_pm(s["tail_slope_vs_lnH"], s["tail_slope_err"], 3)
-        pa.log(f"O_v={s['O_v']:<6g} ln D_sat = {pa.fmt_pm(s['ln_D_sat'], s['ln_D_sat_err'], 3)}"
-               f" (H={s['H_max']}, tail slope {tail}"
-               f"{'' if s['saturated'] else ', NOT saturated'}), H* = "
-               f"{pa.fmt_pm(s['H_star'], s['H_star_err'], 1)}")
+        pa.log(f"O_v={s['O_v']:<6g} peak ln D = {pa.fmt_pm(s['ln_D_peak'], s['ln_D_peak_err'], 2)}"
+               f" at H = {pa.fmt_pm(s['H_peak'], s['H_peak_err'], 1)} (grid {s['H_peak_grid']}); "
+               f"H={s['H_max']}: {pa.fmt_pm(s['ln_D_last'], s['ln_D_last_err'], 2)}"
+               f"{' (plateau)' if s['plateau'] else ''}; departure H* = "
+               f"{pa.fmt_pm(s['H_departure'], s['H_departure_err'], 1)}")
     pa.log(json.dumps(pa.jsonable(res["fits"]), indent=1))
     pa.log(json.dumps(pa.jsonable({k: v for k, v in res["full_lattice"].items()}), indent=1))
     pa.ensure_out(args.out)

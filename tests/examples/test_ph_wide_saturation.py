@@ -73,14 +73,25 @@ def test_saturation_statistics_recomputed(sat):
             top = logs[fin].max()
             lm = top + math.log(np.mean(np.exp(logs[fin] - top)))
             assert r["values"]["log_mean"] == pytest.approx(lm, abs=1e-12)
-    g = sat["isostatic_line"]
+    by = {(s["O_v"], r["H"]): r["values"]["log_mean"] for s in sat["series"] for r in s["rows"]}
     for s in sat["saturation"]:
-        assert s["H_star"] == pytest.approx((s["ln_D_sat"] - g["intercept"]) / g["slope"])
-    f = sat["fits"]["ln_D_sat"]["power"]
-    ov = np.array([s["O_v"] for s in sat["saturation"] if s["O_v"] in sat["fits"]["O_v_used"]])
-    y = [s["ln_D_sat"] for s in sat["saturation"] if s["O_v"] in sat["fits"]["O_v_used"]]
-    slope, icpt = np.polyfit(-np.log(ov), y, 1)
-    assert (f["slope"], f["a"]) == pytest.approx((slope, icpt), abs=1e-9)
+        Hs = sorted(H for (ov, H) in by if ov == s["O_v"])
+        vals = [by[(s["O_v"], H)] for H in Hs]
+        assert s["ln_D_peak"] == max(vals) and s["H_peak_grid"] == Hs[int(np.argmax(vals))]
+        assert s["ln_D_last"] == vals[-1]
+        if s["peak_interior"]:
+            k = Hs.index(s["H_peak_grid"])
+            assert Hs[k - 1] <= s["H_peak"] <= Hs[k + 1]
+        if s["H_departure"] is not None:     # e^-1 below the isostatic curve there
+            d = [v - by[(0.0, H)] for H, v in zip(Hs, vals)]
+            k = next(i for i in range(1, len(d)) if d[i] < -1 <= d[i - 1])
+            assert Hs[k - 1] <= s["H_departure"] <= Hs[k]
+    f = sat["fits"]["ln_D_peak"]
+    if "power" in f:
+        pk = {s["O_v"]: s["ln_D_peak"] for s in sat["saturation"]}
+        ov = np.array(f["O_v_used"])
+        slope, icpt = np.polyfit(-np.log(ov), [pk[o] for o in f["O_v_used"]], 1)
+        assert (f["power"]["slope"], f["power"]["a"]) == pytest.approx((slope, icpt), abs=1e-9)
 
 
 def test_full_lattice_shortcut_is_exact(sat):
