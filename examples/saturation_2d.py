@@ -190,6 +190,20 @@ def analyse(data, args):
                 for p in ("a", "slope", "rms"):
                     f[name][p + "_err"] = float(np.std([r[name][p] for r in reps], ddof=1))
             fit[key].update(f)
+    # the large-H values: ln D_y at H = --late-H for O_v >= --late-ov-min (past the peak)
+    late = [(ov, r) for ov, ser in series.items() if ov >= args.late_ov_min
+            for r in ser if r["H"] == args.late_H]
+    fit["ln_D_late"] = {"H": args.late_H, "O_v_used": [ov for ov, _ in late]}
+    if len(late) >= 3:
+        ovs = np.array([ov for ov, _ in late])
+        f = forms(ovs, [r["values"][stat] for _, r in late])
+        reps = [forms(ovs, [r["_reps"][stat][b] for _, r in late]) for b in range(args.boot)]
+        for name in f:
+            for p in ("a", "slope", "rms"):
+                f[name][p + "_err"] = float(np.std([q[name][p] for q in reps], ddof=1))
+        fit["ln_D_late"].update(f)
+        fit["ln_D_late"]["values"] = [r["values"][stat] for _, r in late]
+        fit["ln_D_late"]["errors"] = [r["errors"][stat] for _, r in late]
     for key, lab in (("H_peak", "_hp"), ("H_departure", "_dep")):
         sel = [s for s in sat if math.isfinite(s[key]) and s[key] > 0]
         fit[key + "_power"] = {"O_v_used": [s["O_v"] for s in sel]}
@@ -294,13 +308,15 @@ def plot(res, png):
 
     x, y, ee = _pts("ln_D_peak", lambda s: s["peak_interior"])
     b.errorbar(x, y, ee, marker="o", ls="none", capsize=2, color="C0", label="ln D_peak")
-    x2, y2, e2 = _pts("ln_D_last", lambda s: s["plateau"])
-    b.errorbar(x2, y2, e2, marker="s", ls="none", capsize=2, color="C1",
-               label="ln D plateau (largest H)")
-    x3, y3, _ = _pts("ln_D_last", lambda s: not s["plateau"])
+    lo = res["args"]["late_ov_min"]
+    x3, y3, _ = _pts("ln_D_last", lambda s: s["O_v"] < lo)
     if x3:
-        b.plot(x3, y3, "rx", label="largest H, no plateau yet")
-    for key, col in (("ln_D_peak", "C0"), ("ln_D_plateau", "C1")):
+        b.plot(x3, y3, "rx", label=f"O_v < {lo:g}: largest H (still changing)")
+    lt = res["fits"].get("ln_D_late", {})
+    if "values" in lt:
+        b.errorbar(lt["O_v_used"], lt["values"], lt["errors"], marker="^", ls="none",
+                   capsize=2, color="C2", label=f"ln D at H = {lt['H']}")
+    for key, col in (("ln_D_peak", "C0"), ("ln_D_late", "C2")):
         f = res["fits"].get(key, {})
         if "power" not in f:
             continue
@@ -313,7 +329,7 @@ def plot(res, png):
     b.set_xscale("log")
     b.set_xlabel("O_v")
     b.set_ylabel(r"$\ln\langle D_y\rangle$")
-    b.set_title("peak and plateau (- power, -- e^(c/O_v), : e^(c/sqrt O_v))")
+    b.set_title("peak and large-H value (- power, -- e^(c/O_v), : e^(c/sqrt O_v))")
     b.legend(fontsize=5)
     fl = res["full_lattice"]
     c.plot(fl["H"], fl["mean_Dy"], "ko", label="O_v = 1 (exact bond average)")
@@ -350,6 +366,9 @@ def main(argv=None):
     ap.add_argument("--bonds", type=int, default=8)
     ap.add_argument("--stat", choices=("log_mean", "mean_all"), default="log_mean")
     ap.add_argument("--fit-min0", dest="fit_min0", type=int, default=32)
+    ap.add_argument("--late-H", dest="late_H", type=int, default=128,
+                    help="height of the large-H values whose O_v dependence is fitted")
+    ap.add_argument("--late-ov-min", dest="late_ov_min", type=float, default=0.01)
     ap.add_argument("--departure", type=float, default=1.0,
                     help="H*: where ln D_y(O_v) falls this far below ln D_y(0)")
     ap.add_argument("--boot", type=int, default=300)
@@ -361,7 +380,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.quick:
         args.ov, args.H, args.H_full, args.check_H = [0.2, 0.1, 0.05], [8, 12, 16], [8, 12, 16], 8
-        args.piles, args.bonds, args.boot, args.fit_min0 = 3, 4, 20, 8
+        args.piles, args.bonds, args.boot, args.fit_min0, args.late_H = 3, 4, 20, 8, 16
     t0 = time.time()
     data = {}
     for ov in [0.0] + sorted(args.ov, reverse=True):
