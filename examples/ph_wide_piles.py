@@ -22,11 +22,14 @@ width.
   It does not depend on ``W`` while the cone fits in the width.  The density
   per unit ``dy`` is ``n_h(l) e^-l``, so ``ln n_h = a - rho ln h + (1 -
   theta) l`` is the paper's form.
-* **Fits** (OLS on the bins with counts > 0): per height ``theta_h`` over the
-  window ``--lmin <= l <= --frac * c(h)``, ``c(h)`` the mean over the
-  responses alive at ``h`` of ``ln max |dy|`` of layer ``h``; and one joint
-  fit ``(a, rho, theta)`` over the heights ``--fit-hmin <= h <= --fit-hmax``
-  with the same windows.  Errors: bootstrap over piles (``--boot``
+* **Fits** (least squares on the bins with counts > 0, weights sqrt(count)):
+  per height ``theta_h`` over the window ``--lmin <= l <= --frac * c(h)``,
+  ``c(h)`` the mean over the responses alive at ``h`` of ``ln max |dy|`` of
+  layer ``h``; one joint fit ``(a, rho, theta)`` over the heights
+  ``--fit-hmin <= h <= --fit-hmax`` with the same windows; ``rho`` at fixed
+  ``l`` (``--rho-l``: slope of ``ln n_h(l)`` vs ``ln h`` in that bin, over the
+  heights whose window holds it); and the scaling test ``n_h(x h)`` at fixed
+  ``x = l / h`` (``--collapse-x``).  Errors: bootstrap over piles (``--boot``
   replicas; the bonds of a pile are correlated), std of the refitted values.
 * **Band diagnostic**: mean and std of the nonzero ``ln |dy|`` per height
   and the fraction of exact zeros.

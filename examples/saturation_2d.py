@@ -14,17 +14,20 @@ solver, whose residual is checked on every bond), as in
   ``ln <D_y>`` (the mean of ``D_y``, what the paper plots), ``<ln D_y>``
   (zeros, ``ln D_y < -40``, left out) and the fraction growing, errors by
   bootstrap over piles.
-* **Saturation**: ``D_sat(O_v)`` = the statistic at the largest ``H`` of that
-  ``O_v``; it is called saturated when the OLS slope over the last three
-  heights (vs ``ln H``) is within 2 bootstrap errors of 0 (reported).
-* **Crossover** ``H*(O_v)``: where the isostatic growth line ``a0 + lambda0
-  H`` (OLS of the same statistic at ``O_v = 0`` over ``H >= --fit-min0``)
-  reaches ``ln D_sat``: ``H* = (ln D_sat - a0) / lambda0``.
-* **Forms** for ``D_sat(O_v)`` (OLS in ``ln D_sat``, over the saturated
-  ``O_v`` only): power ``ln D_sat = a - gamma ln O_v`` (the 1D model has
-  ``gamma = 1/2``), exponential ``ln D_sat = a + c / O_v`` (directed isostatic
-  networks, Moukarzel EPL 2012), stretched ``ln D_sat = a + c / sqrt(O_v)``;
-  residual rms and bootstrap errors of the parameters; and ``H* ~ O_v^-beta``.
+* **Shape**: for small ``O_v`` the curve follows the isostatic one, leaves it,
+  peaks and falls to a lower large-H value.  Per ``O_v``: the **departure
+  height** ``H*`` where ``ln D_y(O_v) - ln D_y(0)`` first drops below
+  ``-(--departure)`` (default 1; linear interpolation in ``ln H``); the **peak**
+  (largest value over the heights; its height refined by the vertex of the
+  parabola in ``ln H`` through the three points around it, clipped to them);
+  ``plateau`` (past the peak, the last two heights within 2 combined errors: a
+  weak test, reported only); the **large-H value** ``ln D_y`` at ``H =
+  --late-H`` (128) for ``O_v >= --late-ov-min`` (0.01).
+* **Forms** (OLS in ``ln D``) of the peak values and of the large-H values vs
+  ``O_v``: power ``ln D = a - gamma ln O_v`` (the 1D model has ``gamma =
+  1/2``), exponential ``ln D = a + c / O_v`` (directed isostatic networks,
+  Moukarzel EPL 2012), stretched ``ln D = a + c / sqrt(O_v)``; residual rms and
+  bootstrap errors of the parameters; ``H*`` and ``H_peak ~ O_v^-beta``.
 * **O_v = 1** (the full triangular lattice): no disorder, and the sides are
   periodic, so a bottom bond's ``D_y`` depends only on its direction and on
   the parity of its column: the six bonds of sites 0 and 1 give the exact
@@ -355,10 +358,11 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--ov", type=float, nargs="+",
                     default=[0.2, 0.1, 0.05, 0.02, 0.01, 0.005, 0.002, 0.001])
-    ap.add_argument("--H", type=int, nargs="+", default=[8, 16, 32, 64, 128, 256])
-    ap.add_argument("--H-extra", dest="H_extra", type=int, nargs="*", default=[],
-                    help="extra heights for the smallest --extra-ov values")
-    ap.add_argument("--extra-ov", dest="extra_ov", type=float, nargs="*", default=[])
+    ap.add_argument("--H", type=int, nargs="+", default=[8, 16, 32, 64, 128])
+    ap.add_argument("--H-extra", dest="H_extra", type=int, nargs="*", default=[256],
+                    help="extra heights for O_v = 0 and the --extra-ov values")
+    ap.add_argument("--extra-ov", dest="extra_ov", type=float, nargs="*",
+                    default=[0.01, 0.005, 0.002, 0.001])
     ap.add_argument("--H-full", dest="H_full", type=int, nargs="+",
                     default=[8, 16, 32, 64, 128, 256, 512])
     ap.add_argument("--check-H", dest="check_H", type=int, default=32)
@@ -380,6 +384,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.quick:
         args.ov, args.H, args.H_full, args.check_H = [0.2, 0.1, 0.05], [8, 12, 16], [8, 12, 16], 8
+        args.H_extra, args.extra_ov = [], []
         args.piles, args.bonds, args.boot, args.fit_min0, args.late_H = 3, 4, 20, 8, 16
     t0 = time.time()
     data = {}
