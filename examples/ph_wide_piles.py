@@ -288,6 +288,7 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--cache", default=os.path.join("/tmp", "ph_wide_piles_cache"))
     ap.add_argument("--out", default=os.path.join("examples", "figures"))
+    ap.add_argument("--tag", default="", help="outputs ph_wide_piles_<tag>.json/.png")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-plot", action="store_true")
     args = ap.parse_args(argv)
@@ -317,12 +318,13 @@ def main(argv=None):
            "joint_fit_heights": [args.fit_hmin, args.fit_hmax], "bin_centres": CENTRES,
            "runs": runs, **pa.meta(args, t0)}
     pa.ensure_out(args.out)
-    path = os.path.join(args.out, "ph_wide_piles.json")
+    stem = "ph_wide_piles" + (f"_{args.tag}" if args.tag else "")
+    path = os.path.join(args.out, f"{stem}.json")
     with open(path, "w") as fh:
         json.dump(pa.jsonable(res), fh, separators=(",", ":"))
     pa.log(f"wrote {path}")
     if not args.no_plot:
-        png = os.path.join(args.out, "ph_wide_piles.png")
+        png = os.path.join(args.out, f"{stem}.png")
         plot(pa.jsonable(res), png)
         pa.log(f"wrote {png}")
     return 0
