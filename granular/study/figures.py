@@ -28,6 +28,11 @@ numbers behind it in a JSON file of the same name:
     one standard error) against ``I`` on a log axis, one line per point; the
     rigid limit ``I = inf`` cannot sit on a log axis and is given in the
     legend (and in the JSON).
+``D_y_vs_I``
+    ``<ln D_y>`` of the stiff pile's active network (``D_y_of_I``): the mean
+    over samples of each sample's mean over its stretched contacts (error
+    bar one standard error over samples) against ``I``, log axis, one line
+    per point; the rigid limit in the legend (and in the JSON).
 
 ``critical_scale``
     lambda* of every sample (the stiffness factor at which the first contact
@@ -179,6 +184,37 @@ def _ov_vs_i(plt, scene, rows, arrays):
     return fig, data
 
 
+def _dy_vs_i(plt, scene, rows, arrays):
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    data = {}
+    for r in rows:
+        p = r["point"]
+        I = arrays[f"p{p}_D_y_of_I_I"]
+        lny = arrays[f"p{p}_D_y_of_I_ln_Dy"]
+        m = np.array([r[f"ln_Dy(I={x:g})"] for x in I.tolist()])
+        e = np.array([r[f"sem_ln_Dy(I={x:g})"] for x in I.tolist()])
+        fin = np.isfinite(I)
+        label = f"H={r['H']}"
+        if (~fin).any():
+            label += f" (I = inf: {m[~fin][0]:.3g})"
+        ax.errorbar(I[fin], m[fin], yerr=np.nan_to_num(e[fin]), marker="o", capsize=3,
+                    label=label)
+        data[f"point {p}"] = {"H": r["H"], "width": r["width"], "samples": int(lny.shape[0]),
+                              "dR": r.get("dR"), "I": [float(x) for x in I],
+                              "mean_ln_Dy": _nan_to_none(m.tolist()),
+                              "sem_ln_Dy": _nan_to_none(e.tolist()),
+                              "fraction_growing": _nan_to_none(
+                                  [r[f"growing(I={x:g})"] for x in I.tolist()])}
+    ax.set_xscale("log")
+    ax.set_xlabel(r"$I = \lambda k\, dR / (W H)$")
+    ax.set_ylabel(r"$\langle \ln D_y \rangle$ (active network)")
+    ax.set_title(f"stiff pile, dR = {scene.dR:g}: response to a stretched bottom contact",
+                 fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig, data
+
+
 def _critical(plt, scene, rows, arrays):
     fig, ax = plt.subplots(figsize=(5, 3.6))
     data = {}
@@ -314,6 +350,8 @@ def draw_figures(scene, plan, rows, arrays, figdir):
             fig, data = _stress(plt, scene, rows, arrays)
         elif name == "O_v_vs_I":
             fig, data = _ov_vs_i(plt, scene, rows, arrays)
+        elif name == "D_y_vs_I":
+            fig, data = _dy_vs_i(plt, scene, rows, arrays)
         elif name == "critical_scale":
             fig, data = _critical(plt, scene, rows, arrays)
         else:

@@ -10,7 +10,7 @@ Steps (:data:`STEPS`, in execution order)
 ``build_pile``
     :class:`~granular.TriangularPile` (configuration and the top-down
     forces, which are exact for isostatic piles): for every observable but
-    ``O_v_of_I``, which builds its own pile.
+    ``O_v_of_I`` and ``D_y_of_I``, which build their own pile.
 ``network``
     :meth:`~granular.TriangularPile.network`: only for a decomposition or an
     elastic solve (``overconstraint > 0``).
@@ -46,6 +46,13 @@ Steps (:data:`STEPS`, in execution order)
     ``[sweep] I`` (:func:`rigidity.solve_unilateral`; ``inf``:
     :func:`rigidity.rigid_limit`) and the pebble game of each active network
     (inside that function: no other step touches that pile).
+``stiff_response``
+    :func:`granular.observables.stiff_response.stiff_pile_responses`
+    (``D_y_of_I``): the same candidate pile and radii as ``stiff_pile`` (the
+    same seed stream), its active network at every ``I`` (a cold contact
+    solve per ``I``, not shared with ``stiff_pile``) and the elastic
+    response of that network to a unit stretch of each active bottom
+    contact: ``ln D_y`` and its growth verdict per contact.
 ``response_streaming``
     The O(N) propagation keeping two layers and no field: isostatic point,
     float precision, responses asked and ``streaming`` not false; ``P_h`` is
@@ -68,8 +75,8 @@ After the sweep (:attr:`Plan.after`, :data:`AFTER_STEPS`)
     overload) computed once, for the picture.
 ``figures``
     PNGs of the observables that have one (``D_y`` over several H, ``P_h``,
-    ``stress_distribution``, ``network_picture``, ``O_v_of_I``); skipped, with a message,
-    without matplotlib or with ``figures=False``.
+    ``stress_distribution``, ``network_picture``, ``O_v_of_I``, ``D_y_of_I``);
+    skipped, with a message, without matplotlib or with ``figures=False``.
 
 Examples
 --------
@@ -89,15 +96,15 @@ from dataclasses import dataclass
 from granular._validation import pile_memory
 from rigidity.memory import check_memory, format_bytes
 
-from .scenes import Scene
+from .scenes import STIFF_OBSERVABLES, Scene
 
 __all__ = ["Plan", "PointPlan", "plan", "STEPS", "AFTER_STEPS", "RESPONSE_OBSERVABLES",
            "figures_of"]
 
 STEPS = ("build_pile", "network", "decompose", "local_solver", "elastic_forces",
          "stiffness_scaling", "overload_forces", "overload_displacements", "stiff_pile",
-         "response_streaming", "response_field", "P_h_histogram", "stress_histogram",
-         "response_identity", "response_summary", "pantograph_motifs",
+         "stiff_response", "response_streaming", "response_field", "P_h_histogram",
+         "stress_histogram", "response_identity", "response_summary", "pantograph_motifs",
          "decomposition_summary")
 AFTER_STEPS = ("network_picture", "figures")
 #: Observables computed from the responses of the perturbed bottom bonds.
@@ -198,6 +205,8 @@ def figures_of(scene) -> tuple:
         out.append("network")
     if "O_v_of_I" in obs:
         out.append("O_v_vs_I")
+    if "D_y_of_I" in obs:
+        out.append("D_y_vs_I")
     if "critical_scale" in obs:
         out.append("critical_scale")
     return tuple(out)
@@ -212,7 +221,7 @@ def _point_steps(scene, H, ov):
     crit = "critical_scale" in obs
     load = "overload_response" in obs
     out = []
-    if obs - {"O_v_of_I"}:
+    if obs - set(STIFF_OBSERVABLES):
         out.append(("build_pile", "TriangularPile: S/R/L configuration and top-down forces"))
     need = [n for n, c in (("decompose", "decomposition_summary" in obs or crit),
                            ("elastic solves", over and (resp or "stress_distribution" in obs)),
@@ -244,6 +253,10 @@ def _point_steps(scene, H, ov):
         Is = ", ".join(f"{x:g}" for x in scene.I)
         out.append(("stiff_pile", f"overconstraint_sweep: push-only contacts of the full "
                     f"candidate pile, dR = {scene.dR:g}, I = [{Is}]; its own pebble games"))
+    if "D_y_of_I" in obs:
+        Is = ", ".join(f"{x:g}" for x in scene.I)
+        out.append(("stiff_response", f"stiff_pile_responses: active network at I = [{Is}] "
+                    "(own contact solves), unit stretch of every active bottom contact"))
     if resp:
         if field:
             why = ("overconstrained: elastic response" if over else
@@ -291,7 +304,7 @@ def _after_steps(scene):
 
 #: steps that build a Network (pebble game, elastic or contact solves)
 NETWORK_STEPS = ("network", "decompose", "local_solver", "elastic_forces", "stiffness_scaling",
-                 "overload_displacements", "stiff_pile")
+                 "overload_displacements", "stiff_pile", "stiff_response")
 
 
 def check_plan_memory(p, limit=None) -> None:
@@ -321,7 +334,8 @@ def plan(scene) -> Plan:
     for i, (H, ov) in enumerate(scene.points):
         steps, reasons = _point_steps(scene, H, ov)
         W = scene.width_of(H)
-        mem = pile_memory(H, W, ov, "lattice" if "O_v_of_I" not in steps else "polydisperse",
+        stiff = "stiff_pile" in steps or "stiff_response" in steps
+        mem = pile_memory(H, W, ov, "polydisperse" if stiff else "lattice",
                           response=True,
                           network=any(s in steps for s in NETWORK_STEPS))
         pts.append(PointPlan(i, H, W, ov, steps, reasons, mem))

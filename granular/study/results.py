@@ -6,7 +6,8 @@ summed histograms of ``results.npz``; :func:`write_results` writes both
 atomically; :func:`table` formats the rows as the summary table printed at
 the end of ``granular run``.  Means over samples report their standard error
 (``sem_...``, ``nan`` below two values; ``O_v_of_I`` gives the columns
-``O_v(I=x)`` and ``sem_O_v(I=x)`` per ``I``); ``ln D_y = -inf`` (a response that
+``O_v(I=x)`` and ``sem_O_v(I=x)`` per ``I``, ``D_y_of_I`` the columns
+``ln_Dy(I=x)``, ``sem_ln_Dy(I=x)``, ``growing(I=x)``); ``ln D_y = -inf`` (a response that
 vanishes exactly) is excluded from the mean and counted in ``n_zero_Dy``,
 never dropped silently.
 
@@ -57,6 +58,11 @@ COLUMNS = {
     "dR": "polydispersity of the stiff pile (diameters in [1 - dR, 1 + dR])",
     "O_v(I=": "redundant active contacts per site of the stiff pile at that I",
     "max_stiff_residual": "largest equilibrium residual of its contact states",
+    "ln_Dy(I=": "<ln D_y> of the stiff pile's active network at that I, unit stretch of each "
+                "active bottom contact (sample means averaged; sem over samples)",
+    "growing(I=": "fraction of those responses that reach the top (max |dy| > dl/2; ties "
+                  "excluded)",
+    "max_response_residual": "largest relative residual of the D_y_of_I elastic solves",
 }
 
 
@@ -152,6 +158,8 @@ def summarise(scene, pp, recs, arrays):
             row[f"O_v(I={x:g})"] = float(ov[:, j].mean())
             row[f"sem_O_v(I={x:g})"] = float(sem[j])
         row["max_stiff_residual"] = float(np.max([x["relative_residual"] for x in st]))
+    if "D_y_of_I" in obs:
+        _summarise_dy_of_i(pp, [r["stiff_response"] for r in recs], row, arrays)
     if "pantograph_density" in obs:
         row["mean_pantograph_density"], row["sem_pantograph_density"] = _finite_mean(
             [r["pantograph"]["density"] for r in recs])
@@ -161,6 +169,36 @@ def summarise(scene, pp, recs, arrays):
         row["fraction_isostatic"] = float(np.mean([r["decomposition"]["is_isostatic"]
                                                    for r in recs]))
     return row
+
+
+def _summarise_dy_of_i(pp, st, row, arrays):
+    """Columns and arrays of ``D_y_of_I``: per sample and ``I`` the mean of the
+    finite ``ln D_y`` over the stretched contacts, then mean and standard error
+    over samples (the contacts of one sample share its network, so they are
+    not independent)."""
+    I = np.asarray(st[0]["I"], float)
+    shape = (len(st), I.size)
+    lny, lnr, frac = np.full(shape, np.nan), np.full(shape, np.nan), np.full(shape, np.nan)
+    n_zero = 0
+    for a, x in enumerate(st):
+        for j in range(I.size):
+            v = np.asarray(x["ln_Dy"][j], float)
+            n_zero += int(np.isneginf(v).sum())
+            lny[a, j] = _finite_mean(v)[0]
+            lnr[a, j] = _finite_mean(x["ln_Dy_rigid"][j])[0]
+            frac[a, j] = growth_counts(x["grows"][j])[2]
+    p = f"p{pp.index}_D_y_of_I_"
+    arrays.update({p + "I": I, p + "ln_Dy": lny, p + "ln_Dy_rigid": lnr,
+                   p + "fraction_growing": frac,
+                   p + "n_floppy": np.array([x["n_floppy"] for x in st], float),
+                   p + "n_redundant": np.array([x["n_redundant"] for x in st], float)})
+    row["dR"] = st[0]["dR"]
+    for j, x in enumerate(I.tolist()):
+        row[f"ln_Dy(I={x:g})"], row[f"sem_ln_Dy(I={x:g})"] = _finite_mean(lny[:, j])
+        f = frac[:, j][~np.isnan(frac[:, j])]
+        row[f"growing(I={x:g})"] = float(f.mean()) if f.size else math.nan
+    row["n_zero_Dy_of_I"] = n_zero
+    row["max_response_residual"] = float(max(x["max_elastic_residual"] for x in st))
 
 
 def table(rows):
@@ -191,7 +229,7 @@ def legend(rows, width=96):
     for k in keys:
         d = next((v for c, v in COLUMNS.items() if k == c or (c.endswith("=") and
                                                               k.startswith(c))), None)
-        name = "O_v(I=...)" if k.startswith("O_v(I=") else k
+        name = k[:k.index("(I=")] + "(I=...)" if "(I=" in k else k
         if d is None or name in seen:
             continue
         seen.add(name)

@@ -7,7 +7,8 @@ sample by sample, reproducibly and resumably.
   the choice of perturbed bonds, 5 for the polydispersity mismatches of
   ``critical_scale`` (the third child of a second ``spawn(3)``, after the
   pile's: kept so that published numbers stay reproducible) and 3 for the
-  stiff pile of ``O_v_of_I``.  A sample's
+  stiff pile of ``O_v_of_I`` and ``D_y_of_I`` (the same child: both see the
+  same candidate pile and radii).  A sample's
   result depends on nothing else, so it is the same whatever the number of
   workers, the backend and the order of execution.
 * **Storage**: each finished sample is written at once to
@@ -51,6 +52,7 @@ from granular.observables import (
 )
 from granular.observables.pantograph import amplifying_motifs
 from granular.observables.stiff_limit import overconstraint_sweep
+from granular.observables.stiff_response import stiff_pile_responses
 from rigidity import decompose, solve_elastic, stiffness_scaling
 
 from . import _backends
@@ -122,14 +124,35 @@ def _stiff(scene, pp, ss):
     """``O_v_of_I`` of one sample: :func:`granular.observables.stiff_limit.overconstraint_sweep`
     at every ``I`` of the scene, seeded by the sample's fourth child stream
     (``spawn_key + (3,)``, whatever else was spawned)."""
-    child = np.random.SeedSequence(ss.entropy, spawn_key=tuple(ss.spawn_key) + (3,))
     res = overconstraint_sweep(pp.H, list(scene.I), pp.width, scene.dR,
-                               np.random.default_rng(child))
+                               np.random.default_rng(_stiff_child(ss)))
     return {k: [getattr(r, k) for r in res]
             for k in ("I", "scale", "n_active", "n_redundant", "n_floppy", "O_v", "excess",
                       "relative_residual", "method")} | {"n_sites": res[0].n_sites,
                                                           "n_candidates": res[0].n_candidates,
                                                           "dR": scene.dR}
+
+
+def _stiff_child(ss):
+    """Child 3 of the sample's seed (``spawn_key + (3,)``): the stiff pile."""
+    return np.random.SeedSequence(ss.entropy, spawn_key=tuple(ss.spawn_key) + (3,))
+
+
+def _stiff_response(scene, pp, ss):
+    """``D_y_of_I`` of one sample: :func:`granular.observables.stiff_response.stiff_pile_responses`
+    at every ``I`` of the scene, every active bottom contact stretched by 1,
+    on the candidate pile of child 3 (the pile and radii of ``O_v_of_I``)."""
+    res = stiff_pile_responses(pp.H, list(scene.I), pp.width, scene.dR, _stiff_child(ss),
+                               bonds="all")
+    per_I = {k: [[getattr(r, k) for r in rs] for rs in res]
+             for k in ("bond", "ln_Dy", "ln_Dy_rigid", "max_dy_top", "grows")}
+    first = [rs[0] for rs in res]      # every I has an active bottom contact (the floor holds)
+    return per_I | {k: [getattr(r, k) for r in first]
+                    for k in ("n_active", "n_redundant", "n_floppy", "n_unheld",
+                              "contact_method")} | {
+        "I": list(scene.I), "dR": scene.dR, "n_sites": first[0].n_sites,
+        "max_contact_residual": max(r.contact_residual for rs in res for r in rs),
+        "max_elastic_residual": max(r.elastic_residual for rs in res for r in rs)}
 
 
 def compute_sample(scene, point_plan, sample) -> dict:
@@ -165,6 +188,15 @@ def compute_sample(scene, point_plan, sample) -> dict:
         ``excess``, ``relative_residual``, ``method``; and ``n_sites``,
         ``n_candidates``, ``dR`` (the polydispersity).  One candidate
         pile per sample (all ``I`` on the same radii), exact counts.
+    ``stiff_response`` (``D_y_of_I``)
+        Lists over the scene's ``I`` of lists over the stretched contacts
+        (every active bottom contact, in index order) of the
+        :class:`~granular.observables.stiff_response.StiffResponse` fields
+        ``bond``, ``ln_Dy`` (least-norm gauge), ``ln_Dy_rigid`` (the sites
+        rigid with the floor), ``max_dy_top``, ``grows``; per ``I``
+        ``n_active``, ``n_redundant``, ``n_floppy``, ``n_unheld``,
+        ``contact_method``; ``I``, ``dR``, ``n_sites``, and the largest
+        relative residuals of the contact and the elastic solves.
     ``identity`` (``response_identity``)
         ``precision`` (the scene's resolved ``identity_precision``),
         ``relative_error``, ``log_cancellation`` and ``holds`` per bond.
@@ -194,6 +226,8 @@ def compute_sample(scene, point_plan, sample) -> dict:
     rec["seed"] = [int(x) for x in ss.entropy]
     if "stiff_pile" in steps:
         rec["stiff"] = _stiff(scene, pp, ss)
+    if "stiff_response" in steps:
+        rec["stiff_response"] = _stiff_response(scene, pp, ss)
     dec = None
     if "decompose" in steps:
         dec = (pile.local_solver().decomposition if "local_solver" in steps

@@ -29,21 +29,23 @@ Schema (every key optional unless marked)
     1 + p]`` (unit mean diameter; the package's one meaning of the word), i.e.
     radius deviations ``dR_i`` uniform in ``[-p/2, p/2]`` per pile site,
     giving the bond mismatches ``eps_b = dR_i + dR_j`` used by
-    ``critical_scale``; for ``O_v_of_I`` it is the stiff pile's
+    ``critical_scale``; for ``O_v_of_I`` and ``D_y_of_I`` it is the stiff pile's
     polydispersity: :mod:`granular.observables.stiff_limit` radii ``(1 + p u) / 2``,
     ``u`` uniform in ``[-1, 1]`` (floor sites too).  (Scene format 1 read this
-    key as the radius spread, ``p / 2``; see :data:`SCENE_FORMAT`.)  Only these two
+    key as the radius spread, ``p / 2``; see :data:`SCENE_FORMAT`.)  Only these
     observables use mismatches, so ``polydispersity > 0`` needs one of them;
-    ``unilateral_contacts`` bool (default: true iff ``O_v_of_I`` is asked;
-    must agree with it): push-only contacts, which open under tension
-    (:func:`rigidity.solve_unilateral`); only ``O_v_of_I`` models them so far.
+    ``unilateral_contacts`` bool (default: true iff ``O_v_of_I`` or
+    ``D_y_of_I`` is asked; must agree with it): push-only contacts, which open
+    under tension (:func:`rigidity.solve_unilateral`); only those two model
+    them so far.
 ``[observables]``
     ``compute`` (required): non-empty list among :data:`OBSERVABLES`
     (names in :data:`PLANNED_OBSERVABLES`, none at present, are reserved and
     rejected with the reason);
     ``heights``: list of int (required by ``"P_h"``, each < every H);
     ``bonds``: ``"all"`` (every bottom bond, default) or an int n (n bottom
-    bonds drawn from the sample's seed); ``log_bins = [min, max, width]``
+    bonds drawn from the sample's seed; the S/R/L responses only: ``D_y_of_I``
+    stretches every active bottom contact of the stiff pile); ``log_bins = [min, max, width]``
     edges in ``ln |dy|`` for P_h (default ``[-50, 1000, 0.5]``);
     ``stress_bins = [min, max, n]`` (default ``[0, 10, 40]``).
 ``[numerics]``
@@ -61,14 +63,15 @@ Schema (every key optional unless marked)
     ``H``, ``overconstraint``: lists (the points are their product, H outer);
     ``samples`` int >= 1 (1); ``seed`` int >= 0 (0), the base seed;
     ``I``: list of numbers > 0 (``inf`` allowed: the rigid limit), the
-    isostaticity parameters of ``O_v_of_I`` (required by it, and only for
-    it); every I is solved on each sample's configuration.
+    isostaticity parameters of ``O_v_of_I`` and ``D_y_of_I`` (required by
+    them, and only for them); every I is solved on each sample's
+    configuration (both observables see the same candidate pile and radii).
 
 Impossible combinations rejected: ``response_identity`` with
 ``overconstraint > 0``; the bond-response observables (``D_y``, ``D``,
 ``growth_statistics``, ``P_h``, ``response_identity``) with ``perturbation =
 "point_overload"`` and ``overload_response`` without it;
-``O_v_of_I`` without ``polydispersity > 0`` or ``I``, with ``overconstraint
+``O_v_of_I`` or ``D_y_of_I`` without ``polydispersity > 0`` or ``I``, with ``overconstraint
 > 0`` (it builds its own candidate network: every site on its three lower
 neighbours), with ``weight`` or ``stiffness`` other than 1 (``I`` is defined
 with unit weights and stiffness), or with ``unilateral_contacts = false``;
@@ -111,7 +114,7 @@ from pathlib import Path
 from granular.exceptions import SceneError
 
 __all__ = ["Scene", "parse_scene", "load_scene", "OBSERVABLES", "PLANNED_OBSERVABLES",
-           "BOND_RESPONSE_OBSERVABLES", "SCHEMA", "IDENTITY_PRECISIONS"]
+           "BOND_RESPONSE_OBSERVABLES", "STIFF_OBSERVABLES", "SCHEMA", "IDENTITY_PRECISIONS"]
 
 #: Version of the scene format, part of :attr:`Scene.digest`: a run directory
 #: made from an older format is refused on ``--resume``.  Format 2:
@@ -122,7 +125,11 @@ SCENE_FORMAT = 2
 #: Observable names a scene may ask for.
 OBSERVABLES = ("decomposition_summary", "D_y", "D", "P_h", "stress_distribution",
                "response_identity", "growth_statistics", "overload_response",
-               "critical_scale", "pantograph_density", "network_picture", "O_v_of_I")
+               "critical_scale", "pantograph_density", "network_picture", "O_v_of_I",
+               "D_y_of_I")
+#: Observables of the stiff pile (:mod:`granular.observables.stiff_limit`): they build
+#: their own candidate pile and need ``[sweep] I`` and ``polydispersity > 0``.
+STIFF_OBSERVABLES = ("O_v_of_I", "D_y_of_I")
 #: Observables defined by the response to one stretched bond.
 BOND_RESPONSE_OBSERVABLES = ("D_y", "D", "growth_statistics", "P_h", "response_identity")
 #: Reserved names, not wired yet: asking for one is an error giving the reason.
@@ -404,33 +411,35 @@ def parse_scene(text, source=None) -> Scene:
         if any(x <= 0 for x in Ov):
             fail("critical_scale needs overconstraint > 0 at every point (an isostatic pile "
                  f"has no self stress); got {list(Ov)}", *O_where)
-    elif poly > 0 and "O_v_of_I" not in names:
-        fail("polydispersity is used only by critical_scale and O_v_of_I so far; add one "
-             "to compute or remove polydispersity", "effects", "polydispersity")
-    stiff = "O_v_of_I" in names
+    stiff_asked = [n for n in names if n in STIFF_OBSERVABLES]
+    stiff = bool(stiff_asked)
+    sname = " and ".join(stiff_asked) if stiff else "O_v_of_I or D_y_of_I"
+    if "critical_scale" not in names and poly > 0 and not stiff:
+        fail("polydispersity is used only by critical_scale, O_v_of_I and D_y_of_I so far; "
+             "add one to compute or remove polydispersity", "effects", "polydispersity")
     I_values = tuple(float(x) for x in sweep.get("I", ()))
     if "unilateral_contacts" in eff and eff["unilateral_contacts"] != stiff:
-        fail("unilateral (push-only) contacts are modelled by O_v_of_I only so far"
+        fail("unilateral (push-only) contacts are modelled by O_v_of_I and D_y_of_I only so far"
              if eff["unilateral_contacts"] else
-             "O_v_of_I needs unilateral (push-only) contacts: they are what opens as I grows",
+             f"{sname} needs unilateral (push-only) contacts: they are what opens as I grows",
              "effects", "unilateral_contacts")
     if stiff:
         if poly <= 0:
-            fail("O_v_of_I needs polydispersity > 0 in [effects] (the radius spread, "
+            fail(f"{sname} needs polydispersity > 0 in [effects] (the radius spread, "
                  "dR = 2 polydispersity, whose overlaps the contacts carry)",
                  "observables", "compute")
         if not I_values:
-            fail("O_v_of_I needs I = [...] in [sweep] (the isostaticity parameters)",
+            fail(f"{sname} needs I = [...] in [sweep] (the isostaticity parameters)",
                  "observables", "compute")
         if any(x > 0 for x in Ov):
-            fail("O_v_of_I builds its own candidate network (every site on its three lower "
+            fail(f"{sname} builds its own candidate network (every site on its three lower "
                  f"neighbours): overconstraint must be 0; got {list(Ov)}", *O_where)
         for key in ("weight", "stiffness"):
             if float(model.get(key, 1.0)) != 1.0:
-                fail(f"O_v_of_I defines I = lambda k dR / (W H) with unit weights and "
+                fail(f"{sname} defines I = lambda k dR / (W H) with unit weights and "
                      f"stiffness: {key} must be 1", "model", key)
     elif I_values:
-        fail("I is only for the O_v_of_I observable", "sweep", "I")
+        fail("I is only for the O_v_of_I and D_y_of_I observables", "sweep", "I")
     if any(not x > 0 for x in I_values):
         fail(f"I must be > 0 (inf: the rigid limit); got {list(I_values)}", "sweep", "I")
     heights = tuple(obs.get("heights", ()))

@@ -203,6 +203,65 @@ compute = ["O_v_of_I"]
 [sweep]
 I = [1.0]
 """),
+    "D_y_of_I without I": ("observables.compute", """
+[model]
+H = 8
+[effects]
+polydispersity = 0.2
+[observables]
+compute = ["D_y_of_I"]   # <-
+"""),
+    "D_y_of_I without polydispersity": ("observables.compute", """
+[model]
+H = 8
+[observables]
+compute = ["D_y_of_I"]   # <-
+[sweep]
+I = [1.0]
+"""),
+    "D_y_of_I of an overconstrained pile": ("sweep.overconstraint", """
+[model]
+H = 8
+[effects]
+polydispersity = 0.2
+[observables]
+compute = ["D_y_of_I"]
+[sweep]
+I = [1.0]
+overconstraint = [0.0, 0.1]   # <-
+"""),
+    "D_y_of_I with bilateral contacts": ("effects.unilateral_contacts", """
+[model]
+H = 8
+[effects]
+polydispersity = 0.2
+unilateral_contacts = false   # <-
+[observables]
+compute = ["D_y_of_I", "D_y"]
+[sweep]
+I = [1.0]
+"""),
+    "D_y_of_I with non-unit stiffness": ("model.stiffness", """
+[model]
+H = 8
+stiffness = 3.0   # <-
+[effects]
+polydispersity = 0.2
+[observables]
+compute = ["D_y_of_I"]
+[sweep]
+I = [inf]
+"""),
+    "D_y_of_I with I = 0": ("sweep.I", """
+[model]
+H = 8
+[effects]
+polydispersity = 0.2
+[observables]
+compute = ["D_y_of_I"]
+[sweep]
+I = [0.0, inf]   # <-
+"""),
     "I not positive": ("sweep.I", """
 [model]
 H = 8
@@ -345,7 +404,7 @@ def test_schema_and_builtin_scenes_load():
     scenes = sorted(here.glob("*.toml"))
     names = {p.stem for p in scenes}
     assert {"default", "fig2a_Dy_vs_H", "fig2b_Ph", "stress", "identity", "pantograph",
-            "point_overload", "critical_scale", "stiff_limit"} <= names
+            "point_overload", "critical_scale", "stiff_limit", "D_y_of_I"} <= names
     asked = set()
     for p in scenes:
         s = load_scene(p)
@@ -392,6 +451,9 @@ SCENES = {
     "identity float": _scene(["response_identity"], "bonds = 3",
                              numerics='identity_precision = "float"'),
     "O_v(I)": _scene(["O_v_of_I"], effects="polydispersity = 0.1", sweep="I = [1.0, inf]"),
+    "D_y(I)": _scene(["D_y_of_I"], effects="polydispersity = 0.1", sweep="I = [1.0, inf]"),
+    "D_y(I), O_v(I) and D": _scene(["D_y_of_I", "O_v_of_I", "D"], effects="polydispersity = 0.1",
+                                   sweep="I = [10.0]"),
     "O_v(I) and D_y": _scene(["O_v_of_I", "D_y"], effects="polydispersity = 0.1",
                              sweep="I = [10.0]"),
     "overload isostatic": _scene(["overload_response"], effects='perturbation = "point_overload"'),
@@ -418,6 +480,11 @@ def test_plan_steps():
     assert steps["O_v(I) and D_y"] == ("build_pile", "stiff_pile", "response_streaming",
                                        "response_summary")
     assert plan(SCENES["O_v(I)"]).after_steps == ("figures",)
+    # D_y(I): its own step on the same kind of pile; with O_v(I) both, with D the S/R/L pile too
+    assert steps["D_y(I)"] == ("stiff_response",)
+    assert steps["D_y(I), O_v(I) and D"] == ("build_pile", "stiff_pile", "stiff_response",
+                                             "response_streaming", "response_summary")
+    assert "D_y_vs_I" in plan(SCENES["D_y(I)"]).after[0][1]
     assert "response_field" in steps["exact"]
     assert steps["pantograph"] == ("build_pile", "pantograph_motifs")
     assert steps["picture"] == ("build_pile",)      # the picture is drawn once, after the sweep
@@ -426,8 +493,9 @@ def test_plan_steps():
     assert steps["critical scale"] == ("build_pile", "network", "decompose",
                                        "stiffness_scaling")
     for k, st in steps.items():
-        assert (st[0] == "build_pile") == (k != "O_v(I)"), k
-        assert ("stiff_pile" in st) == k.startswith("O_v(I)"), k
+        assert (st[0] == "build_pile") == (k not in ("O_v(I)", "D_y(I)")), k
+        assert ("stiff_pile" in st) == ("O_v(I)" in k), k
+        assert ("stiff_response" in st) == k.startswith("D_y(I)"), k
         assert list(st) == sorted(st, key=STEPS.index)      # execution order
         want_dec = k in ("decomposition", "D_y overconstrained local",
                          "D_y overconstrained full") or k.startswith("critical")
@@ -441,7 +509,7 @@ def test_plan_steps():
         assert ("overload_forces" in st) == k.startswith("overload"), k
         assert ("pantograph_motifs" in st) == (k == "pantograph"), k
     for k in ("decomposition", "stress isostatic", "stress overconstrained", "identity",
-              "overload isostatic", "critical scale", "pantograph", "picture", "O_v(I)"):
+              "overload isostatic", "critical scale", "pantograph", "picture", "O_v(I)", "D_y(I)"):
         assert not {"response_streaming", "response_field"} & set(steps[k]), k
     assert "network" not in steps["stress isostatic"]
     text = plan(SCENES["D_y isostatic"]).describe()
@@ -471,7 +539,8 @@ def counters(monkeypatch):
 
     # the stiff pile's own candidate network (inside stiff_pile) is not the step "network"
     wrap(TriangularPile, "network", "network",
-         lambda a, k: sys._getframe(2).f_globals["__name__"] != "granular.observables.stiff_limit")
+         lambda a, k: sys._getframe(2).f_globals["__name__"] not in (
+             "granular.observables.stiff_limit", "granular.observables.stiff_response"))
     wrap(run_mod, "decompose", "decompose")
     wrap(oc, "decompose", "decompose")
     wrap(oc.LocalSolver, "__init__", "local_solver")
@@ -493,6 +562,7 @@ def counters(monkeypatch):
     wrap(run_mod, "response_identities", "response_identity")
     wrap(run_mod, "sample_pile", "build_pile")
     wrap(run_mod, "overconstraint_sweep", "stiff_pile")
+    wrap(run_mod, "stiff_pile_responses", "stiff_response")
     return c
 
 
@@ -501,8 +571,8 @@ def test_runner_runs_only_planned_steps(name, counters):
     scene = SCENES[name]
     pp = plan(scene).points[0]
     rec = run_mod.compute_sample(scene, pp, 0)
-    for step in ("build_pile", "stiff_pile", "network", "decompose", "local_solver",
-                 "elastic_forces",
+    for step in ("build_pile", "stiff_pile", "stiff_response", "network", "decompose",
+                 "local_solver", "elastic_forces",
                  "stiffness_scaling", "overload_forces", "overload_displacements",
                  "response_streaming", "response_field", "P_h_histogram",
                  "stress_histogram", "response_identity", "pantograph_motifs"):
@@ -516,6 +586,7 @@ def test_runner_runs_only_planned_steps(name, counters):
     assert ("overload" in rec) == pp.runs("overload_forces")
     assert ("pantograph" in rec) == pp.runs("pantograph_motifs")
     assert ("stiff" in rec) == pp.runs("stiff_pile")
+    assert ("stiff_response" in rec) == pp.runs("stiff_response")
     if "identity" in rec:
         assert rec["identity"]["precision"] == scene.identity_precision
     if name.startswith("critical"):            # one pebble game, shared
