@@ -11,6 +11,8 @@ _TITLES = {
     2: "Part 2: samples per point (standard error of <ln D_y>)",
     3: "Part 3: responses of overconstrained piles (O_v = 0.05, W = H)",
     4: "Part 4: rank of the rigidity matrix, pebble game vs numerical",
+    5: "Part 5: push-only contacts, layered packings (Clarabel raw vs ipm+polish vs block / "
+       "active-set)",
 }
 
 
@@ -32,7 +34,7 @@ def _table(head, lines):
     return "\n".join(out)
 
 
-def format_tables(rows, parts=(1, 2, 3, 4)):
+def format_tables(rows, parts=(1, 2, 3, 4, 5)):
     """Markdown tables of the rows of each part (as in the README).
 
     Examples
@@ -83,6 +85,20 @@ def format_tables(rows, parts=(1, 2, 3, 4)):
                      for r in rs]
             text.append(_table(["H", "method", "tol", "field error", "time (s)",
                                 "iterations", "note"], lines) + "\n")
+        elif k == 5:
+            lines = []
+            for r in rs:
+                e = r.extra
+                meth = r.method + (f" tol {r.param:.0e}" if r.param is not None else "")
+                ran = e.get("ran") or e.get("status") or "-"
+                ref = e.get("reference")
+                lines.append([r.size, e.get("n_contacts", "-"), _g(e.get("I")), meth, ran,
+                              _g(r.error), e.get("wrong_states", "-"),
+                              _g(e.get("relative_residual")), _g(r.time, ".3g"),
+                              r.note or (f"vs {ref}" if ref else "")])
+            text.append(_table(["disks", "contacts", "I", "method", "ran", "force error",
+                                "states differ", "rel. residual", "time (s)", "note"],
+                               lines) + "\n")
         else:
             lines = [[r.table, r.size, r.method, _g(r.error),
                       f"{r.extra.get('disagreements', '-')}/{r.extra.get('n_networks', '-')}",
@@ -145,12 +161,22 @@ def _panel(ax, groups, floor, title, ylabel, annotate, annotate_nonzero_only=Fal
         ax.text(0.5, 0.5, "not run", ha="center", va="center", transform=ax.transAxes)
 
 
+class _WrongStates:
+    """A part-5 row seen with its wrong-state count as the error."""
+
+    def __init__(self, r):
+        self.time, self.size, self.extra = r.time, r.size, r.extra
+        self.error = float(r.extra.get("wrong_states", 0))
+
+
 def _plottable(r):
     return r.time is not None and r.error is not None and math.isfinite(r.error)
 
 
 def plot_pareto(report, path):
-    """Draw the four parts as log-log error-vs-time panels into ``path`` (PNG).
+    """Draw the parts as log-log error-vs-time panels into ``path`` (PNG): parts
+    1-4 in a 2 x 2 grid, and when part 5 ran a third row (force error and
+    contacts in the wrong state against time).
 
     Errors equal to 0 are drawn on a dotted floor line (log axes).  Needs
     matplotlib (the ``plot`` extra); draws on a bare
@@ -159,8 +185,9 @@ def plot_pareto(report, path):
     """
     from matplotlib.figure import Figure  # no pyplot: the global backend is left alone
 
-    fig = Figure(figsize=(11, 8.5))
-    axes = fig.subplots(2, 2)
+    five = [r for r in report.part(5) if _plottable(r)]
+    fig = Figure(figsize=(11, 12.5 if five else 8.5))
+    axes = fig.subplots(3 if five else 2, 2)
     ok = _plottable
     p1 = [r for r in report.part(1) if ok(r)]
     groups = {}
@@ -197,6 +224,17 @@ def plot_pareto(report, path):
             groups.setdefault(f"{r.table}: pebble", []).append(r)
     _panel(axes[1, 1], groups, 1e-2, "4: rank vs pebble game (generic rank)",
            "mean |rank - generic rank| (0 on the floor)", lambda r: f"n={r.size}", True)
+    if five:
+        groups = {}
+        for r in five:
+            label = r.method + (f" {r.param:.0e}" if r.param is not None else "")
+            groups.setdefault(label, []).append(r)
+        _panel(axes[2, 0], groups, 1e-16, "5: contact forces (vs the exact KKT answer)",
+               "max |f - f_ref| / max |f_ref|", lambda r: f"n={r.size}, I={r.extra['I']:g}",
+               True)
+        wrong = {k: [_WrongStates(r) for r in rs] for k, rs in groups.items()}
+        _panel(axes[2, 1], wrong, 0.5, "5: contacts whose state differs from the reference",
+               "contacts (0 on the floor)", lambda r: f"n={r.size}", True)
     fig.suptitle("Accuracy costs time (wall times of one run, shared machine)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)

@@ -21,15 +21,16 @@ class AccuracyRow:
     ----------
     part : int
         1 precision modes, 2 samples per point, 3 overconstrained solvers,
-        4 pebble game vs numerical rank.
+        4 pebble game vs numerical rank, 5 contact solvers.
     table : str
         Sub-table of the part (e.g. ``"lnDy"``, ``"identity"``, ``"generic"``).
     method : str
         What was run (e.g. ``"float"``, ``"cg"``, ``"svd default tol"``).
     size : int
-        ``H`` (parts 1-3) or the number of sites (part 4).
+        ``H`` (parts 1-3), the number of sites (part 4) or of free disks
+        (part 5).
     param : float or None
-        Tolerance (parts 3, 4) or samples per point (part 2).
+        Tolerance (parts 3, 4, 5) or samples per point (part 2).
     error : float or None
         The error against the part's reference (see the part's function);
         ``0.0`` means exactly equal; None when it was not measured (no

@@ -15,6 +15,12 @@ Four parts, each a list of :class:`AccuracyRow` (error, median time):
 4. :func:`rank_methods` -- rank of the rigidity matrix: pebble game (the
    generic rank) against SVD rules and sparse QR, on jittered and on
    perfect lattices.
+5. :func:`contact_solvers` (``contacts``) -- push-only contacts on layered
+   packings of 300 to 10^4 disks (10^5 with ``large_contacts=True``):
+   Clarabel's raw answer at several tolerances, the default ``"ipm"``
+   (interior point + exact polish), the ``"block"`` and ``"active-set"``
+   methods: force error against the exact KKT answer, contacts in the wrong
+   state, time.
 
 :func:`run_accuracy` runs them (``quick=True``: tiny sizes, a few seconds)
 and returns an :class:`AccuracyReport`; :func:`main` is the command line.
@@ -34,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .contacts import contact_solvers
 from .elastic_solvers import overconstrained_solvers
 from .precision import precision_modes
 from .rank_methods import numerical_ranks, rank_methods, sparse_qr_rank
@@ -43,8 +50,8 @@ from .sampling import samples_per_point
 
 __all__ = ["AccuracyRow", "AccuracyReport", "precision_modes", "samples_per_point",
            "overconstrained_solvers", "rank_methods", "numerical_ranks", "sparse_qr_rank",
-           "run_accuracy", "format_tables", "plot_pareto", "add_arguments", "main",
-           "DEFAULTS", "QUICK"]
+           "contact_solvers", "run_accuracy", "format_tables", "plot_pareto",
+           "add_arguments", "main", "DEFAULTS", "QUICK", "PART_NAMES", "LARGE_CONTACTS"]
 
 DEFAULTS = {
     1: dict(heights=[16, 64, 256, 512, 1000, 2000, 5000], exact_max_H=1000, full_max_H=2000,
@@ -55,8 +62,18 @@ DEFAULTS = {
             n_bonds=3, repeats=3, seed=1),
     4: dict(sizes=[8, 16, 32, 64], p_values=[0.66, 1.0], samples=2, jitter=0.02,
             dense_max_sites=1024, rel_tols=[1e-12, 1e-8, 1e-4], repeats=3, seed=3),
+    5: dict(sizes=[300, 1000, 10000], I_values=[1e-3, 1.0, 1e3],
+            tolerances=[1e-4, 1e-6, 1e-8, 1e-10], block_max_bonds=12_000,
+            active_set_max_bonds=2_000, repeats=3, seed=0),
 }
-"""Parameters of the default run (budget ~10 min on one shared core)."""
+"""Parameters of the default run (budget ~12 min on one shared core)."""
+
+LARGE_CONTACTS = 100_000
+"""Free disks of the extra part-5 size that ``large_contacts=True``
+(``--large-contacts``) adds (minutes per ``I``; not in the default run)."""
+
+PART_NAMES = {"precision": 1, "sampling": 2, "elastic": 3, "rank": 4, "contacts": 5}
+"""Names accepted for the parts on the command line (``--parts contacts``)."""
 
 QUICK = {
     1: dict(heights=[8, 16, 32], exact_max_H=16, full_max_H=32, repeats=1, seed=1),
@@ -65,11 +82,13 @@ QUICK = {
             repeats=1, seed=1),
     4: dict(sizes=[6, 8], p_values=[0.66, 1.0], samples=1, jitter=0.02,
             dense_max_sites=1024, rel_tols=[1e-12, 1e-4], repeats=1, seed=3),
+    5: dict(sizes=[30, 100], I_values=[1e-2, 1e2], tolerances=[1e-4, 1e-8],
+            block_max_bonds=12_000, active_set_max_bonds=2_000, repeats=1, seed=0),
 }
 """Parameters of ``--quick`` (a few seconds; used by the tests)."""
 
 _RUNNERS = {1: precision_modes, 2: samples_per_point, 3: overconstrained_solvers,
-            4: rank_methods}
+            4: rank_methods, 5: contact_solvers}
 
 
 @dataclass(frozen=True, repr=False, eq=False)
@@ -148,12 +167,13 @@ def _warm_up():
     q.response(0, method="full")
 
 
-def run_accuracy(parts=(1, 2, 3, 4), *, quick=False, max_H=None, progress=None):
+def run_accuracy(parts=(1, 2, 3, 4, 5), *, quick=False, max_H=None, progress=None,
+                 large_contacts=False):
     """Run the chosen parts and return an :class:`AccuracyReport`.
 
     Parameters
     ----------
-    parts : sequence of {1, 2, 3, 4}
+    parts : sequence of {1, 2, 3, 4, 5}
     quick : bool, default False
         Tiny sizes (:data:`QUICK`, a few seconds) instead of :data:`DEFAULTS`
         (about 5-10 minutes).
@@ -161,6 +181,8 @@ def run_accuracy(parts=(1, 2, 3, 4), *, quick=False, max_H=None, progress=None):
         Leave out the heights above it (parts 1-3; part 4 has lattice sizes).
     progress : callable, optional
         Called with each part's table text once the part is done.
+    large_contacts : bool, default False
+        Part 5 also at :data:`LARGE_CONTACTS` free disks (minutes).
 
     Returns
     -------
@@ -178,19 +200,23 @@ def run_accuracy(parts=(1, 2, 3, 4), *, quick=False, max_H=None, progress=None):
     try:
         parts = sorted(set(int(k) for k in parts))
     except (TypeError, ValueError):
-        raise InvalidNetworkTypeError(f"parts must be integers in 1..4; got {parts!r}") from None
+        raise InvalidNetworkTypeError(f"parts must be integers in 1..5; got {parts!r}") from None
     if not parts or any(k not in _RUNNERS for k in parts):
-        raise InvalidInputError(f"parts must be a non-empty subset of 1..4; got {parts!r}")
+        raise InvalidInputError(f"parts must be a non-empty subset of 1..5; got {parts!r}")
     if max_H is not None and (isinstance(max_H, bool) or not isinstance(max_H, int)
                               or max_H < 1):
         raise InvalidInputError(f"max_H must be a positive integer; got {max_H!r}")
     table = QUICK if quick else DEFAULTS
     _warm_up()
+    if 5 in parts:       # the contact solvers' pebble games and LPs, compiled once
+        contact_solvers([12], [1.0], [1e-6], active_set_max_bonds=0)
     rows, config = [], {}
     for k in parts:
         cfgs = table[k] if isinstance(table[k], list) else [table[k]]
         cfgs = [_capped(c, max_H) for c in cfgs]
         cfgs = [c for c in cfgs if c.get("heights", [1])]
+        if k == 5 and large_contacts:
+            cfgs = [dict(c, sizes=list(c["sizes"]) + [LARGE_CONTACTS]) for c in cfgs]
         config[k] = cfgs
         new = []
         for c in cfgs:
@@ -207,13 +233,31 @@ def add_arguments(parser):
                         help="tiny sizes (seconds), for tests and a first look")
     parser.add_argument("--out", default=None,
                         help="directory for accuracy_vs_time.json and .png (default: none)")
-    parser.add_argument("--parts", type=int, nargs="+", default=[1, 2, 3, 4],
-                        choices=[1, 2, 3, 4], help="which parts to run (default all)")
+    parser.add_argument("--parts", type=_part, nargs="+", default=[1, 2, 3, 4, 5],
+                        metavar="PART",
+                        help="which parts to run: 1..5 or precision, sampling, elastic, rank, "
+                             "contacts (default all)")
+    parser.add_argument("--large-contacts", action="store_true", dest="large_contacts",
+                        help=f"part 5 also at {LARGE_CONTACTS} disks (minutes per I)")
     parser.add_argument("--max-H", type=int, default=None, dest="max_H",
                         help="leave out pile heights above N (parts 1-3)")
     parser.add_argument("--no-plot", action="store_true", dest="no_plot",
                         help="do not draw the figure (also skipped without matplotlib)")
     return parser
+
+
+def _part(text):
+    """A part number (1..5) or its name (:data:`PART_NAMES`)."""
+    if text in PART_NAMES:
+        return PART_NAMES[text]
+    try:
+        k = int(text)
+    except ValueError:
+        k = None
+    if k not in _RUNNERS:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: a part is 1..5 or one of {', '.join(PART_NAMES)}")
+    return k
 
 
 def main(args=None) -> int:
@@ -241,7 +285,8 @@ def main(args=None) -> int:
               "starting: on a shared machine threaded BLAS slows the iterative solvers "
               "of part 3 by up to ~40x)", file=sys.stderr, flush=True)
     rep = run_accuracy(args.parts, quick=args.quick, max_H=args.max_H,
-                       progress=lambda text: print(text, flush=True))
+                       progress=lambda text: print(text, flush=True),
+                       large_contacts=getattr(args, "large_contacts", False))
     if args.out is not None:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)

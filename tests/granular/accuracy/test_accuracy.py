@@ -40,7 +40,7 @@ def _rows(report, part, table=None, method=None):
 
 
 def test_report_structure(report):
-    assert sorted({r.part for r in report.rows}) == [1, 2, 3, 4]
+    assert sorted({r.part for r in report.rows}) == [1, 2, 3, 4, 5]
     cfg = accuracy.QUICK
     for r in report.rows:
         assert (r.time is None) == (r.repeats == 0)
@@ -180,7 +180,7 @@ def test_validation():
     with pytest.raises(InvalidInputError, match="time_limit"):
         overconstrained_solvers([8], time_limit=0)
     with pytest.raises(InvalidInputError, match="parts"):
-        run_accuracy([5], quick=True)
+        run_accuracy([6], quick=True)
     with pytest.raises(InvalidInputError, match="max_H"):
         run_accuracy([1], quick=True, max_H=0)
 
