@@ -161,6 +161,19 @@ def _panel(ax, groups, floor, title, ylabel, annotate, annotate_nonzero_only=Fal
         ax.text(0.5, 0.5, "not run", ha="center", va="center", transform=ax.transAxes)
 
 
+def _part5(axes, five):
+    groups = {}
+    for r in five:
+        label = r.method + (f" {r.param:.0e}" if r.param is not None else "")
+        groups.setdefault(label, []).append(r)
+    _panel(axes[0], groups, 1e-16, "5: contact forces (vs the exact KKT answer)",
+           "max |f - f_ref| / max |f_ref|", lambda r: f"n={r.size}, I={r.extra['I']:g}",
+           True)
+    wrong = {k: [_WrongStates(r) for r in rs] for k, rs in groups.items()}
+    _panel(axes[1], wrong, 0.5, "5: contacts whose state differs from the reference",
+           "contacts (0 on the floor)", lambda r: f"n={r.size}", True)
+
+
 class _WrongStates:
     """A part-5 row seen with its wrong-state count as the error."""
 
@@ -176,7 +189,8 @@ def _plottable(r):
 def plot_pareto(report, path):
     """Draw the parts as log-log error-vs-time panels into ``path`` (PNG): parts
     1-4 in a 2 x 2 grid, and when part 5 ran a third row (force error and
-    contacts in the wrong state against time).
+    contacts in the wrong state against time); a report of part 5 alone gets
+    that row only.
 
     Errors equal to 0 are drawn on a dotted floor line (log axes).  Needs
     matplotlib (the ``plot`` extra); draws on a bare
@@ -186,6 +200,14 @@ def plot_pareto(report, path):
     from matplotlib.figure import Figure  # no pyplot: the global backend is left alone
 
     five = [r for r in report.part(5) if _plottable(r)]
+    if five and not any(r.part != 5 for r in report.rows):
+        fig = Figure(figsize=(11, 4.4))
+        _part5(fig.subplots(1, 2), five)
+        fig.suptitle("Contact solvers: accuracy vs time (wall times of one run, shared "
+                     "machine)", fontsize=10)
+        fig.tight_layout()
+        fig.savefig(path, dpi=90)
+        return path
     fig = Figure(figsize=(11, 12.5 if five else 8.5))
     axes = fig.subplots(3 if five else 2, 2)
     ok = _plottable
@@ -225,16 +247,7 @@ def plot_pareto(report, path):
     _panel(axes[1, 1], groups, 1e-2, "4: rank vs pebble game (generic rank)",
            "mean |rank - generic rank| (0 on the floor)", lambda r: f"n={r.size}", True)
     if five:
-        groups = {}
-        for r in five:
-            label = r.method + (f" {r.param:.0e}" if r.param is not None else "")
-            groups.setdefault(label, []).append(r)
-        _panel(axes[2, 0], groups, 1e-16, "5: contact forces (vs the exact KKT answer)",
-               "max |f - f_ref| / max |f_ref|", lambda r: f"n={r.size}, I={r.extra['I']:g}",
-               True)
-        wrong = {k: [_WrongStates(r) for r in rs] for k, rs in groups.items()}
-        _panel(axes[2, 1], wrong, 0.5, "5: contacts whose state differs from the reference",
-               "contacts (0 on the floor)", lambda r: f"n={r.size}", True)
+        _part5(axes[2], five)
     fig.suptitle("Accuracy costs time (wall times of one run, shared machine)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
