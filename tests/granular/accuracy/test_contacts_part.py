@@ -89,3 +89,9 @@ def test_command_line_names_the_part():
     with pytest.raises(SystemExit):
         p.parse_args(["--parts", "6"])
     assert accuracy.DEFAULTS[5]["sizes"][-1] == 10_000 and accuracy.LARGE_CONTACTS == 100_000
+
+
+def test_part_5_alone_is_drawn(rows, tmp_path):
+    pytest.importorskip("matplotlib")
+    path = accuracy.plot_pareto(accuracy.AccuracyReport(tuple(rows), {}, {}), tmp_path / "c.png")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
