@@ -13,8 +13,6 @@ from granular.accuracy.contacts import contact_packing, contact_solvers, raw_cla
 from rigidity import solve_unilateral
 from rigidity.exceptions import InvalidInputError
 
-pytest.importorskip("hypothesis")      # the layered packings come from rigidity.testing
-
 #: two KKT-exact answers (each relative residual <= 1e-12, the solvers' KKT test) of one
 #: strictly convex QP (unique forces) differ by the residual times the conditioning of
 #: the active sub-network solve; 1e3 x 1e-12 is a generous bound on these small packings
@@ -23,6 +21,7 @@ EXACT_AGREEMENT = 1e-9
 
 @pytest.fixture(scope="module")
 def rows():
+    pytest.importorskip("hypothesis")      # the layered packings come from rigidity.testing
     return contact_solvers([40], [1e-2, 1e2], [1e-4, 1e-10])
 
 
@@ -47,6 +46,7 @@ def test_exact_methods_agree_and_raw_does_not(rows):
 
 
 def test_raw_row_is_the_raw_clarabel_answer():
+    pytest.importorskip("hypothesis")
     net, eps, F = contact_packing(40)
     rows = contact_solvers([40], [1.0], [1e-6], active_set_max_bonds=0)
     raw = next(r for r in rows if r.method == "clarabel raw")
@@ -58,6 +58,7 @@ def test_raw_row_is_the_raw_clarabel_answer():
 
 
 def test_skipped_methods_and_reference_fallback():
+    pytest.importorskip("hypothesis")
     rows = contact_solvers([40], [1.0], [1e-6], block_max_bonds=0, active_set_max_bonds=0)
     skipped = [r for r in rows if r.time is None]
     assert sorted(r.method for r in skipped) == ["active-set", "block"]
@@ -79,6 +80,14 @@ def test_bad_input_is_refused(kw, monkeypatch):
     args = dict(sizes=[40], I_values=[1.0], tolerances=[1e-6]) | kw
     with pytest.raises(InvalidInputError):
         contact_solvers(args["sizes"], args["I_values"], args["tolerances"])
+
+
+def test_without_hypothesis_the_part_says_it_was_skipped(monkeypatch):
+    import sys
+    monkeypatch.setitem(sys.modules, "hypothesis", None)     # import hypothesis -> ImportError
+    (row,) = contact_solvers([40], [1.0], [1e-6])
+    assert row.part == 5 and row.time is None and "hypothesis" in row.note
+    assert "skipped" in accuracy.format_tables([row])
 
 
 def test_command_line_names_the_part():
