@@ -34,6 +34,7 @@ from ._lattice_kernels import (
     quiet_layer,
     srl_choice,
 )
+from .sweep import sweep_site
 
 
 @jit
@@ -89,11 +90,11 @@ def build_generic_kernel(H, W, P, u, p_S, extra, first_bond, weight, config, for
     per_site_w = weight.shape[0] > 1
     coin = p_S + 0.5 * (1.0 - p_S)
     n_tensile = 0
-    for t in range(2 * H - 1, -1, -1):
-        k = t // 2
+    for k in range(H - 1, -1, -1):
         row = k % 2
         low = (k + 1) % 2
-        for c in range(t % 2, W, 2):
+        for j in range(W):
+            c, cl, cr, below = sweep_site(j, W, False)
             i = k * W + c
             w = weight[i] if per_site_w else weight[0]
             gx = buf[row, c, 0]
@@ -117,9 +118,7 @@ def build_generic_kernel(H, W, P, u, p_S, extra, first_bond, weight, config, for
             ftol = TIE_ULPS * _EPS * (abs(gx) + sx + abs(gy) + sy) / abs(det)
             ex = has_extra and extra[i]
             b0 = first_bond[i] if first_bond.shape[0] > 0 else 2 * i
-            rll = row if c % 2 == 1 else low
-            cl = c - 1 if c > 0 else W - 1
-            cr = c + 1 if c < W - 1 else 0
+            rll = low if below else row
             if ex:
                 forces[b0 + (3 - d1 - d2)] = 0.0
             for q in range(2):
@@ -143,7 +142,7 @@ def build_generic_kernel(H, W, P, u, p_S, extra, first_bond, weight, config, for
                 buf[br, bc, 1] += f * ay
                 absbuf[br, bc, 0] += abs(f * ax)
                 absbuf[br, bc, 1] += abs(f * ay)
-        if t % 2 == 0 and k > 0:
+        if k > 0:
             buf[row, :, :] = 0.0
             absbuf[row, :, :] = 0.0
     floor_load[:, :] = buf[1, :, :]
@@ -172,34 +171,34 @@ def response_generic_kernel(H, W, P, config, site, direction, dl, scaled, full, 
         if k < k0:
             quiet_layer(k, W, exponent, lsum_y, lsum, lmax_y, hist_layer, hmisc)
             continue
-        for half in range(2):
-            lowbuf = prev if half == 0 else cur
-            for c in range(half, W, 2):
-                i = k * W + c
-                cfg = config[i]
-                d1, d2 = _supports(cfg)
-                r1 = 0.0
-                r2 = 0.0
-                E1x = E1y = E2x = E2y = 0.0
-                for q in range(2):
-                    d = d1 if q == 0 else d2
-                    j = lower_site(i, d, H, W)
-                    ax, ay = unit_down(P, i, j, W)
-                    if d == 0:
-                        ux, uy = prev[c, 0], prev[c, 1]
-                    else:
-                        cc = (c - 1 + W) % W if d == 1 else (c + 1) % W
-                        ux, uy = lowbuf[cc, 0], lowbuf[cc, 1]
-                    r = -ax * ux - ay * uy
-                    if i == site and d == direction:
-                        r += dl
-                    if q == 0:
-                        E1x, E1y, r1 = -ax, -ay, r
-                    else:
-                        E2x, E2y, r2 = -ax, -ay, r
-                det = E1x * E2y - E1y * E2x
-                cur[c, 0] = (r1 * E2y - E1y * r2) / det
-                cur[c, 1] = (E1x * r2 - E2x * r1) / det
+        for jj in range(W):
+            c, cl, cr, below = sweep_site(jj, W, True)
+            lowbuf = prev if below else cur
+            i = k * W + c
+            cfg = config[i]
+            d1, d2 = _supports(cfg)
+            r1 = 0.0
+            r2 = 0.0
+            E1x = E1y = E2x = E2y = 0.0
+            for q in range(2):
+                d = d1 if q == 0 else d2
+                j = lower_site(i, d, H, W)
+                ax, ay = unit_down(P, i, j, W)
+                if d == 0:
+                    ux, uy = prev[c, 0], prev[c, 1]
+                else:
+                    cc = cl if d == 1 else cr
+                    ux, uy = lowbuf[cc, 0], lowbuf[cc, 1]
+                r = -ax * ux - ay * uy
+                if i == site and d == direction:
+                    r += dl
+                if q == 0:
+                    E1x, E1y, r1 = -ax, -ay, r
+                else:
+                    E2x, E2y, r2 = -ax, -ay, r
+            det = E1x * E2y - E1y * E2x
+            cur[c, 0] = (r1 * E2y - E1y * r2) / det
+            cur[c, 1] = (E1x * r2 - E2x * r1) / det
         e = finish_layer(cur, k, W, e, scaled, full, MX, MY, exponent, lsum_y, lsum, lmax_y)
         bin_chosen(cur, k, W, e, hist_layer, edges, hpos, hneg, hmisc)
         prev, cur = cur, prev

@@ -20,6 +20,8 @@ import numpy as np
 
 from rigidity.jit import jit
 
+from .sweep import sweep_site
+
 S, R, L = 0, 1, 2
 V, LL, LR = 0, 1, 2
 
@@ -82,54 +84,45 @@ def build_kernel(H, W, u, p_S, extra, first_bond, weight, config, forces, floor_
     """
     buf = np.zeros((2, W, 2))
     has_extra = extra.shape[0] > 0
+    given_first = first_bond.shape[0] > 0
     per_site_w = weight.shape[0] > 1
     coin = p_S + 0.5 * (1.0 - p_S)
     n_tensile = 0
-    for t in range(2 * H - 1, -1, -1):
-        k = t // 2
+    for k in range(H - 1, -1, -1):
         row = k % 2
         low = (k + 1) % 2  # buffer of layer k - 1 (floor when k == 0)
-        for c in range(t % 2, W, 2):
+        for j in range(W):
+            c, cl, cr, below = sweep_site(j, W, False)
             i = k * W + c
             w = weight[i] if per_site_w else weight[0]
             gx = buf[row, c, 0]
             gy = buf[row, c, 1] - w
             cfg = srl_choice(u[i], gx, p_S, coin, tie)
             config[i] = cfg
-            fv = 0.0
-            fll = 0.0
-            flr = 0.0
-            if cfg == 0:
-                fll = -gy - 0.5 * gx
-                flr = -gy + 0.5 * gx
-            elif cfg == 1:
-                flr = gx
-                fv = -gy - 0.5 * gx
-            else:
-                fll = -gx
-                fv = -gy + 0.5 * gx
-            ex = has_extra and extra[i]
-            b0 = first_bond[i] if first_bond.shape[0] > 0 else 2 * i
-            rll = row if c % 2 == 1 else low  # layer of the LL/LR neighbours
-            cl = c - 1 if c > 0 else W - 1
-            cr = c + 1 if c < W - 1 else 0
-            for d in range(3):
-                s = bond_slot(cfg, ex, d)
-                if s < 0:
-                    continue
-                f = fv if d == 0 else (fll if d == 1 else flr)
-                forces[b0 + s] = f
-                if f < 0.0:
-                    n_tensile += 1
-                if d == 0:
-                    buf[low, c, 1] -= f
-                elif d == 1:
-                    buf[rll, cl, 0] -= f
-                    buf[rll, cl, 1] -= 0.5 * f
-                else:
-                    buf[rll, cr, 0] += f
-                    buf[rll, cr, 1] -= 0.5 * f
-        if t % 2 == 0 and k > 0:
+            # the three candidate forces, selected without branching on cfg
+            # (absent bonds get +0.0; the LR push of an absent bond adds -0.0:
+            # both leave every buffer entry, signed zeros included, unchanged)
+            A = -gy - 0.5 * gx
+            B = -gy + 0.5 * gx
+            fv = 0.0 if cfg == 0 else (A if cfg == 1 else B)
+            fll = A if cfg == 0 else (0.0 if cfg == 1 else -gx)
+            flr = B if cfg == 0 else (gx if cfg == 1 else 0.0)
+            rll = low if below else row  # layer of the LL/LR neighbours
+            buf[low, c, 1] -= fv
+            buf[rll, cl, 0] -= fll
+            buf[rll, cl, 1] -= 0.5 * fll
+            buf[rll, cr, 0] += flr if cfg != 2 else -0.0
+            buf[rll, cr, 1] -= 0.5 * flr
+            n_tensile += (fv < 0.0) + (fll < 0.0) + (flr < 0.0)
+            b0 = first_bond[i] if given_first else 2 * i
+            if has_extra and extra[i]:
+                forces[b0] = fv
+                forces[b0 + 1] = fll
+                forces[b0 + 2] = flr
+            else:   # slots: S = (LL, LR), R = (V, LR), L = (V, LL)
+                forces[b0] = fll if cfg == 0 else fv
+                forces[b0 + 1] = fll if cfg == 2 else flr
+        if k > 0:
             buf[row, :, :] = 0.0
     floor_load[:, :] = buf[1, :, :]
     return n_tensile
@@ -154,15 +147,17 @@ def _solve_site(cfg, xv, yv, xl, yl, xr, yr, dlv, dll, dlr):
     """Scaled displacement ``(X, Y)`` of a site from those of its V, LL and LR
     neighbours and the stretches of its bonds: ``E . (u_i - u_j) = dl`` for
     its two support bonds, ``E_V = (0, 1)``, ``E_LL = (1, 1/2)``,
-    ``E_LR = (-1, 1/2)``."""
-    if cfg == 0:
-        a = dll + xl + 0.5 * yl   # = X + Y/2
-        b = dlr - xr + 0.5 * yr   # = -X + Y/2
-        return 0.5 * (a - b), a + b
-    Y = yv + dlv
-    if cfg == 1:
-        return xr + 0.5 * (Y - yr) - dlr, Y
-    return xl - 0.5 * (Y - yl) + dll, Y
+    ``E_LR = (-1, 1/2)``.  The three solves are evaluated and one is
+    selected (no branch on ``cfg``; each is the same arithmetic as alone)."""
+    a = dll + xl + 0.5 * yl   # S: = X + Y/2
+    b = dlr - xr + 0.5 * yr   # S: = -X + Y/2
+    Yv = yv + dlv             # R, L
+    Xs = 0.5 * (a - b)
+    Xr = xr + 0.5 * (Yv - yr) - dlr
+    Xl = xl - 0.5 * (Yv - yl) + dll
+    X = Xs if cfg == 0 else (Xr if cfg == 1 else Xl)
+    Y = a + b if cfg == 0 else Yv
+    return X, Y
 
 
 @jit
@@ -176,9 +171,15 @@ def finish_layer(cur, k, W, e, scaled, full, MX, MY, exponent, lsum_y, lsum, lma
         m = max(m, abs(cur[c, 0]), abs(cur[c, 1]))
     if scaled and m > 0.0:
         sh = math.frexp(m)[1]
-        for c in range(W):
-            cur[c, 0] = math.ldexp(cur[c, 0], -sh)
-            cur[c, 1] = math.ldexp(cur[c, 1], -sh)
+        if -1000 < sh < 1000:   # a power of two: the product is ldexp, rounding included
+            f = math.ldexp(1.0, -sh)
+            for c in range(W):
+                cur[c, 0] *= f
+                cur[c, 1] *= f
+        else:
+            for c in range(W):
+                cur[c, 0] = math.ldexp(cur[c, 0], -sh)
+                cur[c, 1] = math.ldexp(cur[c, 1], -sh)
         e += sh
     exponent[k] = e
     sy = 0.0
@@ -284,24 +285,22 @@ def lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur):
     """Scaled displacements of layer ``k`` (into ``cur``) from those of layer
     ``k - 1`` (``prev``) on the perfect lattice; ``config[i - cfg_off]`` is
     the code of site ``i``."""
-    for half in range(2):
-        low = prev if half == 0 else cur  # holder of the LL/LR neighbours
-        for c in range(half, W, 2):
-            i = k * W + c
-            cl = c - 1 if c > 0 else W - 1
-            cr = c + 1 if c < W - 1 else 0
-            dlv = dll = dlr = 0.0
-            if i == site:
-                if direction == 0:
-                    dlv = dl
-                elif direction == 1:
-                    dll = dl
-                else:
-                    dlr = dl
-            X, Y = _solve_site(config[i - cfg_off], prev[c, 0], prev[c, 1], low[cl, 0],
-                               low[cl, 1], low[cr, 0], low[cr, 1], dlv, dll, dlr)
-            cur[c, 0] = X
-            cur[c, 1] = Y
+    for j in range(W):
+        c, cl, cr, below = sweep_site(j, W, True)
+        low = prev if below else cur  # holder of the LL/LR neighbours
+        i = k * W + c
+        dlv = dll = dlr = 0.0
+        if i == site:
+            if direction == 0:
+                dlv = dl
+            elif direction == 1:
+                dll = dl
+            else:
+                dlr = dl
+        X, Y = _solve_site(config[i - cfg_off], prev[c, 0], prev[c, 1], low[cl, 0],
+                           low[cl, 1], low[cr, 0], low[cr, 1], dlv, dll, dlr)
+        cur[c, 0] = X
+        cur[c, 1] = Y
 
 
 @jit

@@ -12,6 +12,7 @@ from __future__ import annotations
 from rigidity.jit import jit
 
 from ._lattice_kernels import srl_choice
+from .sweep import sweep_site
 
 
 @jit
@@ -29,19 +30,17 @@ def lean_build_block(k_hi, k_lo, W, u, p_S, weight, config, cfg_off, buf):
     coin = p_S + 0.5 * (1.0 - p_S)
     w = weight[0]
     n_tensile = 0
-    for t in range(2 * k_hi - 1, 2 * k_lo - 1, -1):
-        k = t // 2
+    for k in range(k_hi - 1, k_lo - 1, -1):
         row = k % 2
         low = (k + 1) % 2
         base = (k - k_lo) * W
-        for c in range(t % 2, W, 2):
+        for j in range(W):
+            c, cl, cr, below = sweep_site(j, W, False)
             gx = buf[row, c, 0]
             gy = buf[row, c, 1] - w
             cfg = srl_choice(u[base + c], gx, p_S, coin)
             config[k * W + c - cfg_off] = cfg
-            rll = row if c % 2 == 1 else low
-            cl = c - 1 if c > 0 else W - 1
-            cr = c + 1 if c < W - 1 else 0
+            rll = low if below else row
             if cfg == 0:
                 fll = -gy - 0.5 * gx
                 flr = -gy + 0.5 * gx
@@ -64,6 +63,6 @@ def lean_build_block(k_hi, k_lo, W, u, p_S, weight, config, cfg_off, buf):
                 buf[rll, cl, 0] -= fll
                 buf[rll, cl, 1] -= 0.5 * fll
                 n_tensile += (fv < 0.0) + (fll < 0.0)
-        if t % 2 == 0 and k > 0:
+        if k > 0:
             buf[row, :, :] = 0.0
     return n_tensile

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from granular.model.sweep import sweep_site
 from rigidity.jit import jit
 
 
@@ -111,47 +112,45 @@ def identity_kernel(H, W, config, site, direction, n, bits, total, stats):
     ymax = 0.0
     layers = 0
     for k in range(k0, H):
-        for half in range(2):
-            low = prev if half == 0 else cur
-            for c in range(half, W, 2):
-                i = k * W + c
-                cl = c - 1 if c > 0 else W - 1
-                cr = c + 1 if c < W - 1 else 0
-                dv = dll = dlr = 0
-                if i == site:
-                    if direction == 0:
-                        dv = 1
-                    elif direction == 1:
-                        dll = 1
-                    else:
-                        dlr = 1
-                cfg = config[i]
-                p = cur[c, 0]
-                q = cur[c, 1]
-                ok = True
-                if cfg == 0:
-                    p[:] = low[cl, 0]
-                    q[:] = low[cr, 1]
-                    ok &= _add_small(p, dll, bits, mask, lim)
-                    ok &= _add_small(q, dlr, bits, mask, lim)
-                    ok &= _add(y, p, q, 1, bits, mask, lim)
+        for j in range(W):
+            c, cl, cr, below = sweep_site(j, W, True)
+            low = prev if below else cur
+            i = k * W + c
+            dv = dll = dlr = 0
+            if i == site:
+                if direction == 0:
+                    dv = 1
+                elif direction == 1:
+                    dll = 1
                 else:
-                    ok &= _add(y, prev[c, 0], prev[c, 1], 1, bits, mask, lim)
-                    ok &= _add_small(y, dv, bits, mask, lim)
-                    if cfg == 1:
-                        q[:] = low[cr, 1]
-                        ok &= _add_small(q, dlr, bits, mask, lim)
-                        ok &= _add(p, y, q, -1, bits, mask, lim)
-                    else:
-                        p[:] = low[cl, 0]
-                        ok &= _add_small(p, dll, bits, mask, lim)
-                        ok &= _add(q, y, p, -1, bits, mask, lim)
-                ok &= _add(total, total, y, 1, bits, mask, lim)
-                if not ok:
-                    return -1
-                v = _abs_float(y, bits, mask, scratch)
-                absum += v
-                ymax = max(ymax, v)
+                    dlr = 1
+            cfg = config[i]
+            p = cur[c, 0]
+            q = cur[c, 1]
+            ok = True
+            if cfg == 0:
+                p[:] = low[cl, 0]
+                q[:] = low[cr, 1]
+                ok &= _add_small(p, dll, bits, mask, lim)
+                ok &= _add_small(q, dlr, bits, mask, lim)
+                ok &= _add(y, p, q, 1, bits, mask, lim)
+            else:
+                ok &= _add(y, prev[c, 0], prev[c, 1], 1, bits, mask, lim)
+                ok &= _add_small(y, dv, bits, mask, lim)
+                if cfg == 1:
+                    q[:] = low[cr, 1]
+                    ok &= _add_small(q, dlr, bits, mask, lim)
+                    ok &= _add(p, y, q, -1, bits, mask, lim)
+                else:
+                    p[:] = low[cl, 0]
+                    ok &= _add_small(p, dll, bits, mask, lim)
+                    ok &= _add(q, y, p, -1, bits, mask, lim)
+            ok &= _add(total, total, y, 1, bits, mask, lim)
+            if not ok:
+                return -1
+            v = _abs_float(y, bits, mask, scratch)
+            absum += v
+            ymax = max(ymax, v)
         layers += 1
         zero = k > k0
         if zero:
@@ -179,9 +178,9 @@ def int_forces_kernel(H, W, config, weight, forces):
     per_site = weight.shape[0] > 1
     lim = 1 << 62
     neg = 0
-    for t in range(2 * H - 1, -1, -1):
-        k = t // 2
-        for c in range(t % 2, W, 2):
+    for k in range(H - 1, -1, -1):
+        for j in range(W):
+            c, cl, cr, below = sweep_site(j, W, False)
             i = k * W + c
             w = weight[i] if per_site else weight[0]
             a = A[i] + w
@@ -207,9 +206,7 @@ def int_forces_kernel(H, W, config, weight, forces):
             v = H * W + c if k == 0 else i - W
             A[v] += fv
             B[v] += fv
-            cl = (c - 1 + W) % W
-            cr = (c + 1) % W
-            if c % 2 == 1:
+            if not below:
                 jl, jr = k * W + cl, k * W + cr
             elif k == 0:
                 jl, jr = H * W + cl, H * W + cr
