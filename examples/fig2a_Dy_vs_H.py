@@ -138,48 +138,66 @@ MARKERS = {0.0: ("o", "none"), 0.01: ("s", None), 0.02: ("D", None), 0.05: ("^",
            1.0: ("o", None)}
 
 
+def _series_panel(ax, res, h_max=None):
+    """<ln D_y> (all samples) vs linear H for every O_v, rows with H <= h_max."""
+    for s in res["series"]:
+        rows = [r for r in s["rows"] if h_max is None or r["H"] <= h_max]
+        if not rows:
+            continue
+        H = np.array([r["H"] for r in rows])
+        y = np.array([r["values"]["mean_all"] for r in rows])
+        e = np.array([r["errors"]["mean_all"] for r in rows])
+        m, fc = MARKERS.get(s["O_v"], ("x", None))
+        kw = {"mfc": fc} if fc else {}
+        ax.errorbar(H, y, e, marker=m, ls="-", lw=0.8, ms=4, capsize=2,
+                    label=f"$O_v$ = {s['O_v']:g}", **kw)
+    ax.set_xlabel("H (layers; W = H)")
+    ax.set_ylabel(r"$\langle \ln D_y \rangle$,  $D_y = \sum_i \delta y_i^2$")
+
+
 def plot(res, png):
+    """Three panels, all against linear H: (a) <ln D_y> of every O_v over the
+    whole range (ln D_y linear in H = the exponential growth of the paper's
+    D_y), (b) the same for H <= the largest O_v > 0 height (the saturation at
+    O_v > 0 next to the start of the O_v = 0 growth), (c) O_v = 0: the three
+    averages and their fitted slopes.  Nothing is clipped."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4.2))
-    for s in res["series"]:
-        H = np.array([r["H"] for r in s["rows"]])
-        y = np.array([r["values"]["mean_all"] for r in s["rows"]])
-        e = np.array([r["errors"]["mean_all"] for r in s["rows"]])
-        m, fc = MARKERS.get(s["O_v"], ("x", None))
-        kw = {"mfc": fc} if fc else {}
-        a.errorbar(H, y, e, marker=m, ls="-", lw=0.8, ms=5, capsize=2,
-                   label=f"$O_v$ = {s['O_v']:.2f}", **kw)
-        if s["O_v"] == 0:
-            for k, lab, c in (("mean_all", r"$\langle\ln D_y\rangle$ all", "C0"),
-                              ("mean_growing", r"$\langle\ln D_y\rangle$ growing", "C3"),
-                              ("log_mean", r"$\ln\langle D_y\rangle$", "C2")):
-                yy = np.array([r["values"][k] for r in s["rows"]])
-                ee = np.array([r["errors"][k] for r in s["rows"]])
-                b.errorbar(H, yy, ee, marker="o", ms=3, ls="none", color=c, capsize=2, label=lab)
-                f = s["fits"].get(k)
-                if f and math.isfinite(f["slope"]):
-                    xx = np.array([f["x_min"], f["x_max"]])
-                    b.plot(xx, f["slope"] * xx + f["intercept"], color=c, lw=0.8,
-                           label=f"slope {f['slope']:.4f} ± {f.get('slope_err', math.nan):.4f}")
-    a.set_xscale("log")
-    hov = [r for s in res["series"] if s["O_v"] > 0 for r in s["rows"]]
-    if hov:   # zoom on the O_v > 0 range; O_v = 0 continues in the right panel
-        s0 = [r for s in res["series"] if s["O_v"] == 0 for r in s["rows"]
-              if r["H"] <= max(r2["H"] for r2 in hov)]
-        top = max([r["values"]["mean_all"] + r["errors"]["mean_all"] for r in s0 + hov])
-        bot = min(r["values"]["mean_all"] - r["errors"]["mean_all"] for r in hov)
-        a.set_ylim(bot - 1, top + 2)
-    a.set_xlabel("H (layers)")
-    a.set_ylabel(r"$\langle \ln D_y \rangle$")
-    a.set_title(r"Fig. 2a: $\ln D_y$ vs H (W = H)")
+    fig, (a, z, b) = plt.subplots(1, 3, figsize=(14, 4.4))
+    _series_panel(a, res)
+    a.set_title(r"(a) Fig. 2a: $\langle\ln D_y\rangle$ vs H (all samples)", fontsize=10)
     a.legend(fontsize=8)
-    b.set_xlabel("H (layers)")
-    b.set_ylabel(r"$\ln D_y$")
-    b.set_title(r"$O_v = 0$: averages and fits")
+    hov = [r["H"] for s in res["series"] if s["O_v"] > 0 for r in s["rows"]]
+    if hov:
+        _series_panel(z, res, max(hov))
+        z.set_title(f"(b) zoom: H <= {max(hov)}", fontsize=10)
+        z.legend(fontsize=8)
+    else:
+        z.set_visible(False)
+    for s in res["series"]:
+        if s["O_v"] != 0:
+            continue
+        H = np.array([r["H"] for r in s["rows"]])
+        for k, lab, c in (("mean_all", r"$\langle\ln D_y\rangle$ all", "C0"),
+                          ("mean_growing", r"$\langle\ln D_y\rangle$ growing", "C3"),
+                          ("log_mean", r"$\ln\langle D_y\rangle$", "C2")):
+            yy = np.array([r["values"][k] for r in s["rows"]])
+            ee = np.array([r["errors"][k] for r in s["rows"]])
+            b.errorbar(H, yy, ee, marker="o", ms=3, ls="none", color=c, capsize=2, label=lab)
+            f = s["fits"].get(k)
+            if f and math.isfinite(f["slope"]):
+                xx = np.array([f["x_min"], f["x_max"]])
+                b.plot(xx, f["slope"] * xx + f["intercept"], color=c, lw=0.8,
+                       label=f"fit: slope {f['slope']:.4f} ± {f.get('slope_err', math.nan):.4f}")
+    b.set_xlabel("H (layers; W = H)")
+    b.set_ylabel(r"$\ln D_y$ (three averages)")
+    b.set_title(r"(c) $O_v = 0$: averages and OLS fits", fontsize=10)
     b.legend(fontsize=7)
-    fig.tight_layout()
+    fig.text(0.5, 0.005, "ln of the paper's D_y (one bottom bond stretched by 1); "
+             "error bars: bootstrap over piles; a straight line in H is D_y ~ e^{cH}",
+             ha="center", fontsize=8)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
     fig.savefig(png, dpi=90)
     plt.close(fig)
 

@@ -32,9 +32,13 @@ rescaling: ``|dy|`` up to ``e^1000`` is binned from mantissas and exponents).
   outside the response's cone, and dead responses) and the mean and std of
   the nonzero ``ln |dy|``.
 
-Writes ``fig2b_Ph.png`` and ``fig2b_Ph.json`` in ``--out``.  Run::
+The figure draws ``dy > 0`` and ``dy < 0`` in separate panels; the density
+normalisation and the exact zeros (not drawn; their fraction per height in
+the legend) are written on it and, as ``plotted`` and ``zero_fraction``, in
+the JSON.  Writes ``fig2b_Ph.png`` and ``fig2b_Ph.json`` in ``--out``.  Run::
 
     nice python examples/fig2b_Ph.py     # 7 min wall on 2 heavily shared cores
+    python examples/fig2b_Ph.py --replot examples/figures/fig2b_Ph.json   # redraw only
 """
 
 from __future__ import annotations
@@ -194,11 +198,19 @@ def run(args):
         **pa.meta(args, t0)}
 
 
+#: what the figure's left panels show, stored in the JSON beside it
+PLOTTED = ("P_h(dy) per unit dy at each height h, separately for dy > 0 (left panel) and "
+           "dy < 0 (middle panel): count of a bin of ln|dy| divided by (N_h * bin width * |dy|), "
+           "N_h = all sites of height h in all responses, zeros included, so each curve "
+           "integrates to the fraction of nonzero sites of its sign (the exact zeros, "
+           "'zero_fraction', are not drawn); log10 on both axes")
+
+
 def plot(res, png):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10.5, 4.2))
+    fig, (ap, an, b) = plt.subplots(1, 3, figsize=(15, 4.6))
     e = np.asarray(res["hist_edges"])
     c = 0.5 * (e[1:] + e[:-1])
     width = np.diff(e)
@@ -206,19 +218,23 @@ def plot(res, png):
     l10 = 1 / math.log(10)
     cmap = plt.get_cmap("viridis")
     hs = res["heights"]
+    zf = res["zero_fraction"]
     for i, h in enumerate(hs):
         col = cmap(i / max(len(hs) - 1, 1))
-        for key, ls in (("hist_positive", "-"), ("hist_negative", "--")):
+        for key, ax in (("hist_positive", ap), ("hist_negative", an)):
             d = np.asarray(res[key])[i] / (tot[i] * width)
             ok = d > 0
             # per unit dy: density per unit ln|dy| divided by |dy|
-            a.plot(c[ok] * l10, (np.log(d[ok]) - c[ok]) * l10, ls, color=col, lw=0.8,
-                   label=f"h = {h}" if ls == "-" else None)
-    a.set_xlabel(r"$\log_{10} |\delta y|$")
-    a.set_ylabel(r"$\log_{10} P_h(\delta y)$")
-    a.set_title("Fig. 2b: isostatic, " + (f"H = {res['H_pile']}" if res["mode"] == "height"
-                 else "top layer of H = h + 1") + " (solid +, dashed −)")
-    a.legend(fontsize=6, ncol=2)
+            ax.plot(c[ok] * l10, (np.log(d[ok]) - c[ok]) * l10, "-", color=col, lw=0.8,
+                    label=f"h = {h} (zeros {100 * zf[i]:.0f} %)")
+    where = (f"H = {res['H_pile']}" if res.get("mode", "height") == "height"
+             else "top layer of H = h + 1")
+    for ax, sign in ((ap, r"$\delta y > 0$"), (an, r"$\delta y < 0$")):
+        ax.set_xlabel(r"$\log_{10} |\delta y|$")
+        ax.set_ylabel(r"$\log_{10} P_h(\delta y)$ per unit $\delta y$")
+        ax.set_title(f"Fig. 2b, {sign}: isostatic, {where}", fontsize=10)
+    ap.sharey(an)
+    ap.legend(fontsize=6, ncol=2, title="h (exact zeros, not drawn)", title_fontsize=6)
     q = np.asarray(res["cutoff_quantile"], dtype=float)
     b.errorbar(hs, q, res["cutoff_quantile_err"], marker="o", ls="none", capsize=2,
                label=f"{res['quantile']}-quantile of ln|δy|")
@@ -231,9 +247,13 @@ def plot(res, png):
                label=f"slope {f['slope']:.4f} ± {f.get('slope_err', math.nan):.4f} / layer")
     b.set_xlabel("h (layers above the perturbation)")
     b.set_ylabel(r"$\ln \delta_M(h)$")
-    b.set_title("cutoff growth")
+    b.set_title("cutoff growth", fontsize=10)
     b.legend(fontsize=7)
-    fig.tight_layout()
+    fig.text(0.5, 0.005, "density = bin count / (all sites at h, zeros included x bin width "
+             "in ln|δy| x |δy|): each curve integrates to its sign's share of the nonzero "
+             f"sites; responses per height: {np.ravel(res['n_responses'])[0]}", ha="center",
+             fontsize=8)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
     fig.savefig(png, dpi=90)
     plt.close(fig)
 
@@ -254,11 +274,22 @@ def main(argv=None):
     ap.add_argument("--out", default=os.path.join("examples", "figures"))
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-plot", action="store_true")
+    ap.add_argument("--replot", default=None, metavar="JSON",
+                    help="redraw the figure from a stored fig2b JSON (no new responses; "
+                         "adds the 'plotted' description if absent) and write both to --out")
     args = ap.parse_args(argv)
     if args.quick:
         args.heights, args.piles, args.bonds, args.boot = [10, 20, 30, 40], 3, 6, 20
     pa.ensure_out(args.out)
-    res = run(args)
+    if args.replot:
+        with open(args.replot) as fh:
+            res = json.load(fh)
+        res.setdefault("mode", res["args"].get("mode", "height"))
+        args.mode = res["mode"]
+        res["plotted"] = PLOTTED
+    else:
+        res = run(args)
+        res["plotted"] = PLOTTED
     stem = "fig2b_Ph" if args.mode == "height" else "fig2b_Ph_top"
     path = os.path.join(args.out, f"{stem}.json")
     with open(path, "w") as fh:
@@ -270,7 +301,8 @@ def main(argv=None):
         pa.log(f"wrote {png}")
     for k, f in res["fits"].items():
         pa.log(f"{k}: {pa.fmt_pm(f['slope'], f.get('slope_err', math.nan), 5)}")
-    pa.log("theta per height: " + ", ".join(f"{t:.2f}" for t in res["theta"]))
+    pa.log("theta per height: " + ", ".join("nan" if t is None else f"{t:.2f}"
+                                            for t in res["theta"]))
     pa.log("zero fraction: " + ", ".join(f"{z:.3f}" for z in res["zero_fraction"]))
     pa.log("std of nonzero ln|dy|: " + ", ".join(f"{z:.2f}" for z in res["nonzero_log_std"]))
     return 0

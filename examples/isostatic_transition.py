@@ -5,7 +5,7 @@ scale as ``lambda k eps`` while load stresses ``f_L`` do not change; a self
 stress must pull somewhere, and push-only contacts cannot pull, so once
 ``I = k eps / f_L >> 1`` the contact network of a polydisperse packing has
 no redundant contact (it is isostatic, up to rattlers).  This script shows
-the crossover on one pile:
+the crossover on several piles, each built and swept as follows:
 
 1. **Packing** (``--packing``).
 
@@ -54,12 +54,17 @@ the crossover on one pile:
    pinned disks pinned) per free disk, floppy modes (rattlers), whether the
    network is isostatic (``n_redundant == 0``; ``decomposition.is_isostatic``
    additionally requires no floppy mode, i.e. no rattler), largest overlap.
-5. A figure (redundant contacts per particle vs I, and z vs I) and a JSON
-   with all numbers, in ``--out``.
+5. **Samples**: ``--samples`` piles (default 8, seeds ``--seed``,
+   ``--seed + 1``, ...), each with its own rigid limit and I scale, swept
+   over the same I grid; per I the mean, standard deviation, standard error,
+   min and max over the samples and the fraction with no redundant contact.
+6. A figure (redundant contacts per particle vs I, and z vs I: every sample,
+   mean and +- one std band, rigid limits) and a JSON with all numbers
+   (every sample and the summary), in ``--out``.
 
 Run from the repository root::
 
-    python examples/isostatic_transition.py              # default: ~300 disks, ~1 min
+    python examples/isostatic_transition.py              # default: 8 piles of ~300 disks
     python examples/isostatic_transition.py --quick      # tiny, a few seconds
     python examples/isostatic_transition.py --n 150 --seed 3 --points 15 \\
         --polydispersity 0.1 --out /tmp/iso --no-plot
@@ -289,10 +294,11 @@ def _record(state, net, n_free, pin, eps_mean, fl_mean, lam):
     }
 
 
-def run(args):
+def run_one(args, seed):
+    """One pile (seed ``seed``): its rigid limit and the sweep over I."""
     t0 = time.perf_counter()
     if args.packing == "deposition":
-        pos, rad, pin, width, rejected = make_pile(args.n, args.seed, args.polydispersity,
+        pos, rad, pin, width, rejected = make_pile(args.n, seed, args.polydispersity,
                                                    args.shrink, args.margin)
         _log(f"deposition: {rejected} drops rejected (the pile could not hold them)")
         net, eps, F = build_problem(pos, rad, pin, args.margin)
@@ -301,7 +307,7 @@ def run(args):
 
         cols = max(4, int(round(math.sqrt(args.n))) + 2)
         layers = max(1, int(round(args.n / (cols - 2))))
-        prob = layered_packing(layers, cols, seed=args.seed,
+        prob = layered_packing(layers, cols, seed=seed,
                                polydispersity=args.polydispersity, jitter=args.jitter,
                                margin=args.margin, periodic=False, gapped=True)
         net, eps, F = prob.network, np.asarray(prob.mismatch), np.asarray(prob.loads)
@@ -345,43 +351,92 @@ def run(args):
              f"{rec['max_overlap']:11.3g} {rec['iterations']:6d} {rec['time']:6.2f}")
     total = time.perf_counter() - t0
     return {
-        "params": {"packing": args.packing, "jitter": args.jitter, "n": args.n, "seed": args.seed,
-                   "polydispersity": args.polydispersity,
-                   "shrink": args.shrink, "margin": args.margin, "points": args.points,
-                   "I_min": args.I_min, "I_max": args.I_max, "quick": args.quick},
-        "definition": "I = lambda * k * mean|eps| / mean(f_L); k = 1; mean|eps| over "
-                      "candidate contacts, f_L the active rigid-limit contact forces; "
-                      "z = mean active contacts of a free disk (walls/floor included); "
-                      "redundant_per_particle = n_redundant(active network) / n_free",
+        "seed": seed,
         "n_free": n_free, "n_pinned": int(pin.sum()), "n_candidates": int(net.n_bonds),
         "width": width, "rejected_drops": rejected, "eps_mean_abs": eps_mean, "f_L_mean": fl_mean,
         "rigid_limit": rigid, "sweep": sweep, "runtime": total,
     }
 
 
+def summarise(samples):
+    """Per I point (the grid is the same for every sample): mean, standard
+    deviation (ddof = 1) and standard error over the samples of the
+    redundant contacts per particle and of z, min and max of the former, and
+    the fraction of samples with no redundant contact."""
+    n = len(samples)
+    out = {"n_samples": n, "I": [r["I"] for r in samples[0]["sweep"]]}
+    for key in ("redundant_per_particle", "z"):
+        v = np.array([[r[key] for r in smp["sweep"]] for smp in samples])
+        sd = v.std(axis=0, ddof=1) if n > 1 else np.full(v.shape[1], np.nan)
+        out[key] = {"mean": v.mean(axis=0).tolist(), "std": sd.tolist(),
+                    "stderr": (sd / math.sqrt(n)).tolist(),
+                    "min": v.min(axis=0).tolist(), "max": v.max(axis=0).tolist()}
+        rl = np.array([smp["rigid_limit"][key] for smp in samples])
+        out[f"rigid_limit_{key}"] = {"mean": float(rl.mean()),
+                                     "std": float(rl.std(ddof=1)) if n > 1 else math.nan}
+    out["fraction_no_redundant"] = np.mean(
+        [[r["n_redundant"] == 0 for r in smp["sweep"]] for smp in samples], axis=0).tolist()
+    return out
+
+
+def run(args):
+    """``--samples`` piles, seeds ``--seed``, ``--seed + 1``, ...; each swept
+    over the same I grid; the summary over them."""
+    t0 = time.perf_counter()
+    samples = []
+    for j in range(args.samples):
+        _log(f"--- sample {j + 1}/{args.samples} (seed {args.seed + j})")
+        samples.append(run_one(args, args.seed + j))
+    return {
+        "params": {"packing": args.packing, "jitter": args.jitter, "n": args.n, "seed": args.seed,
+                   "samples": args.samples, "polydispersity": args.polydispersity,
+                   "shrink": args.shrink, "margin": args.margin, "points": args.points,
+                   "I_min": args.I_min, "I_max": args.I_max, "quick": args.quick},
+        "command": "python examples/isostatic_transition.py " + " ".join(sys.argv[1:]),
+        "definition": "I = lambda * k * mean|eps| / mean(f_L); k = 1; mean|eps| over "
+                      "candidate contacts, f_L the active rigid-limit contact forces (both "
+                      "per sample); z = mean active contacts of a free disk (walls/floor "
+                      "included); redundant_per_particle = n_redundant(active network) / n_free; "
+                      "summary: mean, std (ddof 1), stderr, min, max over the samples",
+        "samples": samples, "summary": summarise(samples),
+        "runtime": time.perf_counter() - t0,
+        "load_average": list(os.getloadavg()),
+    }
+
+
 def plot(res, path):
+    """Redundant contacts per particle and z against I: every sample (thin
+    lines), the mean over samples with a band of +- one standard deviation,
+    and the rigid limits (mean +- std, dotted)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    I = np.array([r["I"] for r in res["sweep"]])
-    red = np.array([r["redundant_per_particle"] for r in res["sweep"]])
-    z = np.array([r["z"] for r in res["sweep"]])
-    rl = res["rigid_limit"]
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(5.5, 6), sharex=True)
-    a1.semilogx(I, red, "o-", ms=4)
-    a1.axhline(rl["redundant_per_particle"], color="k", ls=":", lw=1,
-               label=f"rigid limit: {rl['n_redundant']} redundant")
-    a1.set_ylabel("redundant contacts per particle")
-    a1.legend(fontsize=8)
-    a1.set_title(f"{res['n_free']} disks, polydispersity {res['params']['polydispersity']:g}",
-                 fontsize=10)
-    a2.semilogx(I, z, "s-", ms=4, color="C1")
-    a2.axhline(rl["z"], color="k", ls=":", lw=1, label=f"rigid limit z = {rl['z']:.2f}")
-    a2.set_ylabel("z (active contacts per free disk)")
+    sm = res["summary"]
+    I = np.array(sm["I"])
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(5.8, 6.4), sharex=True)
+    for ax, key, col, lab in ((a1, "redundant_per_particle", "C0",
+                               "redundant contacts per particle"),
+                              (a2, "z", "C1", "z (active contacts per free disk)")):
+        for j, smp in enumerate(res["samples"]):
+            ax.semilogx(I, [r[key] for r in smp["sweep"]], "-", color=col, lw=0.5, alpha=0.5,
+                        label="single samples" if j == 0 else None)
+        m, sd = np.array(sm[key]["mean"]), np.array(sm[key]["std"])
+        ax.semilogx(I, m, "o-", ms=4, color=col, label=f"mean of {sm['n_samples']} samples")
+        if sm["n_samples"] > 1:
+            ax.fill_between(I, m - sd, m + sd, color=col, alpha=0.2, label="± 1 std")
+        rl = sm[f"rigid_limit_{key}"]
+        ax.axhline(rl["mean"], color="k", ls=":", lw=1,
+                   label=f"rigid limit: {rl['mean']:.3g} ± {rl['std']:.2g}")
+        ax.set_ylabel(lab)
+        ax.legend(fontsize=7)
+    n_free = [smp["n_free"] for smp in res["samples"]]
+    size = (f"{min(n_free)}" if min(n_free) == max(n_free)
+            else f"{min(n_free)}-{max(n_free)}")
+    a1.set_title(f"{sm['n_samples']} piles of {size} free disks, "
+                 f"polydispersity {res['params']['polydispersity']:g}", fontsize=10)
     a2.set_xlabel(r"$I = \lambda k \langle|\epsilon|\rangle / \langle f_L\rangle$")
-    a2.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -390,7 +445,9 @@ def plot(res, path):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=300, help="deposited disks (default 300)")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=0, help="seed of the first sample")
+    ap.add_argument("--samples", type=int, default=8,
+                    help="piles (seeds --seed, --seed + 1, ...; default 8)")
     ap.add_argument("--packing", choices=("layered", "deposition"), default="layered",
                     help="layered: jittered triangular rows between walls (default); "
                          "deposition: sequential steepest-descent deposition (stalls)")
@@ -421,6 +478,7 @@ def main(argv=None):
     if args.quick:
         args.n = min(args.n, 40)
         args.points = min(args.points, 8)
+        args.samples = min(args.samples, 2)
     os.makedirs(args.out, exist_ok=True)
     res = run(args)
     path = os.path.join(args.out, "isostatic_transition.json")
@@ -431,6 +489,10 @@ def main(argv=None):
         png = os.path.join(args.out, "isostatic_transition.png")
         plot(res, png)
         _log(f"wrote {png}")
+    sm = res["summary"]
+    _log("redundant per particle, mean +- std over samples: " + ", ".join(
+        f"I={i:.3g}: {m:.3f}+-{d:.3f}" for i, m, d in zip(
+            sm["I"], sm["redundant_per_particle"]["mean"], sm["redundant_per_particle"]["std"])))
     _log(f"total {res['runtime']:.1f} s")
     return 0
 

@@ -5,12 +5,16 @@
 dR u)/2``, ``u ~ U[-1, 1]``, on the lattice positions; unit weights;
 push-only contacts of stiffness ``lambda``), swept over
 
-    I = lambda k dR / (W H)      (k = 1, W = 1 the site weight, H the height),
+    I = lambda k dR / (w H)      (k = 1, w = 1 the site weight, H the height;
+                                  the pile's width is H too),
 
 plus the rigid limit (``I = inf``, :func:`rigidity.rigid_limit`).
 ``O_v = n_redundant / N``: redundant active contacts (pebble game, floor
-pinned) per pile site; mean +- s.e. over samples.  Also ``(n_active - 2N)/N``
-and the floppy modes (sites left with one contact).
+pinned) per pile site; mean +- s.e. over samples.  Also the excess of
+active contacts over the isostatic count, ``(n_active - 2N)/N`` (not O_v:
+it also counts the contacts that floppy sites lack, with a minus sign), and
+the floppy modes (sites left with one contact).  The figure has O_v (left)
+and the excess (right) on separate axes.
 
 Usage::
 
@@ -130,10 +134,11 @@ def main(argv=None):
     res = {"description": "overconstraint density O_v(I) of a polydisperse triangular pile "
                           "with push-only contacts (granular.observables.stiff_limit)",
            "command": "python examples/stiff_pile.py " + " ".join(argv),
-           "definition": "I = lambda k dR / (W H), k = 1, W = 1; O_v = n_redundant / N "
-                         "(pebble game on the active contacts, floor pinned), N = H W sites",
+           "definition": "I = lambda k dR / (w H), k = 1, w = 1 the site weight; "
+                         "O_v = n_redundant / N (pebble game on the active contacts, floor "
+                         "pinned), N = H x H sites (width = H); excess = (n_active - 2N)/N",
            "H": a.H, "n_candidates": {H: per_H[H][0][0][0].n_candidates for H in a.H},
-           "width": "W = H", "dR": a.dR, "n_samples": a.samples, "rows": rows,
+           "width": "width = H", "dR": a.dR, "n_samples": a.samples, "rows": rows,
            "time_s": time.perf_counter() - t0, "first_method": first.method}
     with open(os.path.join(a.out, "stiff_pile.json"), "w") as fh:
         json.dump(res, fh, indent=1)
@@ -141,24 +146,31 @@ def main(argv=None):
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(figsize=(6.4, 4.4))
+        fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.4))
         If = np.array(Is[:-1])
         x_inf = If.max() * 10
         for c, H in enumerate(a.H):
             _, O, ex, se, _ = per_H[H]
             col = f"C{c}"
+            n = O.shape[0]
             ax.errorbar(If, O[:, :-1].mean(axis=0), se[:-1], fmt="o-", color=col, ms=4,
-                        label=fr"$O_v$, H = W = {H}")
-            ax.plot(If, ex[:, :-1].mean(axis=0), "s--", ms=3, color=col, alpha=0.6,
-                    label=fr"$(n_{{active}} - 2N)/N$, H = {H}")
+                        label=f"H = width = {H}")
             ax.errorbar([x_inf], [O[:, -1].mean()], [se[-1]], fmt="*", ms=10, color=col)
-        ax.plot([], [], "k*", ms=10, label=r"rigid limit ($I = \infty$, right)")
-        ax.axhline(0, color="k", lw=0.5)
-        ax.set_xscale("log")
-        ax.set_xlabel(r"$I = \lambda k\, \delta R / (W H)$")
-        ax.set_ylabel("per site")
-        ax.set_title(f"stiff pile, dR = {a.dR}, {a.samples} samples per H")
-        ax.legend(fontsize=7)
+            ex_se = ex.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.full(ex.shape[1], np.nan)
+            bx.errorbar(If, ex[:, :-1].mean(axis=0), ex_se[:-1], fmt="s--", ms=3, color=col,
+                        label=f"H = width = {H}")
+            bx.errorbar([x_inf], [ex[:, -1].mean()], [ex_se[-1]], fmt="*", ms=10, color=col)
+        for z in (ax, bx):
+            z.plot([], [], "k*", ms=10, label=r"rigid limit ($I = \infty$, drawn at right)")
+            z.axhline(0, color="k", lw=0.5)
+            z.set_xscale("log")
+            z.set_xlabel(r"$I = \lambda k\, \delta R / (w H)$  (w = 1: site weight)")
+            z.legend(fontsize=7)
+        ax.set_ylabel(r"$O_v$ = redundant active contacts / N")
+        ax.set_title(f"stiff pile: $O_v(I)$, dR = {a.dR}, {a.samples} samples per H",
+                     fontsize=10)
+        bx.set_ylabel(r"$(n_{active} - 2N)/N$")
+        bx.set_title("excess active contacts per site (not $O_v$)", fontsize=10)
         fig.tight_layout()
         fig.savefig(os.path.join(a.out, "stiff_pile.png"), dpi=90)
         plt.close(fig)

@@ -95,11 +95,16 @@ def _dy_vs_h(plt, scene, rows):
         entry = {"H": H, "mean_log_Dy": _nan_to_none(m), "sem_log_Dy": _nan_to_none(e)}
         if "mean_log_Dy_growing" in rs[0]:
             g = [r["mean_log_Dy_growing"] for r in rs]
-            ax.plot(H, g, ls="--", color=ax.lines[-1].get_color(), label=f"growing, O_v = {ov:g}")
             entry["mean_log_Dy_growing"] = _nan_to_none(g)
+            if np.isfinite(np.asarray(g, float)).any():   # no legend entry without a line
+                ax.plot(H, g, ls="--", color=ax.lines[-1].get_color(),
+                        label=f"growing, O_v = {ov:g}")
+            else:
+                entry["note"] = "no growing response at any H: no dashed line"
+        entry["n_zero_Dy"] = [r.get("n_zero_Dy") for r in rs]
         data[f"O_v={ov:g}"] = entry
     ax.set_xlabel("H")
-    ax.set_ylabel(r"$\langle \ln D_y \rangle$")
+    ax.set_ylabel(r"$\langle \ln D_y \rangle$ (zeros excluded) $\pm$ 1 s.e.")
     ax.legend(fontsize=7)
     fig.tight_layout()
     return fig, data
@@ -171,7 +176,7 @@ def _ov_vs_i(plt, scene, rows, arrays):
                               "dR": r.get("dR"), "I": [float(x) for x in I],
                               "mean_O_v": m.tolist(), "sem_O_v": _nan_to_none(e.tolist())}
     ax.set_xscale("log")
-    ax.set_xlabel(r"$I = \lambda k\, dR / (W H)$")
+    ax.set_xlabel(r"$I = \lambda k\, dR / (w H)$ (w: site weight)")
     ax.set_ylabel(r"$O_v$ (redundant contacts per site)")
     ax.set_title(f"stiff polydisperse pile, dR = {scene.dR:g}, push-only contacts", fontsize=9)
     ax.legend(fontsize=7)

@@ -28,6 +28,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from granular.model.elastic_response import CHECK_RTOL
 from granular.model.response import growth_counts
 from granular.observables import exponential_tail_slope
 
@@ -38,7 +39,8 @@ __all__ = ["summarise", "table", "legend", "write_results", "log_edges", "COLUMN
 COLUMNS = {
     "mean_log_Dy": "<ln D_y>, D_y = sum of dy^2 over the pile, for a unit stretch of one "
                    "bottom bond (mean over bonds and samples, vanishing responses excluded)",
-    "n_zero_Dy": "responses that vanish exactly (ln D_y = -inf), counted, not averaged",
+    "n_zero_Dy": "responses that vanish (ln D_y = -inf; O_v > 0: D_y < CHECK_RTOL^2, zero "
+                 "within the elastic solve's accuracy), counted, not averaged",
     "mean_log_D": "<ln D>, D = sum of |u|^2",
     "fraction_growing": "fraction of responses that reach the top (max |dy| > dl/2)",
     "mean_log_Dy_growing": "<ln D_y> over the growing responses",
@@ -58,6 +60,11 @@ COLUMNS = {
     "O_v(I=": "redundant active contacts per site of the stiff pile at that I",
     "max_stiff_residual": "largest equilibrium residual of its contact states",
 }
+
+
+#: ln D_y below which an elastic response (unit stretch) is zero within the
+#: solve's accuracy: every |dy| is then below CHECK_RTOL * |dl|
+_ELASTIC_ZERO_LOG_DY = 2.0 * math.log(CHECK_RTOL)
 
 
 def log_edges(lo, hi, width):
@@ -83,6 +90,10 @@ def summarise(scene, pp, recs, arrays):
         logs = np.concatenate([np.asarray(r["log_Dy"], float) for r in recs])
         verdicts = [g for r in recs for g in r["grows"]]
         grows, undecided, fraction = growth_counts(verdicts)
+        if pp.overconstraint > 0:
+            # elastic responses (dl = 1) are accurate to CHECK_RTOL * max(|dl|, max |u|):
+            # D_y < CHECK_RTOL^2 means every |dy| is below that, a zero within the solve
+            logs = np.where(logs < _ELASTIC_ZERO_LOG_DY, -np.inf, logs)
         if "D_y" in obs:
             row["mean_log_Dy"], row["sem_log_Dy"] = _finite_mean(logs)
             row["n_zero_Dy"] = int(np.isneginf(logs).sum())

@@ -19,6 +19,16 @@ def test_isostatic_transition_quick(tmp_path):
         res = json.load(fh)
     assert not (tmp_path / "isostatic_transition.png").exists()
 
+    # --quick: two samples, each swept over the same I grid, and their summary
+    assert len(res["samples"]) == 2 and res["summary"]["n_samples"] == 2
+    sm = res["summary"]
+    assert sm["I"] == [r["I"] for r in res["samples"][1]["sweep"]]
+    for k, v in enumerate(sm["redundant_per_particle"]["mean"]):
+        vals = [smp["sweep"][k]["redundant_per_particle"] for smp in res["samples"]]
+        assert v == sum(vals) / 2 and sm["redundant_per_particle"]["min"][k] == min(vals)
+    assert sm["fraction_no_redundant"][-1] == 1.0
+
+    res = res["samples"][0]
     sweep = res["sweep"]
     assert len(sweep) >= 5
     I = [r["I"] for r in sweep]

@@ -207,3 +207,24 @@ def test_stress_tails_counts(stress):
     for key in ("rate_lsq", "rate_mle"):
         assert all(x is not None and x > 0 for x in res[key])
     assert "tail rate" in stdout
+
+
+def test_fig2b_says_what_it_plots_and_replots(fig2b, tmp_path):
+    """The JSON names the density normalisation and the exact zeros (drawn
+    nowhere); --replot redraws from the JSON without new responses."""
+    res, _ = fig2b
+    assert "zeros included" in res["plotted"] and "dy < 0" in res["plotted"]
+    assert np.allclose(res["zero_fraction"], np.asarray(res["zeros"]) / res["hist_total"])
+    src = tmp_path / "in.json"
+    src.write_text(json.dumps(res))
+    out = tmp_path / "re"
+    cmd = [sys.executable, str(EXAMPLES / "fig2b_Ph.py"), "--replot", str(src), "--out", str(out)]
+    if not _has_matplotlib():  # pragma: no cover
+        cmd.append("--no-plot")
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300,
+                          env=dict(os.environ, MPLBACKEND="Agg"))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    again = json.loads((out / "fig2b_Ph.json").read_text())
+    assert again["hist_positive"] == res["hist_positive"] and again["plotted"] == res["plotted"]
+    if _has_matplotlib():
+        assert (out / "fig2b_Ph.png").stat().st_size > 1000

@@ -61,3 +61,52 @@ def test_without_matplotlib_the_run_completes(tmp_path, monkeypatch, capsys):
     assert (tmp_path / "results.csv").exists() and not (tmp_path / "figures").exists()
     meta = json.loads((tmp_path / "run.json").read_text())
     assert meta["status"] == "complete" and meta["figures"] == []
+
+
+def _dy_rows(growing_b):
+    rows = []
+    for ov, grow in ((0.0, [1.0, 2.0]), (0.2, growing_b)):
+        for H, m, g in zip((8, 16), (1.0, 1.5), grow):
+            rows.append({"H": H, "overconstraint": ov, "mean_log_Dy": m, "sem_log_Dy": 0.1,
+                         "mean_log_Dy_growing": g, "n_zero_Dy": 0})
+    return rows
+
+
+def test_dy_vs_h_legend_has_no_entry_without_a_line():
+    plt = figures_mod._pyplot()
+    if plt is None:
+        pytest.skip("matplotlib missing")
+    from types import SimpleNamespace
+    scene = SimpleNamespace(overconstraint=[0.0, 0.2])
+    nan = float("nan")
+    fig, data = figures_mod._dy_vs_h(plt, scene, _dy_rows([nan, nan]))
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    plt.close(fig)
+    assert "growing, O_v = 0" in labels and "growing, O_v = 0.2" not in labels
+    assert data["O_v=0.2"]["mean_log_Dy_growing"] == [None, None] and "note" in data["O_v=0.2"]
+    fig, _ = figures_mod._dy_vs_h(plt, scene, _dy_rows([nan, 3.0]))
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    plt.close(fig)
+    assert "growing, O_v = 0.2" in labels
+
+
+def test_elastic_roundoff_responses_count_as_zeros():
+    """O_v > 0: a response with D_y below CHECK_RTOL^2 (every |dy| below the
+    elastic solve's accuracy for dl = 1) is a zero, not a sample of ln D_y;
+    at O_v = 0 (exact propagation) only -inf is a zero."""
+    import math
+    from types import SimpleNamespace
+
+    from granular.model.elastic_response import CHECK_RTOL
+    from granular.study.results import summarise
+    scene = SimpleNamespace(observables=("D_y", "growth_statistics"))
+    below = 2 * math.log(CHECK_RTOL) - 1.0          # e.g. -70: roundoff of a zero response
+    recs = [{"log_Dy": [1.0, 2.0, below], "grows": [True, False, False]}]
+    for ov, n_zero, mean in ((0.2, 1, 1.5), (0.0, 0, (3.0 + below) / 3)):
+        pp = SimpleNamespace(index=0, H=8, width=8, overconstraint=ov)
+        row = summarise(scene, pp, recs, {})
+        assert row["n_zero_Dy"] == n_zero
+        assert row["mean_log_Dy"] == pytest.approx(mean, rel=1e-12)
+    recs = [{"log_Dy": [1.0, 2.0 * math.log(CHECK_RTOL) + 1.0], "grows": [True, False]}]
+    row = summarise(scene, SimpleNamespace(index=0, H=8, width=8, overconstraint=0.2), recs, {})
+    assert row["n_zero_Dy"] == 0
