@@ -16,6 +16,13 @@ What is measured (one core, wall time, median of ``--repeats`` after a warm-up):
   is in the response times; the value is printed), and
   ``displacement_histogram`` at heights 0, H/4, H/2, H-1;  ``total`` = build
   + full response + P_h (target < 0.3 s at H = 2000);
+* against a plain-numpy prototype (:func:`numpy_build`,
+  :func:`numpy_response`: the same formulas vectorised over the W/2 sites of
+  a half-level) at ``--numpy-H`` (default 500): build + full response of
+  bottom bond 0 on the same uniforms, checked bit-identical (codes, forces,
+  ``dy``), and the ratio of the medians (target >= 20), in wall time and in
+  process CPU time (less sensitive to other jobs on the machine); the H =
+  2000 build + one full response is compared with 0.15 s;
 * peak memory: the peak RSS (VmHWM, else ``ru_maxrss``) of a fresh
   subprocess doing build + response (single runs, after a warm-up on a
   tiny pile; "after import" is the peak before the build).
@@ -43,6 +50,8 @@ import statistics
 import subprocess
 import sys
 import time
+
+import numpy as np
 
 from granular import TriangularPile
 from granular.model.lean import LeanPile
@@ -85,6 +94,110 @@ def bench(H, repeats):
         del pile, r, rs
     out = {k: statistics.median(v) for k, v in rows.items()}
     out.update(H=H, W=H, sites=H * H, log_Dy=statistics.median(log_dy))
+    return out
+
+
+# ------------------------------------------------------------ numpy prototype
+def numpy_build(H, W, u, p_S=0.5):
+    """Plain-numpy prototype of the isostatic lattice build: the same S/R/L
+    rule (fair coin on ties) and force formulas as the compiled kernel,
+    vectorised over the W/2 sites of a half-level (no numba).  Returns the
+    codes (N,) int8 and the forces (2N,) in the kernel's bond order."""
+    config = np.empty(H * W, np.int8)
+    forces = np.empty(2 * H * W)
+    coin = p_S + 0.5 * (1.0 - p_S)
+    buf = np.zeros((2, W, 2))
+    for t in range(2 * H - 1, -1, -1):
+        k, row = t // 2, (t // 2) % 2
+        low = (k + 1) % 2
+        c = np.arange(t % 2, W, 2)
+        i = k * W + c
+        gx = buf[row, c, 0]
+        gy = buf[row, c, 1] - 1.0
+        uu = u[i]
+        cfg = np.where(uu < p_S, 0, np.where(gx > 0, 1, np.where(gx < 0, 2,
+                                                                 np.where(uu < coin, 1, 2))))
+        config[i] = cfg
+        A = -gy - 0.5 * gx
+        B = -gy + 0.5 * gx
+        fv = np.where(cfg == 0, 0.0, np.where(cfg == 1, A, B))
+        fll = np.where(cfg == 0, A, np.where(cfg == 1, 0.0, -gx))
+        flr = np.where(cfg == 0, B, np.where(cfg == 1, gx, 0.0))
+        forces[2 * i] = np.where(cfg == 0, fll, fv)
+        forces[2 * i + 1] = np.where(cfg == 2, fll, flr)
+        rll = row if t % 2 == 1 else low
+        cl, cr = (c - 1) % W, (c + 1) % W
+        buf[low, c, 1] -= fv
+        buf[rll, cl, 0] -= fll
+        buf[rll, cl, 1] -= 0.5 * fll
+        buf[rll, cr, 0] += np.where(cfg != 2, flr, -0.0)
+        buf[rll, cr, 1] -= 0.5 * flr
+        if t % 2 == 0 and k > 0:
+            buf[row] = 0.0
+    return config, forces
+
+
+def numpy_response(H, W, config, site, direction, dl=1.0):
+    """Plain-numpy prototype of the scaled bottom-up response (full field):
+    per half-level the kernel's site solves, vectorised; per layer the
+    power-of-two rescaling.  Returns ``dy`` of the pile sites (H W,)."""
+    cfgs = config.reshape(H, W)
+    prev = np.zeros((W, 2))
+    dy = np.zeros((H, W))
+    e = 0
+    k0 = site // W
+    for k in range(k0, H):
+        cur = np.zeros((W, 2))
+        for half in (0, 1):
+            low = prev if half == 0 else cur
+            c = np.arange(half, W, 2)
+            cl, cr = (c - 1) % W, (c + 1) % W
+            d = np.zeros((3, c.size))
+            if site // W == k and site % W % 2 == half:
+                d[direction, (site % W) // 2] = dl
+            cfg = cfgs[k, c]
+            a = d[1] + low[cl, 0] + 0.5 * low[cl, 1]
+            b = d[2] - low[cr, 0] + 0.5 * low[cr, 1]
+            Yv = prev[c, 1] + d[0]
+            Xr = low[cr, 0] + 0.5 * (Yv - low[cr, 1]) - d[2]
+            Xl = low[cl, 0] - 0.5 * (Yv - low[cl, 1]) + d[1]
+            cur[c, 0] = np.where(cfg == 0, 0.5 * (a - b), np.where(cfg == 1, Xr, Xl))
+            cur[c, 1] = np.where(cfg == 0, a + b, Yv)
+        m = np.abs(cur).max()
+        if m > 0:
+            sh = int(np.frexp(m)[1])
+            cur = np.ldexp(cur, -sh)
+            e += sh
+        with np.errstate(over="ignore"):
+            dy[k] = np.ldexp(cur[:, 1], e)
+        prev = cur
+    return dy.ravel()
+
+
+def bench_numpy(H, repeats):
+    """The compiled build + full response against the numpy prototype on the
+    same uniforms (W = H, seed = repeat index): medians of both, their ratio,
+    and a check that codes, forces and ``dy`` agree bit for bit."""
+    rows = {"compiled": [], "numpy": [], "compiled_cpu": [], "numpy_cpu": []}
+    for s in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        pile = TriangularPile(H, seed=s)
+        r = pile.response(0)
+        rows["compiled"].append(time.perf_counter() - t0)
+        rows["compiled_cpu"].append(time.process_time() - c0)
+        u = np.random.default_rng(s).random(H * H)
+        t0, c0 = time.perf_counter(), time.process_time()
+        cfg, f = numpy_build(H, H, u)
+        dy = numpy_response(H, H, cfg, 0, pile.bond_site_direction(0)[1])
+        rows["numpy"].append(time.perf_counter() - t0)
+        rows["numpy_cpu"].append(time.process_time() - c0)
+        same = (np.array_equal(cfg, pile.config[:H * H]) and np.array_equal(f, pile.forces)
+                and np.array_equal(dy, r.dy[:H * H]))
+        if not same:
+            raise AssertionError(f"numpy prototype disagrees with the kernels at H = {H}")
+    out = {k: statistics.median(v) for k, v in rows.items()}
+    out.update(H=H, ratio=out["numpy"] / out["compiled"],
+               ratio_cpu=out["numpy_cpu"] / out["compiled_cpu"], bit_identical=True)
     return out
 
 
@@ -158,6 +271,8 @@ def main(argv=None):
     ap.add_argument("--no-memory", action="store_true", help="skip the subprocess runs")
     ap.add_argument("--lean-H", type=int, default=10000,
                     help="size of the lean streaming run (W = H; 0 skips it)")
+    ap.add_argument("--numpy-H", type=int, nargs="*", default=[500],
+                    help="sizes of the comparison with the numpy prototype (none: skip)")
     ap.add_argument("--_child", nargs=3, type=int, help=argparse.SUPPRESS)
     ap.add_argument("--_lean_child", nargs=3, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
@@ -180,6 +295,18 @@ def main(argv=None):
         ok = "met" if big[0]["total"] < 0.3 else "NOT met"
         print(f"target H = 2000 build + response + D_y + P_h < 0.3 s: {ok} "
               f"({big[0]['total']:.3f} s)")
+        br = big[0]["build"] + big[0]["response"]
+        print(f"target H = 2000 build + one response <= 0.15 s: "
+              f"{'met' if br <= 0.15 else 'NOT met'} ({br:.3f} s)")
+    res["numpy"] = []
+    for H in a.numpy_H:
+        r = bench_numpy(H, a.repeats)
+        res["numpy"].append(r)
+        print(f"numpy prototype, H = W = {H}, build + full response (bit-identical): "
+              f"compiled {r['compiled']:.4f} s, numpy {r['numpy']:.3f} s, "
+              f"ratio {r['ratio']:.1f} (target >= 20: {'met' if r['ratio'] >= 20 else 'NOT met'}); "
+              f"CPU time {r['compiled_cpu']:.4f} s / {r['numpy_cpu']:.3f} s, "
+              f"ratio {r['ratio_cpu']:.1f}")
     if not a.no_memory:
         print("\npeak memory (fresh subprocess: import + build + one response)")
         print("{:>6} {:>6} {:>10} {:>8} {:>9} {:>10} {:>14}".format(

@@ -1475,3 +1475,18 @@ def fr_greedy_independent(M, p=P):
         out.append(rk > prev)
         prev = rk
     return np.array(out, dtype=bool)
+
+
+def ldexp_exact(m, e) -> float:
+    """``m * 2**e`` as the float nearest to the exact rational value (Python's
+    int true division is correctly rounded), ``+-inf`` beyond the float range,
+    and a signed zero kept as it is: the oracle of the pile's field kernel."""
+    from fractions import Fraction
+    m = float(m)
+    if m == 0.0 or not np.isfinite(m):
+        return m
+    q = Fraction(m) * (Fraction(2) ** int(e))
+    try:
+        return q.numerator / q.denominator
+    except OverflowError:
+        return float(np.copysign(np.inf, m))

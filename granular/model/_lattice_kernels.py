@@ -367,3 +367,42 @@ def response_kernel(H, W, config, site, direction, dl, scaled, full, MX, MY, exp
     return response_layers(0, H, W, config, 0, site, direction, dl, scaled, full, MX, MY,
                            prev, cur, 0, exponent, lsum_y, lsum, lmax_y, hist_layer, edges,
                            hpos, hneg, hmisc)
+
+
+@jit
+def scaled_value(m, e):
+    """``m * 2**e`` correctly rounded (numpy's ``ldexp``, overflow to
+    ``+-inf``): one multiplication by the power of two when ``-1022 <= e <=
+    1023`` (exact, or one rounding into the subnormals, as ``ldexp``); for
+    ``e > 1023`` exact steps of ``2**1023`` first (a product that overflows is
+    inf, as is the result); for ``e < -1022`` :func:`math.ldexp` itself."""
+    if -1022 <= e <= 1023:
+        return m * math.ldexp(1.0, e)
+    if e < -1022:
+        return math.ldexp(m, e)
+    v = m
+    r = e
+    while r > 1023 and math.isfinite(v):
+        v *= math.ldexp(1.0, 1023)   # exact while finite
+        r -= 1023
+    return v * math.ldexp(1.0, r) if math.isfinite(v) else v
+
+
+@jit
+def field_from_mantissas(H, W, MX, MY, exponent, dx, dy, half_sqrt3):
+    """Physical displacements of the pile sites from the mantissas of a
+    full-field response: ``dy[i] = MY[i] * 2**exponent[k]`` and ``dx[i] =
+    (MX[i] * 2**exponent[k]) / half_sqrt3`` for every site ``i = k W + c`` of
+    layer ``k`` (:func:`scaled_value`; bit-identical to ``numpy.ldexp``
+    followed by the division).  One pass, O(H W); floor entries untouched."""
+    for k in range(H):
+        e = exponent[k]
+        simple = -1022 <= e <= 1023
+        f = math.ldexp(1.0, e) if simple else 1.0
+        for i in range(k * W, (k + 1) * W):
+            if simple:
+                dy[i] = MY[i] * f
+                dx[i] = (MX[i] * f) / half_sqrt3
+            else:
+                dy[i] = scaled_value(MY[i], e)
+                dx[i] = scaled_value(MX[i], e) / half_sqrt3

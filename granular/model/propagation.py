@@ -82,12 +82,12 @@ def response_from_kernel(H, W, bond, precision, streaming, grow_threshold, dl, e
     if not streaming:
         n_sites = (H + 1) * W
         HW = H * W
-        dy = np.zeros(n_sites)
-        dx = np.zeros(n_sites)
-        with np.errstate(over="ignore"):
-            np.ldexp(MY[:HW].reshape(H, W), expo[:, None], out=dy[:HW].reshape(H, W))
-            np.ldexp(MX[:HW].reshape(H, W), expo[:, None], out=dx[:HW].reshape(H, W))
-            dx /= _HALF_SQRT3
+        dy = np.empty(n_sites)
+        dx = np.empty(n_sites)
+        dy[HW:] = 0.0
+        dx[HW:] = 0.0
+        # ldexp(mantissa, exponent of its layer), then dx / (sqrt(3)/2), in one compiled pass
+        _lattice_kernels.field_from_mantissas(H, W, MX, MY, expo, dx, dy, _HALF_SQRT3)
         dy, dx = _ro(dy), _ro(dx)
         MX, MY = _ro(MX), _ro(MY)
     else:
