@@ -1,0 +1,88 @@
+"""CPU-time benchmark of the isostatic pile: the kernels alone and the public calls.
+
+Run (from the repository root)::
+
+    python benchmarks/bench_pile_cpu.py                 # H = W = 2000 and 500
+    python benchmarks/bench_pile_cpu.py --H 1000 --repeats 9 --json out.json
+
+For each H (W = H, seed 0): the minimum over ``--repeats`` calls of the
+process CPU time (``time.process_time``: less sensitive than wall time to
+other jobs on a shared machine, though shared caches still inflate it) of
+the build kernel alone (preallocated outputs), the full-field response
+kernel alone (bond ``(site 0, LL)``), ``TriangularPile(H)``,
+``pile.response(0)`` (full field) and the two together.  Point
+``PYTHONPATH`` at another tree to compare commits side by side.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+from granular import TriangularPile
+from granular.model import _lattice_kernels as K
+
+
+def cpu_min(fn, repeats):
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.process_time()
+        fn()
+        best = min(best, time.process_time() - t)
+    return best
+
+
+def bench(H, repeats):
+    W, N = H, H * H
+    u = np.random.default_rng(0).random(N)
+    cfg, forces, floor = np.empty(N, np.int8), np.empty(2 * N), np.empty((W, 2))
+    e0, f0, w = np.zeros(0, bool), np.zeros(0, np.int64), np.ones(1)
+    pile = TriangularPile(H, seed=0)
+    conf = pile._config
+    MX, MY = np.zeros((H + 1) * W), np.zeros((H + 1) * W)
+    ex = np.zeros(H, np.int64)
+    s1, s2, s3 = np.zeros(H), np.zeros(H), np.zeros(H)
+    z, hl, ed, hm = (np.zeros((0, 1), np.int64), np.zeros(0, np.int64), np.array([0.0, 1.0]),
+                     np.zeros((0, 6), np.int64))
+    return {
+        "H": H, "W": W, "repeats": repeats,
+        "build_kernel": cpu_min(lambda: K.build_kernel(H, W, u, 0.5, e0, f0, w, cfg, forces,
+                                                       floor, 0), repeats),
+        "response_kernel_full": cpu_min(lambda: K.response_kernel(
+            H, W, conf, 0, 1, 1.0, True, True, MX, MY, ex, s1, s2, s3, hl, ed, z, z, hm),
+            repeats),
+        "TriangularPile": cpu_min(lambda: TriangularPile(H, seed=0), repeats),
+        "response_full": cpu_min(lambda: pile.response(0), repeats),
+        "build_plus_response": cpu_min(lambda: TriangularPile(H, seed=0).response(0), repeats),
+    }
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--H", type=int, nargs="+", default=[2000, 500])
+    ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--json", help="write the results to this file")
+    a = ap.parse_args(argv)
+    TriangularPile(8, seed=0).response(0)          # compile or load the cache, not timed
+    res = {"load_average": list(os.getloadavg()), "cpus": os.cpu_count(),
+           "sizes": [bench(H, a.repeats) for H in a.H]}
+    keys = ("build_kernel", "response_kernel_full", "TriangularPile", "response_full",
+            "build_plus_response")
+    print("minimum CPU seconds over", a.repeats, "calls; load average",
+          " ".join(f"{x:.1f}" for x in res["load_average"]))
+    print("{:>6} ".format("H") + " ".join(f"{k:>20}" for k in keys))
+    for r in res["sizes"]:
+        print(f"{r['H']:>6} " + " ".join(f"{r[k]:>20.5f}" for k in keys))
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(res, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
