@@ -25,7 +25,7 @@ import numpy as np
 from rigidity.jit import jit
 
 from ._cluster_kernels import _test_site
-from ._game_kernels import _closure, _first_free, _gather, _triangularize, _uf_find
+from ._game_kernels import _closure, _first_free, _gather, _n_free, _triangularize, _uf_find
 
 #: triangularize failed-search regions with at least this many sites
 TRI_MIN = 4
@@ -167,12 +167,21 @@ def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_
         if not ok:
             # the one old cluster holding both a and b takes the bond
             root = -1
+            nb_b = 0
+            for q in range(indptr[b], indptr[b + 1]):
+                e = nbr_bond[q]
+                if e < i:
+                    buf[nb_b] = _cl_find(cl_par, e)
+                    nb_b += 1
             for q in range(indptr[a], indptr[a + 1]):
                 e = nbr_bond[q]
                 if e < i:
                     r = _cl_find(cl_par, e)
-                    if _in_cluster(b, r, i, indptr, nbr_bond, cl_par):
-                        root = r
+                    for j in range(nb_b):
+                        if buf[j] == r:
+                            root = r
+                            break
+                    if root >= 0:
                         break
             if root < 0:
                 return 2
@@ -182,8 +191,8 @@ def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_
             cl_bonds[root] += 1
             big_bonds = max(big_bonds, cl_bonds[root])
         else:
-            fa, fb = _gather(a, b, 4, slot_site, slot_elem, 2, stamp, par, pslot, queue, state)
-            if fa + fb != 3:
+            # _play left the 3 pebbles of (a, b) that remain on a and b
+            if _n_free(slot_site, 2, a) + _n_free(slot_site, 2, b) != 3:
                 return 1
             burn = i + 1
             rig = 2 * burn
