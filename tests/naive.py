@@ -707,6 +707,21 @@ def sweep(n_sites, bonds, at, bottom=(), top=()) -> dict:
     return rows
 
 
+def sweep_wraps(n_sites, bonds, gains, at) -> tuple:
+    """``wraps_x``, ``wraps_y`` of :func:`rigidity.percolation_sweep` with
+    ``wrapping=True`` from scratch: one :class:`TorusOracle` per prefix
+    ``bonds[:k]`` (k in ``at``); whether some rigid cluster of the prefix
+    wraps along x (y) on the fixed torus."""
+    bonds = as_bonds(bonds)
+    gains = np.asarray(gains, dtype=np.int64).reshape(-1, 2)
+    wx, wy = [], []
+    for k in np.asarray(at).tolist():
+        cl = TorusOracle(n_sites, bonds[:k], gains[:k]).clusters()
+        wx.append(any(c[2] for c in cl))
+        wy.append(any(c[3] for c in cl))
+    return wx, wy
+
+
 # =====================================================================
 
 # Periodic networks on the fixed torus (issue 15)

@@ -5,6 +5,9 @@ sweep); after chosen bond counts the degrees of freedom, redundant bonds,
 rigid clusters, overconstrained bonds and a spanning flag are recorded.  Each
 row equals what :func:`rigidity.decompose` gives for that prefix of the bonds,
 but the whole sweep costs about one game, not one decomposition per point.
+For a periodic network, whether a rigid cluster wraps around the box on the
+fixed torus can be recorded too (from :func:`~rigidity.pebble.torus.decompose_torus`
+of a few prefixes, by bisection: wrapping is monotone in the bonds).
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from rigidity.network import Network
 
 from . import _cluster_kernels as C
 from . import _sweep_kernels as S
+from .torus import decompose_torus
 
 __all__ = ["SweepResult", "percolation_sweep"]
 
@@ -50,6 +54,13 @@ class SweepResult:
     spanning : ndarray of bool or None
         Whether one rigid cluster holds a site of each of the two site sets
         given as ``spanning=``; None when none were given.
+    wraps_x, wraps_y : ndarray of bool or None
+        With ``wrapping=True``: whether, counted on the fixed torus
+        (:func:`~rigidity.pebble.torus.decompose_torus` of the prefix), some
+        rigid cluster wraps around the box along x (y); None otherwise.
+    n_torus_counts : int
+        How many prefixes were counted on the torus for ``wraps_x`` and
+        ``wraps_y`` (0 without ``wrapping``).
     """
 
     n_sites: int
@@ -62,17 +73,26 @@ class SweepResult:
     largest_cluster_bonds: np.ndarray
     n_overconstrained: np.ndarray
     spanning: np.ndarray | None
+    wraps_x: np.ndarray | None = None
+    wraps_y: np.ndarray | None = None
+    n_torus_counts: int = 0
+
+    @property
+    def wraps(self) -> np.ndarray | None:
+        """Some rigid cluster wraps along x or y (None without ``wrapping``)."""
+        return None if self.wraps_x is None else _ro(self.wraps_x | self.wraps_y)
 
     def __len__(self):
         return int(self.at.shape[0])
 
     def __repr__(self):
-        span = "" if self.spanning is None else f", spanning from {self._first_span()}"
+        span = "" if self.spanning is None else f", spanning from {self._first(self.spanning)}"
+        wrap = "" if self.wraps_x is None else f", wrapping from {self._first(self.wraps)}"
         return (f"SweepResult(n_sites={self.n_sites}, n_bonds={self.n_bonds}, "
-                f"checkpoints={len(self)}{span})")
+                f"checkpoints={len(self)}{span}{wrap})")
 
-    def _first_span(self):
-        hit = np.flatnonzero(self.spanning)
+    def _first(self, flags):
+        hit = np.flatnonzero(flags)
         return f"at={int(self.at[hit[0]])}" if hit.size else "never"
 
 
@@ -110,7 +130,37 @@ def _checkpoints(at, m):
     return arr
 
 
-def percolation_sweep(graph, at, *, spanning=None) -> SweepResult:
+def _torus_wrapping(network, chk):
+    """``wraps_x``, ``wraps_y`` at the checkpoints ``chk`` and the number of
+    torus counts made: for each axis, a bisection over the checkpoints for the
+    first prefix in which some torus cluster wraps (wrapping is monotone:
+    rigid clusters only grow and merge as bonds are added, and a cluster
+    keeps the cycles of its bonds)."""
+    pos, bonds, box = network.positions, network.bonds, network.box
+    box = tuple(None if np.isnan(x) else float(x) for x in box)
+    seen = {}
+
+    def wraps(k):
+        k = int(k)
+        if k not in seen:
+            d = decompose_torus(Network(pos, bonds[:k], box=box))
+            seen[k] = (bool(d.wraps_x.any()), bool(d.wraps_y.any()))
+        return seen[k]
+
+    out = np.zeros((chk.shape[0], 2), dtype=bool)
+    for ax in range(2):
+        lo, hi = 0, chk.shape[0]  # the first wrapping checkpoint lies in lo..hi
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if wraps(chk[mid])[ax]:
+                hi = mid
+            else:
+                lo = mid + 1
+        out[lo:, ax] = True
+    return out[:, 0].copy(), out[:, 1].copy(), len(seen)
+
+
+def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResult:
     """Rigidity of every prefix ``bonds[:at[c]]`` in one pass over the bonds.
 
     Parameters
@@ -124,6 +174,11 @@ def percolation_sweep(graph, at, *, spanning=None) -> SweepResult:
         ``(bottom, top)``, each an index array or a boolean mask: record
         whether a rigid cluster holds a site of each (e.g. the bottom and top
         rows of an open lattice).
+    wrapping : bool, default False
+        For a periodic ``Network`` (one with a ``box``): record whether some
+        rigid cluster wraps around the box, counted on the fixed torus as
+        :func:`rigidity.decompose` with ``torus=True`` counts it (the periodic
+        analogue of spanning).
 
     Returns
     -------
@@ -133,7 +188,8 @@ def percolation_sweep(graph, at, *, spanning=None) -> SweepResult:
     ------
     InvalidNetworkError
         Malformed bonds (out of range, self-loop, duplicate), pinned sites,
-        bad checkpoints (not sorted, out of range) or bad site sets.
+        bad checkpoints (not sorted, out of range) or bad site sets;
+        ``wrapping=True`` without a periodic Network.
     InvalidNetworkTypeError
         ``graph`` is neither a Network nor an ``(n_sites, bonds)`` pair.
 
@@ -151,6 +207,13 @@ def percolation_sweep(graph, at, *, spanning=None) -> SweepResult:
     independent bond, pebble tests on the clusters around its ends and
     small-into-large merging; memory O(n + m) integers.
 
+    Wrapping is not kept bond by bond: the torus clusters are those of the
+    (2, 2) game on the gain graph, not of this (2, 3) game.  It is found by
+    bisection over the checkpoints, one :func:`decompose_torus` of a prefix
+    per step and axis: at most ``2 ceil(log2(len(at) + 1))`` torus counts
+    (``n_torus_counts``), each about 2-4 times a decomposition of the prefix;
+    exact, as those counts are.
+
     Examples
     --------
     A triangle, bond by bond:
@@ -159,7 +222,19 @@ def percolation_sweep(graph, at, *, spanning=None) -> SweepResult:
     >>> r = percolation_sweep((3, [(0, 1), (1, 2), (2, 0)]), [0, 1, 2, 3])
     >>> r.dof.tolist(), r.n_clusters.tolist(), r.largest_cluster_sites.tolist()
     ([6, 5, 4, 3], [0, 1, 2, 1], [0, 2, 2, 3])
+
+    The full periodic 4 x 4 lattice is one torus-rigid cluster wrapping both
+    ways; with no bond nothing wraps:
+
+    >>> from rigidity import triangular_lattice
+    >>> net = triangular_lattice(4)
+    >>> percolation_sweep(net, [0, net.n_bonds], wrapping=True).wraps.tolist()
+    [False, True]
     """
+    if wrapping and not (isinstance(graph, Network) and graph.box is not None):
+        raise InvalidNetworkError(
+            "wrapping=True needs a periodic rigidity.Network (one with a box): the windings "
+            "of its bonds say which cycles wrap")
     if isinstance(graph, Network):
         if graph.pinned.shape[0]:
             raise InvalidNetworkError("percolation_sweep does not support pinned sites")
@@ -197,10 +272,16 @@ def percolation_sweep(graph, at, *, spanning=None) -> SweepResult:
     )
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"percolation sweep failed with status {status} (a bug)")
+    wx = wy = None
+    n_torus = 0
+    if wrapping:
+        wx, wy, n_torus = _torus_wrapping(graph, chk)
+        wx, wy = _ro(wx), _ro(wy)
     return SweepResult(
         n_sites=n, n_bonds=m, at=_ro(chk), dof=_ro(out[:, 0].copy()),
         n_redundant=_ro(out[:, 1].copy()), n_clusters=_ro(out[:, 2].copy()),
         largest_cluster_sites=_ro(out[:, 3].copy()), largest_cluster_bonds=_ro(out[:, 4].copy()),
         n_overconstrained=_ro(out[:, 5].copy()),
         spanning=None if spanning is None else _ro(out[:, 6].astype(bool)),
+        wraps_x=wx, wraps_y=wy, n_torus_counts=n_torus,
     )

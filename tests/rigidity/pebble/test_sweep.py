@@ -17,6 +17,7 @@ from rigidity import (
     triangular_lattice,
     triangular_lattice_bonds,
 )
+from rigidity.pebble.torus import bond_windings, decompose_torus
 from rigidity.testing.strategies import budget, gnp_graphs, henneberg_graphs, networks
 
 FIELDS = ("dof", "n_redundant", "n_clusters", "largest_cluster_sites", "largest_cluster_bonds",
@@ -115,3 +116,72 @@ def test_bad_inputs():
     net = Network(np.random.default_rng(0).random((3, 2)), [(0, 1), (1, 2)], pinned=[0])
     with pytest.raises(InvalidNetworkError, match="pinned"):
         percolation_sweep(net, [1])
+
+
+# ---------------------------------------------------------------- wrapping
+@st.composite
+def periodic_sweeps(draw, max_sites=7):
+    """A small periodic network (sites on a 16 x 16 grid of a small box, so
+    that windings of +-1 are common; dense, so that clusters can wrap), its
+    bonds in a drawn order, and checkpoints."""
+    n = draw(st.integers(1, max_sites))
+    pts = draw(st.lists(st.tuples(st.integers(0, 15), st.integers(0, 15)), min_size=n,
+                        max_size=n, unique=True))
+    lx = draw(st.sampled_from([1.0, 1.5]))
+    box = draw(st.sampled_from([(lx, lx), (lx, None), (lx, 0.5 * lx)]))
+    ly = box[1] if box[1] is not None else lx
+    pos = np.array(pts, dtype=float) / 16.0 * np.array([lx, ly])
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+    pct = draw(st.integers(40, 100))
+    keep = draw(st.lists(st.integers(0, 99), min_size=len(pairs), max_size=len(pairs)))
+    bonds = [pq for pq, k in zip(pairs, keep, strict=True) if k < pct]
+    if bonds:
+        bonds = [bonds[i] for i in draw(st.permutations(range(len(bonds))))]
+    net = Network(pos, np.array(bonds, dtype=np.int64).reshape(-1, 2), box=box)
+    at = sorted(draw(st.lists(st.integers(0, net.n_bonds), max_size=4)) + [0, net.n_bonds])
+    return net, at
+
+
+def torus_wraps(net, at):
+    """wraps_x, wraps_y from one decompose_torus per prefix."""
+    wx, wy = [], []
+    for k in at:
+        d = decompose_torus(Network(net.positions, net.bonds[:k], box=net.box))
+        wx.append(bool(d.wraps_x.any()))
+        wy.append(bool(d.wraps_y.any()))
+    return wx, wy
+
+
+@settings(max_examples=budget(40), deadline=None)
+@given(periodic_sweeps())
+def test_wrapping_equals_naive_oracle(case):
+    net, at = case
+    r = percolation_sweep(net, at, wrapping=True)
+    wx, wy = naive.sweep_wraps(net.n_sites, net.bonds, bond_windings(net), at)
+    assert (r.wraps_x.tolist(), r.wraps_y.tolist()) == (wx, wy)
+    assert r.wraps.tolist() == [x or y for x, y in zip(wx, wy, strict=True)]
+
+
+@pytest.mark.parametrize("L, seed", [(6, 0), (8, 1), (8, 2)])
+def test_wrapping_every_prefix_of_a_torus_lattice(L, seed):
+    """Every prefix of a shuffled periodic lattice against decompose_torus."""
+    net = triangular_lattice(L, 1.0, periodic=True)
+    perm = np.random.default_rng(seed).permutation(net.n_bonds)
+    net = Network(net.positions, net.bonds[perm], box=net.box)
+    at = np.arange(net.n_bonds + 1)
+    r = percolation_sweep(net, at, wrapping=True)
+    assert (r.wraps_x.tolist(), r.wraps_y.tolist()) == torus_wraps(net, at.tolist())
+    assert not r.wraps[0] and r.wraps[-1]
+    assert r.n_torus_counts <= 2 * int(np.ceil(np.log2(len(at) + 1)))
+    # the other rows do not depend on wrapping
+    plain = percolation_sweep(net, at)
+    assert all(np.array_equal(getattr(plain, f), getattr(r, f)) for f in FIELDS[:-1])
+    assert plain.wraps is None and plain.n_torus_counts == 0
+
+
+def test_wrapping_needs_a_periodic_network():
+    with pytest.raises(InvalidNetworkError, match="periodic"):
+        percolation_sweep((3, [(0, 1), (1, 2), (2, 0)]), [3], wrapping=True)
+    net = triangular_lattice(4, 1.0, periodic=False)
+    with pytest.raises(InvalidNetworkError, match="periodic"):
+        percolation_sweep(net, [3], wrapping=True)
