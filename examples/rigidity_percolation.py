@@ -21,7 +21,16 @@ measures
 3. **The spanning-cluster fraction** P_inf(p) (sites of the largest spanning
    rigid cluster / N) on the open lattice of the largest size, from one
    incremental game per sample with a decomposition at every grid point;
-4. plots (PNG) and a JSON file with all numbers, in ``--out``.
+4. **The wrapping threshold** on the *periodic* lattice counted on the fixed
+   torus: for each random bond order, the smallest number of bonds n_w at
+   which some rigid cluster wraps around the box along x (y; either; both),
+   exactly, from one :func:`rigidity.percolation_sweep` with
+   ``wrapping=True`` per sample (a bisection over its checkpoints with
+   :func:`rigidity.decompose` ``torus=True`` of prefixes; wrapping is
+   monotone in the bonds), and the same finite-size fits;
+5. plots (PNG) and a JSON file with all numbers, in ``--out``.
+
+``--parts`` picks which of 1-4 run (default all).
 
 Run it from the repository root::
 
@@ -87,7 +96,8 @@ PC_JAVERZAT_NOTARMUZI = (0.6602741, 0.0000004)
 NU_VALUES = (1.21, 1.17)
 
 # tags for the random streams (second entry of the seed sequence)
-_PART_F, _PART_SPAN, _PART_PINF = 1, 2, 3
+_PART_F, _PART_SPAN, _PART_PINF, _PART_WRAP = 1, 2, 3, 4
+PARTS = ("floppy", "span", "pinf", "wrap")
 
 
 def _log(msg):
@@ -225,37 +235,100 @@ def p_span_samples(L, n_samples, seed, p_grid=(0.5,)):
 # ---------------------------------------------------------------------------
 # finite-size fit
 # ---------------------------------------------------------------------------
-def fit_pc(sizes, means, sems, nu):
-    """Weighted least squares of ``mean = p_c + a L^(-1/nu)``; (p_c, a, chi2)."""
-    x = np.asarray(sizes, dtype=float) ** (-1.0 / nu)
+def fit_pc(sizes, means, sems, nu, correction=False):
+    """Weighted least squares of ``mean = p_c + a L^(-1/nu)`` (``+ b / L``
+    with ``correction``); (p_c, a, chi2)."""
+    L = np.asarray(sizes, dtype=float)
+    cols = [np.ones_like(L), L ** (-1.0 / nu)] + ([1.0 / L] if correction else [])
     w = 1.0 / np.asarray(sems, dtype=float)
-    A = np.stack([np.ones_like(x), x], axis=1) * w[:, None]
+    A = np.stack(cols, axis=1) * w[:, None]
     b = np.asarray(means, dtype=float) * w
-    (pc, a), *_ = np.linalg.lstsq(A, b, rcond=None)
-    chi2 = float(np.sum((A @ np.array([pc, a]) - b) ** 2))
-    return float(pc), float(a), chi2
+    coef, *_ = np.linalg.lstsq(A, b, rcond=None)
+    chi2 = float(np.sum((A @ coef - b) ** 2))
+    return float(coef[0]), float(coef[1]), chi2
 
 
-def bootstrap_fit(sizes, samples, nu, n_boot, rng):
+def bootstrap_fit(sizes, samples, nu, n_boot, rng, correction=False):
     """Fit on the data, errors from resampling the samples of every size."""
     means = np.array([s.mean() for s in samples])
     sems = np.array([s.std(ddof=1) / np.sqrt(s.size) for s in samples])
     sems = np.where(sems > 0, sems, 1e-6)
-    pc, a, chi2 = fit_pc(sizes, means, sems, nu)
+    pc, a, chi2 = fit_pc(sizes, means, sems, nu, correction)
     boot = np.empty((n_boot, 2))
     for k in range(n_boot):
         bm = [s[rng.integers(0, s.size, s.size)].mean() for s in samples]
-        boot[k, :2] = fit_pc(sizes, bm, sems, nu)[:2]
+        boot[k, :2] = fit_pc(sizes, bm, sems, nu, correction)[:2]
     return {
         "nu": nu,
+        "correction": "b / L" if correction else None,
         "p_c": pc,
         "p_c_err": float(boot[:, 0].std(ddof=1)),
         "a": a,
         "a_err": float(boot[:, 1].std(ddof=1)),
         "chi2": chi2,
-        "dof": len(sizes) - 2,
+        "dof": len(sizes) - (3 if correction else 2),
         "n_boot": n_boot,
     }
+
+
+# ---------------------------------------------------------------------------
+# 4. wrapping rigid cluster on the fixed torus
+# ---------------------------------------------------------------------------
+def _first_flag(at, flags):
+    """Index of the first True (flags are monotone), or None."""
+    c = int(np.argmax(flags))
+    return c if flags[c] else None
+
+
+def first_wrapping(L, seed, sample):
+    """Smallest bond counts at which the first n bonds of a random order of
+    the periodic L x L lattice hold a rigid cluster wrapping along x, along y
+    (on the fixed torus); ``(n_x, n_y, torus_counts, sweeps)``.
+
+    One :func:`rigidity.percolation_sweep` with ``wrapping=True`` and
+    checkpoints at every bond count in a window around 0.66 (from the
+    scaling) and every 1/100 of the bonds; wrapping is monotone, so the first
+    wrapping checkpoint is exact when the count before it is a checkpoint
+    too; otherwise a second sweep records every count in between (the
+    window changes the cost, never the answer).
+    """
+    lat = rigidity.triangular_lattice(L, 1.0, periodic=True)
+    order = random_order(L, True, seed, _PART_WRAP, sample)
+    net = rigidity.Network(lat.positions, order, box=tuple(lat.box))
+    m = order.shape[0]
+    half = max(1.2 * float(L) ** (-1.0 / 1.21), 0.01)
+    lo, hi = int(np.floor((0.66 - half) * m)), int(np.ceil((0.66 + half) * m))
+    at = np.unique(np.concatenate([np.arange(lo, hi + 1, dtype=np.int64),
+                                   np.rint(np.linspace(0, m, 101)).astype(np.int64)]))
+    sw = rigidity.percolation_sweep(net, at, wrapping=True)
+    counts, sweeps, out = sw.n_torus_counts, 1, []
+    for flags in (sw.wraps_x, sw.wraps_y):
+        c = _first_flag(at, flags)
+        if c is None:  # pragma: no cover - the full periodic lattice wraps
+            raise RuntimeError("the full periodic lattice does not wrap (a bug)")
+        if c > 0 and at[c - 1] == at[c] - 1:
+            out.append(int(at[c]))
+            continue
+        fine = np.arange(at[c - 1], at[c] + 1, dtype=np.int64)
+        second = rigidity.percolation_sweep(net, fine, wrapping=True)
+        counts += second.n_torus_counts
+        sweeps += 1
+        flags2 = second.wraps_x if len(out) == 0 else second.wraps_y
+        out.append(int(fine[_first_flag(fine, flags2)]))
+    return out[0], out[1], counts, sweeps
+
+
+def p_wrap_samples(L, n_samples, seed):
+    """:func:`first_wrapping` for ``n_samples`` orders: dict of arrays
+    ``x``, ``y``, ``either``, ``both`` (thresholds n / M, M = 3 L^2), and the
+    numbers of torus counts and sweeps."""
+    rows = [first_wrapping(L, seed, s) for s in range(n_samples)]
+    m = 3 * L * L
+    nx = np.array([r[0] for r in rows], dtype=float)
+    ny = np.array([r[1] for r in rows], dtype=float)
+    return ({"x": nx / m, "y": ny / m, "either": np.minimum(nx, ny) / m,
+             "both": np.maximum(nx, ny) / m},
+            int(sum(r[2] for r in rows)), int(sum(r[3] for r in rows)))
 
 
 # ---------------------------------------------------------------------------
@@ -287,96 +360,125 @@ def make_plots(res, out):
     import matplotlib.pyplot as plt
 
     paths = []
-    # (a) floppy modes per site
-    fp = res["floppy"]
-    p, f = np.array(fp["p_grid"]), np.array(fp["f_mean"])
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    pm = np.linspace(0, 2 / 3, 2)
-    ax.plot(pm, 2 - 3 * pm, "k:", lw=1, label="Maxwell 2 - 3p")
-    ax.plot(p, f, "-", color="C0", lw=1.5, label=f"pebble game, L = {fp['L']}")
-    ref_p = np.array(sorted(REFERENCE_F))
-    ref_f = np.array([REFERENCE_F[q] for q in ref_p])
-    ax.plot(ref_p, ref_f, "o", mfc="none", color="C3", label="reference (L = 512)")
-    ax.set_xlabel("p")
-    ax.set_ylabel("F / N")
-    ax.set_xlim(0.4, 1.0)
-    ax.set_ylim(0, 0.85)
-    ax.legend(frameon=False)
-    ins = ax.inset_axes([0.55, 0.45, 0.4, 0.3])
-    sel = (p >= 0.6) & (p <= 0.8)
-    ins.semilogy(p[sel], f[sel], "-", color="C0", lw=1.2)
-    ins.semilogy(ref_p[ref_p >= 0.6], ref_f[ref_p >= 0.6], "o", mfc="none", color="C3", ms=4)
-    ins.axvline(PC_JAVERZAT_NOTARMUZI[0], color="gray", lw=0.7, ls="--")
-    ins.tick_params(labelsize=7)
-    fig.tight_layout()
-    paths.append(os.path.join(out, "rigidity_percolation_floppy.png"))
-    fig.savefig(paths[-1], dpi=100)
-    plt.close(fig)
-
-    # (b) spanning-cluster fraction
-    pi = res["p_inf"]
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    for c in pi["curves"]:
-        ax.plot(pi["p_grid"], c, "-", color="C0", alpha=0.3, lw=0.8)
-    ax.plot(pi["p_grid"], pi["mean"], "o-", color="C0", ms=3,
-            label=f"open L = {pi['L']}, {len(pi['curves'])} samples")
-    ax.axvline(PC_JAVERZAT_NOTARMUZI[0], color="gray", lw=0.8, ls="--", label="p_c = 0.66027")
-    ax.set_xlabel("p")
-    ax.set_ylabel("P_inf (largest spanning rigid cluster / N)")
-    ax.legend(frameon=False, loc="upper left")
-    fig.tight_layout()
-    paths.append(os.path.join(out, "rigidity_percolation_pinf.png"))
-    fig.savefig(paths[-1], dpi=100)
-    plt.close(fig)
-
-    # (c) finite-size scaling of p_span
-    sp = res["p_span"]
-    sizes = np.array(sp["sizes"], dtype=float)
-    means, sems = np.array(sp["mean"]), np.array(sp["sem"])
-    fits = {f["nu"]: f for f in sp["fits"]}
-    nu0 = NU_VALUES[0]
-    x = sizes ** (-1.0 / nu0)
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    ax.errorbar(x, means, yerr=sems, fmt="o", color="C0", capsize=3,
-                label="p_span(L), open lattice")
-    for L, xi, yi in zip(sp["sizes"], x, means):
-        ax.annotate(f"L={L}", (xi, yi), textcoords="offset points", xytext=(6, -10), fontsize=7)
-    xx = np.linspace(0, x.max() * 1.05, 100)
-    for nu, style in zip(NU_VALUES, ("-", "--")):
-        ft = fits[nu]
-        # same x axis (L^(-1/1.21)) for both: L^(-1/nu) = x^(nu0/nu)
-        ax.plot(xx, ft["p_c"] + ft["a"] * xx ** (nu0 / nu), style, color="C1", lw=1,
-                label=f"fit nu={nu}: p_c = {ft['p_c']:.4f} +- {ft['p_c_err']:.4f}")
-    ax.axhline(PC_JAVERZAT_NOTARMUZI[0], color="gray", lw=0.8, ls=":", label="p_c = 0.6602741")
-    ax.set_xlabel(f"L^(-1/{nu0})")
-    ax.set_ylabel("p_span")
-    ax.set_xlim(0, None)
-    ax.legend(frameon=False, fontsize=8, loc="upper left")
-    fig.tight_layout()
-    paths.append(os.path.join(out, "rigidity_percolation_pspan.png"))
-    fig.savefig(paths[-1], dpi=100)
-    plt.close(fig)
-
-    # (d) the same sweeps: overconstrained bonds and floppy modes on the open lattice
-    cv = sp["curves"]
-    pg = np.array(cv["p_grid"])
-    sel = (pg >= 0.5) & (pg <= 0.85)
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.8))
-    for i, row in enumerate(cv["per_size"]):
-        lab = f"open L = {row['L']} ({row['n_samples']})"
-        a1.plot(pg[sel], np.array(row["overconstrained_mean"])[sel], "-", color=f"C{i}", lw=1.2,
-                label=lab)
-        a2.semilogy(pg[sel], np.array(row["f_mean"])[sel], "-", color=f"C{i}", lw=1.2, label=lab)
-    for ax in (a1, a2):
-        ax.axvline(PC_JAVERZAT_NOTARMUZI[0], color="gray", lw=0.7, ls="--")
+    if "floppy" in res:
+        # (a) floppy modes per site
+        fp = res["floppy"]
+        p, f = np.array(fp["p_grid"]), np.array(fp["f_mean"])
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        pm = np.linspace(0, 2 / 3, 2)
+        ax.plot(pm, 2 - 3 * pm, "k:", lw=1, label="Maxwell 2 - 3p")
+        ax.plot(p, f, "-", color="C0", lw=1.5, label=f"pebble game, L = {fp['L']}")
+        ref_p = np.array(sorted(REFERENCE_F))
+        ref_f = np.array([REFERENCE_F[q] for q in ref_p])
+        ax.plot(ref_p, ref_f, "o", mfc="none", color="C3", label="reference (L = 512)")
         ax.set_xlabel("p")
-    a1.set_ylabel("overconstrained bonds / M")
-    a2.set_ylabel("F / N")
-    a1.legend(frameon=False, fontsize=8)
-    fig.tight_layout()
-    paths.append(os.path.join(out, "rigidity_percolation_sweep.png"))
-    fig.savefig(paths[-1], dpi=100)
-    plt.close(fig)
+        ax.set_ylabel("F / N")
+        ax.set_xlim(0.4, 1.0)
+        ax.set_ylim(0, 0.85)
+        ax.legend(frameon=False)
+        ins = ax.inset_axes([0.55, 0.45, 0.4, 0.3])
+        sel = (p >= 0.6) & (p <= 0.8)
+        ins.semilogy(p[sel], f[sel], "-", color="C0", lw=1.2)
+        ins.semilogy(ref_p[ref_p >= 0.6], ref_f[ref_p >= 0.6], "o", mfc="none", color="C3", ms=4)
+        ins.axvline(PC_JAVERZAT_NOTARMUZI[0], color="gray", lw=0.7, ls="--")
+        ins.tick_params(labelsize=7)
+        fig.tight_layout()
+        paths.append(os.path.join(out, "rigidity_percolation_floppy.png"))
+        fig.savefig(paths[-1], dpi=100)
+        plt.close(fig)
+
+    if "p_inf" in res:
+        # (b) spanning-cluster fraction
+        pi = res["p_inf"]
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        for c in pi["curves"]:
+            ax.plot(pi["p_grid"], c, "-", color="C0", alpha=0.3, lw=0.8)
+        ax.plot(pi["p_grid"], pi["mean"], "o-", color="C0", ms=3,
+                label=f"open L = {pi['L']}, {len(pi['curves'])} samples")
+        ax.axvline(PC_JAVERZAT_NOTARMUZI[0], color="gray", lw=0.8, ls="--", label="p_c = 0.66027")
+        ax.set_xlabel("p")
+        ax.set_ylabel("P_inf (largest spanning rigid cluster / N)")
+        ax.legend(frameon=False, loc="upper left")
+        fig.tight_layout()
+        paths.append(os.path.join(out, "rigidity_percolation_pinf.png"))
+        fig.savefig(paths[-1], dpi=100)
+        plt.close(fig)
+
+    if "p_span" in res:
+        # (c) finite-size scaling of p_span
+        sp = res["p_span"]
+        sizes = np.array(sp["sizes"], dtype=float)
+        means, sems = np.array(sp["mean"]), np.array(sp["sem"])
+        fits = {f["nu"]: f for f in sp["fits"]}
+        nu0 = NU_VALUES[0]
+        x = sizes ** (-1.0 / nu0)
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        ax.errorbar(x, means, yerr=sems, fmt="o", color="C0", capsize=3,
+                    label="p_span(L), open lattice")
+        for L, xi, yi in zip(sp["sizes"], x, means):
+            ax.annotate(f"L={L}", (xi, yi), textcoords="offset points", xytext=(6, -10), fontsize=7)
+        xx = np.linspace(0, x.max() * 1.05, 100)
+        for nu, style in zip(NU_VALUES, ("-", "--")):
+            ft = fits[nu]
+            # same x axis (L^(-1/1.21)) for both: L^(-1/nu) = x^(nu0/nu)
+            ax.plot(xx, ft["p_c"] + ft["a"] * xx ** (nu0 / nu), style, color="C1", lw=1,
+                    label=f"fit nu={nu}: p_c = {ft['p_c']:.4f} +- {ft['p_c_err']:.4f}")
+        ax.axhline(PC_JAVERZAT_NOTARMUZI[0], color="gray", lw=0.8, ls=":", label="p_c = 0.6602741")
+        ax.set_xlabel(f"L^(-1/{nu0})")
+        ax.set_ylabel("p_span")
+        ax.set_xlim(0, None)
+        ax.legend(frameon=False, fontsize=8, loc="upper left")
+        fig.tight_layout()
+        paths.append(os.path.join(out, "rigidity_percolation_pspan.png"))
+        fig.savefig(paths[-1], dpi=100)
+        plt.close(fig)
+
+        # (d) the same sweeps: overconstrained bonds and floppy modes on the open lattice
+        cv = sp["curves"]
+        pg = np.array(cv["p_grid"])
+        sel = (pg >= 0.5) & (pg <= 0.85)
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.8))
+        for i, row in enumerate(cv["per_size"]):
+            lab = f"open L = {row['L']} ({row['n_samples']})"
+            a1.plot(pg[sel], np.array(row["overconstrained_mean"])[sel], "-", color=f"C{i}", lw=1.2,
+                    label=lab)
+            a2.semilogy(pg[sel], np.array(row["f_mean"])[sel], "-", color=f"C{i}", lw=1.2,
+                        label=lab)
+        for ax in (a1, a2):
+            ax.axvline(PC_JAVERZAT_NOTARMUZI[0], color="gray", lw=0.7, ls="--")
+            ax.set_xlabel("p")
+        a1.set_ylabel("overconstrained bonds / M")
+        a2.set_ylabel("F / N")
+        a1.legend(frameon=False, fontsize=8)
+        fig.tight_layout()
+        paths.append(os.path.join(out, "rigidity_percolation_sweep.png"))
+        fig.savefig(paths[-1], dpi=100)
+        plt.close(fig)
+    if "p_wrap" in res:  # (e) wrapping thresholds on the fixed torus
+        wp = res["p_wrap"]
+        nu0 = NU_VALUES[0]
+        sizes = np.array(wp["sizes"], dtype=float)
+        x = sizes ** (-1.0 / nu0)
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        for k, col in (("either", "C0"), ("both", "C2")):
+            means = np.array([r[k]["mean"] for r in wp["per_size"]])
+            sems = np.array([r[k]["sem"] for r in wp["per_size"]])
+            ax.errorbar(x, means, yerr=sems, fmt="o", color=col, capsize=3,
+                        label=f"p_wrap ({k}), torus")
+            ft = wp["fits"][k][0]
+            xx = np.linspace(0, x.max() * 1.05, 100)
+            ax.plot(xx, ft["p_c"] + ft["a"] * xx, "-", color=col, lw=1,
+                    label=f"fit nu={ft['nu']}: p_c = {ft['p_c']:.4f} +- {ft['p_c_err']:.4f}")
+        ax.axhline(PC_JAVERZAT_NOTARMUZI[0], color="gray", lw=0.8, ls=":",
+                   label="p_c = 0.6602741")
+        ax.set_xlabel(f"L^(-1/{nu0})")
+        ax.set_ylabel("p_wrap")
+        ax.set_xlim(0, None)
+        ax.legend(frameon=False, fontsize=8)
+        fig.tight_layout()
+        paths.append(os.path.join(out, "rigidity_percolation_pwrap.png"))
+        fig.savefig(paths[-1], dpi=100)
+        plt.close(fig)
     return paths
 
 
@@ -400,6 +502,13 @@ def parse_args(argv=None):
                     help="open L for P_inf(p) (default: the largest of --sizes)")
     ap.add_argument("--pinf-samples", type=int, default=None,
                     help="samples for P_inf(p) (default 2)")
+    ap.add_argument("--wrap-sizes", type=int, nargs="+", default=None,
+                    help="periodic sizes L for the wrapping threshold (even; default 32 64 128)")
+    ap.add_argument("--wrap-samples", type=int, nargs="+", default=None,
+                    help="samples per size for the wrapping threshold: one number or one per "
+                    "size (default 100 60 30)")
+    ap.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS),
+                    help="which parts to run (default all)")
     ap.add_argument("--n-boot", type=int, default=2000, help="bootstrap resamples for the fit")
     ap.add_argument("--seed", type=int, default=2025, help="random seed (default 2025)")
     here = os.path.dirname(os.path.abspath(__file__))
@@ -412,10 +521,11 @@ def parse_args(argv=None):
 
     if args.quick:
         defaults = dict(sizes=[16, 24, 32], samples=[8], f_size=32, f_samples=4,
-                        pinf_size=32, pinf_samples=2)
+                        pinf_size=32, pinf_samples=2, wrap_sizes=[8, 12, 16], wrap_samples=[6])
     else:
         defaults = dict(sizes=[64, 128, 256, 512], samples=[400, 160, 60, 24], f_size=512,
-                        f_samples=3, pinf_size=None, pinf_samples=2)
+                        f_samples=3, pinf_size=None, pinf_samples=2, wrap_sizes=[32, 64, 128],
+                        wrap_samples=[100, 60, 30])
     for k, v in defaults.items():
         if getattr(args, k) is None:
             setattr(args, k, v)
@@ -425,6 +535,14 @@ def parse_args(argv=None):
         args.samples = args.samples * len(args.sizes)
     if len(args.samples) != len(args.sizes):
         ap.error("--samples needs one number, or one per size")
+    if len(args.wrap_samples) == 1:
+        args.wrap_samples = args.wrap_samples * len(args.wrap_sizes)
+    if len(args.wrap_samples) != len(args.wrap_sizes):
+        ap.error("--wrap-samples needs one number, or one per size")
+    if "wrap" in args.parts and (min(args.wrap_sizes) < 4 or any(L % 2 for L in args.wrap_sizes)
+                                 or len(args.wrap_sizes) < 2 or min(args.wrap_samples) < 2):
+        ap.error("--wrap-sizes: at least two, even and >= 4 (periodic lattice), with >= 2 "
+                 "samples each")
     if min(args.sizes) < 2 or min(args.samples) < 2:
         ap.error("sizes and samples must be >= 2 (errors need two samples)")
     if len(args.sizes) < 2:
@@ -440,16 +558,39 @@ def run(args):
     res = {
         "config": {k: getattr(args, k) for k in
                    ("sizes", "samples", "f_size", "f_samples", "pinf_size", "pinf_samples",
-                    "n_boot", "seed", "quick")},
+                    "wrap_sizes", "wrap_samples", "parts", "n_boot", "seed", "quick")},
         "conventions": {
             "p": "first round(p*M) bonds of a random order present; M = bonds of the full lattice",
             "F": "PebbleGame.dof, including the 3 trivial motions; N = L^2",
             "p_span": "n_b / M, open lattice, smallest n_b with a rigid cluster touching "
                       "rows 0 and L-1",
+            "p_wrap": "n_w / M, periodic lattice on the fixed torus (M = 3 L^2), smallest n_w "
+                      "with a rigid cluster wrapping along x (y); either = min, both = max",
         },
         "timing_s": {},
     }
 
+    if "floppy" in args.parts:
+        _floppy_part(args, res)
+    if "span" in args.parts:
+        _span_part(args, res)
+    if "pinf" in args.parts:
+        _pinf_part(args, res)
+    if "wrap" in args.parts:
+        _wrap_part(args, res)
+    res["timing_s"]["total_compute"] = time.perf_counter() - t_start
+    json_path = os.path.join(args.out, "rigidity_percolation.json")
+    with open(json_path, "w") as fh:
+        json.dump(res, fh, indent=1)
+    _log(f"\nwrote {json_path}")
+    if not args.no_plot:
+        for path in make_plots(res, args.out):
+            _log(f"wrote {path}")
+    _log(f"total {time.perf_counter() - t_start:.1f} s")
+    return res
+
+
+def _floppy_part(args, res):
     # 1. f(p) on the periodic lattice ------------------------------------------
     t0 = time.perf_counter()
     L = args.f_size
@@ -485,6 +626,23 @@ def run(args):
                      "table": table}
     res["timing_s"]["floppy"] = time.perf_counter() - t0
 
+
+def _fits(sizes, samples, n_boot, rng):
+    """The fits with nu = 1.21 and 1.17, then with a b / L correction (if
+    there are at least four sizes)."""
+    fits = [bootstrap_fit(sizes, samples, nu, n_boot, rng) for nu in NU_VALUES]
+    if len(sizes) >= 4:
+        fits += [bootstrap_fit(sizes, samples, nu, n_boot, rng, correction=True)
+                 for nu in NU_VALUES]
+    for ft in fits:
+        corr = " + b/L" if ft["correction"] else ""
+        _log(f"   fit p_c + a L^(-1/{ft['nu']}){corr}: p_c = {ft['p_c']:.5f} +- "
+             f"{ft['p_c_err']:.5f}, a = {ft['a']:.3f} +- {ft['a_err']:.3f}, "
+             f"chi2 = {ft['chi2']:.2f} / {ft['dof']}")
+    return fits
+
+
+def _span_part(args, res):
     # 2. p_span(L) and p_c -------------------------------------------------------
     t0 = time.perf_counter()
     _log("\n2. spanning threshold p_span = n_b / M on the open lattice (one sweep per sample,"
@@ -510,11 +668,7 @@ def run(args):
         _log(f"   L = {L:4d}: p_span = {ps.mean():.5f} +- {sem:.5f}  (std {ps.std(ddof=1):.5f}, "
              f"{ns} samples, {sweeps} sweeps, {time.perf_counter() - t1:.1f} s)")
     rng = np.random.default_rng([args.seed, 99])
-    fits = [bootstrap_fit(args.sizes, samples, nu, args.n_boot, rng) for nu in NU_VALUES]
-    for ft in fits:
-        _log(f"   fit p_span = p_c + a L^(-1/{ft['nu']}): p_c = {ft['p_c']:.5f} +- "
-             f"{ft['p_c_err']:.5f}, a = {ft['a']:.3f} +- {ft['a_err']:.3f}, "
-             f"chi2 = {ft['chi2']:.2f} / {ft['dof']}")
+    fits = _fits(args.sizes, samples, args.n_boot, rng)
     _log(f"   Jacobs & Thorpe (1995): p_c = {PC_JACOBS_THORPE[0]} +- {PC_JACOBS_THORPE[1]}; "
          f"Javerzat & Notarmuzi (2025): p_c = 0.6602741(4)")
     res["p_span"] = {
@@ -529,6 +683,8 @@ def run(args):
     }
     res["timing_s"]["p_span"] = time.perf_counter() - t0
 
+
+def _pinf_part(args, res):
     # 3. P_inf(p) -----------------------------------------------------------------
     t0 = time.perf_counter()
     L = args.pinf_size
@@ -541,16 +697,36 @@ def run(args):
     _log("   " + "  ".join(f"{q:.3f}:{v:.3f}" for q, v in
                           zip(p_inf_grid[::3], pc.mean(axis=0)[::3])))
 
-    res["timing_s"]["total_compute"] = time.perf_counter() - t_start
-    json_path = os.path.join(args.out, "rigidity_percolation.json")
-    with open(json_path, "w") as fh:
-        json.dump(res, fh, indent=1)
-    _log(f"\nwrote {json_path}")
-    if not args.no_plot:
-        for path in make_plots(res, args.out):
-            _log(f"wrote {path}")
-    _log(f"total {time.perf_counter() - t_start:.1f} s")
-    return res
+
+def _wrap_part(args, res):
+    # 4. p_wrap(L) on the fixed torus ------------------------------------------------
+    t0 = time.perf_counter()
+    _log("\n4. wrapping threshold p_wrap = n_w / M on the periodic lattice, fixed torus (one "
+         "sweep with wrapping=True per sample, exact bond count)")
+    kinds = ("either", "both", "x", "y")
+    per_size, samples = [], {k: [] for k in kinds}
+    for L, ns in zip(args.wrap_sizes, args.wrap_samples):
+        t1 = time.perf_counter()
+        ps, counts, sweeps = p_wrap_samples(L, ns, args.seed)
+        row = {"L": L, "n_samples": ns, "torus_counts": counts, "sweeps": sweeps,
+               "time_s": time.perf_counter() - t1}
+        for k in kinds:
+            samples[k].append(ps[k])
+            row[k] = {"mean": float(ps[k].mean()),
+                      "sem": float(ps[k].std(ddof=1) / np.sqrt(ns)),
+                      "std": float(ps[k].std(ddof=1)), "samples": ps[k].tolist()}
+        per_size.append(row)
+        _log(f"   L = {L:4d}: either {row['either']['mean']:.5f} +- {row['either']['sem']:.5f}, "
+             f"both {row['both']['mean']:.5f} +- {row['both']['sem']:.5f}  ({ns} samples, "
+             f"{counts} torus counts, {sweeps} sweeps, {row['time_s']:.1f} s)")
+    rng = np.random.default_rng([args.seed, 98])
+    fits = {}
+    for k in ("either", "both"):
+        _log(f"   {k}:")
+        fits[k] = _fits(args.wrap_sizes, samples[k], args.n_boot, rng)
+    res["p_wrap"] = {"sizes": list(args.wrap_sizes), "per_size": per_size, "fits": fits,
+                     "p_c_javerzat_notarmuzi_2025": list(PC_JAVERZAT_NOTARMUZI)}
+    res["timing_s"]["p_wrap"] = time.perf_counter() - t0
 
 
 def main(argv=None):

@@ -154,7 +154,8 @@ def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_
     while c < nchk and at[c] == 0:
         out[c, 0] = state[2]
         c += 1
-    for i in range(m):
+    last = at[nchk - 1] if nchk else 0  # bonds after the last checkpoint are not played
+    for i in range(last):
         a = ends[i, 0]
         b = ends[i, 1]
         el = 2 * i

@@ -117,8 +117,41 @@ def test_quick_spanning_fraction(quick_run):
     assert np.all(np.diff(curves, axis=1) >= 0)
     assert curves[:, -1].min() > 0.5  # p = 0.75 is well above p_c
     if plot:
-        for name in ("floppy", "pinf", "pspan", "sweep"):
+        for name in ("floppy", "pinf", "pspan", "sweep", "pwrap"):
             assert (out / f"rigidity_percolation_{name}.png").stat().st_size > 1000
+
+
+def test_quick_wrapping_threshold(quick_run):
+    _, _, _, res = quick_run
+    wp = res["p_wrap"]
+    assert wp["sizes"] == [8, 12, 16]
+    for row in wp["per_size"]:
+        assert row["sweeps"] >= row["n_samples"] == 6
+        x, y = (np.array(row[k]["samples"]) for k in ("x", "y"))
+        assert np.array_equal(row["either"]["samples"], np.minimum(x, y))
+        assert np.array_equal(row["both"]["samples"], np.maximum(x, y))
+        assert all(0.4 < v < 0.9 for v in row["both"]["samples"])
+    for kind in ("either", "both"):
+        assert all(np.isfinite(f["p_c"]) and f["p_c_err"] > 0 for f in wp["fits"][kind])
+
+
+@pytest.mark.parametrize("L, sample", [(6, 0), (8, 1)])
+def test_first_wrapping_matches_linear_scan(rp, L, sample):
+    """The sweep's bisection against one torus count per bond count."""
+    from rigidity.pebble.torus import decompose_torus
+
+    lat = rigidity.triangular_lattice(L, 1.0, periodic=True)
+    order = rp.random_order(L, True, 5, rp._PART_WRAP, sample)
+    first = [None, None]
+    for n in range(order.shape[0] + 1):
+        d = decompose_torus(rigidity.Network(lat.positions, order[:n], box=lat.box))
+        for ax, w in enumerate((d.wraps_x.any(), d.wraps_y.any())):
+            if w and first[ax] is None:
+                first[ax] = n
+        if None not in first:
+            break
+    nx, ny, counts, sweeps = rp.first_wrapping(L, 5, sample)
+    assert (nx, ny) == tuple(first) and counts > 0 and sweeps >= 1
 
 
 def _brute_first_spanning(rp, order, L):
