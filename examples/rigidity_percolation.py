@@ -353,6 +353,13 @@ def p_inf_curve(L, seed, sample, p_grid):
 # ---------------------------------------------------------------------------
 # plots
 # ---------------------------------------------------------------------------
+def _sidecar(png, data, res):
+    """The numbers a figure plots, as JSON beside its PNG (same stem)."""
+    with open(os.path.splitext(png)[0] + ".json", "w") as fh:
+        json.dump({"figure": os.path.basename(png), "conventions": res.get("conventions"),
+                   "data": data}, fh, indent=1)
+
+
 def make_plots(res, out):
     import matplotlib
 
@@ -385,6 +392,7 @@ def make_plots(res, out):
         fig.tight_layout()
         paths.append(os.path.join(out, "rigidity_percolation_floppy.png"))
         fig.savefig(paths[-1], dpi=100)
+        _sidecar(paths[-1], res["floppy"], res)
         plt.close(fig)
 
     if "p_inf" in res:
@@ -402,6 +410,7 @@ def make_plots(res, out):
         fig.tight_layout()
         paths.append(os.path.join(out, "rigidity_percolation_pinf.png"))
         fig.savefig(paths[-1], dpi=100)
+        _sidecar(paths[-1], res["p_inf"], res)
         plt.close(fig)
 
     if "p_span" in res:
@@ -431,6 +440,7 @@ def make_plots(res, out):
         fig.tight_layout()
         paths.append(os.path.join(out, "rigidity_percolation_pspan.png"))
         fig.savefig(paths[-1], dpi=100)
+        _sidecar(paths[-1], {k: v for k, v in res["p_span"].items() if k != "curves"}, res)
         plt.close(fig)
 
         # (d) the same sweeps: overconstrained bonds and floppy modes on the open lattice
@@ -453,6 +463,7 @@ def make_plots(res, out):
         fig.tight_layout()
         paths.append(os.path.join(out, "rigidity_percolation_sweep.png"))
         fig.savefig(paths[-1], dpi=100)
+        _sidecar(paths[-1], res["p_span"]["curves"], res)
         plt.close(fig)
     if "p_wrap" in res:  # (e) wrapping thresholds on the fixed torus
         wp = res["p_wrap"]
@@ -478,6 +489,7 @@ def make_plots(res, out):
         fig.tight_layout()
         paths.append(os.path.join(out, "rigidity_percolation_pwrap.png"))
         fig.savefig(paths[-1], dpi=100)
+        _sidecar(paths[-1], res["p_wrap"], res)
         plt.close(fig)
     return paths
 

@@ -1,0 +1,86 @@
+"""Pool stored spanning thresholds of two runs of ``rigidity_percolation.py`` and refit p_c.
+
+Both runs draw their random orders from the same streams (per seed, L and sample), so where
+both hold samples of one L the shorter list must be a prefix of the longer: the script checks
+it and stops if not.  Sizes are taken from the base run, plus those of the second run above
+the base's largest size.  Fits: ``bootstrap_fit`` of the example (p_c + a L^(-1/nu), with and
+without a b/L correction, all sizes and without the smallest), 2000 resamples.
+
+Run (from the repository root)::
+
+    python examples/rigidity_percolation_combine.py \\
+        examples/figures/rigidity_percolation.json \\
+        examples/figures/rigidity_percolation_pspan1024.json \\
+        examples/figures/rigidity_percolation_span_combined.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import sys
+
+import numpy as np
+
+
+def _example():
+    here = os.path.dirname(os.path.abspath(__file__))
+    spec = importlib.util.spec_from_file_location(
+        "rigidity_percolation", os.path.join(here, "rigidity_percolation.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def combine(base, extra, n_boot=2000, seed=(2025, 99)):
+    """Pooled samples and fits (a dict like the example's ``p_span`` part)."""
+    rp = _example()
+    for rn in extra:
+        for ro in base:
+            if ro["L"] == rn["L"]:
+                k = min(len(rn["samples"]), len(ro["samples"]))
+                if ro["samples"][:k] != rn["samples"][:k]:
+                    raise SystemExit(f"L = {rn['L']}: the runs' samples differ; "
+                                     "they do not share random streams")
+    top = max(r["L"] for r in base)
+    rows = list(base) + [r for r in extra if r["L"] > top]
+    sizes = [r["L"] for r in rows]
+    samples = [np.array(r["samples"]) for r in rows]
+    out = {"sizes": sizes, "n_samples": [len(s) for s in samples],
+           "mean": [float(s.mean()) for s in samples],
+           "sem": [float(s.std(ddof=1) / np.sqrt(len(s))) for s in samples], "fits": []}
+    rng = np.random.default_rng(list(seed))
+    for sel in (slice(None), slice(1, None)):
+        for corr in (False, True):
+            for nu in rp.NU_VALUES:
+                if corr and len(sizes[sel]) < 4:
+                    continue
+                f = rp.bootstrap_fit(sizes[sel], samples[sel], nu, n_boot, rng, correction=corr)
+                f["sizes"] = sizes[sel]
+                out["fits"].append(f)
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("base", help="JSON of a run (its p_span part)")
+    ap.add_argument("extra", help="JSON of a second run with larger sizes")
+    ap.add_argument("out", help="JSON to write")
+    ap.add_argument("--n-boot", type=int, default=2000)
+    args = ap.parse_args(argv)
+    with open(args.base) as fh:
+        base = json.load(fh)["p_span"]["per_size"]
+    with open(args.extra) as fh:
+        extra = json.load(fh)["p_span"]["per_size"]
+    out = combine(base, extra, n_boot=args.n_boot)
+    for f in out["fits"]:
+        print(f["sizes"], f.get("nu"), round(f["p_c"], 5), "+-", round(f["p_c_err"], 5))
+    with open(args.out, "w") as fh:
+        json.dump(out, fh, indent=1)
+    return out
+
+
+if __name__ == "__main__":
+    sys.exit(main() and 0)
