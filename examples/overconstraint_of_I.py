@@ -151,7 +151,7 @@ def run(a):
     os.makedirs(d, exist_ok=True)
     n_s = a.samples + [a.samples[-1]] * (len(a.H) - len(a.samples))
     for H, ns in zip(a.H, n_s):
-        for j in range(ns):
+        for j in range(a.first_sample, ns):
             path = os.path.join(d, f"{a.tag}H{H}_s{j}.json")
             key = {"H": H, "W": H, "dR": a.dR, "seed": [a.seed, H, j],
                    "I": [("inf" if math.isinf(x) else x) for x in Is]}
@@ -240,6 +240,41 @@ def _layer_fit(points, lo, hi, samples_of, n_boot=1000):
             "bins_I_loc": x.tolist(), "bins_O": y.tolist()}
 
 
+def dem_comparison(runs, path=None):
+    """The LAMMPS piles of ``lammps_piles.json`` against the stiff pile's mean curve.
+
+    The pile curve is the ``dR = 0.1`` run of the largest ``H`` with >= 2
+    samples, interpolated linearly in ``ln I`` (``ln`` of the mean overlap).
+    Two predictions per DEM pile: at the DEM's ``I`` (the paper's control
+    parameter), and at the DEM's mean overlap for a pile of the DEM's
+    polydispersity ``d`` (the stiff pile is invariant under ``dR -> c dR``,
+    ``lambda -> lambda / c`` at fixed ``I``, so its overlaps scale as ``dR``:
+    ``<delta>(I; d) = <delta>(I; 0.1) d / 0.1``).
+    """
+    path = os.path.join(HERE, "figures", "lammps_piles.json") if path is None else path
+    if not os.path.exists(path):
+        return None
+    cand = [(H, k) for k in runs for H in [k[1]] if k[0] == 0.1 and len(runs[k]) >= 2]
+    if not cand:
+        return None
+    k = max(cand)[1]
+    I = np.array([math.inf if x == "inf" else x for x in k[2]])
+    fin = np.isfinite(I)
+    O = np.array([[e["O_v"] for e in s] for s in runs[k]])[:, fin].mean(axis=0)
+    ov = np.array([[e["mean_overlap"] for e in s] for s in runs[k]])[:, fin].mean(axis=0)
+    with open(path) as fh:
+        rows = json.load(fh)["rows"]
+    out = []
+    for r in rows:
+        at_I = float(np.interp(math.log(r["I"]), np.log(I[fin]), O))
+        x = np.log(ov * r["poly"] / 0.1)[::-1]          # increasing overlap
+        at_ov = float(np.interp(math.log(r["mean_overlap"]), x, O[::-1]))
+        out.append({"kn": r["kn"], "poly": r["poly"], "seed": r["seed"], "I": r["I"],
+                    "mean_overlap": r["mean_overlap"], "O_v_dem": r["O_v_dem"],
+                    "O_v_pile_at_I": at_I, "O_v_pile_at_overlap": at_ov})
+    return {"pile_H": k[1], "pile_samples": len(runs[k]), "rows": out}
+
+
 def report(a):
     runs = _load(a.out)
     if not runs:
@@ -289,6 +324,7 @@ def report(a):
     for (dR, H), P in sorted(layer_pts.items()):
         lf = _layer_fit(P[:, :2], a.fit_lo, a.fit_hi, P[:, 2])
         lfits.append({"dR": dR, "H": H, **(lf or {"alpha": None})})
+    dem = dem_comparison(runs)
     try:
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=HERE,
                                 capture_output=True, text=True).stdout.strip()
@@ -302,7 +338,7 @@ def report(a):
            "commit": commit, "machine": platform.machine(), "cpus": os.cpu_count(),
            "load_average": list(os.getloadavg()), "fit_range": [a.fit_lo, a.fit_hi],
            "rows": rows, "tail_fits": fits, "layer_tail_fits": lfits,
-           "last_redundant": last, "depth_bands": depth_rows}
+           "last_redundant": last, "depth_bands": depth_rows, "dem_comparison": dem}
     with open(os.path.join(a.out, "overconstraint_of_I.json"), "w") as fh:
         json.dump(res, fh, indent=1)
     for r in fits:
@@ -348,7 +384,7 @@ def _plot(a, runs, layer_pts):
         for poly, mk in ((0.1, "k^"), (0.02, "kv")):
             r = [x for x in rows if x["poly"] == poly]
             ax[2].plot([x["mean_overlap"] for x in r], [x["O_v_dem"] for x in r], mk, ms=5,
-                       mfc="none", label=f"LAMMPS DEM, d = {poly} (600 disks)")
+                       mfc="none", label=f"LAMMPS DEM, d = {poly} ({r[0]['n_free']} disks)")
     ax[0].set_xscale("log")
     ax[0].set_xlabel(r"$I = \lambda k\,\delta R/(W H)$")
     ax[0].set_ylabel(r"$O_v$ (redundant contacts per site)")
@@ -374,6 +410,8 @@ def main(argv=None):
     ap.add_argument("--H", type=int, nargs="+", default=[8, 16, 32])
     ap.add_argument("--samples", type=int, nargs="+", default=[8],
                     help="samples per H (one number, or one per H)")
+    ap.add_argument("--first-sample", type=int, default=0,
+                    help="start at this sample index (to split one H over processes)")
     ap.add_argument("--dR", type=float, default=0.1)
     ap.add_argument("--I", type=float, nargs="+", default=DEFAULT_I)
     ap.add_argument("--seed", type=int, default=0)
