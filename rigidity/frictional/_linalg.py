@@ -11,7 +11,8 @@ import numpy as np
 
 from . import _kernels as K
 
-__all__ = ["random_prime", "regions", "residues", "solve_mod_p", "system"]
+__all__ = ["dissection_order", "random_prime", "regions", "residues", "solve_mod_p",
+           "system"]
 
 
 def _is_prime(q: int) -> bool:
@@ -62,6 +63,58 @@ def _disk_order(fn):
     return np.asarray(reverse_cuthill_mckee(A + A.T, symmetric_mode=True), dtype=np.int64)
 
 
+#: parts of at most this many disks are not cut further by the dissection
+ND_LEAF = 64
+
+
+def _dissection_order(fn, leaf=None):
+    """Nested-dissection order of the disks by recursive coordinate
+    bisection: the box of a part is cut at the median of its longer side;
+    the disks of the lower half with a contact into the upper half (the
+    separator) go last, each half is ordered the same way first.  Low fill
+    for the elimination of the transposed matrix (the self-stresses), where
+    a reverse Cuthill-McKee order fills like a band.  Periodic packings use
+    the stored (wrapped) coordinates: the cuts are then still separators of
+    the contact graph, only larger ones."""
+    leaf = ND_LEAF if leaf is None else leaf
+    n, c = fn.n_disks, fn.contacts
+    out = np.empty(n, dtype=np.int64)
+    if c.shape[0] == 0 or n <= leaf:
+        return np.arange(n, dtype=np.int64)
+    x = fn.positions
+    ends = np.concatenate([c[:, 0], c[:, 1]])
+    nbr_all = np.concatenate([c[:, 1], c[:, 0]])
+    srt = np.argsort(ends, kind="stable")
+    nbr_all = nbr_all[srt]
+    ip = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(ends, minlength=n), out=ip[1:])
+    upper = np.zeros(n, dtype=bool)
+    stack = [(np.arange(n, dtype=np.int64), 0)]
+    while stack:
+        idx, lo = stack.pop()
+        if idx.size <= leaf:
+            out[lo:lo + idx.size] = idx
+            continue
+        pts = x[idx]
+        ax = int(np.ptp(pts[:, 1]) > np.ptp(pts[:, 0]))
+        up = pts[:, ax] > np.median(pts[:, ax])
+        if not up.any() or up.all():  # all on the median: split by index
+            up = np.arange(idx.size) >= idx.size // 2
+        upper[idx[up]] = True
+        low = idx[~up]
+        deg = ip[low + 1] - ip[low]
+        start = np.repeat(ip[low] - np.concatenate([[0], np.cumsum(deg)[:-1]]), deg)
+        nb = nbr_all[start + np.arange(int(deg.sum()))]
+        hit = np.zeros(low.size, dtype=bool)
+        hit[np.repeat(np.arange(low.size), deg)[upper[nb]]] = True
+        upper[idx[up]] = False
+        sep, a, bb = low[hit], low[~hit], idx[up]
+        out[lo + a.size + bb.size:lo + idx.size] = sep
+        stack.append((a, lo))
+        stack.append((bb, lo + a.size))
+    return out
+
+
 def _unwrap_shifts(fn):
     """Integer box shifts per disk that unwrap the positions along a
     breadth-first tree of the contacts (disk j = disk i + contact vector)."""
@@ -100,12 +153,15 @@ def _transpose_csr(ptr, cols, vals, ncols):
     return tptr, rows[order], vals[order]
 
 
-def _system(fn, p):
-    """Residues and CSR rows of the frictional matrix mod p."""
+def _system(fn, p, order=None):
+    """Residues and CSR rows of the frictional matrix mod p, the disks'
+    columns in ``order`` (default: reverse Cuthill-McKee) and the rows in
+    the order of their first disk."""
     n = fn.n_disks
     free = np.ones(n, dtype=bool)
     free[fn.pinned] = False
-    order = _disk_order(fn)
+    if order is None:
+        order = _disk_order(fn)
     pos_in = np.empty(n, dtype=np.int64)
     pos_in[order] = np.arange(n)
     colbase = np.full(n, -1, dtype=np.int64)
@@ -139,16 +195,34 @@ def _system(fn, p):
     return ptr, cols, vals, corder[owner], ncols, colbase, rx, ry
 
 
+def _transposed_echelon(fn, p, order):
+    """Elimination of the transposed matrix (columns of the disks in
+    ``order``): its rank and the data of its left null vectors."""
+    ptr, cols, vals, owner, ncols, *_ = _system(fn, p, order)
+    tptr, tcols, tvals = _transpose_csr(ptr, cols, vals, ncols)
+    return K.echelon_kernel(tptr, tcols, tvals, ptr.shape[0] - 1, p), owner
+
+
 def _solve_mod_p(fn, primes, gen):
-    """Rank at each prime; clusters and self-stress support at the best one."""
+    """Rank at each prime; clusters and self-stress support at the best one.
+
+    The rank at each prime is taken from the elimination of the transposed
+    matrix in nested-dissection order (cheap: few of its rows are
+    dependent).  At the best prime the rows are eliminated once in reverse
+    Cuthill-McKee order (independence flags, motions); the two ranks must
+    agree.  Returns (rank, indep, owner, sig, over_contacts)."""
+    nd = _dissection_order(fn)
     best = None
     for p in primes:
-        ptr, cols, vals, owner, ncols, colbase, rx, ry = _system(fn, p)
-        elim = K.echelon_kernel(ptr, cols, vals, ncols, p)
-        rank = int(elim[0].sum())
+        telim, towner = _transposed_echelon(fn, p, nd)
+        rank = int(telim[0].sum())
         if best is None or rank > best[0]:
-            best = (rank, p, elim, (ptr, cols, vals, owner, ncols, colbase, rx, ry))
-    rank, p, (indep, ls, ll, pc, pv, _), (ptr, cols, vals, owner, ncols, colbase, rx, ry) = best
+            best = (rank, p, telim, towner)
+    rank, p, (tindep, tls, tll, tpc, tpv, _), towner = best
+    ptr, cols, vals, owner, ncols, colbase, rx, ry = _system(fn, p)
+    indep, ls, ll, pc, pv, _ = K.echelon_kernel(ptr, cols, vals, ncols, p)
+    if int(indep.sum()) != rank:  # pragma: no cover - internal consistency check
+        raise RuntimeError("row and column ranks differ mod p (a bug)")
     # two random motions -> per-disk rigid-motion signatures
     sig = np.concatenate([
         K.disk_signature_kernel(
@@ -156,15 +230,13 @@ def _solve_mod_p(fn, primes, gen):
             colbase, rx, ry, p)
         for _ in range(2)], axis=1)
     # two random self-stresses (null vectors of M^T) -> overconstrained rows
-    tptr, tcols, tvals = _transpose_csr(ptr, cols, vals, ncols)
     nrows = ptr.shape[0] - 1
-    tindep, tls, tll, tpc, tpv, _ = K.echelon_kernel(tptr, tcols, tvals, nrows, p)
-    if int(tindep.sum()) != rank:  # pragma: no cover - internal consistency check
-        raise RuntimeError("row and column ranks differ mod p (a bug)")
     over_rows = np.zeros(nrows, dtype=bool)
     for _ in range(2):
         over_rows |= K.kernel_vector_kernel(tls, tll, tpc, tpv, gen.integers(0, p, nrows), p) != 0
-    return rank, indep, owner, sig, over_rows
+    over_contacts = np.zeros(fn.n_contacts, dtype=bool)
+    over_contacts[towner[over_rows]] = True
+    return rank, indep, owner, sig, over_contacts
 
 
 def _regions(n, c, over, pinned):
@@ -199,5 +271,6 @@ def _regions(n, c, over, pinned):
 random_prime = _random_prime
 residues = _residues
 system = _system
+dissection_order = _dissection_order
 solve_mod_p = _solve_mod_p
 regions = _regions

@@ -393,7 +393,7 @@ def decompose_frictional(fnet, *, seed=0, n_primes=N_PRIMES) -> FrictionalDecomp
     rng = random.Random(int(seed) * 1000003 + 16)
     primes = [_random_prime(rng) for _ in range(int(n_primes))]
     gen = np.random.default_rng([int(seed), 16])
-    rank, indep, owner, sig, over_rows = _solve_mod_p(fnet, primes, gen)
+    rank, indep, owner, sig, over = _solve_mod_p(fnet, primes, gen)
     n, m = fnet.n_disks, fnet.n_contacts
     n_free = n - fnet.pinned.shape[0]
     nindep = np.zeros(m, dtype=bool)
@@ -402,8 +402,6 @@ def decompose_frictional(fnet, *, seed=0, n_primes=N_PRIMES) -> FrictionalDecomp
     first[1:] = owner[1:] != owner[:-1]
     nindep[owner[first]] = indep[first]
     tindep[owner[~first]] = indep[~first]
-    over = np.zeros(m, dtype=bool)
-    over[owner[over_rows]] = True
     if n:
         _, inv = np.unique(sig, axis=0, return_inverse=True)
         inv = inv.ravel()

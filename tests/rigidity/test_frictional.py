@@ -113,6 +113,36 @@ def test_relabelling_and_seed_do_not_change_answers(pk, seed):
     assert (d1.overconstrained[cperm] == d2.overconstrained).all()
 
 
+@settings(max_examples=budget(30))
+@given(packings, st.integers(1, 8))
+def test_dissection_order_is_a_permutation(pk, leaf):
+    """The nested-dissection order is a permutation of the disks, however
+    deep the recursion (parts cut down to ``leaf`` disks)."""
+    from rigidity.frictional._linalg import dissection_order
+
+    pos, rad, c, sl, pin = pk
+    fn = FrictionalNetwork(pos, rad, c, sliding=sl, pinned=pin)
+    order = dissection_order(fn, leaf)
+    assert sorted(order.tolist()) == list(range(len(rad)))
+
+
+@settings(max_examples=budget(30))
+@given(packings)
+def test_matches_svd_oracle_with_a_deep_dissection(pk):
+    """The rank and the self-stresses come from an elimination in
+    nested-dissection order; cut down to parts of 2 disks (the default leaf
+    of 64 leaves the small packings of the other tests uncut), the answers
+    still equal the SVD's."""
+    from rigidity.frictional import _linalg
+
+    saved = _linalg.ND_LEAF
+    _linalg.ND_LEAF = 2
+    try:
+        check_against_svd(*pk)
+    finally:
+        _linalg.ND_LEAF = saved
+
+
 @settings(max_examples=budget(20))
 @given(packings, st.floats(3.0, 9.0))
 def test_periodic_image_equals_unwrapped(pk, shift):
