@@ -52,15 +52,28 @@ def _residues(values, p):
 
 
 def _disk_order(fn):
-    """Reverse Cuthill-McKee order of the contact graph (low fill)."""
+    """Reverse Cuthill-McKee order of the contact graph (low fill), swept
+    away from the ground: with pinned disks, the graph gets one ground
+    vertex joined to every pinned disk, and the order is reversed if that
+    vertex is in its second half.  Rows then meet columns already held by
+    the ground, and a dependent row reduces to zero in a few steps: on
+    deposition piles this cut the elimination work 50-fold (2 * 10^4 disks)
+    to 170-fold (10^5 disks) against a sweep from the free surface; on
+    crystals and square growth it costs 2-3 times more work than plain RCM
+    (see docs/frictional_speed.md)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-    n, c = fn.n_disks, fn.contacts
+    n, c, pin = fn.n_disks, fn.contacts, fn.pinned
     if c.shape[0] == 0:
         return np.arange(n, dtype=np.int64)
-    A = coo_matrix((np.ones(c.shape[0]), (c[:, 0], c[:, 1])), shape=(n, n)).tocsr()
-    return np.asarray(reverse_cuthill_mckee(A + A.T, symmetric_mode=True), dtype=np.int64)
+    ii = np.concatenate([c[:, 0], np.full(pin.shape[0], n, dtype=np.int64)])
+    jj = np.concatenate([c[:, 1], pin])
+    A = coo_matrix((np.ones(ii.shape[0]), (ii, jj)), shape=(n + 1, n + 1)).tocsr()
+    order = np.asarray(reverse_cuthill_mckee(A + A.T, symmetric_mode=True), dtype=np.int64)
+    if pin.shape[0] and np.flatnonzero(order == n)[0] > n / 2:
+        order = order[::-1]
+    return order[order != n]
 
 
 #: parts of at most this many disks are not cut further by the dissection

@@ -361,13 +361,17 @@ def decompose_frictional(fnet, *, seed=0, n_primes=N_PRIMES) -> FrictionalDecomp
     can then find a lower rank: in 1 of 180 small crystals with vacancies
     it was lower by 1.
 
-    Cost: sparse elimination mod p with a reverse Cuthill-McKee order of
-    the contact graph.  The rows are eliminated once per prime, the columns
-    once, for the self-stresses.  Fill, and so time, depends on the
-    packing's bandwidth (about sqrt(n) disks in 2D): roughly linear on
-    crystals and dense piles, up to n^2 in the worst case.  Memory is the
-    fill.  This is not a combinatorial near-linear algorithm (see the
-    module notes and ``benchmarks/bench_frictional.py``).
+    Cost: sparse elimination mod p.  The rank at each prime and the
+    self-stresses come from the transposed matrix, eliminated in a
+    nested-dissection order of the disks (recursive coordinate bisection);
+    the rows are eliminated once, at the best prime, in a reverse
+    Cuthill-McKee order swept away from the pinned disks.  Time and memory
+    follow the fill, which depends on the packing: measured near-linear
+    (growth exponent about 1.0-1.2 from 10^3 to 10^5 disks) on crystals,
+    deposition piles and growth packings, with no proven bound (a banded
+    elimination can cost up to n^2).  This is not a combinatorial
+    near-linear algorithm (see the module notes,
+    ``benchmarks/bench_frictional.py`` and docs/frictional_speed.md).
 
     Examples
     --------
