@@ -79,14 +79,16 @@ def packing(n, seed, margin):
 
 
 def timed(fn, repeats):
-    times, out = [], None
+    """``(result, median wall time, median CPU time of this process)``."""
+    times, cpus, out = [], [], None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
         times.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
         if times[0] > 5.0:
             break
-    return out, statistics.median(times)
+    return out, statistics.median(times), statistics.median(cpus)
 
 
 def rel(f, ref):
@@ -100,7 +102,7 @@ def peak_rss_gb():
 
 def plain_clarabel(net, eps, F, lam):
     """One Clarabel call (default settings) on the displacement form; ``lam``
-    None: the rigid-limit LP.  Returns ``(time, status, iterations, forces,
+    None: the rigid-limit LP.  Returns ``((wall, CPU time), status, iterations, forces,
     multipliers, relative residual)``."""
     import clarabel
     import scipy.sparse as sp
@@ -110,7 +112,7 @@ def plain_clarabel(net, eps, F, lam):
     eps, F_all, free, R = _setup(net, eps, F)
     Ff = F_all[free].reshape(-1)
     m, N = R.shape
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     if lam is None:
         P, q, A, b = sp.csc_matrix((N, N)), -Ff, (-R).tocsc(), -eps
         cones = [clarabel.NonnegativeConeT(m)]
@@ -124,13 +126,14 @@ def plain_clarabel(net, eps, F, lam):
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     sol = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
-    t = time.perf_counter() - t0
+    t, c = time.perf_counter() - t0, time.process_time() - c0
     x, z, sl = np.asarray(sol.x), np.asarray(sol.z), np.asarray(sol.s)
     f, mult = z[:m], sl[:m]  # the force and minus the compliance-free gap of each contact
     r = R.T @ f + Ff
     scale = float((abs(R.T) @ np.abs(f) + np.abs(Ff)).max())
     del x
-    return t, str(sol.status), int(sol.iterations), f, mult, float(np.abs(r).max()) / scale, R
+    return (t, c), str(sol.status), int(sol.iterations), f, mult, \
+        float(np.abs(r).max()) / scale, R
 
 
 def wrong_states(f, mult, R, eps, F_free, u, exact_active):
@@ -154,32 +157,33 @@ def run(args):
             if meth == "clarabel":
                 plain_lp = meth
                 continue
-            st, t = timed(lambda meth=meth, net=net, eps=eps, F=F: rigid_limit(
+            st, t, c = timed(lambda meth=meth, net=net, eps=eps, F=F: rigid_limit(
                 net, eps, F, lp_method=meth),
                           args.repeats)
             rl = st if rl is None else rl
             same = bool(np.array_equal(np.asarray(st.active), np.asarray(rl.active)))
             diff = rel(np.asarray(st.forces), np.asarray(rl.forces))
-            lps[meth] = dict(time=t, method=st.method, iterations=st.iterations,
+            lps[meth] = dict(time=t, cpu_time=c, method=st.method, iterations=st.iterations,
                              n_active=int(st.active.sum()), n_redundant=st.n_redundant,
                              same_active=same, force_diff=diff,
                              relative_residual=st.relative_residual, peak_rss_gb=peak_rss_gb())
-            print(f"  rigid_limit(lp_method={meth!r}): {t:.3g} s (ran {st.method}, "
+            print(f"  rigid_limit(lp_method={meth!r}): {t:.3g} s (CPU {c:.3g} s; ran {st.method}, "
                   f"{st.iterations} it.), {int(st.active.sum())} active of <= {2 * n_free}, "
                   f"n_redundant {st.n_redundant}, rel. residual {st.relative_residual:.1e}; "
                   f"vs {args.lp_method[0] if rl is st else lps_first(lps)}: same active {same}, "
                   f"max rel. force diff {diff:.1e}; peak RSS {peak_rss_gb():.2f} GB", flush=True)
         if plain_lp:
-            t, status, it, f, mult, rr, R = plain_clarabel(net, eps, F, None)
+            (t, c), status, it, f, mult, rr, R = plain_clarabel(net, eps, F, None)
             wrong = "—"
             if rl is not None:
                 wrong = wrong_states(f, mult, R, eps, np.asarray(F)[~net.is_pinned].reshape(-1),
                                      np.asarray(rl.displacements)[~net.is_pinned].reshape(-1),
                                      np.asarray(rl.active))
-            lps["clarabel"] = dict(time=t, status=status, iterations=it,
+            lps["clarabel"] = dict(time=t, cpu_time=c, status=status, iterations=it,
                                    relative_residual=rr, wrong_states=wrong)
-            print(f"  plain Clarabel LP: {t:.3g} s ({status}, {it} it.), raw rel. residual "
-                  f"{rr:.1e}, contacts told wrongly {wrong}; peak RSS {peak_rss_gb():.2f} GB",
+            print(f"  plain Clarabel LP: {t:.3g} s (CPU {c:.3g} s; {status}, {it} it.), "
+                  f"raw rel. residual {rr:.1e}, contacts told wrongly {wrong}; "
+                  f"peak RSS {peak_rss_gb():.2f} GB",
                   flush=True)
         base["lp"] = lps
         if not args.I:
@@ -208,27 +212,27 @@ def run(args):
             for name, kw in todo.items():
                 if name not in args.methods or ("initial" in kw and kw["initial"] is None):
                     continue
-                st, t = timed(lambda kw=kw, net=net, eps=eps, F=F, lam=lam: solve_unilateral(
+                st, t, c = timed(lambda kw=kw, net=net, eps=eps, F=F, lam=lam: solve_unilateral(
                     net, 1.0, eps, F, scale=lam, **kw),
                               args.repeats)
-                res[name] = (st, t)
+                res[name] = (st, t, c)
             if "active-set" in res:
                 prev_old = (net.n_bonds, res["active-set"][1])
             refname = next((r for r in ("active-set", "block", "ipm") if r in res), None)
             ref = None if refname is None else res[refname][0]
             if plain is not None:
-                t, status, it, f, mult, rr, R = plain
+                (t, c), status, it, f, mult, rr, R = plain
                 wrong = "—" if ref is None else wrong_states(
                     f, mult, R, eps, np.asarray(F)[~net.is_pinned].reshape(-1),
                     np.asarray(ref.displacements)[~net.is_pinned].reshape(-1),
                     np.asarray(ref.active))
                 row = dict(base, I=I, scale=lam, method="clarabel", solver=status, time=t,
-                           iterations=it, relative_residual=rr, wrong_states=wrong,
+                           cpu_time=c, iterations=it, relative_residual=rr, wrong_states=wrong,
                            reference=refname, peak_rss_gb=peak_rss_gb())
                 rows.append(row)
                 _print(row)
-            for name, (st, t) in res.items():
-                row = dict(base, I=I, scale=lam, method=name, solver=st.method, time=t,
+            for name, (st, t, c) in res.items():
+                row = dict(base, I=I, scale=lam, method=name, solver=st.method, time=t, cpu_time=c,
                            iterations=st.iterations, ipm_iterations=st.ipm_iterations,
                            factorizations=st.factorizations,
                            pebble_games=st.pebble_games, used_lp=st.used_lp,
@@ -259,21 +263,23 @@ _hdr = [False]
 
 def _print(r):
     if not _hdr[0]:
-        print("| disks | contacts | I | method | ran | time [s] | IPM it. | iterations | "
+        print("| disks | contacts | I | method | ran | time [s] | CPU [s] | IPM it. | iterations | "
               "factorisations | LP | active | redundant | rel. residual | "
               "same active, force diff (vs) | peak RSS [GB] |")
-        print("|---:|---:|---:|---|---|---:|---:|---:|---:|---|---:|---:|---:|---|---:|")
+        print("|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---|---:|---:|---:|---|---:|")
         _hdr[0] = True
     head = f"| {r['n_free']} | {r['bonds']} | {r['I']:g} | {r['method']} |"
     if r.get("time") is None:
-        print(head + f" — | — | — | — | — | — | — | — | — | {r['note']} | — |", flush=True)
+        print(head + f" — | — | — | — | — | — | — | — | — | — | {r['note']} | — |", flush=True)
         return
     if r["method"] == "clarabel":
-        print(head + f" {r['solver']} | {r['time']:.3g} | {r['iterations']} | — | — | no | — | "
+        print(head + f" {r['solver']} | {r['time']:.3g} | {r['cpu_time']:.3g} | "
+              f"{r['iterations']} | — | — | no | — | "
               f"— | {r['relative_residual']:.1e} (raw) | {r['wrong_states']} contacts told "
               f"wrongly ({r['reference']}) | {r['peak_rss_gb']:.2f} |", flush=True)
         return
-    print(head + f" {r['solver']} | {r['time']:.3g} | {r['ipm_iterations']} | "
+    print(head + f" {r['solver']} | {r['time']:.3g} | {r['cpu_time']:.3g} | "
+          f"{r['ipm_iterations']} | "
           f"{r['iterations']} | {r['factorizations']} | "
           f"{'yes' if r['used_lp'] else 'no'} | {r['n_active']} | {r['n_redundant']} | "
           f"{r['relative_residual']:.1e} | {'yes' if r['same_active'] else 'NO'}, "

@@ -57,6 +57,11 @@ VERTEX_RTOL = 1e-12
 RIGID_IPM_TOL = 1e-11
 #: at most this many primal simplex pivots from the interior point's basis
 VERTEX_PIVOTS = 50
+#: Clarabel's iterative refinement of each KKT solve: off.  Its output only
+#: identifies the closed contacts (the exact solve and KKT test that follow
+#: decide), and on the 10^4-disk pile of ``benchmarks/bench_contacts.py``
+#: the refinement cost 40 % of the LP's CPU time (same iteration count)
+IPM_REFINEMENT = False
 
 
 class IpmFailed(Exception):
@@ -97,6 +102,7 @@ def clarabel_forces(R, ks_inv, eps, F, tol=None):
     tol = IPM_TOL if tol is None else tol
     settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = tol
     settings.tol_ktratio = min(settings.tol_ktratio, tol)
+    settings.iterative_refinement_enable = IPM_REFINEMENT
     cones = [clarabel.ZeroConeT(N), clarabel.NonnegativeConeT(m)]
     sol = clarabel.DefaultSolver(P, -eps, A, b, cones, settings).solve()
     status = str(sol.status)
