@@ -238,8 +238,8 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     game with the nearest open contacts (smallest ``lam``) until it spans
     the free coordinates; it must be a basis, ``|B| = N`` and no floppy
     mode.  Then ``R_B^T f_B = -F`` and ``R_B u = eps_B`` (one sparse LU of
-    ``R_B^T R_B``, two refinement steps on the square systems) give a basic
-    solution; while it is feasible
+    the square ``R_B``, COLAMD order, two refinement steps on each system)
+    give a basic solution; while it is feasible
     (``f_B >= -STEP_RTOL f_scale``) but some open contact overlaps, primal
     simplex pivots (:func:`_vertex`, at most ``VERTEX_PIVOTS``).  It is
     accepted when every other gap ``eps - R u <= GAP_RTOL l_scale`` and the
@@ -276,23 +276,22 @@ def _vertex(R, eps, F, B, fscale):
     m, N = R.shape
     B = B.copy()
     for it in range(VERTEX_PIVOTS + 1):
-        RB = R[B]
-        try:  # R_B^T f = g and R_B u = h through H = R_B^T R_B (a 2D stiffness pattern)
-            lu = spla.splu((RB.T @ RB).tocsc(), permc_spec="MMD_AT_PLUS_A",
-                           options={"SymmetricMode": True})
+        RB = R[B].tocsc()
+        try:  # R_B^T f = g and R_B u = h: one LU of the square R_B (COLAMD)
+            lu = spla.splu(RB, permc_spec="COLAMD")
         except RuntimeError:  # singular basis (degenerate positions)
             return None
 
         def fsolve(g, RB=RB, lu=lu):
-            x = RB @ lu.solve(g)
+            x = lu.solve(g, trans="T")
             for _ in range(2):
-                x += RB @ lu.solve(g - RB.T @ x)
+                x += lu.solve(g - RB.T @ x, trans="T")
             return x
 
         def usolve(h, RB=RB, lu=lu):
-            x = lu.solve(RB.T @ h)
+            x = lu.solve(h)
             for _ in range(2):
-                x += lu.solve(RB.T @ (h - RB @ x))
+                x += lu.solve(h - RB @ x)
             return x
 
         fB = fsolve(-F)

@@ -1,0 +1,146 @@
+"""Where the time of the interior-point contact solver goes: CPU time of
+``rigid_limit`` and ``solve_unilateral`` and of Clarabel's LP under a few
+settings, on the layered packings of ``benchmarks/bench_contacts.py``.
+
+Run (from the repository root, one thread)::
+
+    OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/profile_contact_ipm.py --n 10000
+    python benchmarks/profile_contact_ipm.py --n 10000 --settings default \
+        iterative_refinement_enable=False equilibrate_enable=False
+    python benchmarks/profile_contact_ipm.py --n 100000 --parts rigid
+
+``--parts``: ``rigid`` (``rigid_limit`` with a CPU-time profile: Clarabel,
+the LU of the vertex check, pebble games), ``refinement`` (``rigid_limit``
+and ``solve_unilateral`` at I = 1 with Clarabel's iterative refinement on,
+then off), ``settings`` (Clarabel's LP alone, force form, tolerance
+``RIGID_IPM_TOL``, once per ``--settings`` entry: ``default`` or
+comma-separated ``name=value`` of ``clarabel.DefaultSettings``).  CPU times
+(``time.process_time``) are printed beside wall times: on a shared machine
+the wall time is that of a process that got only part of a core.  Peak RSS
+is the process's maximum so far.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import pstats
+import resource
+import sys
+import time
+
+import numpy as np
+import scipy.sparse as sp
+from bench_contacts import packing
+
+from rigidity import rigid_limit, solve_unilateral
+from rigidity.mechanics import _contact_ipm
+from rigidity.mechanics._contact_state import _setup
+
+
+def rss_gb():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2
+
+
+def clock(fn):
+    w, c = time.perf_counter(), time.process_time()
+    out = fn()
+    return out, time.perf_counter() - w, time.process_time() - c
+
+
+def part_rigid(net, eps, F):
+    prof = cProfile.Profile(time.process_time)
+    prof.enable()
+    st, w, c = clock(lambda: rigid_limit(net, eps, F))
+    prof.disable()
+    print(f"rigid_limit: {st.method}, {st.iterations} it., {int(st.active.sum())} active, "
+          f"n_redundant {st.n_redundant}, rel. residual {st.relative_residual:.1e}; "
+          f"wall {w:.2f} s, CPU {c:.2f} s, peak RSS {rss_gb():.2f} GB", flush=True)
+    stats = pstats.Stats(prof).stats
+    parts = {"Clarabel solve": "'solve' of 'builtins.DefaultSolver'",
+             "sparse LU (gstrf)": "gstrf", "pebble game": "add_bonds_kernel",
+             "HiGHS (linprog)": "_linprog_highs"}
+    for label, key in parts.items():
+        hits = [(v[1], v[3]) for k, v in stats.items() if key in str(k)]
+        if hits:
+            calls, cpu = sum(h[0] for h in hits), sum(h[1] for h in hits)
+            print(f"  {label}: {calls} calls, CPU {cpu:.2f} s")
+    return st
+
+
+def part_refinement(net, eps, F):
+    saved = _contact_ipm.IPM_REFINEMENT
+    try:
+        for ref in (True, False):
+            _contact_ipm.IPM_REFINEMENT = ref
+            st, w, c = clock(lambda: rigid_limit(net, eps, F))
+            print(f"refinement {ref}: rigid_limit {st.method} wall {w:.2f} s CPU {c:.2f} s",
+                  flush=True)
+            lam = float(np.asarray(st.forces)[st.active].mean()) / float(np.abs(eps).mean())
+            s2, w, c = clock(lambda lam=lam: solve_unilateral(net, 1.0, eps, F, scale=lam))
+            print(f"refinement {ref}: solve_unilateral I=1 {s2.method} wall {w:.2f} s "
+                  f"CPU {c:.2f} s, rel. residual {s2.relative_residual:.1e}", flush=True)
+    finally:
+        _contact_ipm.IPM_REFINEMENT = saved
+
+
+def _value(v):
+    if v in ("True", "False"):
+        return v == "True"
+    for cast in (int, float):
+        try:
+            return cast(v)
+        except ValueError:
+            pass
+    return v
+
+
+def part_settings(net, eps, F, variants):
+    import clarabel
+
+    eps, F_all, free, R = _setup(net, eps, F)
+    Ff = F_all[free].reshape(-1)
+    m, N = R.shape
+    P = sp.csc_matrix((m, m))
+    A = sp.vstack([R.T, -sp.identity(m, format="csr")]).tocsc()
+    b = np.concatenate([-Ff, np.zeros(m)])
+    cones = [clarabel.ZeroConeT(N), clarabel.NonnegativeConeT(m)]
+    tol = _contact_ipm.RIGID_IPM_TOL
+    for variant in variants:
+        s = clarabel.DefaultSettings()
+        s.verbose, s.max_threads = False, 1
+        s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = s.tol_ktratio = tol
+        for item in variant.split(","):
+            if item != "default":
+                name, v = item.split("=")
+                setattr(s, name, _value(v))
+        sol, w, c = clock(lambda s=s: clarabel.DefaultSolver(P, -eps, A, b, cones, s).solve())
+        print(f"Clarabel LP [{variant}]: {sol.status}, {sol.iterations} it., wall {w:.2f} s, "
+              f"CPU {c:.2f} s, peak RSS {rss_gb():.2f} GB", flush=True)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--n", type=int, default=10000)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--margin", type=float, default=0.3)
+    ap.add_argument("--parts", nargs="+", default=["rigid", "refinement", "settings"],
+                    choices=["rigid", "refinement", "settings"])
+    ap.add_argument("--settings", nargs="+",
+                    default=["default", "iterative_refinement_enable=False"])
+    args = ap.parse_args(argv)
+    rigid_limit(*packing(10, args.seed, args.margin))  # numba compilation not timed
+    net, eps, F = packing(args.n, args.seed, args.margin)
+    print(f"{int((~net.is_pinned).sum())} free disks, {net.n_bonds} candidate contacts",
+          flush=True)
+    if "rigid" in args.parts:
+        part_rigid(net, eps, F)
+    if "refinement" in args.parts:
+        part_refinement(net, eps, F)
+    if "settings" in args.parts:
+        part_settings(net, eps, F, args.settings)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
