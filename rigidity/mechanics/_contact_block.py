@@ -124,11 +124,21 @@ def phase_length(n_contacts):
     return max(BLOCK_MAXITER, int(math.ceil(math.sqrt(n_contacts))))
 
 
-def _block_phase(R, ks, eps, F, B0, n_sites, bonds, pinned, count, cap=None):
+def _block_phase(R, ks, eps, F, B0, n_sites, bonds, pinned, count, cap=None, u0=None):
     """At most :func:`phase_length` (or ``cap``) semismooth Newton iterations from the working
     set ``B0`` (see :func:`block_active_set`).  Returns ``(True, f, u)`` at a
     KKT point, else ``(False, why, x, qx, unbounded)``: the reason, the best
-    feasible forces met (``None`` if none) and their objective."""
+    feasible forces met (``None`` if none) and their objective.
+
+    ``u0`` (an interior point's displacements): every sub-network solve is
+    then taken relative to the current ``u`` (``u0`` at the start), i.e. it
+    solves for the correction ``d`` with the mismatch ``eps - R u``.  The
+    forces are the same, but where the working set is floppy (stiff piles at
+    large ``I``: e.g. a layer free to slide, its position fixed only by
+    open contacts) the floppy components of ``u`` stay those of ``u0``
+    instead of the least-norm solve's, which made open contacts overlap by
+    ``~1e9`` times the gap tolerance (so the KKT test failed on the right
+    set).  Without ``u0`` the first solve is absolute, as before."""
     m = R.shape[0]
     escale = float(np.abs(eps).max()) if m else 0.0
     Fscale = float(np.abs(F).max()) if F.size else 0.0
@@ -136,10 +146,17 @@ def _block_phase(R, ks, eps, F, B0, n_sites, bonds, pinned, count, cap=None):
     cap = phase_length(R.shape[0]) if cap is None else cap
     why = f"{cap} block iterations"
     A = np.asarray(B0, dtype=bool).copy()
+    relative = u0 is not None
     u = None
+    ref = None if u0 is None else np.asarray(u0, dtype=np.float64)
     best, since = np.inf, 0
     for _ in range(cap):
-        sol = fast_equality_qp(R, ks, eps, F, A, n_sites, bonds, pinned, count)
+        if ref is None:
+            sol = fast_equality_qp(R, ks, eps, F, A, n_sites, bonds, pinned, count)
+        else:  # the correction d from ref (same forces; floppy components of u kept)
+            sol = fast_equality_qp(R, ks, eps - R @ ref, F, A, n_sites, bonds, pinned, count)
+            if sol is not None:
+                sol = (ref + sol[0], sol[1])
         count.block += 1
         if sol is not None:
             uA, fA = sol
@@ -168,11 +185,13 @@ def _block_phase(R, ks, eps, F, B0, n_sites, bonds, pinned, count, cap=None):
             if u is None:  # the first iterate: start from the sub-network's u
                 u = uA
                 A = eps - R @ u > 0
+                if relative:
+                    ref = u
                 continue
             d = uA - u
         else:
             if u is None:
-                u = np.zeros(R.shape[1])
+                u = np.zeros(R.shape[1]) if ref is None else ref
             gaps, _ = _energy_terms(R, ks, eps, F, u)
             count.factorizations += 1
             d = _regularised_step(R, ks, u, gaps, F, gaps > 0)
@@ -186,6 +205,8 @@ def _block_phase(R, ks, eps, F, B0, n_sites, bonds, pinned, count, cap=None):
             break
         u = u + t * d
         A = eps - R @ u > 0
+        if relative:
+            ref = u
     return False, why, x, qx, False
 
 

@@ -50,6 +50,10 @@ RETRY_IPM_TOL = 1e-12
 #: iterations from that working set (a sweep's warm start) before the
 #: interior point is called
 WARM_MAXITER = 5
+#: equilibrium polish: at most this many refinement steps per factorisation ...
+POLISH_STEPS = 3
+#: ... and the relative diagonal shift of ``H_A`` when it is singular (floppy)
+POLISH_SHIFT = 1e-10
 #: the relative equilibrium residual a rigid-limit basis solve must reach
 VERTEX_RTOL = 1e-12
 #: Clarabel's tolerances for the rigid-limit LP: tighter, as its verdict must
@@ -164,7 +168,7 @@ def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, cou
             raise
         count.ipm += pt.iterations
         closed, _ = closed_contacts(R, eps, F, pt)
-        res = _block_phase(R, ks, eps, F, closed, *args, count, cap=WARM_MAXITER)
+        res = _block_phase(R, ks, eps, F, closed, *args, count, cap=WARM_MAXITER, u0=pt.u)
         if res[0]:
             return res[1], res[2], count.block, \
                 "ipm+polish" if count.block == 1 else "ipm+block"
@@ -182,13 +186,21 @@ def equilibrium_polish(R, ks, F, f, u, count):
 
     For stiff contacts ``eps - R u`` cancels (the gaps are ``~1/I`` of
     ``eps``), so ``R^T f + F`` is ``ks`` times the rounding of ``u``: a
-    relative residual above 1e-12 at ``I ~ 1e3``.  While it exceeds
-    ``VERTEX_RTOL / 10`` (at most two steps): solve ``H_A du = -(R^T f +
-    F)`` with ``H_A = R_A^T K_A R_A`` on the active contacts (one sparse LU)
-    and update ``u += du``, ``f_A += K_A R_A du`` (the update, not a new
-    difference, so the cancellation is not repeated).  Skipped when ``H_A``
-    is singular (a floppy active network) or a step does not lower the
-    residual.  Returns ``(f, u)``."""
+    relative residual of ``~1e-16 I H / dR`` on stiff piles (1e-8 at ``I =
+    1e6``, ``H = 8``).  While it exceeds ``VERTEX_RTOL / 10`` (at most
+    ``POLISH_STEPS`` steps): solve ``H_A du = -(R^T f + F)`` with ``H_A =
+    R_A^T K_A R_A`` on the active contacts (one sparse LU) and update ``u +=
+    du``, ``f_A += K_A R_A du`` (the update, not a new difference, so the
+    cancellation is not repeated).  When ``H_A`` is singular (a floppy
+    active network: at large ``I`` a stiff pile's active contacts leave
+    e.g. a layer free to slide, the loads having no component along it) or
+    its steps do not lower the residual, the same with ``H_A + mu D``
+    (``D = diag(H_A)``, its zeros, sites without active contact, replaced
+    by its maximum; ``mu = POLISH_SHIFT``): the force update ``K_A R_A
+    du`` does not see the floppy components of ``du`` (which the shift
+    leaves at ``~ rounding / mu``), so then only ``f`` is updated and ``u``
+    kept (its own rounding is what is being removed).  A step is taken only
+    if it lowers the residual and keeps ``f_A >= 0``.  Returns ``(f, u)``."""
     import scipy.sparse.linalg as spla
 
     def rel(f):
@@ -201,24 +213,30 @@ def equilibrium_polish(R, ks, F, f, u, count):
     if res <= VERTEX_RTOL / 10 or not A.any():
         return f, u
     RA = R[A]
-    count.factorizations += 1
-    try:
-        lu = spla.splu((RA.T @ sp.diags(ks[A]) @ RA).tocsc(), permc_spec="MMD_AT_PLUS_A",
-                       options={"SymmetricMode": True})
-    except RuntimeError:
-        return f, u
-    for _ in range(2):
-        du = lu.solve(-r)
-        if not np.all(np.isfinite(du)):
-            break
-        g = f.copy()
-        g[A] += ks[A] * (RA @ du)
-        new, r_new = rel(g)
-        if not new < res or g[A].min() < 0:
-            break
-        f, u, res, r = g, u + du, new, r_new
-        if res <= VERTEX_RTOL / 10:
-            break
+    HA = (RA.T @ sp.diags(ks[A]) @ RA).tocsc()
+    D = HA.diagonal()
+    D = np.where(D > 0, D, D.max())  # (a site without active contact: no load on it)
+    for shift in (0.0, POLISH_SHIFT):
+        M = HA if shift == 0.0 else (HA + sp.diags(shift * D)).tocsc()
+        count.factorizations += 1
+        try:
+            lu = spla.splu(M, permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
+        except RuntimeError:
+            continue
+        for _ in range(POLISH_STEPS):
+            du = lu.solve(-r)
+            if not np.all(np.isfinite(du)):
+                break
+            g = f.copy()
+            g[A] += ks[A] * (RA @ du)
+            new, r_new = rel(g)
+            if not new < res or g[A].min() < 0:
+                break
+            f, res, r = g, new, r_new
+            if shift == 0.0:
+                u = u + du
+            if res <= VERTEX_RTOL / 10:
+                return f, u
     return f, u
 
 
