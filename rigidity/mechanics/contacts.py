@@ -172,8 +172,12 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
       are reported as ambiguous, not forced); the exact sub-network solve and
       KKT test on that set decide, and a set that fails goes to at most 5
       block iterations, then once more from a 1e-12 interior point, and only
-      then to the full block method.  An equilibrium polish (two refinement
-      steps on the active network) brings the relative residual to ~1e-16.
+      then to the full block method; the block iterations from the interior
+      point solve relative to its displacements (on a floppy active network
+      their floppy components stay the interior point's).  An equilibrium
+      polish (up to three refinement steps on the active network, a
+      diagonally shifted one where it is floppy) brings the relative
+      residual to ~1e-16.
     * ``"block"``: the primal-dual active-set (semismooth Newton) method of
       Hintermüller, Ito & Kunisch (SIAM J. Optim. 13, 865, 2002), globalised
       by an exact line search on ``E``, with continuation from softer grains
