@@ -51,6 +51,7 @@ reused.  Writes ``ph_wide_piles.png`` and ``ph_wide_piles.json`` in
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import math
 import os
@@ -323,7 +324,9 @@ def main(argv=None):
     with open(path, "w") as fh:
         json.dump(pa.jsonable(res), fh, separators=(",", ":"))
     pa.log(f"wrote {path}")
-    if not args.no_plot:
+    if not args.no_plot and importlib.util.find_spec("matplotlib") is None:
+        pa.log("matplotlib is not installed: no figure (pip install -e \".[plot]\")")
+    elif not args.no_plot:
         png = os.path.join(args.out, f"{stem}.png")
         plot(pa.jsonable(res), png)
         pa.log(f"wrote {png}")

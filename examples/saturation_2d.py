@@ -47,6 +47,7 @@ Writes ``saturation_2d.png`` and ``saturation_2d.json`` in ``--out``::
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import math
 import os
@@ -409,7 +410,9 @@ def main(argv=None):
     with open(path, "w") as fh:
         json.dump(pa.jsonable(res), fh, separators=(",", ":"))
     pa.log(f"wrote {path}")
-    if not args.no_plot:
+    if not args.no_plot and importlib.util.find_spec("matplotlib") is None:
+        pa.log("matplotlib is not installed: no figure (pip install -e \".[plot]\")")
+    elif not args.no_plot:
         png = os.path.join(args.out, "saturation_2d.png")
         plot(pa.jsonable(res), png)
         pa.log(f"wrote {png}")
