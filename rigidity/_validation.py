@@ -14,6 +14,7 @@ import numbers
 import numpy as np
 
 from .exceptions import InvalidNetworkError, InvalidNetworkTypeError
+from .jit import jit
 
 __all__ = [
     "validate_n_sites",
@@ -111,35 +112,94 @@ def validate_bonds(bonds, n_sites: int, duplicates: str = "raise") -> np.ndarray
         raise InvalidNetworkError(f"bonds must have shape (m, 2); got {arr.shape}")
     arr = np.ascontiguousarray(arr, dtype=INDEX_DTYPE)
     if arr.size:
-        out = (arr < 0) | (arr >= n_sites)
-        if out.any():
-            b = int(np.flatnonzero(out.any(axis=1))[0])
+        keep = np.ones(arr.shape[0], dtype=np.bool_)
+        code, i, j = _bond_check_kernel(arr, n_sites, duplicates == "merge", keep)
+        if code == 1:
             raise InvalidNetworkError(
-                f"bond {b} = {arr[b].tolist()} has a site index out of range "
+                f"bond {i} = {arr[i].tolist()} has a site index out of range "
                 f"[0, {n_sites})"
             )
-        loops = arr[:, 0] == arr[:, 1]
-        if loops.any():
-            b = int(np.flatnonzero(loops)[0])
-            raise InvalidNetworkError(f"bond {b} = {arr[b].tolist()} is a self-loop")
-        lo = np.minimum(arr[:, 0], arr[:, 1])
-        hi = np.maximum(arr[:, 0], arr[:, 1])
-        key = lo * np.int64(max(n_sites, 1)) + hi
-        order = np.argsort(key, kind="stable")
-        sk = key[order]
-        dup = np.flatnonzero(sk[1:] == sk[:-1])
-        if dup.size:
-            if duplicates == "raise":
-                first, second = sorted((int(order[dup[0]]), int(order[dup[0] + 1])))
-                raise InvalidNetworkError(
-                    f"duplicate bond: bonds {first} and {second} both join sites "
-                    f"{int(lo[first])} and {int(hi[first])} (pass duplicates='merge' "
-                    "to keep the first of each)"
-                )
-            keep = np.ones(arr.shape[0], dtype=bool)
-            keep[order[dup + 1]] = False
+        if code == 2:
+            raise InvalidNetworkError(f"bond {i} = {arr[i].tolist()} is a self-loop")
+        if code == 3:
+            lo, hi = sorted(arr[i].tolist())
+            raise InvalidNetworkError(
+                f"duplicate bond: bonds {i} and {j} both join sites "
+                f"{lo} and {hi} (pass duplicates='merge' "
+                "to keep the first of each)"
+            )
+        if code == 4:
             arr = np.ascontiguousarray(arr[keep])
     return arr
+
+
+@jit
+def _bond_check_kernel(ends, n, merge, keep):
+    """Range, self-loop and duplicate check of a bond list in O(n + m).
+
+    Returns ``(code, i, j)``: 0 all good; 1 bond ``i`` is the first with an
+    end out of ``[0, n)``; 2 bond ``i`` is the first self-loop; 3 bonds
+    ``i < j`` are the first two copies of the smallest duplicated pair
+    ``(lo, hi)`` (lexicographic); 4 (``merge``) duplicates found, ``keep`` is
+    False on every copy after the first.  Bonds are bucketed by their smaller
+    end with a stable counting sort; within a bucket a copy is detected by a
+    stamp on the larger end (no hashing, no comparison sort).
+    """
+    m = ends.shape[0]
+    loop = -1
+    for i in range(m):
+        a = ends[i, 0]
+        b = ends[i, 1]
+        if a < 0 or a >= n or b < 0 or b >= n:
+            return 1, i, 0
+        if a == b and loop < 0:
+            loop = i
+    if loop >= 0:
+        return 2, loop, 0
+    start = np.zeros(n + 1, dtype=np.int64)
+    for i in range(m):
+        a = ends[i, 0]
+        b = ends[i, 1]
+        start[(a if a < b else b) + 1] += 1
+    for v in range(n):
+        start[v + 1] += start[v]
+    fill = start[:-1].copy()
+    idx = np.empty(m, dtype=np.int64)
+    for i in range(m):
+        a = ends[i, 0]
+        b = ends[i, 1]
+        lo = a if a < b else b
+        idx[fill[lo]] = i
+        fill[lo] += 1
+    mark = fill  # reused: mark[h] == v when (v, h) was met in bucket v
+    mark[:] = -1
+    first = np.empty(n, dtype=np.int64)
+    found = False
+    for v in range(n):
+        best_h = n
+        best_i = -1
+        best_j = -1
+        for t in range(start[v], start[v + 1]):
+            i = idx[t]
+            a = ends[i, 0]
+            b = ends[i, 1]
+            h = a if a > b else b
+            if mark[h] == v:
+                found = True
+                if merge:
+                    keep[i] = False
+                elif h < best_h:
+                    best_h = h
+                    best_i = first[h]
+                    best_j = i
+            else:
+                mark[h] = v
+                first[h] = i
+        if best_i >= 0:
+            return 3, best_i, best_j
+    if found:
+        return 4, 0, 0
+    return 0, 0, 0
 
 
 def validate_pinned(pinned, n_sites: int) -> np.ndarray:

@@ -240,3 +240,22 @@ def canonical_labels_kernel(labels, n_labels):
             nxt += 1
         out[i] = new_of_old[c]
     return out, old_of_new[:nxt].copy()
+
+
+@jit
+def to_input_order_kernel(perm, independent, bond_cluster, over, region):
+    """Scatter the per-bond arrays of a game played in order ``perm`` (the
+    i-th bond played is input bond ``perm[i]``) back to input order, in one
+    pass (no inverse permutation array)."""
+    m = perm.shape[0]
+    ind2 = np.empty(m, dtype=np.bool_)
+    bc2 = np.empty(m, dtype=bond_cluster.dtype)
+    ov2 = np.empty(m, dtype=np.bool_)
+    rg2 = np.empty(m, dtype=region.dtype)
+    for i in range(m):
+        j = perm[i]
+        ind2[j] = independent[i]
+        bc2[j] = bond_cluster[i]
+        ov2[j] = over[i]
+        rg2[j] = region[i]
+    return ind2, bc2, ov2, rg2

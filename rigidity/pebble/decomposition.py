@@ -195,14 +195,11 @@ def burn_clusters(game, perm=None) -> Decomposition:
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"rigid-cluster burn failed with status {status} (a bug)")
     nreg, over, region = C.region_labels_kernel(m, game._uf, game._uf_flag)
-    independent = game._independent[:m].copy()
     if perm is not None:
-        inv = np.empty(m, dtype=np.int64)
-        inv[perm] = np.arange(m, dtype=np.int64)
-        independent = independent[inv]
-        bond_cluster = bond_cluster[inv]
-        over = over[inv]
-        region = region[inv]
+        independent, bond_cluster, over, region = C.to_input_order_kernel(
+            perm, game._independent[:m], bond_cluster, over, region)
+    else:
+        independent = game._independent[:m].copy()
     bond_cluster, old_of_new = C.canonical_labels_kernel(bond_cluster, ncl)
     region, _ = C.canonical_labels_kernel(region, nreg)
     sizes = np.diff(cl_ptr)[old_of_new]

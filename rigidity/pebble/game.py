@@ -24,7 +24,7 @@ from rigidity.network import Network
 
 from . import _game_kernels as K
 from .decomposition import Decomposition, burn_clusters
-from .ordering import bond_order
+from .ordering import ordered_bonds
 from .torus import check_torus_call, decompose_torus
 
 __all__ = ["PebbleGame", "decompose"]
@@ -464,13 +464,14 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
             f"{type(network).__name__}"
         )
     ends = np.ascontiguousarray(ends, dtype=np.int64)
-    perm = None
+    perm = ordered = None
     if order != "given":
-        perm = bond_order(n, ends, positions=positions, method=order, lengths=lengths)
+        perm, ordered = ordered_bonds(n, ends, positions=positions, method=order,
+                                      lengths=lengths)
     game = PebbleGame(n, k=k, l=l, pinned=pin, triangularize=triangularize)
     _check_clusters_defined(game.k, game.l, game.pinned.shape[0])
     if perm is None:
         game._add_validated(ends)
     else:
-        game._add_validated(np.ascontiguousarray(ends[perm]), adopt=True)
+        game._add_validated(ordered, adopt=True)
     return burn_clusters(game, perm)

@@ -31,7 +31,7 @@ from rigidity.exceptions import InvalidNetworkError
 
 from ._ordering_kernels import bucket_order_kernel
 
-__all__ = ["bond_order", "ORDER_METHODS"]
+__all__ = ["bond_order", "ordered_bonds", "ORDER_METHODS"]
 
 ORDER_METHODS = ("auto", "spatial", "labels", "rcm")
 
@@ -86,12 +86,29 @@ def bond_order(n_sites, bonds, positions=None, method="auto", lengths=None):
     >>> bond_order(4, np.array([[2, 3], [0, 1], [1, 2]]), method="labels").tolist()
     [1, 2, 0]
     """
+    return ordered_bonds(n_sites, bonds, positions, method, lengths)[0]
+
+
+def ordered_bonds(n_sites, bonds, positions=None, method="auto", lengths=None):
+    """:func:`bond_order` and the bonds in that order, from one counting sort.
+
+    Returns ``(order, bonds[order])``, or ``(None, None)`` when the bonds are
+    already in that order (``bonds`` as for :func:`bond_order`; the second
+    array is a new C-contiguous int64 array nobody else holds).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> order, b = ordered_bonds(4, np.array([[2, 3], [0, 1], [1, 2]]), method="labels")
+    >>> order.tolist(), b.tolist()
+    ([1, 2, 0], [[0, 1], [1, 2], [2, 3]])
+    """
     if method not in ORDER_METHODS:
         raise InvalidNetworkError(
             f"order must be one of {ORDER_METHODS} or 'given'; got {method!r}")
     m = bonds.shape[0]
     if m < 2:
-        return None
+        return None, None
     if method == "auto":
         if positions is not None:
             method = "spatial"
@@ -108,8 +125,8 @@ def bond_order(n_sites, bonds, positions=None, method="auto", lengths=None):
     elif method == "rcm":
         rank = _rcm_rank(n_sites, bonds)
     else:
-        rank = np.arange(n_sites, dtype=np.int64)
-    order = bucket_order_kernel(rank, bonds)
-    if np.array_equal(order, np.arange(m)):
-        return None
-    return order
+        rank = np.zeros(n_sites, dtype=np.int64)
+    order, out, same = bucket_order_kernel(rank, bonds, method == "labels")
+    if same:
+        return None, None
+    return order, out
