@@ -1505,3 +1505,29 @@ def ldexp_exact(m, e) -> float:
         return q.numerator / q.denominator
     except OverflowError:
         return float(np.copysign(np.inf, m))
+
+
+def bond_check(bonds, n_sites, merge=False):
+    """Oracle of ``rigidity._validation._bond_check_kernel`` by a comparison
+    sort (the validation's former numpy path): ``(code, i, j, keep)``."""
+    arr = np.asarray(bonds, dtype=np.int64).reshape(-1, 2)
+    m = arr.shape[0]
+    keep = np.ones(m, dtype=bool)
+    out = (arr < 0) | (arr >= n_sites)
+    if out.any():
+        return 1, int(np.flatnonzero(out.any(axis=1))[0]), 0, keep
+    loops = arr[:, 0] == arr[:, 1]
+    if loops.any():
+        return 2, int(np.flatnonzero(loops)[0]), 0, keep
+    lo = np.minimum(arr[:, 0], arr[:, 1])
+    hi = np.maximum(arr[:, 0], arr[:, 1])
+    order = np.argsort(lo * max(n_sites, 1) + hi, kind="stable")
+    sk = (lo * max(n_sites, 1) + hi)[order]
+    dup = np.flatnonzero(sk[1:] == sk[:-1])
+    if not dup.size:
+        return 0, 0, 0, keep
+    if not merge:
+        i, j = sorted((int(order[dup[0]]), int(order[dup[0] + 1])))
+        return 3, i, j, keep
+    keep[order[dup + 1]] = False
+    return 4, 0, 0, keep
