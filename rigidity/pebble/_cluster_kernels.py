@@ -39,7 +39,7 @@ def adjacency_kernel(n, ends):
     return indptr, nbr, nbr_bond
 
 
-@jit
+@jit(inline="always")
 def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, pslot,
                queue, state, cl_sites, nsites, move):
     """Is site ``x`` rigid with respect to the pair (a, b), whose l pebbles are

@@ -34,7 +34,7 @@ from rigidity.jit import jit
 GROUND = -2
 
 
-@jit
+@jit(inline="always")
 def _first_free(slot_site, k, v):
     base = v * k
     for s in range(base, base + k):
@@ -43,7 +43,7 @@ def _first_free(slot_site, k, v):
     return -1
 
 
-@jit
+@jit(inline="always")
 def _n_free(slot_site, k, v):
     c = 0
     base = v * k
@@ -53,7 +53,7 @@ def _n_free(slot_site, k, v):
     return c
 
 
-@jit
+@jit(inline="always")
 def _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot):
     """Move the free pebble in slot ``fs`` of site ``w`` to ``root`` along the
     search tree (``par``, ``pslot``), reversing every edge of the path."""
@@ -70,7 +70,7 @@ def _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot):
     slot_elem[xs] = -1
 
 
-@jit
+@jit(inline="always")
 def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
     """Breadth-first search from ``root`` for a free pebble on a site other
     than ``a`` and ``b``; if one is found, reverse the path so the pebble
@@ -84,7 +84,6 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, 
     while head < tail:
         u = queue[head]
         head += 1
-        state[3] += 1
         base = u * k
         for s in range(base, base + k):
             w = slot_site[s]
@@ -97,13 +96,15 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, 
                 fs = _first_free(slot_site, k, w)
                 if fs >= 0:
                     _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot)
+                    state[3] += head
                     return True
             queue[tail] = w
             tail += 1
+    state[3] += head
     return False
 
 
-@jit
+@jit(inline="always")
 def _gather(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
     """Gather free pebbles on ``a`` (up to k) then ``b`` until ``need`` are on
     the pair or no more can be found.  Returns (pebbles on a, pebbles on b)."""
@@ -122,7 +123,7 @@ def _gather(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue, state
     return fa, fb
 
 
-@jit
+@jit(inline="always")
 def _closure(a, b, slot_site, k, stamp, queue, state):
     """Sites reachable from {a, b} in the pebble graph, written to
     ``queue[:r]``; returns ``r``."""
@@ -149,7 +150,7 @@ def _closure(a, b, slot_site, k, stamp, queue, state):
     return tail
 
 
-@jit
+@jit(inline="always")
 def _uf_find(uf, x):
     while uf[x] != x:
         uf[x] = uf[uf[x]]
@@ -157,7 +158,7 @@ def _uf_find(uf, x):
     return x
 
 
-@jit
+@jit(inline="always")
 def _uf_union(uf, uf_flag, x, y):
     rx = _uf_find(uf, x)
     ry = _uf_find(uf, y)
@@ -171,7 +172,7 @@ def _uf_union(uf, uf_flag, x, y):
     return rx
 
 
-@jit
+@jit(inline="always")
 def _write_star(c1, c2, pa, pb, center_elem, leaf_elem_free, leaf_elem_pinned,
                 sites, r, slot_site, slot_elem, k, is_pinned):
     """Replace every out-edge of the sites ``sites[:r]`` by a star on the
@@ -205,7 +206,7 @@ def _write_star(c1, c2, pa, pb, center_elem, leaf_elem_free, leaf_elem_pinned,
             slot_elem[base + j] = el
 
 
-@jit
+@jit(inline="always")
 def _triangularize(r, a, b, fa, fb, el, slot_site, slot_elem, k, l, is_pinned,
                    uf, uf_flag, queue, state):
     """Replace the pebble-graph edges of the rigid region ``queue[:r]`` (the
@@ -247,7 +248,7 @@ def _triangularize(r, a, b, fa, fb, el, slot_site, slot_elem, k, l, is_pinned,
                     queue, r, slot_site, slot_elem, k, is_pinned)
 
 
-@jit
+@jit(inline="always")
 def _add_one(a, b, el, slot_site, slot_elem, k, l, is_pinned, uf, uf_flag,
              tri_min, stamp, par, pslot, queue, state):
     """The (l+1)-pebble test for edge (a, b) with element id ``el``.
@@ -276,13 +277,16 @@ def _add_one(a, b, el, slot_site, slot_elem, k, l, is_pinned, uf, uf_flag,
     r = _closure(a, b, slot_site, k, stamp, queue, state)
     state[4] += r
     uf_flag[_uf_find(uf, el)] = 1
+    last = -1
     for i in range(r):
         v = queue[i]
         base = v * k
         for s in range(base, base + k):
             e2 = slot_elem[s]
-            if e2 >= 0:
+            if e2 >= 0 and e2 != last:
+                # runs of one element (a block's star) need one union
                 _uf_union(uf, uf_flag, el, e2)
+                last = e2
     if tri_min > 0 and r >= tri_min:
         _triangularize(r, a, b, fa, fb, el, slot_site, slot_elem, k, l, is_pinned,
                        uf, uf_flag, queue, state)
