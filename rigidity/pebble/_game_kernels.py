@@ -23,6 +23,10 @@ State of a game on ``n`` sites (all arrays owned by :class:`~rigidity.PebbleGame
 Work arrays (``stamp``, ``par``, ``pslot``, ``queue``) have length ``n``;
 "visited" is ``stamp[v] == counter`` so nothing is cleared between searches.
 
+The helpers are compiled with ``@jit(inline="always")``: numba does not
+inline one jitted function into another, and the call overhead was about a
+fifth of the game's time (this costs a few seconds of cold compile).
+
 The kernels contain no ``raise``: inconsistencies are returned as status codes
 and turned into exceptions by the Python wrappers.
 """
