@@ -50,6 +50,7 @@ from ._game_kernels import _closure, _first_free, _n_free, _uf_find
 from ._torus_region_kernels import (
     GROUND,
     K2,
+    _joins_one_region,
     _one_class,
     _pot,
     _region_balance,
@@ -210,6 +211,14 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
     # (2, 2)-circuit: find out whether a balanced circuit lies inside
     r = _closure(a, b, slot_site, K2, stamp, queue, state)
     state[4] += r
+    if fa + fb == 2 and _joins_one_region(a, b, r, queue, slot_site, slot_elem, uf, uf_flag):
+        # e.g. a new site's third bond on a wrapping rigid body: whichever
+        # its circuit, the bond and the whole region end in one region
+        _union_region(el, r, queue, slot_elem, uf, uf_flag)
+        if tri_min > 0 and r >= tri_min:
+            _triangularize(r, a, b, fa, fb, False, 0, el, queue, slot_site, slot_elem, slot_g,
+                           is_ground, uf, uf_flag, wpar, woff, wst, state)
+        return False
     nc = _unbalanced_cycle(r, a, queue, slot_site, slot_g, loc, ptr, adj, bfs, bpar, depth,
                            pot, cyc)
     if nc == 0:

@@ -51,10 +51,10 @@ def _wfind(v, wpar, woff, wst, cur):
 @jit
 def _region_balance(r, queue, slot_site, slot_g, wpar, woff, wst, state):
     """Windings of the edges with tail in ``queue[:r]``: True if balanced.
-    Leaves the potentials in the weighted union-find (stamp ``state[0]``)."""
+    Leaves the potentials in the weighted union-find (stamp ``state[0]``) if
+    balanced; stops at the first inconsistent edge otherwise."""
     state[0] += 1
     cur = state[0]
-    ok = True
     for i in range(r):
         v = queue[i]
         for s in range(v * K2, v * K2 + K2):
@@ -65,12 +65,12 @@ def _region_balance(r, queue, slot_site, slot_g, wpar, woff, wst, state):
             rw, owx, owy = _wfind(w, wpar, woff, wst, cur)
             if rv == rw:
                 if owx - ovx != slot_g[s, 0] or owy - ovy != slot_g[s, 1]:
-                    ok = False
+                    return False, cur  # unbalanced: the potentials are not needed
             else:
                 wpar[rw] = rv
                 woff[rw, 0] = slot_g[s, 0] + ovx - owx
                 woff[rw, 1] = slot_g[s, 1] + ovy - owy
-    return ok, cur
+    return True, cur
 
 
 @jit
@@ -102,6 +102,61 @@ def _one_class(el, r, queue, slot_elem, uf):
             if e2 >= 0 and _uf_find(uf, e2) != root:
                 return False
     return True
+
+
+@jit
+def _joins_one_region(a, b, r, queue, slot_site, slot_elem, uf, uf_flag):
+    """True when a (2, 2)-circuit's outcome is known without circuit tests:
+    the bond (a, b) (a != b) has an end x with exactly 2 pebble-graph edges
+    in the region ``queue[:r]``, not both to the same site as the bond's
+    other end, and every other element of the region is a user bond or
+    block of one overconstrained region (no ``GROUND`` edge).
+
+    Why: every site of a circuit has at least 3 of its edges, so the bond's
+    circuit holds x's 2 edges and, the 3 not being parallel, an edge off x;
+    that edge is in the one region, so the bond, x's edges and the region's
+    other elements all end in one region, whichever circuit it is."""
+    if a == b:
+        return False
+    for side in range(2):
+        x = a if side == 0 else b
+        y = b if side == 0 else a
+        deg = 0
+        other = True  # x's edges all go to y
+        for i in range(r):
+            v = queue[i]
+            for s in range(v * K2, v * K2 + K2):
+                w = slot_site[s]
+                if w < 0:
+                    continue
+                if v == x or w == x:
+                    deg += 1
+                    if (w if v == x else v) != y:
+                        other = False
+        if deg != 2 or other:
+            continue
+        root = -1
+        ok = True
+        for i in range(r):
+            v = queue[i]
+            for s in range(v * K2, v * K2 + K2):
+                w = slot_site[s]
+                if w < 0 or v == x or w == x:
+                    continue
+                e2 = slot_elem[s]
+                if e2 < 0:
+                    return False  # a GROUND edge: leave it to the tests
+                r2 = _uf_find(uf, e2)
+                if root < 0:
+                    root = r2
+                elif r2 != root:
+                    ok = False
+                    break
+            if not ok:
+                break
+        if ok and root >= 0 and uf_flag[root]:
+            return True
+    return False
 
 
 @jit
