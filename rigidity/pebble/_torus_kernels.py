@@ -85,7 +85,8 @@ def _reverse_path(root, w, fs, slot_site, slot_elem, slot_g, par, pslot):
 @jit
 def _find_pebble(root, a, b, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state):
     """Breadth-first search from ``root`` for a free pebble off {a, b};
-    bring it to ``root``.  Returns True on success."""
+    bring it to ``root``.  Returns 0 on success, else the number of sites
+    seen (all stamped ``state[0]``, listed in ``queue``)."""
     state[0] += 1
     cur = state[0]
     stamp[root] = cur
@@ -107,28 +108,59 @@ def _find_pebble(root, a, b, slot_site, slot_elem, slot_g, stamp, par, pslot, qu
                 fs = _first_free(slot_site, K2, w)
                 if fs >= 0:
                     _reverse_path(root, w, fs, slot_site, slot_elem, slot_g, par, pslot)
-                    return True
+                    return 0
             queue[tail] = w
             tail += 1
-    return False
+    return tail
+
+
+@jit
+def _gather_region(a, b, need, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state):
+    """Gather free pebbles on a (up to 2) then b until ``need`` are on the pair.
+
+    Returns ``(fa, fb, r)``: when the last search failed and saw both a and
+    b, ``queue[:r]`` are the sites it saw, which is the closure of {a, b}
+    (the sites a and b reach in the pebble graph; as a set, in another
+    order than :func:`_closure`); otherwise ``r = -1``."""
+    fa = _n_free(slot_site, K2, a)
+    fb = _n_free(slot_site, K2, b)
+    r = -1
+    while fa < K2 and fa + fb < need:
+        t = _find_pebble(a, a, b, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state)
+        if t == 0:
+            fa += 1
+        else:
+            r = t
+            break
+    while fb < K2 and fa + fb < need:
+        t = _find_pebble(b, a, b, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state)
+        if t == 0:
+            fb += 1
+            r = -1
+        else:
+            r = t
+            break
+    if r > 0 and (stamp[a] != state[0] or stamp[b] != state[0]):
+        r = -1
+    return fa, fb, r
 
 
 @jit
 def _gather(a, b, need, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state):
     """Gather free pebbles on a (up to 2) then b until ``need`` are on the pair."""
-    fa = _n_free(slot_site, K2, a)
-    fb = _n_free(slot_site, K2, b)
-    while fa < K2 and fa + fb < need:
-        if _find_pebble(a, a, b, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state):
-            fa += 1
-        else:
-            break
-    while fb < K2 and fa + fb < need:
-        if _find_pebble(b, a, b, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state):
-            fb += 1
-        else:
-            break
+    fa, fb, _ = _gather_region(a, b, need, slot_site, slot_elem, slot_g, stamp, par, pslot,
+                               queue, state)
     return fa, fb
+
+
+@jit
+def _region(a, b, r, slot_site, stamp, queue, state):
+    """The closure of {a, b} in ``queue[:r]``: the one a failed gather left
+    (``r > 0``) or a fresh one.  Counts its sites in ``state[4]``."""
+    if r < 0:
+        r = _closure(a, b, slot_site, K2, stamp, queue, state)
+    state[4] += r
+    return r
 
 
 @jit
@@ -183,13 +215,13 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
              cyc, cyc_e, r2buf, state):
     """Decide bond ``el`` = (a, b) with gain g; cover it if independent,
     else record its circuit.  Returns True if independent."""
-    fa, fb = _gather(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state)
+    fa, fb, r = _gather_region(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot,
+                               queue, state)
     if fa + fb >= 4:
         _cover(a, b, gx, gy, el, fa, slot_site, slot_elem, slot_g, state)
         return True
+    r = _region(a, b, r, slot_site, stamp, queue, state)
     if fa + fb == 3:
-        r = _closure(a, b, slot_site, K2, stamp, queue, state)
-        state[4] += r
         red, bal, wcur = _three_case(a, b, gx, gy, r, queue, slot_site, slot_g, wpar, woff,
                                      wst, state)
         if not red:
@@ -209,8 +241,6 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
                            is_ground, uf, uf_flag, wpar, woff, wst, state)
         return False
     # (2, 2)-circuit: find out whether a balanced circuit lies inside
-    r = _closure(a, b, slot_site, K2, stamp, queue, state)
-    state[4] += r
     if fa + fb == 2 and _joins_one_region(a, b, r, queue, slot_site, slot_elem, uf, uf_flag):
         # e.g. a new site's third bond on a wrapping rigid body: whichever
         # its circuit, the bond and the whole region end in one region
@@ -250,11 +280,11 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
         slot_g[s, 1] = 0
         state[2] += 1
         state[5] += 1
-        fa, fb = _gather(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state)
+        fa, fb, r = _gather_region(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot,
+                                   queue, state)
         found = False
         if fa + fb == 3:
-            r = _closure(a, b, slot_site, K2, stamp, queue, state)
-            state[4] += r
+            r = _region(a, b, r, slot_site, stamp, queue, state)
             red, bal, wcur = _three_case(a, b, gx, gy, r, queue, slot_site, slot_g, wpar,
                                          woff, wst, state)
             if red:
@@ -286,9 +316,9 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
         if found:
             return False
     # no balanced circuit: the circuit is the whole (2, 2)-tight region
-    fa, fb = _gather(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state)
-    r = _closure(a, b, slot_site, K2, stamp, queue, state)
-    state[4] += r
+    fa, fb, r = _gather_region(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot,
+                               queue, state)
+    r = _region(a, b, r, slot_site, stamp, queue, state)
     _union_region(el, r, queue, slot_elem, uf, uf_flag)
     if tri_min > 0 and r >= tri_min:
         _triangularize(r, a, b, fa, fb, False, 0, el, queue, slot_site, slot_elem, slot_g,
