@@ -310,15 +310,29 @@ def cluster_windings_kernel(n, ends, gains, bond_cluster, ncl):
     m = ends.shape[0]
     wx = np.zeros(ncl, dtype=np.bool_)
     wy = np.zeros(ncl, dtype=np.bool_)
-    order = np.argsort(bond_cluster, kind="mergesort")
+    # the labelled bonds grouped by cluster (counting sort, stable)
+    start = np.zeros(ncl + 1, dtype=np.int64)
+    for e in range(m):
+        c = bond_cluster[e]
+        if c >= 0:
+            start[c + 1] += 1
+    for c in range(ncl):
+        start[c + 1] += start[c]
+    nlab = start[ncl]
+    order = np.empty(nlab, dtype=np.int64)
+    for e in range(m):
+        c = bond_cluster[e]
+        if c >= 0:
+            order[start[c]] = e
+            start[c] += 1
     wpar = np.zeros(max(n, 1), dtype=np.int64)
     woff = np.zeros((max(n, 1), 2), dtype=np.int64)
     wst = np.full(max(n, 1), -1, dtype=np.int64)
-    for q in range(m):
+    for q in range(nlab):
         e = order[q]
         c = bond_cluster[e]
-        if c < 0:
-            continue
+        if wx[c] and wy[c]:
+            continue  # nothing more to learn about this cluster
         u = ends[e, 0]
         w = ends[e, 1]
         ru, oux, ouy = _wfind(u, wpar, woff, wst, c)
