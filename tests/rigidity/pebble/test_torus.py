@@ -203,3 +203,16 @@ def test_windings_of_minimum_images():
         net.positions[net.bonds[:, 1]] - net.positions[net.bonds[:, 0]]
         + bond_windings(net) * 3.0,
     )
+
+
+def test_wrapping_body_skips_circuit_tests():
+    """On the L = 512 full lattice (spatial order) nearly every redundant bond
+    is a new site's third bond on a wrapping body: its region and circuit are
+    settled without circuit tests (about 1.1 tests per redundant bond before),
+    and the counts stay exact."""
+    L = 512
+    d = decompose_torus(triangular_lattice(L))
+    assert d.n_redundant == L * L + 2 and d.dof == 2
+    assert d.n_regions == 1 and d.overconstrained.all()
+    assert d.n_clusters == 1 and d.wraps_x[0] and d.wraps_y[0]
+    assert d.work["tests"] < d.n_redundant // 100
