@@ -29,7 +29,11 @@ graph after gathering):
   bond is redundant on F - f exactly when f is outside the circuit, so the
   bond is tested on F - f for each edge f of one short unbalanced cycle:
   the first test that finds it redundant (3-pebble case) gives the balanced
-  circuit; none does iff the circuit is unbalanced.
+  circuit; none does iff the circuit is unbalanced.  The tests are skipped
+  when the outcome is forced: an end of the bond with exactly 2 edges in R
+  and all of R's other elements in one overconstrained region (see
+  :func:`~rigidity.pebble._torus_region_kernels._joins_one_region`), e.g. a
+  new site's third bond on a wrapping rigid body.
 
 Regions whose edges all lie in the circuit found, or all in one
 overconstrained region, are *triangularized* (replaced by a star with the

@@ -217,7 +217,9 @@ def decompose_torus(network, *, order="auto", triangularize=True) -> TorusDecomp
     more edge is redundant iff the region is balanced and the bond's winding
     agrees with it; a (2, 2)-circuit is checked for a balanced circuit inside
     it by re-testing the bond without each edge of one unbalanced cycle
-    (see :mod:`rigidity.pebble._torus_kernels`).  All decisions are exact integer
+    (see :mod:`rigidity.pebble._torus_kernels`; skipped when an end of the
+    bond has 2 edges in the region and the rest of it is one overconstrained
+    region, which forces the answer).  All decisions are exact integer
     operations on the graph and its windings (generic positions, fixed
     periods): no tolerance.  Overconstrained regions: union-find over the
     exact circuits.  Rigid clusters: one burn per cluster on the final
