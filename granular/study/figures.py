@@ -161,6 +161,24 @@ def _stress(plt, scene, rows, arrays):
     return fig, data
 
 
+def _curve_against_I(ax, r, I, m, e):
+    """One point's mean and standard error against finite I; the I = inf value in the label."""
+    fin = np.isfinite(I)
+    label = f"H={r['H']}"
+    if (~fin).any():
+        label += f" (I = inf: {m[~fin][0]:.3g})"
+    ax.errorbar(I[fin], m[fin], yerr=np.nan_to_num(e[fin]), marker="o", capsize=3,
+                label=label)
+
+
+def _finish_I_axes(ax, ylabel, title):
+    ax.set_xscale("log")
+    ax.set_xlabel(r"$I = \lambda k\, dR / (w H)$ (w: site weight)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7)
+
+
 def _ov_vs_i(plt, scene, rows, arrays):
     fig, ax = plt.subplots(figsize=(5, 3.6))
     data = {}
@@ -171,20 +189,12 @@ def _ov_vs_i(plt, scene, rows, arrays):
         m = ov.mean(axis=0)
         e = (ov.std(axis=0, ddof=1) / math.sqrt(ov.shape[0]) if ov.shape[0] > 1
              else np.full(I.size, math.nan))
-        fin = np.isfinite(I)
-        label = f"H={r['H']}"
-        if (~fin).any():
-            label += f" (I = inf: {m[~fin][0]:.3g})"
-        ax.errorbar(I[fin], m[fin], yerr=np.nan_to_num(e[fin]), marker="o", capsize=3,
-                    label=label)
+        _curve_against_I(ax, r, I, m, e)
         data[f"point {p}"] = {"H": r["H"], "width": r["width"], "samples": int(ov.shape[0]),
                               "dR": r.get("dR"), "I": [float(x) for x in I],
                               "mean_O_v": m.tolist(), "sem_O_v": _nan_to_none(e.tolist())}
-    ax.set_xscale("log")
-    ax.set_xlabel(r"$I = \lambda k\, dR / (w H)$ (w: site weight)")
-    ax.set_ylabel(r"$O_v$ (redundant contacts per site)")
-    ax.set_title(f"stiff polydisperse pile, dR = {scene.dR:g}, push-only contacts", fontsize=9)
-    ax.legend(fontsize=7)
+    _finish_I_axes(ax, r"$O_v$ (redundant contacts per site)",
+                   f"stiff polydisperse pile, dR = {scene.dR:g}, push-only contacts")
     fig.tight_layout()
     return fig, data
 
@@ -198,24 +208,15 @@ def _dy_vs_i(plt, scene, rows, arrays):
         lny = arrays[f"p{p}_D_y_of_I_ln_Dy"]
         m = np.array([r[f"ln_Dy(I={x:g})"] for x in I.tolist()])
         e = np.array([r[f"sem_ln_Dy(I={x:g})"] for x in I.tolist()])
-        fin = np.isfinite(I)
-        label = f"H={r['H']}"
-        if (~fin).any():
-            label += f" (I = inf: {m[~fin][0]:.3g})"
-        ax.errorbar(I[fin], m[fin], yerr=np.nan_to_num(e[fin]), marker="o", capsize=3,
-                    label=label)
+        _curve_against_I(ax, r, I, m, e)
         data[f"point {p}"] = {"H": r["H"], "width": r["width"], "samples": int(lny.shape[0]),
                               "dR": r.get("dR"), "I": [float(x) for x in I],
                               "mean_ln_Dy": _nan_to_none(m.tolist()),
                               "sem_ln_Dy": _nan_to_none(e.tolist()),
                               "fraction_growing": _nan_to_none(
                                   [r[f"growing(I={x:g})"] for x in I.tolist()])}
-    ax.set_xscale("log")
-    ax.set_xlabel(r"$I = \lambda k\, dR / (W H)$")
-    ax.set_ylabel(r"$\langle \ln D_y \rangle$ (active network)")
-    ax.set_title(f"stiff pile, dR = {scene.dR:g}: response to a stretched bottom contact",
-                 fontsize=9)
-    ax.legend(fontsize=7)
+    _finish_I_axes(ax, r"$\langle \ln D_y \rangle$ (active network)",
+                   f"stiff pile, dR = {scene.dR:g}: response to a stretched bottom contact")
     fig.tight_layout()
     return fig, data
 
