@@ -6,7 +6,7 @@ triangular pile, every site with its three lower neighbours as candidate
 contacts, push-only contacts of stiffness ``lambda``, unit weights, floor
 pinned, x periodic), swept over
 
-    I = lambda k dR / (W H)        (k = 1, W = 1 the site weight)
+    I = lambda k dR / (w H)        (k = 1, w = 1 the site weight)
 
 from soft to stiff, each :func:`rigidity.solve_unilateral` warm-started
 (``initial=``) from the previous ``I``, then the rigid limit
@@ -331,7 +331,8 @@ def report(a):
     except OSError:  # pragma: no cover
         commit = None
     res = {"description": "O_v(I, H) of stiff triangular piles (examples/overconstraint_of_I.py)",
-           "definition": "I = lambda k dR / (W H), k = W = 1; O_v = n_redundant / (H W); "
+           "definition": "I = lambda k dR / (w H), k = w = 1 (w: site weight); "
+                         "O_v = n_redundant / (H W), W the width; "
                          "I_loc = I H / depth for a layer at depth d (1 = top); mean_overlap = "
                          "mean f/(lambda k) over active contacts (D = 1)",
            "command": "python " + " ".join(shlex.quote(x) for x in [sys.argv[0]] + sys.argv[1:]),
@@ -386,7 +387,7 @@ def _plot(a, runs, layer_pts):
             ax[2].plot([x["mean_overlap"] for x in r], [x["O_v_dem"] for x in r], mk, ms=5,
                        mfc="none", label=f"LAMMPS DEM, d = {poly} ({r[0]['n_free']} disks)")
     ax[0].set_xscale("log")
-    ax[0].set_xlabel(r"$I = \lambda k\,\delta R/(W H)$")
+    ax[0].set_xlabel(r"$I = \lambda k\,\delta R/(w H)$ (w: site weight)")
     ax[0].set_ylabel(r"$O_v$ (redundant contacts per site)")
     ax[0].set_title("whole pile")
     ax[1].set_xscale("log")
