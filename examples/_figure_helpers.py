@@ -178,6 +178,20 @@ def fit_slope(x, y, replicas=None):
     return out
 
 
+def pyplot():
+    """``matplotlib.pyplot`` on the Agg backend, or None (with a note) when matplotlib is
+    not installed: the examples then write their JSON and skip the figure."""
+    try:
+        import matplotlib
+    except ImportError:
+        print("figure skipped: matplotlib is not installed (pip install 'isostatic[plot]')",
+              flush=True)
+        return None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
 def ensure_out(path):
     os.makedirs(path, exist_ok=True)
     return path

@@ -241,13 +241,9 @@ def run(args):
 
 
 def plot(res, path):
-    try:
-        import matplotlib
-    except ImportError:
-        print("figure skipped: matplotlib is not installed (pip install 'isostatic[plot]')")
+    plt = pa.pyplot()
+    if plt is None:
         return
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     rows = res["heights"]
     H = np.array([r["H"] for r in rows], dtype=float)
     v = {k: np.array([r["values"][k] for r in rows], dtype=float) for k in STATS}

@@ -33,7 +33,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _figure_helpers import jsonable, meta  # noqa: E402
+from _figure_helpers import jsonable, meta, pyplot  # noqa: E402
 
 from granular.observables.chain1d import (  # noqa: E402
     analytic_susceptibility,
@@ -100,13 +100,9 @@ def main(argv=None):
         json.dump(jsonable(res), fh, indent=1)
     print("saved", path)
 
-    try:
-        import matplotlib
-    except ImportError:
-        print("figure skipped: matplotlib is not installed (pip install 'isostatic[plot]')")
+    plt = pyplot()
+    if plt is None:
         return
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     fw, fs, fp = weak["fit"], strong["fit"], pinned["fit"]
     ax.errorbar(O, weak["D_mean"], weak["D_stderr"], fmt="o", ms=4,

@@ -51,7 +51,6 @@ reused.  Writes ``ph_wide_piles.png`` and ``ph_wide_piles.json`` in
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import math
 import os
@@ -190,9 +189,9 @@ def _f(x):
 
 
 def plot(res, png):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pa.pyplot()
+    if plt is None:
+        return False
     runs = res["runs"]
     fig, axes = plt.subplots(2, 3, figsize=(15, 8.4))
     axes = axes.ravel()
@@ -266,6 +265,7 @@ def plot(res, png):
     fig.tight_layout()
     fig.savefig(png, dpi=90)
     plt.close(fig)
+    return True
 
 
 def main(argv=None):
@@ -324,12 +324,10 @@ def main(argv=None):
     with open(path, "w") as fh:
         json.dump(pa.jsonable(res), fh, separators=(",", ":"))
     pa.log(f"wrote {path}")
-    if not args.no_plot and importlib.util.find_spec("matplotlib") is None:
-        pa.log("matplotlib is not installed: no figure (pip install -e \".[plot]\")")
-    elif not args.no_plot:
+    if not args.no_plot:
         png = os.path.join(args.out, f"{stem}.png")
-        plot(pa.jsonable(res), png)
-        pa.log(f"wrote {png}")
+        if plot(pa.jsonable(res), png):
+            pa.log(f"wrote {png}")
     return 0
 
 

@@ -47,7 +47,6 @@ Writes ``saturation_2d.png`` and ``saturation_2d.json`` in ``--out``::
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import math
 import os
@@ -281,9 +280,9 @@ def _f(x):
 
 
 def plot(res, png):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pa.pyplot()
+    if plt is None:
+        return False
     fig, (a, b, c) = plt.subplots(1, 3, figsize=(14, 4.2))
     stat = res["args"]["stat"]
     cmap = plt.get_cmap("plasma")
@@ -353,6 +352,7 @@ def plot(res, png):
     fig.tight_layout()
     fig.savefig(png, dpi=90)
     plt.close(fig)
+    return True
 
 
 def main(argv=None):
@@ -410,12 +410,10 @@ def main(argv=None):
     with open(path, "w") as fh:
         json.dump(pa.jsonable(res), fh, separators=(",", ":"))
     pa.log(f"wrote {path}")
-    if not args.no_plot and importlib.util.find_spec("matplotlib") is None:
-        pa.log("matplotlib is not installed: no figure (pip install -e \".[plot]\")")
-    elif not args.no_plot:
+    if not args.no_plot:
         png = os.path.join(args.out, "saturation_2d.png")
-        plot(pa.jsonable(res), png)
-        pa.log(f"wrote {png}")
+        if plot(pa.jsonable(res), png):
+            pa.log(f"wrote {png}")
     return 0
 
 

@@ -38,7 +38,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _figure_helpers import ensure_out, jsonable, log, meta  # noqa: E402
+from _figure_helpers import ensure_out, jsonable, log, meta, pyplot  # noqa: E402
 
 from granular.observables.stiff_response import stiff_pile_responses  # noqa: E402
 
@@ -105,13 +105,9 @@ def slopes(rows, key, log_h=False):
 
 
 def plot(rows, path):
-    try:
-        import matplotlib
-    except ImportError:
-        print("figure skipped: matplotlib is not installed (pip install 'isostatic[plot]')")
+    plt = pyplot()
+    if plt is None:
         return
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
     Hs = sorted({r["H"] for r in rows})
     Is = sorted({r["I"] for r in rows})
