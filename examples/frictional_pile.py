@@ -40,7 +40,6 @@ import argparse
 import json
 import os
 import platform
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -48,6 +47,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _lammps_helpers import find_lammps, store_settled  # noqa: E402
 
 from rigidity import decompose, plain_33_count
 from rigidity.io import read_frictional
@@ -58,13 +60,6 @@ TEMPLATE = HERE / "lammps" / "in.settle_frictional"
 PILES = ((1e3, 20.0, 1), (1e5, 20.0, 1), (1e4, 0.0, 1))
 RTOLS = (0.0, 1e-9, 1e-6, 1e-3, 1e-2, 3e-2, 0.1)
 
-
-def find_lammps():
-    """Path of a LAMMPS binary (``$LAMMPS``, ``lmp``, ``lmp_serial``), or None."""
-    for name in (os.environ.get("LAMMPS"), "lmp", "lmp_serial", "lammps"):
-        if name and shutil.which(name):
-            return shutil.which(name)
-    return None
 
 
 def settle(prefix, *, kn, tilt, seed, W=10, nrow=8, poly=0.1, mu=0.5, lmp=None,
@@ -206,12 +201,7 @@ def main(argv=None):
                   f"{par['lammps_seconds']:.1f} s", flush=True)
             prefixes.append(str(p))
         if a.store:
-            dest = Path(a.store)
-            dest.mkdir(parents=True, exist_ok=True)
-            shutil.copy(TEMPLATE, dest / TEMPLATE.name)
-            for p in prefixes:
-                for ext in (".dump", ".pairs.dump", ".json"):
-                    shutil.copy(p + ext, dest / (Path(p).name + ext))
+            store_settled(a.store, TEMPLATE, prefixes)
     piles = []
     for p in prefixes:
         res = analyse(p, a.rtols)

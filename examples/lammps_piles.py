@@ -72,7 +72,6 @@ import argparse
 import json
 import math
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -81,6 +80,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _lammps_helpers import find_lammps, store_settled  # noqa: E402
 
 from rigidity import Network, decompose, solve_unilateral
 from rigidity.exceptions import InvalidNetworkError
@@ -91,13 +93,6 @@ TEMPLATE = HERE / "lammps" / "in.settle_pile"
 G = 1.0                 # gravity of the template
 MEAN_WEIGHT = math.pi / 4  # mean disk weight of the template (diameter ~1, mass pi r^2)
 
-
-def find_lammps():
-    """Path of a LAMMPS binary (``$LAMMPS``, ``lmp``, ``lmp_serial``), or None."""
-    for name in (os.environ.get("LAMMPS"), "lmp", "lmp_serial", "lammps"):
-        if name and shutil.which(name):
-            return shutil.which(name)
-    return None
 
 
 def ftol_for(kn):
@@ -419,12 +414,7 @@ def main(argv=None):
                           f"{par['lammps_seconds']:.1f} s", flush=True)
                     prefixes.append(str(p))
         if a.store:
-            dest = Path(a.store)
-            dest.mkdir(parents=True, exist_ok=True)
-            shutil.copy(TEMPLATE, dest / TEMPLATE.name)
-            for p in prefixes:
-                for ext in (".dump", ".pairs.dump", ".json"):
-                    shutil.copy(p + ext, dest / (Path(p).name + ext))
+            store_settled(a.store, TEMPLATE, prefixes)
     rows = []
     for p in prefixes:
         row = compare(read_settled(p, a.margin))

@@ -2,7 +2,7 @@
 
 :func:`granular.observables.stiff_response.stiff_pile_responses` on ``--samples``
 stiff piles of ``H x H`` sites (candidate contacts V, LL, LR; radii ``(1 + dR
-u)/2``; unit weights; ``I = lambda k dR / (W H)``) at each ``I`` of ``--I``
+u)/2``; unit weights; ``I = lambda k dR / (w H), w the site weight``) at each ``I`` of ``--I``
 plus the rigid limit: every active bottom contact is stretched in turn by a
 unit mismatch on the active network (floor pinned, least-norm gauge for the
 floppy modes).  Reported per ``(H, I)``: ``<ln D_y>`` over all responses (mean of

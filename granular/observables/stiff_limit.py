@@ -20,14 +20,15 @@ The problem (one choice; each item is a parameter or stated here)
   (self stresses ``~ lambda k eps``).  Genericity is checked, not assumed:
   the rigid limit must have no redundant contact (it has none on every
   sample we ran; see the tests).
-* **Loads**: unit weights ``W = 1`` (downward) on every pile site.
+* **Loads**: unit weights ``w = 1`` (downward) on every pile site (the
+  paper's ``W``; here ``W`` is the pile's width).
 * **Contacts**: :func:`rigidity.solve_unilateral` with stiffness ``k = 1``
   at scale ``lambda``; :func:`rigidity.rigid_limit` for ``lambda = inf``.
-* **Isostaticity parameter**: ``I = lambda k dR / (W H)``: a typical self
+* **Isostaticity parameter**: ``I = lambda k dR / (w H)``: a typical self
   stress (``lambda k dR``) over the load force scale at the bottom of the
-  pile (``W H``: a column of H unit weights).  So ``lambda = I W H / (k dR)``.
+  pile (``w H``: a column of H unit weights).  So ``lambda = I w H / (k dR)``.
 * **Overconstraint density**: ``O_v = n_redundant / N`` with ``N = H W``
-  pile sites and ``n_redundant`` the redundant active contacts of the
+  pile sites (``W`` the width) and ``n_redundant`` the redundant active contacts of the
   pebble game (:attr:`rigidity.ContactState.n_redundant`, floor pinned).
   Also reported: ``(n_active - 2 N) / N``, which equals ``O_v`` when the
   active network has no floppy mode (``n_floppy = 0``; a site that lost
@@ -61,7 +62,7 @@ class StiffPileResult:
     Attributes
     ----------
     I, scale : float
-        ``I = lambda k dR / (W H)`` and ``lambda`` (``inf``: rigid limit).
+        ``I = lambda k dR / (w H)`` and ``lambda`` (``inf``: rigid limit).
     H, width, n_sites : int
         ``n_sites = N = H width`` pile sites (floor excluded).
     dR : float
@@ -189,7 +190,7 @@ def overconstraint_sweep(H, I_values, width=None, polydispersity=None, seed=None
             st = rigid_limit(net, eps, F)
             lam = math.inf
         else:
-            lam = I * 1.0 * H / (1.0 * dR)   # lambda = I W H / (k dR), W = k = 1
+            lam = I * 1.0 * H / (1.0 * dR)   # lambda = I w H / (k dR), w = k = 1
             st = solve_unilateral(net, 1.0, eps, F, lam, maxiter=maxiter, initial=prev)
             prev = st
         out.append(_result(st, I, lam, pile, dR, seed))
@@ -207,7 +208,7 @@ def overconstraint_density(H, width=None, I=1.0, polydispersity=None, seed=None,
     width : int, optional
         Even, >= 4; default ``H`` rounded up to even.
     I : float, default 1.0
-        ``I = lambda k dR / (W H)`` (> 0; ``inf``: the rigid limit, an LP).
+        ``I = lambda k dR / (w H)`` (> 0; ``inf``: the rigid limit, an LP).
     polydispersity : float, default 0.1
         ``dR`` (the old spelling, accepted), in ``(0, 1)``: radii ``(1 + dR u) / 2``, ``u ~
         U[-1, 1]``.

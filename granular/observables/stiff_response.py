@@ -2,8 +2,8 @@
 
 Puts the two halves of Moukarzel (Phys. Rev. Lett. 81, 1634 (1998)) on one
 model: the stiff pile of :mod:`granular.observables.stiff_limit` (candidate
-contacts V, LL, LR of every site, polydispersity ``dR``, unit weights,
-``I = lambda k dR / (W H)``) picks its active contacts at ``I``; the
+contacts V, LL, LR of every site, polydispersity ``dR``, unit weights ``w``,
+``I = lambda k dR / (w H)``) picks its active contacts at ``I``; the
 displacements that a unit stretch of one bottom contact induces on that
 network measure its susceptibility.
 
@@ -79,7 +79,7 @@ class StiffResponse:
     Attributes
     ----------
     I, scale : float
-        ``I = lambda k dR / (W H)`` and ``lambda`` (``inf``: rigid limit).
+        ``I = lambda k dR / (w H)`` and ``lambda`` (``inf``: rigid limit).
     H, width, n_sites : int
         ``n_sites = H width`` pile sites.
     dR : float
@@ -181,7 +181,7 @@ def _respond(pile, net, st, bond, dl, I, lam, dR, seed):
 def _contact_state(net, eps, F, I, H, dR):
     if math.isinf(I):
         return rigid_limit(net, eps, F), math.inf
-    lam = I * H / dR   # lambda = I W H / (k dR), W = k = 1
+    lam = I * H / dR   # lambda = I w H / (k dR), w = k = 1
     return solve_unilateral(net, 1.0, eps, F, lam), lam
 
 

@@ -436,7 +436,7 @@ def parse_scene(text, source=None) -> Scene:
                  f"neighbours): overconstraint must be 0; got {list(Ov)}", *O_where)
         for key in ("weight", "stiffness"):
             if float(model.get(key, 1.0)) != 1.0:
-                fail(f"{sname} defines I = lambda k dR / (W H) with unit weights and "
+                fail(f"{sname} defines I = lambda k dR / (w H) with unit weights w and "
                      f"stiffness: {key} must be 1", "model", key)
     elif I_values:
         fail("I is only for the O_v_of_I and D_y_of_I observables", "sweep", "I")
