@@ -60,6 +60,9 @@ from granular.observables.stiff_limit import stiff_pile_problem
 from rigidity import PebbleGame, rigid_limit, solve_unilateral
 from rigidity.exceptions import InvalidNetworkError
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _figure_helpers import pyplot  # noqa: E402
+
 DEFAULT_I = [0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 1e3, 1e4, 1e5, 1e6]
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -353,13 +356,9 @@ def report(a):
 
 
 def _plot(a, runs, layer_pts):
-    try:
-        import matplotlib
-    except ImportError:  # pragma: no cover
-        print("matplotlib missing: no figure")
+    plt = pyplot()
+    if plt is None:  # pragma: no cover
         return
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.4))
     dem = os.path.join(HERE, "figures", "lammps_piles.json")
     for c, ((dR, H, Ikey), samples) in enumerate(sorted(runs.items())):
