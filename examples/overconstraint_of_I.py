@@ -31,13 +31,18 @@ Usage::
     python examples/overconstraint_of_I.py --H 8 16 32 --samples 8 4 2 --resume
     python examples/overconstraint_of_I.py --H 16 --samples 4 --dR 0.02 --tag dR0.02 --resume
     python examples/overconstraint_of_I.py --report    # tables, fits, figure from stored samples
+    python examples/overconstraint_of_I.py --H 8 16 --report --bisect 5   # I of the last
+                                                       # redundant contact, per stored sample
     python examples/overconstraint_of_I.py --quick --out /tmp/ov
 
 Every sample is written as it goes to ``OUT/overconstraint_of_I/<tag>H<H>_s<j>.json``
 (after each ``I``, with the last active set, so an interrupted sweep resumes
 at the next ``I`` from its warm start); ``--resume`` skips finished samples.
 ``--report`` reads every stored sample (no solving), and writes
-``OUT/overconstraint_of_I.json`` and ``.png``.  Seeds: sample ``j`` of height
+``OUT/overconstraint_of_I.json`` and ``.png``.  ``--bisect STEPS`` halves each
+complete stored sample's grid bracket of its last redundant contact ``STEPS``
+times (cold solves; steps stored in the sample's JSON, resumable), and the
+report gives ``I_last`` per sample and its scaling ``I_last ~ N^beta``.  Seeds: sample ``j`` of height
 ``H`` uses ``seed=[seed, H, j]`` (the same as ``dR``-independent radii ``u``).
 """
 
@@ -148,6 +153,87 @@ def sweep_sample(H, I_values, dR=0.1, seed=0, *, path=None, key=None):
     return done
 
 
+def grid_bracket(entries):
+    """``(I_lo, I_hi)`` from one sample's sweep: the largest finite grid ``I`` with a
+    redundant contact and the next finite grid ``I`` (every finite ``I`` from it on has
+    none); ``None`` when no finite ``I`` has one or the largest finite one still has."""
+    fin = [e for e in entries if e["I"] != "inf"]
+    nz = [k for k, e in enumerate(fin) if e["n_redundant"] > 0]
+    if not nz or nz[-1] + 1 >= len(fin):
+        return None
+    return float(fin[nz[-1]]["I"]), float(fin[nz[-1] + 1]["I"])
+
+
+def bisect_last_redundant(H, entries, steps, dR=0.1, seed=0, *, done=(), save=None):
+    """Bisect, in ``ln I``, the ``I`` at which a sample's last redundant contact goes.
+
+    Starts from :func:`grid_bracket` of the sample's sweep ``entries`` and halves
+    ``[I_lo, I_hi]`` ``steps`` times at the geometric midpoint: a cold
+    :func:`rigidity.solve_unilateral` (default method, KKT-exact) there, ``I_lo``
+    moves up if the active network keeps a redundant contact (pebble game, exact),
+    else ``I_hi`` moves down.  The bracket then spans a factor
+    ``(I_hi / I_lo)^(2^-steps)`` of the grid's.  ``done``: steps already made
+    (replayed, not solved again); ``save(steps)`` is called after every step.
+    If ``O_v`` is not monotone inside the grid bracket the point found is one
+    disappearance of the redundancy in it, not necessarily the last.
+
+    Returns ``{"I_lo", "I_hi", "steps"}`` (``None`` without a grid bracket); each
+    step a dict ``I``, ``n_redundant``, ``method``, ``relative_residual``, ``seconds``.
+    """
+    br = grid_bracket(entries)
+    if br is None:
+        return None
+    lo, hi = br
+    made = [dict(x) for x in done]
+    for x in made:
+        lo, hi = (x["I"], hi) if x["n_redundant"] > 0 else (lo, x["I"])
+    if len(made) < steps:
+        pile, _, eps, F = stiff_pile_problem(H, H, dR, seed)
+        net = pile.network()
+        maxiter = 50 + 20 * pile.n_bonds
+    while len(made) < steps:
+        t = time.perf_counter()
+        I = math.sqrt(lo * hi)
+        st = solve_unilateral(net, 1.0, eps, F, I * H / dR, maxiter=maxiter)
+        made.append({"I": I, "n_redundant": int(st.n_redundant), "method": st.method,
+                     "relative_residual": float(st.relative_residual),
+                     "seconds": round(time.perf_counter() - t, 3)})
+        lo, hi = (I, hi) if st.n_redundant > 0 else (lo, I)
+        if save is not None:
+            save(made)
+    return {"I_lo": lo, "I_hi": hi, "steps": made}
+
+
+def bisect_stored(a):
+    """``--bisect``: bisect every complete stored sample of ``a.H`` (tag ``a.tag``,
+    ``dR = a.dR``) and store the steps in its JSON (``"bisection"``)."""
+    d = os.path.join(a.out, "overconstraint_of_I")
+    for H in a.H:
+        for path in sorted(glob.glob(os.path.join(d, f"{a.tag}H{H}_s*.json"))):
+            with open(path) as fh:
+                doc = json.load(fh)
+            k = doc["key"]
+            if not doc.get("complete") or k["dR"] != a.dR or k["H"] != H:
+                continue
+
+            def save(made, doc=doc, path=path):
+                doc["bisection"] = {"steps": made}
+                tmp = path + ".tmp"
+                with open(tmp, "w") as fh:
+                    json.dump(doc, fh)
+                os.replace(tmp, path)
+            t = time.perf_counter()
+            old = doc.get("bisection", {}).get("steps", [])
+            r = bisect_last_redundant(H, doc["entries"], a.bisect, k["dR"], k["seed"],
+                                      done=old, save=save)
+            name = os.path.basename(path)
+            if r is None:
+                print(f"{name}: no grid bracket, not bisected", flush=True)
+            else:
+                print(f"{name}: last redundant contact goes in I = [{r['I_lo']:.4g}, "
+                      f"{r['I_hi']:.4g}] ({time.perf_counter() - t:.0f} s)", flush=True)
+
+
 def run(a):
     Is = list(a.I) + [math.inf]
     d = os.path.join(a.out, "overconstraint_of_I")
@@ -173,6 +259,53 @@ def run(a):
 
 
 # ---------------------------------------------------------------- report
+def _bisections(out):
+    """``{(dR, H): [(I_lo, I_hi), ...]}`` from the complete samples' ``"bisection"``."""
+    got = {}
+    for p in sorted(glob.glob(os.path.join(out, "overconstraint_of_I", "*.json"))):
+        with open(p) as fh:
+            doc = json.load(fh)
+        steps = doc.get("bisection", {}).get("steps")
+        br = grid_bracket(doc["entries"]) if doc.get("complete") and steps else None
+        if br is None:
+            continue
+        lo, hi = br
+        for x in steps:
+            lo, hi = (x["I"], hi) if x["n_redundant"] > 0 else (lo, x["I"])
+        got.setdefault((doc["key"]["dR"], doc["key"]["H"]), {})[tuple(doc["key"]["seed"])] = (
+            lo, hi, len(steps))
+    return {k: list(v.values()) for k, v in got.items()}
+
+
+def last_redundant_scaling(bis, n_boot=1000):
+    """Per ``(dR, H)``: geometric mean and spread of ``I_last = sqrt(I_lo I_hi)`` over
+    samples; per ``dR`` with >= 2 heights: ``beta`` of ``I_last ~ N^beta`` (least squares
+    of the per-H mean ``ln I_last`` on ``ln N``, bootstrap over samples within each H)."""
+    rows, fits = [], []
+    rng = np.random.default_rng(2)
+    for dR in sorted({k[0] for k in bis}):
+        Hs = sorted(H for (d, H) in bis if d == dR)
+        lnI = {H: np.log([math.sqrt(lo * hi) for lo, hi, _ in bis[(dR, H)]]) for H in Hs}
+        for H in Hs:
+            x = lnI[H]
+            rows.append({"dR": dR, "H": H, "N": H * H, "n_samples": int(x.size),
+                         "I_last_geomean": float(np.exp(x.mean())),
+                         "ln_I_last_std": float(x.std(ddof=1)) if x.size > 1 else None,
+                         "ln_I_last_stderr": float(x.std(ddof=1) / math.sqrt(x.size))
+                         if x.size > 1 else None,
+                         "bracket_factor_max": float(max(hi / lo for lo, hi, _ in
+                                                         bis[(dR, H)])),
+                         "I_last_samples": np.exp(x).tolist()})
+        if len(Hs) >= 2:
+            lnN = np.log([H * H for H in Hs])
+            beta = float(np.polyfit(lnN, [lnI[H].mean() for H in Hs], 1)[0])
+            reps = [np.polyfit(lnN, [rng.choice(lnI[H], lnI[H].size).mean() for H in Hs], 1)[0]
+                    for _ in range(n_boot)]
+            fits.append({"dR": dR, "H": Hs, "beta": beta,
+                         "beta_err": float(np.std(reps, ddof=1))})
+    return rows, fits
+
+
 def _load(out):
     runs = {}
     for p in sorted(glob.glob(os.path.join(out, "overconstraint_of_I", "*.json"))):
@@ -328,6 +461,7 @@ def report(a):
         lf = _layer_fit(P[:, :2], a.fit_lo, a.fit_hi, P[:, 2])
         lfits.append({"dR": dR, "H": H, **(lf or {"alpha": None})})
     dem = dem_comparison(runs)
+    bis_rows, bis_fits = last_redundant_scaling(_bisections(a.out))
     try:
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=HERE,
                                 capture_output=True, text=True).stdout.strip()
@@ -342,7 +476,8 @@ def report(a):
            "commit": commit, "machine": platform.machine(), "cpus": os.cpu_count(),
            "load_average": list(os.getloadavg()), "fit_range": [a.fit_lo, a.fit_hi],
            "rows": rows, "tail_fits": fits, "layer_tail_fits": lfits,
-           "last_redundant": last, "depth_bands": depth_rows, "dem_comparison": dem}
+           "last_redundant": last, "last_redundant_bisected": bis_rows,
+           "last_redundant_fits": bis_fits, "depth_bands": depth_rows, "dem_comparison": dem}
     with open(os.path.join(a.out, "overconstraint_of_I.json"), "w") as fh:
         json.dump(res, fh, indent=1)
     for r in fits:
@@ -350,6 +485,12 @@ def report(a):
               f" +- {r.get('alpha_err')} on I in {r.get('I_fit')}")
     for r in lfits:
         print(f"dR={r['dR']} H={r['H']} layers: alpha = {r['alpha']} +- {r.get('alpha_err')}")
+    for r in bis_rows:
+        print(f"dR={r['dR']} H={r['H']}: last redundant contact at I = "
+              f"{r['I_last_geomean']:.4g} (geometric mean of {r['n_samples']} samples, "
+              f"ln-std {r['ln_I_last_std']})")
+    for r in bis_fits:
+        print(f"dR={r['dR']}: I_last ~ N^beta, beta = {r['beta']:.3f} +- {r['beta_err']:.3f}")
     if not a.no_plot:
         _plot(a, runs, layer_pts)
     return res
@@ -419,6 +560,9 @@ def main(argv=None):
     ap.add_argument("--fit-lo", type=float, default=3.0)
     ap.add_argument("--fit-hi", type=float, default=1e6)
     ap.add_argument("--resume", action="store_true")
+    ap.add_argument("--bisect", type=int, default=0, metavar="STEPS",
+                    help="bisect each complete stored sample's last redundant contact in I "
+                         "(STEPS halvings of its grid bracket), stored in its JSON")
     ap.add_argument("--report", action="store_true", help="only tables/fits/figure")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-plot", action="store_true")
@@ -428,6 +572,8 @@ def main(argv=None):
         a.H, a.samples, a.I = [4, 6], [2], [0.01, 1.0, 100.0]
     if not a.report:
         run(a)
+    if a.bisect:
+        bisect_stored(a)
     return report(a)
 
 

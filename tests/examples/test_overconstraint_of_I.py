@@ -73,3 +73,31 @@ def test_tail_fit_recovers_power_law():
     noisy = amp * I ** -0.8 * rng.lognormal(0, 0.3, (6, 5))
     g = ex.tail_fit(I, noisy, 1.0, 100.0, n_boot=200)
     assert abs(g["alpha"] - 0.8) < 4 * g["alpha_err"] + 0.05 and g["alpha_err"] > 0
+
+
+def test_grid_bracket():
+    e = [{"I": I, "n_redundant": n} for I, n in ((1.0, 5), (10.0, 1), (100.0, 0), (1e3, 0))]
+    assert ex.grid_bracket(e + [{"I": "inf", "n_redundant": 0}]) == (10.0, 100.0)
+    # a redundancy that comes back at 1e3 moves the bracket up
+    e[3]["n_redundant"] = 2
+    assert ex.grid_bracket(e) is None              # still redundant at the largest finite I
+    assert ex.grid_bracket(e + [{"I": 1e4, "n_redundant": 0}]) == (1e3, 1e4)
+    assert ex.grid_bracket([{"I": 1.0, "n_redundant": 0}]) is None
+
+
+def test_bisection_brackets_the_last_redundant_contact():
+    Is = [0.1, 1.0, 10.0, 100.0, 1e3, 1e4]
+    es = ex.sweep_sample(6, Is, 0.1, [0, 6, 1])
+    lo0, hi0 = ex.grid_bracket(es)
+    saved = []
+    r = ex.bisect_last_redundant(6, es, 3, 0.1, [0, 6, 1], save=lambda m: saved.append(len(m)))
+    assert saved == [1, 2, 3] and len(r["steps"]) == 3
+    assert lo0 <= r["I_lo"] < r["I_hi"] <= hi0
+    assert math.isclose(r["I_hi"] / r["I_lo"], (hi0 / lo0) ** (1 / 8), rel_tol=1e-12)
+    # the ends, solved independently by the package's own sweep (warm-started from the lower)
+    at = overconstraint_sweep(6, [r["I_lo"], r["I_hi"]], 6, 0.1, [0, 6, 1])
+    assert at[0].n_redundant > 0 and at[1].n_redundant == 0
+    # resuming replays the stored steps without solving
+    again = ex.bisect_last_redundant(6, es, 3, 0.1, [0, 6, 1], done=r["steps"],
+                                     save=lambda m: pytest.fail("solved again"))
+    assert (again["I_lo"], again["I_hi"]) == (r["I_lo"], r["I_hi"])
