@@ -271,6 +271,20 @@ def build_problem(pos, rad, pin, margin):
     return Network(pos, bonds, pinned=pinned), eps, F
 
 
+def layered_pile(n, seed, polydispersity, jitter, margin):
+    """The ``layered`` packing of about ``n`` free disks: ``sqrt(n) + 2`` columns between
+    pinned walls, ``n / sqrt(n)`` rows on a pinned floor, gapped
+    (:func:`rigidity.testing.strategies.layered_packing`).  Returns ``(network,
+    mismatch, loads, radii, width)``."""
+    from rigidity.testing.strategies import layered_packing
+
+    cols = max(4, int(round(math.sqrt(n))) + 2)
+    layers = max(1, int(round(n / (cols - 2))))
+    prob = layered_packing(layers, cols, seed=seed, polydispersity=polydispersity,
+                           jitter=jitter, margin=margin, periodic=False, gapped=True)
+    return (prob.network, np.asarray(prob.mismatch), np.asarray(prob.loads),
+            np.asarray(prob.radii), float(cols))
+
 def _record(state, net, n_free, pin, eps_mean, fl_mean, lam):
     act = np.asarray(state.active)
     b = net.bonds[act]
@@ -303,17 +317,9 @@ def run_one(args, seed):
         _log(f"deposition: {rejected} drops rejected (the pile could not hold them)")
         net, eps, F = build_problem(pos, rad, pin, args.margin)
     else:
-        from rigidity.testing.strategies import layered_packing
-
-        cols = max(4, int(round(math.sqrt(args.n))) + 2)
-        layers = max(1, int(round(args.n / (cols - 2))))
-        prob = layered_packing(layers, cols, seed=seed,
-                               polydispersity=args.polydispersity, jitter=args.jitter,
-                               margin=args.margin, periodic=False, gapped=True)
-        net, eps, F = prob.network, np.asarray(prob.mismatch), np.asarray(prob.loads)
-        pos, rad = net.positions, np.asarray(prob.radii)
-        pin = np.asarray(net.is_pinned)
-        width, rejected = float(cols), 0
+        net, eps, F, rad, width = layered_pile(args.n, seed, args.polydispersity, args.jitter,
+                                               args.margin)
+        pos, pin, rejected = net.positions, np.asarray(net.is_pinned), 0
     n_free = int((~pin).sum())
     _log(f"pile ({args.packing}): {n_free} free disks, {int(pin.sum())} pinned (floor + walls), "
          f"width {width:g}, height {pos[~pin, 1].max():.1f}; {net.n_bonds} candidate contacts "

@@ -42,8 +42,9 @@ at the next ``I`` from its warm start); ``--resume`` skips finished samples.
 ``OUT/overconstraint_of_I.json`` and ``.png``.  ``--bisect STEPS`` halves each
 complete stored sample's grid bracket of its last redundant contact ``STEPS``
 times (cold solves; steps stored in the sample's JSON, resumable), and the
-report gives ``I_last`` per sample and its scaling ``I_last ~ N^beta``.  Seeds: sample ``j`` of height
-``H`` uses ``seed=[seed, H, j]`` (the same as ``dR``-independent radii ``u``).
+report gives ``I_last`` per sample and its scaling ``I_last ~ N^beta``.
+Seeds: sample ``j`` of height ``H`` uses ``seed=[seed, H, j]`` (the same as
+``dR``-independent radii ``u``).
 """
 
 from __future__ import annotations
