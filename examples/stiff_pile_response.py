@@ -16,9 +16,12 @@ Finite ``I > --max-I-large`` are skipped at ``H >= 32`` and ``I > --max-I-huge``
 ``H >= 64``: there the contact solve falls back to the single-pivot active-set
 method and takes minutes.
 
-Writes ``OUT/stiff_pile_response.json`` and ``.png`` (``.quick.json`` / ``.quick.png`` with
-``--quick``); in the JSON rows the rigid limit ``I = inf`` is ``null`` (strict JSON), and the
-slopes are keyed ``"inf"``.
+Every sample's responses are stored per ``I`` as they finish, in
+``OUT/stiff_pile_response/H<H>_s<j>_seed<seed>.json``, and reused by a rerun (an
+interrupted run loses at most the ``I`` in progress).  Slopes carry a bootstrap error
+over samples.  Writes ``OUT/stiff_pile_response.json`` and ``.png``
+(``.quick.json`` / ``.quick.png`` with ``--quick``); in the JSON rows the rigid
+limit ``I = inf`` is ``null`` (strict JSON), and the slopes are keyed ``"inf"``.
 
 Usage::
 
@@ -29,11 +32,13 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
 import sys
 import time
+import types
 
 import numpy as np
 
@@ -59,7 +64,48 @@ def _keep(I, H, max_I_large, max_I_huge):
     return math.isinf(I) or H < 32 or I <= (max_I_large if H < 64 else max_I_huge)
 
 
-def study(Hs, Is, samples, dR, seed, max_I_large, max_I_huge=1.0, samples_huge=None):
+def _encode(r):
+    """A StiffResponse as a JSON dict (non-finite floats as strings, so that -inf
+    round-trips)."""
+    d = dataclasses.asdict(r)
+    return {k: (repr(float(v)) if isinstance(v, float) and not math.isfinite(v) else v)
+            for k, v in d.items()}
+
+
+def _decode(d):
+    out = {k: (float(v) if v in ("inf", "-inf", "nan") else v) for k, v in d.items()}
+    return types.SimpleNamespace(**out)
+
+
+def sample_responses(H, Is, dR, seed, store=None):
+    """Responses of one sample at each ``I`` of ``Is`` (list per ``I``), one
+    :func:`stiff_pile_responses` call per ``I`` (each a cold contact solve).  With
+    ``store`` (a file path) every finished ``I`` is written at once and reused on the
+    next call with the same sample."""
+    key = {"H": H, "dR": dR, "seed": list(seed)}
+    doc = {"key": key, "I": {}}
+    if store and os.path.exists(store):
+        with open(store) as fh:
+            doc = json.load(fh)
+        if doc["key"] != key:
+            raise SystemExit(f"{store} holds another sample {doc['key']}; delete it")
+    out = []
+    for I in Is:
+        name = "inf" if math.isinf(I) else repr(float(I))
+        if name not in doc["I"]:
+            (rs,) = stiff_pile_responses(H, [I], polydispersity=dR, seed=list(seed))
+            doc["I"][name] = [_encode(r) for r in rs]
+            if store:
+                tmp = store + ".tmp"
+                with open(tmp, "w") as fh:
+                    json.dump(doc, fh)
+                os.replace(tmp, store)
+        out.append([_decode(d) for d in doc["I"][name]])
+    return out
+
+
+def study(Hs, Is, samples, dR, seed, max_I_large, max_I_huge=1.0, samples_huge=None,
+          store=None):
     rows = []
     for H in Hs:
         n_samples = samples if H < 64 or samples_huge is None else samples_huge
@@ -67,7 +113,8 @@ def study(Hs, Is, samples, dR, seed, max_I_large, max_I_huge=1.0, samples_huge=N
         per = {I: [] for I in I_H}
         for j in range(n_samples):
             t = time.time()
-            res = stiff_pile_responses(H, I_H, polydispersity=dR, seed=[seed, H, j])
+            path = None if store is None else os.path.join(store, f"H{H}_s{j}_seed{seed}.json")
+            res = sample_responses(H, I_H, dR, [seed, H, j], path)
             for I, rs in zip(I_H, res):
                 per[I].append(rs)
             log(f"H={H} sample {j}: {time.time() - t:.1f} s")
@@ -75,32 +122,49 @@ def study(Hs, Is, samples, dR, seed, max_I_large, max_I_huge=1.0, samples_huge=N
             runs = per[I]
             N = H * H
             allr = [r for rs in runs for r in rs]
-            m, e = _mean_se([_fmean([r.ln_Dy for r in rs]) for rs in runs])
-            mg, eg = _mean_se([_fmean([r.ln_Dy for r in rs if r.grows]) for rs in runs])
+            ps = [_fmean([r.ln_Dy for r in rs]) for rs in runs]
+            psg = [_fmean([r.ln_Dy for r in rs if r.grows]) for rs in runs]
+            m, e = _mean_se(ps)
+            mg, eg = _mean_se(psg)
             mr, er = _mean_se([_fmean([r.ln_Dy_rigid for r in rs]) for rs in runs])
             rows.append(dict(
                 H=H, I=I, samples=len(runs), responses=len(allr),
                 ln_Dy=m, ln_Dy_se=e, ln_Dy_growing=mg, ln_Dy_growing_se=eg,
                 ln_Dy_rigid=mr, ln_Dy_rigid_se=er,
+                ln_Dy_per_sample=ps, ln_Dy_growing_per_sample=psg,
                 fraction_growing=float(np.mean([bool(r.grows) for r in allr])),
                 n_ties=sum(r.grows is None for r in allr),
                 O_v=float(np.mean([rs[0].n_redundant / N for rs in runs])),
                 floppy_per_site=float(np.mean([rs[0].n_floppy / N for rs in runs])),
                 unheld_fraction=float(np.mean([rs[0].n_unheld / N for rs in runs])),
-                isostatic_samples=sum(rs[0].isostatic for rs in runs),
+                isostatic_samples=sum(bool(rs[0].isostatic) for rs in runs),
                 max_elastic_residual=max(r.elastic_residual for r in allr),
                 contact_methods=sorted({rs[0].contact_method for rs in runs})))
     return rows
 
 
-def slopes(rows, key, log_h=False):
-    """Least-squares slope of ``key`` against ``H`` (or ``ln H``) at each ``I``."""
+def slopes(rows, key, log_h=False, n_boot=1000):
+    """Least-squares slope of ``key`` against ``H`` (or ``ln H``) at each ``I``, with its
+    bootstrap error over samples (each replica resamples the samples of every ``H``
+    with replacement; ``None`` when some ``H`` has a single sample):
+    ``{I: (slope, error)}``."""
+    rng = np.random.default_rng(3)
     out = {}
     for I in sorted({r["I"] for r in rows}):
-        pts = [(r["H"], r[key]) for r in rows if r["I"] == I and math.isfinite(r[key])]
-        if len(pts) >= 2:
-            h, y = np.array(pts).T
-            out[I] = float(np.polyfit(np.log(h) if log_h else h, y, 1)[0])
+        rr = [r for r in rows if r["I"] == I and math.isfinite(r[key])]
+        if len(rr) < 2:
+            continue
+        h = np.array([r["H"] for r in rr], float)
+        x = np.log(h) if log_h else h
+        slope = float(np.polyfit(x, [r[key] for r in rr], 1)[0])
+        per = [np.array([v for v in r[key + "_per_sample"] if math.isfinite(v)])
+               if key + "_per_sample" in r else np.array([]) for r in rr]
+        err = None
+        if all(p.size > 1 for p in per):
+            reps = [np.polyfit(x, [rng.choice(p, p.size).mean() for p in per], 1)[0]
+                    for _ in range(n_boot)]
+            err = float(np.std(reps, ddof=1))
+        out[I] = (slope, err)
     return out
 
 
@@ -150,19 +214,18 @@ def main(argv=None):
         args.H, args.samples, args.I = [4, 8], 2, [1e-2, 1.0]
     t0 = time.time()
     Is = list(args.I) + [math.inf]
-    rows = study(args.H, Is, args.samples, args.dR, args.seed, args.max_I_large, args.max_I_huge,
-                 args.samples_huge)
     out = ensure_out(args.out)
     name = "stiff_pile_response" + (".quick" if args.quick else "")
+    rows = study(args.H, Is, args.samples, args.dR, args.seed, args.max_I_large, args.max_I_huge,
+                 args.samples_huge, store=ensure_out(os.path.join(out, name)))
     s_all, s_gr = slopes(rows, "ln_Dy"), slopes(rows, "ln_Dy_growing")
     p_all, p_gr = slopes(rows, "ln_Dy", True), slopes(rows, "ln_Dy_growing", True)
+    def keyed(d):
+        return {("inf" if math.isinf(k) else k): {"slope": v[0], "error": v[1]}
+                for k, v in d.items()}
     doc = {"meta": meta(args, t0), "rows": rows,
-           "slope_ln_Dy_per_layer": {("inf" if math.isinf(k) else k): v for k, v in s_all.items()},
-           "slope_ln_Dy_growing_per_layer": {("inf" if math.isinf(k) else k): v
-                                             for k, v in s_gr.items()},
-           "slope_ln_Dy_per_ln_H": {("inf" if math.isinf(k) else k): v for k, v in p_all.items()},
-           "slope_ln_Dy_growing_per_ln_H": {("inf" if math.isinf(k) else k): v
-                                            for k, v in p_gr.items()}}
+           "slope_ln_Dy_per_layer": keyed(s_all), "slope_ln_Dy_growing_per_layer": keyed(s_gr),
+           "slope_ln_Dy_per_ln_H": keyed(p_all), "slope_ln_Dy_growing_per_ln_H": keyed(p_gr)}
     with open(os.path.join(out, name + ".json"), "w") as fh:
         json.dump(jsonable(doc), fh, indent=1)
     plot(rows, os.path.join(out, name + ".png"))
@@ -173,11 +236,13 @@ def main(argv=None):
         log(f"| {r['H']} | {r['I']:g} | {r['responses']} | {r['ln_Dy']:.2f} ± {r['ln_Dy_se']:.2f} "
             f"| {r['fraction_growing']:.2f} | {r['ln_Dy_growing']:.2f} | {r['ln_Dy_rigid']:.2f} "
             f"| {r['O_v']:.3f} | {r['floppy_per_site']:.3f} | {r['unheld_fraction']:.2f} |")
-    log("slope of <ln D_y> vs H per I: " + ", ".join(f"{k:g}: {v:.3f}" for k, v in s_all.items()))
-    log("slope, growing only: " + ", ".join(f"{k:g}: {v:.3f}" for k, v in s_gr.items()))
-    log("slope against ln H: " + ", ".join(f"{k:g}: {v:.3f}" for k, v in p_all.items()))
-    log("slope against ln H, growing only: "
-        + ", ".join(f"{k:g}: {v:.3f}" for k, v in p_gr.items()))
+    def fmt(d):
+        return ", ".join(f"{k:g}: {v[0]:.3f}" + (f" ± {v[1]:.3f}" if v[1] is not None else "")
+                         for k, v in d.items())
+    log("slope of <ln D_y> vs H per I: " + fmt(s_all))
+    log("slope, growing only: " + fmt(s_gr))
+    log("slope against ln H: " + fmt(p_all))
+    log("slope against ln H, growing only: " + fmt(p_gr))
     log(f"total {time.time() - t0:.0f} s")
 
 

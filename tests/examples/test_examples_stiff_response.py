@@ -26,3 +26,28 @@ def test_stiff_pile_response_quick(tmp_path):
     assert all(r["max_elastic_residual"] < 1e-8 for r in rows)
     # soft piles: no growing response; the rigid limit has some and a larger <ln D_y>
     assert rows[3]["fraction_growing"] == 0.0 and rows[5]["ln_Dy"] > rows[3]["ln_Dy"]
+    # each sample stored per I; the slopes carry a bootstrap error over the 2 samples
+    stored = sorted(p.name for p in (tmp_path / "stiff_pile_response.quick").glob("*.json"))
+    assert stored == [f"H{H}_s{j}_seed17.json" for H in (4, 8) for j in (0, 1)]
+    sl = doc["slope_ln_Dy_per_layer"]["inf"]
+    assert set(sl) == {"slope", "error"} and sl["error"] > 0
+
+
+def test_stored_responses_round_trip(tmp_path):
+    spec = importlib.util.spec_from_file_location("spr", EXAMPLES / "stiff_pile_response.py")
+    ex = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ex)
+    from granular.observables.stiff_response import stiff_pile_responses
+    Is = [1.0, float("inf")]
+    path = str(tmp_path / "s.json")
+    got = ex.sample_responses(4, Is, 0.1, [5, 4, 0], path)
+    ref = stiff_pile_responses(4, Is, polydispersity=0.1, seed=[5, 4, 0])
+    again = ex.sample_responses(4, Is, 0.1, [5, 4, 0], path)      # read back, not solved
+    for a, b, r in zip(got, again, ref):
+        assert len(a) == len(b) == len(r) > 0
+        for x, y, z in zip(a, b, r):
+            assert x.ln_Dy == y.ln_Dy == z.ln_Dy and x.grows == y.grows == z.grows
+            assert x.bond == z.bond and x.n_redundant == z.n_redundant
+    import pytest
+    with pytest.raises(SystemExit):
+        ex.sample_responses(4, Is, 0.1, [6, 4, 0], path)
