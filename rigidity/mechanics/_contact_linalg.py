@@ -24,6 +24,11 @@ EQP_RTOL = 1e-13
 #: a contact gap ``eps - R u`` counts as closed-or-open (multiplier ``>= 0``)
 #: down to ``-GAP_RTOL * (max |eps| + max |R u|)`` (rounding of ``R u``)
 GAP_RTOL = 1e-11
+#: the saddle-point solve of a floppy working set (:func:`augmented_qp`):
+#: regularisation ``gamma = AUG_SHIFT * max(ks)`` of its displacement block ...
+AUG_SHIFT = 1e-10
+#: ... and at most this many refinement steps on the unregularised system
+AUG_STEPS = 8
 
 
 #: LP methods of :func:`rigidity.rigid_limit` (``scipy.optimize.linprog``)
@@ -87,6 +92,64 @@ def spanning_working_set(S, eps, n_sites, bonds, pinned):
     return B, dec.n_floppy if m else 0
 
 
+def augmented_qp(RB, kB, eB, F):
+    """The equality QP of a working set from its saddle-point (KKT) system,
+    for floppy working sets.
+
+    Solves ``f / kB + RB u = eB`` (the contact law) and ``RB^T f = -F``
+    (equilibrium) for ``(f, u)`` by one sparse LU (SuperLU, partial
+    pivoting) of the regularised matrix ``[[K^-1, RB], [RB^T, -gamma I]]``,
+    ``gamma = AUG_SHIFT * max(kB)``, and iterative refinement on the
+    unregularised system (at most ``AUG_STEPS`` steps, until both relative
+    residuals are below ``EQP_RTOL``).  Unlike the stiffness matrix ``RB^T K
+    RB`` (condition ``~ max(kB) / gamma``, whose shifted solve stalled near
+    1e-8 on the floppy working sets of stiff piles at ``I >= 1e5``), the
+    saddle-point matrix of stiff contacts is as well conditioned as ``RB``
+    itself, and the forces come from equilibrium, not from the difference
+    ``kB (eB - RB u)`` (which cancels for stiff contacts).  Along a floppy
+    motion of ``RB`` (not seen by the loads when the QP is consistent) ``u``
+    stays near 0 (its rounding divided by ``gamma``): called with ``eB = eps_B
+    - R_B u_ref`` it keeps those components of ``u_ref``.
+
+    Returns ``(u, f, equilibrium residual, law residual)`` (relative: to
+    ``max(|RB^T| |f| + |F|)`` and to ``max |eB| + max |RB u| + max |f / kB|``),
+    or ``None`` when the LU is singular or the result not finite.  Cost: one
+    sparse LU of size ``|B| + N``."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    nb, N = RB.shape
+    D = 1.0 / kB
+    gamma = AUG_SHIFT * float(kB.max()) if nb else 1.0
+    M = sp.bmat([[sp.diags(D), RB], [RB.T, -gamma * sp.identity(N)]], format="csc")
+    try:
+        lu = spla.splu(M)
+    except RuntimeError:
+        return None
+    RT = RB.T.tocsr()
+    absRT = abs(RT)
+    f, u = np.zeros(nb), np.zeros(N)
+    best = None
+    for _ in range(AUG_STEPS + 1):
+        r1 = eB - D * f - RB @ u
+        r2 = -F - RT @ f
+        s2 = float((absRT @ np.abs(f) + np.abs(F)).max()) if N else 0.0
+        s1 = (float(np.abs(eB).max()) + float(np.abs(RB @ u).max())
+              + float(np.abs(D * f).max())) if nb else 0.0
+        rel = (float(np.abs(r2).max()) / s2 if s2 > 0 else 0.0,
+               float(np.abs(r1).max()) / s1 if s1 > 0 else 0.0)
+        if best is not None and max(rel) >= max(best[2:]):
+            break  # refinement no longer helps
+        best = (u, f) + rel
+        if max(rel) <= EQP_RTOL:
+            break
+        x = lu.solve(np.concatenate([r1, r2]))
+        if not np.all(np.isfinite(x)):
+            break
+        f, u = f + x[:nb], u + x[nb:]
+    return best
+
+
 def sub_network_qp(R, ks, eps, F, B, gauge, direct, count, polish=True):
     """The equality QP of a working set ``B`` (the elastic solve of that
     sub-network): ``(u, f_B)`` with ``f_B = ks (eps_B - R_B u)`` and
@@ -100,6 +163,9 @@ def sub_network_qp(R, ks, eps, F, B, gauge, direct, count, polish=True):
     relative residual exceeds ``EQP_RTOL`` (the shifted solve stalls near
     1e-8 on floppy lattice working sets, and its error, read as a step,
     made the method cycle); the best of the two at ``CHECK_RTOL`` otherwise.
+    Before those, the saddle-point solve :func:`augmented_qp`, taken when it
+    reaches ``EQP_RTOL`` (equilibrium) and ``GAP_RTOL`` (contact law), and
+    compared with them at ``CHECK_RTOL`` otherwise.
     ``polish=False`` (the block phase): no MINRES, the shifted solve is
     taken at ``CHECK_RTOL`` or refused.  Returns ``(u, f_B, used_direct)``,
     or ``None`` when no solve reaches ``CHECK_RTOL`` (e.g. the loads have a
@@ -117,6 +183,16 @@ def sub_network_qp(R, ks, eps, F, B, gauge, direct, count, polish=True):
             # basis may stop above EQP_RTOL, e.g. 7e-12 on a 3025-disk pile: the shifted
             # solve and MINRES then do worse)
             return raw.u, raw.f, True
+    # floppy (or a refused LU): the saddle-point solve first
+    count.factorizations += 1
+    aug = augmented_qp(RB, ks[B], eps[B], F) if RB.shape[0] else None
+    if aug is not None and aug[3] <= GAP_RTOL:
+        if aug[2] <= EQP_RTOL:
+            return aug[0], aug[1], False
+        if aug[2] > CHECK_RTOL:
+            aug = None
+    else:
+        aug = None
     best = None
     for method in ("shifted", "minres") if polish else ("shifted",):
         count.factorizations += 1
@@ -126,6 +202,8 @@ def sub_network_qp(R, ks, eps, F, B, gauge, direct, count, polish=True):
             best = raw
         if best is not None and best.relative_residual <= EQP_RTOL:
             break
+    if aug is not None and (best is None or aug[2] < best.relative_residual):
+        return aug[0], aug[1], False
     return None if best is None else (best.u, best.f, False)
 
 

@@ -84,6 +84,15 @@ class ContactState:
     ipm_iterations : int
         Interior-point (Clarabel) iterations of the default methods
         (``method`` starting with ``"ipm"``), not counted in ``iterations``.
+    ties : ndarray of bool, shape (n_bonds,), or None
+        :func:`solve_unilateral`: contacts whose state is a roundoff tie,
+        both members of the complementary pair within the KKT test's
+        tolerances times ``TIE_FACTOR = 10``: force ``<= 10 STEP_RTOL``
+        times the force scale and gap ``h = gaps - forces / (scale k) >=
+        -10 GAP_RTOL (max |eps| + max |R u|)``.  Either state passes the
+        test there, so the one reported is not decided by the physics
+        (the forces are, to that tolerance).  ``None`` for
+        :func:`rigid_limit`.
     """
 
     active: np.ndarray
@@ -103,6 +112,12 @@ class ContactState:
     used_lp: bool = True
     degeneracy_lps: int = 0
     ipm_iterations: int = 0
+    ties: np.ndarray | None = None
+
+    @property
+    def n_ties(self) -> int:
+        """Number of roundoff ties (``ties.sum()``; 0 when ``ties`` is None)."""
+        return 0 if self.ties is None else int(self.ties.sum())
 
     def __repr__(self):
         return (
@@ -110,7 +125,8 @@ class ContactState:
             f"n_active={int(self.active.sum())}, n_redundant={self.n_redundant}, "
             f"scale={self.scale:.3g}, method={self.method!r}, "
             f"iterations={self.iterations}, relative_residual={self.relative_residual:.3g}, "
-            f"complementarity={self.complementarity:.3g})"
+            f"complementarity={self.complementarity:.3g}"
+            + (f", n_ties={self.n_ties})" if self.ties is not None else ")")
         )
 
 
@@ -124,7 +140,7 @@ def _setup(network, mismatch, loads):
 
 
 def _state(network, R, free, eps, F_all, f, u, ks_inv, iterations, method, scale, work=None,
-           ipm_iterations=0):
+           ipm_iterations=0, ties=None):
     n = network.n_sites
     F = F_all[free].reshape(-1)
     gaps = eps - R @ u
@@ -146,6 +162,7 @@ def _state(network, R, free, eps, F_all, f, u, ks_inv, iterations, method, scale
                                         pebble_games=work.pebble_games, used_lp=work.lp,
                                         degeneracy_lps=work.escapes)),
         ipm_iterations=int(ipm_iterations if work is None else work.ipm),
+        ties=None if ties is None else _ro(np.asarray(ties, dtype=bool)),
     )
 
 

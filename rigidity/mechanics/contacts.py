@@ -116,7 +116,10 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
         ``"+continuation"`` / ``"+active-set"`` when those phases ran, or
         ``"active-set"``; ``iterations`` the active-set steps, and
         ``ipm_iterations``, ``factorizations``, ``pebble_games``,
-        ``used_lp`` the work.
+        ``used_lp`` the work; ``ties`` (``n_ties``) the contacts whose
+        state is a roundoff tie (force and gap both within ``TIE_FACTOR =
+        10`` times the KKT tolerances below; either state passes the test,
+        the forces do not depend on it to that tolerance).
 
     Raises
     ------
@@ -272,7 +275,25 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     # a force at the rounding level is a contact exactly at its threshold: 0
     top = max(float(np.abs(F).max()) if F.size else 0.0, float(f.max()) if m else 0.0)
     f = np.where(f > STEP_RTOL * top, f, 0.0)
-    return _state(network, R, free, eps, F_all, f, u, 1.0 / ks, iters, name, s, work)
+    return _state(network, R, free, eps, F_all, f, u, 1.0 / ks, iters, name, s, work,
+                  ties=_ties(R, eps, f, u, ks, top))
+
+
+#: a contact is a roundoff tie when its force and its gap are both within
+#: this many times the KKT test's tolerances (``ContactState.ties``)
+TIE_FACTOR = 10.0
+
+
+def _ties(R, eps, f, u, ks, top):
+    """Contacts whose force (``<= TIE_FACTOR STEP_RTOL top``) and gap ``h =
+    eps - R u - f / ks`` (``>= -TIE_FACTOR GAP_RTOL (max |eps| + max |R u|)``)
+    are both at the tolerance level (bool mask)."""
+    if f.size == 0:
+        return np.zeros(0, dtype=bool)
+    Ru = R @ u if u.size else np.zeros(f.size)
+    h = eps - Ru - f / ks
+    lscale = float(np.abs(eps).max()) + float(np.abs(Ru).max())
+    return (f <= TIE_FACTOR * STEP_RTOL * top) & (h >= -TIE_FACTOR * GAP_RTOL * lscale)
 
 
 def _free_gauge(network, R, free):
