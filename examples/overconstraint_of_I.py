@@ -98,6 +98,7 @@ def _entry(st, I, lam, pile, t):
             "n_floppy": int(st.decomposition.n_floppy), "O_v": st.n_redundant / N,
             "redundant_per_layer": red.tolist(), "mean_overlap": mean_overlap,
             "relative_residual": float(st.relative_residual), "method": st.method,
+            "n_ties": int(st.n_ties),
             "seconds": round(time.perf_counter() - t, 3)}
 
 
