@@ -395,7 +395,7 @@ def dem_comparison(runs, path=None):
     cand = [(H, k) for k in runs for H in [k[1]] if k[0] == 0.1 and len(runs[k]) >= 2]
     if not cand:
         return None
-    k = max(cand)[1]
+    k = max(cand, key=lambda c: (c[0], len(runs[c[1]])))[1]     # largest H, most samples
     I = np.array([math.inf if x == "inf" else x for x in k[2]])
     fin = np.isfinite(I)
     O = np.array([[e["O_v"] for e in s] for s in runs[k]])[:, fin].mean(axis=0)
@@ -413,12 +413,18 @@ def dem_comparison(runs, path=None):
     return {"pile_H": k[1], "pile_samples": len(runs[k]), "rows": out}
 
 
+def _run_order(item):
+    """Sort key of a run ``((dR, H, I grid), samples)``: the grid's ``"inf"`` as a float."""
+    dR, H, Ikey = item[0]
+    return dR, H, tuple(math.inf if x == "inf" else x for x in Ikey)
+
+
 def report(a):
     runs = _load(a.out)
     if not runs:
         raise SystemExit("no finished samples under " + os.path.join(a.out, "overconstraint_of_I"))
     rows, fits, depth_rows, last, layer_pts, lfits = [], [], [], [], {}, []
-    for (dR, H, Ikey), samples in sorted(runs.items()):
+    for (dR, H, Ikey), samples in sorted(runs.items(), key=_run_order):
         I = np.array([math.inf if x == "inf" else x for x in Ikey])
         O = np.array([[e["O_v"] for e in s] for s in samples])
         ov = np.array([[e["mean_overlap"] for e in s] for s in samples])
@@ -504,7 +510,7 @@ def _plot(a, runs, layer_pts):
         return
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.4))
     dem = os.path.join(HERE, "figures", "lammps_piles.json")
-    for c, ((dR, H, Ikey), samples) in enumerate(sorted(runs.items())):
+    for c, ((dR, H, Ikey), samples) in enumerate(sorted(runs.items(), key=_run_order)):
         I = np.array([math.inf if x == "inf" else x for x in Ikey])
         fin = np.isfinite(I)
         O = np.array([[e["O_v"] for e in s] for s in samples])[:, fin]
