@@ -215,6 +215,7 @@ def summary(runs):
             rows.append({"n": n, "margin": m, "polydispersity": d, "I_act": I,
                          "n_samples": k, "n_infeasible": len(all_docs) - k,
                          "n_free_mean": float(np.mean([doc["n_free"] for doc in docs])),
+                         "n_candidates_mean": float(np.mean([doc["n_candidates"] for doc in docs])),
                          "redundant_per_particle": float(R[:, j].mean()),
                          "stderr": None if k < 2 else float(se[j]),
                          "fraction_no_redundant": float(np.mean(R[:, j] == 0)),
@@ -233,6 +234,42 @@ def summary(runs):
                      "seconds_mean": float(np.mean(
                          [doc["rigid_limit"]["seconds"] for doc in docs]))})
     return rows
+
+
+def _loglog_slope(I, R):
+    """``-d ln <R> / d ln I`` over the points where the mean over rows of ``R`` is > 0
+    (``None`` if fewer than two)."""
+    mean = R.mean(axis=0)
+    ok = mean > 0
+    if ok.sum() < 2:
+        return None
+    return -float(np.polyfit(np.log(I[ok]), np.log(mean[ok]), 1)[0])
+
+
+def tail_fits(runs, lo=3.0, hi=1e4, n_boot=1000, seed=0):
+    """Per run: ``alpha`` of ``<red/N> ~ I_act^-alpha`` (least squares in log-log over the
+    grid points in ``[lo, hi]`` whose mean over samples is > 0), with the standard
+    deviation over ``n_boot`` bootstrap resamplings of the samples as its error (a
+    resampling whose mean is 0 at a point drops that point)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for (n, m, d, Ikey), all_docs in sorted(runs.items()):
+        docs = feasible(all_docs)
+        I = np.array(Ikey, dtype=float)
+        sel = (I >= lo) & (I <= hi)
+        if len(docs) < 1 or sel.sum() < 2:
+            continue
+        R = np.array([[p["redundant_per_particle"] for p in doc["sweep"]] for doc in docs])[:, sel]
+        alpha = _loglog_slope(I[sel], R)
+        if alpha is None:
+            continue
+        reps = [_loglog_slope(I[sel], R[rng.integers(0, R.shape[0], R.shape[0])])
+                for _ in range(n_boot)]
+        reps = [x for x in reps if x is not None]
+        out.append({"n": n, "margin": m, "polydispersity": d, "n_samples": len(docs),
+                    "I_fit": I[sel].tolist(), "alpha": alpha,
+                    "alpha_err": float(np.std(reps, ddof=1)) if len(docs) > 1 else None})
+    return out
 
 
 def report(a):
@@ -258,7 +295,7 @@ def report(a):
            "load_average": list(os.getloadavg()),
            "scales": {f"n{n}_m{m:g}_d{d:g}": [doc["scales"] for doc in feasible(docs)]
                       for (n, m, d, _), docs in sorted(runs.items())},
-           "rows": rows}
+           "rows": rows, "tail_fits": tail_fits(runs)}
     with open(os.path.join(a.out, "isostatic_transition_sizes.json"), "w") as fh:
         json.dump(res, fh, indent=1)
     print(f"{'n':>7} {'margin':>6} {'I_act':>8} {'red/N':>16} {'none':>5} {'I_cand':>9} "
@@ -274,6 +311,11 @@ def report(a):
               f"{r.get('I_cand_mean', float('nan')):9.3g} "
               f"{r.get('mean_overlap', float('nan')):9.2e} {r['z']:6.3f} "
               f"{r['seconds_mean']:6.1f}")
+    for r in res["tail_fits"]:
+        err = "" if r["alpha_err"] is None else f" ± {r['alpha_err']:.2f}"
+        print(f"n={r['n']} margin={r['margin']:g} ({r['n_samples']} samples): red/N ~ "
+              f"I_act^-alpha, alpha = {r['alpha']:.2f}{err} on {r['I_fit'][0]:g} ≤ I_act ≤ "
+              f"{r['I_fit'][-1]:g}")
     if not a.no_plot:
         plot(runs, os.path.join(a.out, "isostatic_transition_sizes.png"))
     return res
@@ -283,7 +325,7 @@ def plot(runs, path):
     plt = pyplot()
     if plt is None:  # pragma: no cover
         return
-    fig, ax = plt.subplots(1, 3, figsize=(15, 4.4))
+    fig, ax = plt.subplots(1, 4, figsize=(19, 4.4))
     for c, ((_n, m, _d, Ikey), docs) in enumerate(sorted(runs.items())):
         docs = feasible(docs)
         if not docs:
@@ -295,16 +337,19 @@ def plot(runs, path):
         lab = f"{nf} disks, margin {m:g} ({k})"
         Ic = np.mean([[p["I_cand"] for p in doc["sweep"]] for doc in docs], axis=0)
         ov = np.mean([[p["mean_overlap"] for p in doc["sweep"]] for doc in docs], axis=0)
-        for x, axi in ((np.array(Ikey), ax[0]), (Ic, ax[1]), (ov, ax[2])):
+        for x, axi in ((np.array(Ikey), ax[0]), (np.array(Ikey), ax[1]), (Ic, ax[2]), (ov, ax[3])):
             axi.errorbar(x, R.mean(axis=0), se, fmt="o-", ms=3, color=f"C{c}", label=lab)
+    ax[1].set_yscale("log")
+    ax[1].set_title("the tail (log scale; zero means not drawn)", fontsize=9)
     for axi, lab in zip(ax, (r"$I_{act} = \lambda k\langle|\epsilon|\rangle_{act}/\langle f_L"
-                             r"\rangle$", r"$I_{cand}$ ($\langle|\epsilon|\rangle$ over "
-                             "candidates)", r"mean overlap $\langle\delta\rangle/D$")):
+                             r"\rangle$", r"$I_{act}$",
+                             r"$I_{cand}$ ($\langle|\epsilon|\rangle$ over candidates)",
+                             r"mean overlap $\langle\delta\rangle/D$")):
         axi.set_xscale("log")
         axi.set_xlabel(lab)
         axi.set_ylabel("redundant contacts per free disk")
         axi.legend(fontsize=6)
-    ax[2].invert_xaxis()
+    ax[3].invert_xaxis()
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

@@ -65,3 +65,24 @@ def test_infeasible_pile_is_stored_and_counted(tmp_path):
     assert len(docs) == 1 and "infeasible" in docs[0] and docs[0]["complete"]
     assert a["rows"] == [{"n": 40, "margin": 0.05, "polydispersity": 0.05, "I_act": None,
                           "n_samples": 0, "n_infeasible": 1}]
+
+
+def test_tail_fit_recovers_a_known_exponent():
+    Is = (1.0, 3.0, 10.0, 100.0, 1e4)
+    rng = np.random.default_rng(1)
+
+    def doc(c):
+        return {"sweep": [{"redundant_per_particle": c * I ** -0.7} for I in Is]}
+
+    runs = {(300, 0.3, 0.05, Is): [doc(c) for c in rng.uniform(0.5, 1.5, 6)]}
+    (fit,) = ex.tail_fits(runs)
+    assert fit["I_fit"] == [3.0, 10.0, 100.0, 1e4] and fit["n_samples"] == 6
+    assert math.isclose(fit["alpha"], 0.7, rel_tol=1e-12)
+    assert fit["alpha_err"] < 1e-9          # a common exponent: every resampling has it
+    # a zero mean drops its point; one sample has no error
+    zero = {(300, 0.3, 0.05, Is): [{"sweep": [{"redundant_per_particle": v}
+                                              for v in (0.5, 0.2, 0.1, 0.01, 0.0)]}]}
+    (fit,) = ex.tail_fits(zero)
+    assert fit["alpha_err"] is None
+    assert math.isclose(fit["alpha"], -np.polyfit(np.log([3, 10, 100]),
+                                                  np.log([0.2, 0.1, 0.01]), 1)[0])
