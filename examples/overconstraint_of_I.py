@@ -569,8 +569,8 @@ def main(argv=None):
     ap.add_argument("--fit-hi", type=float, default=1e6)
     ap.add_argument("--resume", action="store_true")
     ap.add_argument("--bisect", type=int, default=0, metavar="STEPS",
-                    help="bisect each complete stored sample's last redundant contact in I "
-                         "(STEPS halvings of its grid bracket), stored in its JSON")
+                    help="only bisect (no sweeps): each complete stored sample's last redundant "
+                         "contact in I, STEPS halvings of its grid bracket, stored in its JSON")
     ap.add_argument("--report", action="store_true", help="only tables/fits/figure")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-plot", action="store_true")
@@ -578,7 +578,7 @@ def main(argv=None):
     a = ap.parse_args(sys.argv[1:] if argv is None else argv)
     if a.quick:
         a.H, a.samples, a.I = [4, 6], [2], [0.01, 1.0, 100.0]
-    if not a.report:
+    if not a.report and not a.bisect:
         run(a)
     if a.bisect:
         bisect_stored(a)
