@@ -12,9 +12,8 @@ the per-sample means, +- s.e. over samples), the fraction of growing responses
 modes per site, and the sites not rigid with the floor.  Per ``I``: the slope of
 ``<ln D_y>`` (all, and growing) against ``H`` (least squares over the ``H``'s).
 
-Finite ``I > --max-I-large`` are skipped at ``H >= 32`` and ``I > --max-I-huge`` at
-``H >= 64``: there the contact solve falls back to the single-pivot active-set
-method and takes minutes.
+Finite ``I > --max-I-large`` can be skipped at ``H >= 32`` and ``I > --max-I-huge`` at
+``H >= 64`` (default: nothing skipped) to shorten a run.
 
 Every sample's responses are stored per ``I`` as they finish, in
 ``OUT/stiff_pile_response/H<H>_s<j>_seed<seed>.json``, and reused by a rerun (an
@@ -25,7 +24,7 @@ limit ``I = inf`` is ``null`` (strict JSON), and the slopes are keyed ``"inf"``.
 
 Usage::
 
-    python examples/stiff_pile_response.py --H 8 16 32 64   # the docs' run (~6 min)
+    python examples/stiff_pile_response.py --H 8 16 32 64 128   # the docs' run
     python examples/stiff_pile_response.py --quick --out /tmp/spr
 """
 
@@ -200,13 +199,14 @@ def plot(rows, path):
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--H", type=int, nargs="+", default=[8, 16, 32])
-    p.add_argument("--I", type=float, nargs="+", default=[1e-2, 1e-1, 1.0, 10.0, 100.0])
-    p.add_argument("--samples", type=int, default=3)
+    p.add_argument("--I", type=float, nargs="+", default=[1e-2, 1e-1, 1.0, 10.0, 100.0, 1e3, 1e4])
+    p.add_argument("--samples", type=int, default=4)
     p.add_argument("--samples-huge", type=int, default=2, help="samples at H >= 64")
     p.add_argument("--dR", type=float, default=0.1)
     p.add_argument("--seed", type=int, default=17)
-    p.add_argument("--max-I-large", type=float, default=10.0, help="largest finite I at H >= 32")
-    p.add_argument("--max-I-huge", type=float, default=1.0, help="largest finite I at H >= 64")
+    p.add_argument("--max-I-large", type=float, default=math.inf,
+                   help="largest finite I at H >= 32")
+    p.add_argument("--max-I-huge", type=float, default=math.inf, help="largest finite I at H >= 64")
     p.add_argument("--quick", action="store_true", help="H = 4, 8; 2 samples; 3 I's")
     p.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "figures"))
     args = p.parse_args(argv)
