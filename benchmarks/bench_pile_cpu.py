@@ -8,8 +8,9 @@ Run (from the repository root)::
 For each H (W = H, seed 0): the minimum over ``--repeats`` calls of the
 process CPU time (``time.process_time``: less sensitive than wall time to
 other jobs on a shared machine, though shared caches still inflate it) of
-the build kernel alone (preallocated outputs), the full-field response
-kernel alone (bond ``(site 0, LL)``), ``TriangularPile(H)``,
+the draw of the uniforms' classes (``draw_codes``), the build kernel alone
+(preallocated outputs), the full-field response kernel alone (bond ``(site
+0, LL)``, with ``dx``, ``dy`` written layer by layer), ``TriangularPile(H)``,
 ``pile.response(0)`` (full field) and the two together.  Point
 ``PYTHONPATH`` at another tree to compare commits side by side.
 """
@@ -39,23 +40,27 @@ def cpu_min(fn, repeats):
 
 def bench(H, repeats):
     W, N = H, H * H
-    u = np.random.default_rng(0).random(N)
+    codes = np.empty(N, np.int8)    # the classes of the uniforms of seed 0 (as TriangularPile)
+    K.draw_codes(np.random.default_rng(0), N, 0.5, 0.75, codes)
     cfg, forces, floor = np.empty(N, np.int8), np.empty(2 * N), np.empty((W, 2))
     e0, f0, w = np.zeros(0, bool), np.zeros(0, np.int64), np.ones(1)
     pile = TriangularPile(H, seed=0)
     conf = pile._config
     MX, MY = np.zeros((H + 1) * W), np.zeros((H + 1) * W)
     ex = np.zeros(H, np.int64)
+    dx, dy = np.zeros((H + 1) * W), np.zeros((H + 1) * W)
     s1, s2, s3 = np.zeros(H), np.zeros(H), np.zeros(H)
     z, hl, ed, hm = (np.zeros((0, 1), np.int64), np.zeros(0, np.int64), np.array([0.0, 1.0]),
                      np.zeros((0, 6), np.int64))
     return {
         "H": H, "W": W, "repeats": repeats,
-        "build_kernel": cpu_min(lambda: K.build_kernel(H, W, u, 0.5, e0, f0, w, cfg, forces,
+        "draw_codes": cpu_min(lambda: K.draw_codes(np.random.default_rng(0), N, 0.5, 0.75, cfg),
+                              repeats),
+        "build_kernel": cpu_min(lambda: K.build_kernel(H, W, codes, e0, f0, w, cfg, forces,
                                                        floor, 0), repeats),
         "response_kernel_full": cpu_min(lambda: K.response_kernel(
-            H, W, conf, 0, 1, 1.0, True, True, MX, MY, ex, s1, s2, s3, hl, ed, z, z, hm),
-            repeats),
+            H, W, conf, 0, 1, 1.0, True, True, MX, MY, ex, s1, s2, s3, hl, ed, z, z, hm,
+            dx, dy), repeats),
         "TriangularPile": cpu_min(lambda: TriangularPile(H, seed=0), repeats),
         "response_full": cpu_min(lambda: pile.response(0), repeats),
         "build_plus_response": cpu_min(lambda: TriangularPile(H, seed=0).response(0), repeats),
@@ -71,7 +76,7 @@ def main(argv=None):
     TriangularPile(8, seed=0).response(0)          # compile or load the cache, not timed
     res = {"load_average": list(os.getloadavg()), "cpus": os.cpu_count(),
            "sizes": [bench(H, a.repeats) for H in a.H]}
-    keys = ("build_kernel", "response_kernel_full", "TriangularPile", "response_full",
+    keys = ("draw_codes", "build_kernel", "response_kernel_full", "TriangularPile", "response_full",
             "build_plus_response")
     print("minimum CPU seconds over", a.repeats, "calls; load average",
           " ".join(f"{x:.1f}" for x in res["load_average"]))

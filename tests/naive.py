@@ -1507,6 +1507,15 @@ def ldexp_exact(m, e) -> float:
         return float(np.copysign(np.inf, m))
 
 
+def srl_codes(u, p_S) -> np.ndarray:
+    """The class of each uniform of a pile's S/R/L rule, the oracle of
+    ``granular.model._lattice_kernels.draw_codes``: 0 if ``u < p_S`` (S),
+    else 1 if ``u < p_S + (1 - p_S) / 2`` (R on a coin tie), else 2 (L)."""
+    coin = p_S + (1 - p_S) / 2
+    return np.array([0 if x < p_S else (1 if x < coin else 2) for x in map(float, u)],
+                    dtype=np.int8)
+
+
 def bond_check(bonds, n_sites, merge=False):
     """Oracle of ``rigidity._validation._bond_check_kernel`` by a comparison
     sort (the validation's former numpy path): ``(code, i, j, keep)``."""

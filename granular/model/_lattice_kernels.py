@@ -23,6 +23,7 @@ from rigidity.jit import jit
 from .sweep import sweep_site
 
 S, R, L = 0, 1, 2
+_HALF_SQRT3 = math.sqrt(3.0) / 2.0
 V, LL, LR = 0, 1, 2
 
 
@@ -69,62 +70,128 @@ def srl_choice(u, gx, p_S, coin, tie=0):
 
 
 @jit
-def build_kernel(H, W, u, p_S, extra, first_bond, weight, config, forces, floor_load, tie=0):
+def draw_codes(rng, n, p_S, coin, codes):
+    """Draw ``n`` uniforms ``u`` from the :class:`numpy.random.Generator`
+    ``rng`` (the values and the order of ``rng.random(n)``, bit for bit; the
+    generator advances by the same amount) and write each one's class to
+    ``codes[:n]`` (int8): 0 if ``u < p_S`` (an S site), 1 if ``p_S <= u <
+    coin`` (otherwise R on a tie of the fair coin), 2 if ``u >= coin`` (L).
+    The classes are all that :func:`srl_choice` reads of ``u``.  Not
+    thread-safe on a generator shared with other threads (no lock taken)."""
+    for i in range(n):
+        u = rng.random()
+        codes[i] = np.int8(u >= p_S) + np.int8(u >= coin)
+
+
+# Positions, in the per-site value table (0.0, A, B, -gx, gx, -0.0) of
+# build_kernel, of the force of each bond of a site in configuration S, R, L
+# (an absent bond gets 0.0) and of the x push on its LR neighbour (-0.0 for an
+# absent LR bond: an exact no-op on the buffer, signed zeros included).
+_F_V = np.array([0, 1, 2], np.int64)
+_F_LL = np.array([1, 0, 3], np.int64)
+_F_LR = np.array([2, 4, 0], np.int64)
+_PUSH_LR_X = np.array([2, 4, 5], np.int64)
+_SLOT0 = np.array([1, 1, 2], np.int64)   # slots: S = (LL, LR), R = (V, LR), L = (V, LL)
+_SLOT1 = np.array([2, 4, 3], np.int64)
+
+
+@jit(inline="always")
+def _build_site(i, c, cl, cr, row, low, rll, w, q, tie, tie_cfg, bx, by, v, config):
+    """One site of :func:`build_kernel`: its configuration from its code ``q``
+    and load (``bx``, ``by`` at ``row + c``, minus its weight ``w``), its
+    three candidate bond forces (0 for absent bonds) pushed onto the loads of
+    its lower neighbours (layer offsets ``low`` for V, ``rll`` for LL/LR);
+    the value table ``v`` (6,) then holds ``(0, A, B, -gx, gx, -0)``.
+    Returns ``(cfg, fv, fll, flr)``."""
+    gx = bx[row + c]
+    gy = by[row + c] - w
+    pos = np.int64(gx > 0.0)
+    neg = np.int64(gx < 0.0)
+    on_tie = q if tie == 0 else tie_cfg
+    cfg = (q != 0) * (pos + 2 * neg + (1 - pos - neg) * on_tie)
+    config[i] = cfg
+    v[1] = -gy - 0.5 * gx   # A
+    v[2] = -gy + 0.5 * gx   # B
+    v[3] = -gx
+    v[4] = gx
+    fv = v[_F_V[cfg]]
+    fll = v[_F_LL[cfg]]
+    flr = v[_F_LR[cfg]]
+    by[low + c] -= fv
+    bx[rll + cl] -= fll
+    by[rll + cl] -= 0.5 * fll
+    bx[rll + cr] += v[_PUSH_LR_X[cfg]]
+    by[rll + cr] -= 0.5 * flr
+    return cfg, fv, fll, flr
+
+
+@jit
+def build_kernel(H, W, codes, extra, first_bond, weight, config, forces, floor_load, tie=0):
     """Top-down S/R/L construction and the 2x2 force solves.
 
-    ``u`` (N,): one uniform per site (S if ``u < p_S``; otherwise the fair
-    coin of a tie is R if ``u < p_S + (1 - p_S) / 2``); ``tie`` the rule of a
-    tie ``F_x == 0`` (see :func:`srl_choice`; 0, the coin, by default).  ``extra`` (N,) bool or
+    ``codes`` (N,) int8: the class of each site's uniform (:func:`draw_codes`:
+    0 = S, 1/2 = not S, R/L on a tie of the fair coin); ``config`` may be the
+    same array (each code is read before its site's configuration replaces
+    it).  The rule is :func:`srl_choice`: S if the code is 0, else R if the
+    load's ``gx > 0``, L if ``gx < 0``, and on a tie ``gx == 0`` by ``tie``
+    (0 = the coin, i.e. the code; 1 = R, 2 = L, 3 = S).  ``extra`` (N,) bool or
     empty (no third bonds); ``first_bond`` (N,) or empty (then ``2 i``).
     ``weight`` (N,) or (1,).  Writes ``config`` (N,), ``forces`` (M,) (the
     third bond of an extra site gets 0: the forces that decide the choice are
     those of the isostatic sub-network) and ``floor_load`` (W, 2), the scaled
     loads passed to the floor.  Loads live in a rolling two-layer buffer.
+    The configuration is integer arithmetic and the forces are picked from a
+    small table by it (:func:`_build_site`), so no branch depends on the
+    random choices; the plain case (no extra bonds, bonds ``2 i, 2 i + 1``,
+    one weight) has its own loop.
     Returns the number of tensile (negative) forces.
     """
-    buf = np.zeros((2, W, 2))
+    bx = np.zeros(2 * W)   # x and y loads of two layers, layer k at (k % 2) W
+    by = np.zeros(2 * W)
+    v = np.zeros(6)
+    v[5] = -0.0
     has_extra = extra.shape[0] > 0
     given_first = first_bond.shape[0] > 0
     per_site_w = weight.shape[0] > 1
-    coin = p_S + 0.5 * (1.0 - p_S)
+    plain = not (has_extra or given_first or per_site_w)
+    tie_cfg = 0 if tie == 3 else tie
     n_tensile = 0
     for k in range(H - 1, -1, -1):
-        row = k % 2
-        low = (k + 1) % 2  # buffer of layer k - 1 (floor when k == 0)
-        for j in range(W):
-            c, cl, cr, below = sweep_site(j, W, False)
-            i = k * W + c
-            w = weight[i] if per_site_w else weight[0]
-            gx = buf[row, c, 0]
-            gy = buf[row, c, 1] - w
-            cfg = srl_choice(u[i], gx, p_S, coin, tie)
-            config[i] = cfg
-            # the three candidate forces, selected without branching on cfg
-            # (absent bonds get +0.0; the LR push of an absent bond adds -0.0:
-            # both leave every buffer entry, signed zeros included, unchanged)
-            A = -gy - 0.5 * gx
-            B = -gy + 0.5 * gx
-            fv = 0.0 if cfg == 0 else (A if cfg == 1 else B)
-            fll = A if cfg == 0 else (0.0 if cfg == 1 else -gx)
-            flr = B if cfg == 0 else (gx if cfg == 1 else 0.0)
-            rll = low if below else row  # layer of the LL/LR neighbours
-            buf[low, c, 1] -= fv
-            buf[rll, cl, 0] -= fll
-            buf[rll, cl, 1] -= 0.5 * fll
-            buf[rll, cr, 0] += flr if cfg != 2 else -0.0
-            buf[rll, cr, 1] -= 0.5 * flr
-            n_tensile += (fv < 0.0) + (fll < 0.0) + (flr < 0.0)
-            b0 = first_bond[i] if given_first else 2 * i
-            if has_extra and extra[i]:
-                forces[b0] = fv
-                forces[b0 + 1] = fll
-                forces[b0 + 2] = flr
-            else:   # slots: S = (LL, LR), R = (V, LR), L = (V, LL)
-                forces[b0] = fll if cfg == 0 else fv
-                forces[b0 + 1] = fll if cfg == 2 else flr
+        row = (k % 2) * W
+        low = ((k + 1) % 2) * W  # layer k - 1 (the floor when k == 0)
+        if plain:
+            for j in range(W):
+                c, cl, cr, below = sweep_site(j, W, False)
+                i = k * W + c
+                cfg, fv, fll, flr = _build_site(i, c, cl, cr, row, low, low if below else row,
+                                                weight[0], np.int64(codes[i]), tie, tie_cfg,
+                                                bx, by, v, config)
+                n_tensile += (fv < 0.0) + (fll < 0.0) + (flr < 0.0)
+                forces[2 * i] = v[_SLOT0[cfg]]
+                forces[2 * i + 1] = v[_SLOT1[cfg]]
+        else:
+            for j in range(W):
+                c, cl, cr, below = sweep_site(j, W, False)
+                i = k * W + c
+                w = weight[i] if per_site_w else weight[0]
+                cfg, fv, fll, flr = _build_site(i, c, cl, cr, row, low, low if below else row,
+                                                w, np.int64(codes[i]), tie, tie_cfg, bx, by, v,
+                                                config)
+                n_tensile += (fv < 0.0) + (fll < 0.0) + (flr < 0.0)
+                b0 = first_bond[i] if given_first else 2 * i
+                if has_extra and extra[i]:
+                    forces[b0] = fv
+                    forces[b0 + 1] = fll
+                    forces[b0 + 2] = flr
+                else:
+                    forces[b0] = v[_SLOT0[cfg]]
+                    forces[b0 + 1] = v[_SLOT1[cfg]]
         if k > 0:
-            buf[row, :, :] = 0.0
-    floor_load[:, :] = buf[1, :, :]
+            bx[row:row + W] = 0.0
+            by[row:row + W] = 0.0
+    for c in range(W):
+        floor_load[c, 0] = bx[W + c]
+        floor_load[c, 1] = by[W + c]
     return n_tensile
 
 
@@ -143,21 +210,22 @@ def bonds_kernel(H, W, config, extra, first_bond, ends):
 
 
 @jit
-def _solve_site(cfg, xv, yv, xl, yl, xr, yr, dlv, dll, dlr):
+def _solve_site(cfg, xv, yv, xl, yl, xr, yr, dlv, dll, dlr, v):
     """Scaled displacement ``(X, Y)`` of a site from those of its V, LL and LR
     neighbours and the stretches of its bonds: ``E . (u_i - u_j) = dl`` for
     its two support bonds, ``E_V = (0, 1)``, ``E_LL = (1, 1/2)``,
-    ``E_LR = (-1, 1/2)``.  The three solves are evaluated and one is
-    selected (no branch on ``cfg``; each is the same arithmetic as alone)."""
+    ``E_LR = (-1, 1/2)``.  The three solves are evaluated into the scratch
+    table ``v`` (5,) and one is picked by ``cfg`` (no branch on ``cfg``; each
+    is the same arithmetic as alone)."""
     a = dll + xl + 0.5 * yl   # S: = X + Y/2
     b = dlr - xr + 0.5 * yr   # S: = -X + Y/2
     Yv = yv + dlv             # R, L
-    Xs = 0.5 * (a - b)
-    Xr = xr + 0.5 * (Yv - yr) - dlr
-    Xl = xl - 0.5 * (Yv - yl) + dll
-    X = Xs if cfg == 0 else (Xr if cfg == 1 else Xl)
-    Y = a + b if cfg == 0 else Yv
-    return X, Y
+    v[0] = 0.5 * (a - b)                  # X of S
+    v[1] = xr + 0.5 * (Yv - yr) - dlr     # X of R
+    v[2] = xl - 0.5 * (Yv - yl) + dll     # X of L
+    v[3] = a + b                          # Y of S
+    v[4] = Yv                             # Y of R, L
+    return v[cfg], v[3 + (cfg != 0)]
 
 
 @jit
@@ -281,10 +349,10 @@ def quiet_layer(k, W, exponent, lsum_y, lsum, lmax_y, hist_layer, hmisc):
 
 
 @jit
-def lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur):
+def lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur, v):
     """Scaled displacements of layer ``k`` (into ``cur``) from those of layer
     ``k - 1`` (``prev``) on the perfect lattice; ``config[i - cfg_off]`` is
-    the code of site ``i``."""
+    the code of site ``i``; ``v`` (5,) scratch (:func:`_solve_site`)."""
     for j in range(W):
         c, cl, cr, below = sweep_site(j, W, True)
         low = prev if below else cur  # holder of the LL/LR neighbours
@@ -298,7 +366,7 @@ def lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur):
             else:
                 dlr = dl
         X, Y = _solve_site(config[i - cfg_off], prev[c, 0], prev[c, 1], low[cl, 0],
-                           low[cl, 1], low[cr, 0], low[cr, 1], dlv, dll, dlr)
+                           low[cl, 1], low[cr, 0], low[cr, 1], dlv, dll, dlr, v)
         cur[c, 0] = X
         cur[c, 1] = Y
 
@@ -306,7 +374,7 @@ def lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur):
 @jit
 def response_layers(k_lo, k_hi, W, config, cfg_off, site, direction, dl, scaled, full, MX, MY,
                     prev, cur, e, exponent, lsum_y, lsum, lmax_y, hist_layer, edges, hpos,
-                    hneg, hmisc):
+                    hneg, hmisc, dx, dy):
     """Layers ``k_lo .. k_hi - 1`` of the bottom-up response of an isostatic
     perfect-lattice pile (see :func:`response_kernel`).
 
@@ -315,18 +383,28 @@ def response_layers(k_lo, k_hi, W, config, cfg_off, site, direction, dl, scaled,
     scratch.  ``config[i - cfg_off]`` is the code of site ``i`` (a block of
     codes).  Layers in ``hist_layer`` are binned into ``hpos``, ``hneg``,
     ``hmisc`` (:func:`bin_layer`; layers below the perturbation are zeros).
+    ``dx``, ``dy`` (N,) or empty: if given (``full`` only), each layer's
+    physical field is written as soon as its exponent is known
+    (:func:`field_layer`, the values of :func:`field_from_mantissas`), which
+    saves a second pass over the mantissas.
     Returns the exponent of layer ``k_hi - 1``.
     """
     k0 = site // W
     p_in = prev
     n = 0
+    v = np.empty(5)
+    field = full and dx.shape[0] > 0
     for k in range(k_lo, k_hi):
         if k < k0:
             quiet_layer(k, W, exponent, lsum_y, lsum, lmax_y, hist_layer, hmisc)
+            if field:
+                field_layer(k, W, MX, MY, 0, dx, dy, _HALF_SQRT3)
             continue
         # the floor and the layers below the perturbation are 0: prev is then 0
-        lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur)
+        lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur, v)
         e = finish_layer(cur, k, W, e, scaled, full, MX, MY, exponent, lsum_y, lsum, lmax_y)
+        if field:
+            field_layer(k, W, MX, MY, e, dx, dy, _HALF_SQRT3)
         bin_chosen(cur, k, W, e, hist_layer, edges, hpos, hneg, hmisc)
         prev, cur = cur, prev
         n += 1
@@ -337,7 +415,7 @@ def response_layers(k_lo, k_hi, W, config, cfg_off, site, direction, dl, scaled,
 
 @jit
 def response_kernel(H, W, config, site, direction, dl, scaled, full, MX, MY, exponent,
-                    lsum_y, lsum, lmax_y, hist_layer, edges, hpos, hneg, hmisc):
+                    lsum_y, lsum, lmax_y, hist_layer, edges, hpos, hneg, hmisc, dx, dy):
     """Bottom-up induced displacements of an isostatic pile (O(N) time).
 
     Bond ``(site, direction)`` is stretched by ``dl``.  Each site's two
@@ -361,12 +439,15 @@ def response_kernel(H, W, config, site, direction, dl, scaled, full, MX, MY, exp
     ``dx = X / (sqrt(3)/2)``) and ``lmax_y[k] = max |MY|``, all in the layer's
     own frame.  P_h: the layers ``hist_layer`` (n_h,) are binned on the fly
     (:func:`bin_layer`, ``edges`` in ``ln |dy|``; empty arrays: none).
+    ``dx``, ``dy`` (N,) or empty (``full`` only): the physical field of
+    :func:`field_from_mantissas` (``MX``, ``MY`` must then start at zero),
+    written layer by layer.
     """
     prev = np.zeros((W, 2))
     cur = np.zeros((W, 2))
     return response_layers(0, H, W, config, 0, site, direction, dl, scaled, full, MX, MY,
                            prev, cur, 0, exponent, lsum_y, lsum, lmax_y, hist_layer, edges,
-                           hpos, hneg, hmisc)
+                           hpos, hneg, hmisc, dx, dy)
 
 
 @jit
@@ -389,20 +470,26 @@ def scaled_value(m, e):
 
 
 @jit
+def field_layer(k, W, MX, MY, e, dx, dy, half_sqrt3):
+    """Physical displacements of layer ``k`` from its mantissas (exponent
+    ``e``): ``dy[i] = MY[i] * 2**e`` and ``dx[i] = (MX[i] * 2**e) /
+    half_sqrt3`` for ``i = k W .. k W + W - 1`` (:func:`scaled_value`;
+    bit-identical to ``numpy.ldexp`` followed by the division).  O(W)."""
+    simple = -1022 <= e <= 1023
+    f = math.ldexp(1.0, e) if simple else 1.0
+    for i in range(k * W, (k + 1) * W):
+        if simple:
+            dy[i] = MY[i] * f
+            dx[i] = (MX[i] * f) / half_sqrt3
+        else:
+            dy[i] = scaled_value(MY[i], e)
+            dx[i] = scaled_value(MX[i], e) / half_sqrt3
+
+
+@jit
 def field_from_mantissas(H, W, MX, MY, exponent, dx, dy, half_sqrt3):
     """Physical displacements of the pile sites from the mantissas of a
-    full-field response: ``dy[i] = MY[i] * 2**exponent[k]`` and ``dx[i] =
-    (MX[i] * 2**exponent[k]) / half_sqrt3`` for every site ``i = k W + c`` of
-    layer ``k`` (:func:`scaled_value`; bit-identical to ``numpy.ldexp``
-    followed by the division).  One pass, O(H W); floor entries untouched."""
+    full-field response: :func:`field_layer` for every layer ``k`` with
+    exponent ``exponent[k]``.  One pass, O(H W); floor entries untouched."""
     for k in range(H):
-        e = exponent[k]
-        simple = -1022 <= e <= 1023
-        f = math.ldexp(1.0, e) if simple else 1.0
-        for i in range(k * W, (k + 1) * W):
-            if simple:
-                dy[i] = MY[i] * f
-                dx[i] = (MX[i] * f) / half_sqrt3
-            else:
-                dy[i] = scaled_value(MY[i], e)
-                dx[i] = scaled_value(MX[i], e) / half_sqrt3
+        field_layer(k, W, MX, MY, exponent[k], dx, dy, half_sqrt3)

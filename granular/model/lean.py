@@ -292,7 +292,7 @@ class LeanPile:
         prev, cur = np.zeros((W, 2)), np.zeros((W, 2))
         scaled = precision == "float"
         args = (site, d, float(dl), scaled, False, none, none, prev, cur)
-        tail = (expo, lsy, ls, lmy, layers, edges, hpos, hneg, hmisc)
+        tail = (expo, lsy, ls, lmy, layers, edges, hpos, hneg, hmisc, none, none)
         if self._config is not None:
             _lattice_kernels.response_layers(0, H, W, self._config, 0, *args, 0, *tail)
         else:

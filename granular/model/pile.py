@@ -205,7 +205,13 @@ class TriangularPile:
         rng = np.random.default_rng(seed)
         self._spos, self.radii, self.perturbation, self.polydispersity = site_geometry(
             geometry, H, W, rng, perturbation, polydispersity, radii)
-        u = rng.random(N)
+        config = np.empty(N, dtype=np.int8)
+        if self._spos is None:   # the uniforms' classes, drawn into config (see build_kernel)
+            u = None
+            _lattice_kernels.draw_codes(rng, N, self.p_S, self.p_S + 0.5 * (1.0 - self.p_S),
+                                        config)
+        else:
+            u = rng.random(N)
         if self.overconstraint > 0:
             extra = rng.random(N) < self.overconstraint
             first = 2 * np.arange(N, dtype=np.int64)
@@ -215,7 +221,6 @@ class TriangularPile:
             extra = np.zeros(0, dtype=bool)
             first = np.zeros(0, dtype=np.int64)
             m = 2 * N
-        config = np.empty(N, dtype=np.int8)
         forces = np.empty(m)
         floor = np.empty((W, 2))
         self._force_tol = None
@@ -223,7 +228,7 @@ class TriangularPile:
         self.n_choice_ties = 0
         if self._spos is None:
             self.n_tensile = int(_lattice_kernels.build_kernel(
-                H, W, u, self.p_S, extra, first, w, config, forces, floor, _TIES.index(tie)))
+                H, W, config, extra, first, w, config, forces, floor, _TIES.index(tie)))
         else:
             force_tol = np.zeros(m)
             counts = np.zeros(3, dtype=np.int64)

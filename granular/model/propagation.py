@@ -9,6 +9,7 @@ and :class:`granular.LeanPile`.
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 
@@ -42,6 +43,16 @@ def _grows(log_top_max, grow_threshold, dl, H):
     thr = grow_threshold * abs(dl)
     if log_top_max == -math.inf:
         return False
+    if thr < sys.float_info.min:
+        # the threshold would be subnormal or 0: compare max |dy| / |dl| with
+        # grow_threshold instead, the window widened by the rounding of the logs
+        rel = log_top_max - math.log(abs(dl))
+        lt = math.log(grow_threshold)
+        if rel > lt + 1.0 or rel < lt - 1.0:
+            return bool(rel > lt)
+        log_err = 8.0 * math.ulp(abs(log_top_max) + abs(math.log(abs(dl))))
+        return classify_growth(math.exp(rel), grow_threshold,
+                               (H * PROPAGATION_RTOL_PER_LAYER + log_err) * grow_threshold)
     if log_top_max > math.log(thr) + 1.0 or log_top_max < math.log(thr) - 1.0:
         return bool(log_top_max > math.log(thr))      # far from the threshold
     return classify_growth(math.exp(log_top_max), thr, H * PROPAGATION_RTOL_PER_LAYER * thr)
@@ -72,14 +83,19 @@ def histogram_arrays(heights, bins, base_layer, H):
 
 
 def response_from_kernel(H, W, bond, precision, streaming, grow_threshold, dl, expo, lsy, ls, lmy,
-              MX=None, MY=None, hist=None, base_layer=None):
-    """Wrap the outputs of a propagation kernel into a :class:`Response`."""
+              MX=None, MY=None, hist=None, base_layer=None, field=None):
+    """Wrap the outputs of a propagation kernel into a :class:`Response`;
+    ``field``: ``(dx, dy)`` already computed by the kernel (full field only),
+    else they are computed here from ``MX``, ``MY``."""
     two_e = expo * (2 * _LN2)
     l_dy = _log_or_ninf(lsy) + two_e
     l_d = _log_or_ninf(ls) + two_e
     l_my = _log_or_ninf(lmy) + expo * _LN2
     dy = dx = None
-    if not streaming:
+    if not streaming and field is not None:
+        dx, dy = _ro(field[0]), _ro(field[1])
+        MX, MY = _ro(MX), _ro(MY)
+    elif not streaming:
         n_sites = (H + 1) * W
         HW = H * W
         dy = np.empty(n_sites)
@@ -128,14 +144,18 @@ def propagated_response(H, W, config, bond, site, direction, dl, precision, stre
     expo = np.zeros(H, dtype=np.int64)
     lsy, ls, lmy = np.zeros(H), np.zeros(H), np.zeros(H)
     scaled = precision == "float"
+    field = None
     if positions is None:
+        # the lattice kernel writes dx, dy layer by layer (floor entries: 0)
+        field = (np.zeros(n_sites), np.zeros(n_sites)) if full else (np.zeros(0), np.zeros(0))
         _lattice_kernels.response_kernel(H, W, config, site, direction, float(dl), scaled, full,
-                                      MX, MY, expo, lsy, ls, lmy, layers, edges, hpos, hneg,
-                                      hmisc)
+                                         MX, MY, expo, lsy, ls, lmy, layers, edges, hpos, hneg,
+                                         hmisc, *field)
+        field = field if full else None
     else:
         _geometry_kernels.response_generic_kernel(H, W, positions, config, site, direction,
                                                  float(dl), scaled, full, MX, MY, expo,
                                                  lsy, ls, lmy, layers, edges, hpos, hneg,
                                                  hmisc)
     return response_from_kernel(H, W, bond, precision, streaming, grow_threshold, dl, expo,
-                                lsy, ls, lmy, MX, MY, hist, site // W)
+                                lsy, ls, lmy, MX, MY, hist, site // W, field)

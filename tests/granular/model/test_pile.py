@@ -271,6 +271,25 @@ def test_response_linear_in_dl(pile, data):
         assert math.isclose(r2.log_Dy, r1.log_Dy + 2 * math.log(2), rel_tol=1e-12)
 
 
+@settings(max_examples=budget(30))
+@given(piles(max_H=8, max_width=8), st.data())
+def test_growth_does_not_depend_on_the_scale_of_dl(pile, data):
+    """``grows`` is a property of ``max |dy| / |dl|``: the same at ``dl = +-2**e``,
+    including ``e`` where ``grow_threshold * |dl|`` is subnormal (the scaled
+    propagation is still exact there, its mantissas those of ``dl = 1``); at
+    ``dl = 2**-1074`` (the threshold underflows to 0; the first layer's halvings
+    round) a decision, not a math domain error."""
+    b = data.draw(st.integers(0, pile.n_bonds - 1))
+    e = data.draw(st.sampled_from([-1074, -1070, -1060, -1023, -1000, 0, 1000]))
+    sign = data.draw(st.sampled_from([1.0, -1.0]))
+    r1, r2 = pile.response(b), pile.response(b, dl=sign * math.ldexp(1.0, e))
+    if e == -1074:
+        assert isinstance(r2.grows, bool)
+        return
+    assert np.array_equal(sign * r1.dy_mantissa, r2.dy_mantissa)
+    assert r2.grows == r1.grows
+
+
 # -------------------------------------------------------------- conventions
 def test_seed_reproducible_and_fraction_of_dying():
     a, b = TriangularPile(40, seed=11), TriangularPile(40, seed=11)
