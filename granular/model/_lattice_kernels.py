@@ -386,7 +386,9 @@ def response_layers(k_lo, k_hi, W, config, cfg_off, site, direction, dl, scaled,
     ``dx``, ``dy`` (N,) or empty: if given (``full`` only), each layer's
     physical field is written as soon as its exponent is known
     (:func:`field_layer`, the values of :func:`field_from_mantissas`), which
-    saves a second pass over the mantissas.
+    saves a second pass over the mantissas; every entry of layers
+    ``k_lo .. k_hi - 1`` of ``MX``, ``MY``, ``dx``, ``dy`` is then written
+    (+0.0 below the perturbation), so they need no initialisation.
     Returns the exponent of layer ``k_hi - 1``.
     """
     k0 = site // W
@@ -397,8 +399,9 @@ def response_layers(k_lo, k_hi, W, config, cfg_off, site, direction, dl, scaled,
     for k in range(k_lo, k_hi):
         if k < k0:
             quiet_layer(k, W, exponent, lsum_y, lsum, lmax_y, hist_layer, hmisc)
-            if field:
-                field_layer(k, W, MX, MY, 0, dx, dy, _HALF_SQRT3)
+            if field:   # the arrays may be uninitialised: a quiet layer is +0.0
+                for a in (MX, MY, dx, dy):
+                    a[k * W:(k + 1) * W] = 0.0
             continue
         # the floor and the layers below the perturbation are 0: prev is then 0
         lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur, v)
@@ -440,8 +443,9 @@ def response_kernel(H, W, config, site, direction, dl, scaled, full, MX, MY, exp
     own frame.  P_h: the layers ``hist_layer`` (n_h,) are binned on the fly
     (:func:`bin_layer`, ``edges`` in ``ln |dy|``; empty arrays: none).
     ``dx``, ``dy`` (N,) or empty (``full`` only): the physical field of
-    :func:`field_from_mantissas` (``MX``, ``MY`` must then start at zero),
-    written layer by layer.
+    :func:`field_from_mantissas`, written layer by layer; then ``MX``, ``MY``,
+    ``dx``, ``dy`` need no initialisation (entries from ``H W`` on, the
+    floor, are not written).
     """
     prev = np.zeros((W, 2))
     cur = np.zeros((W, 2))

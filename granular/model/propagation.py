@@ -139,20 +139,23 @@ def propagated_response(H, W, config, bond, site, direction, dl, precision, stre
     hist = histogram_arrays(heights, bins, site // W, H)
     _, edges, layers, hpos, hneg, hmisc = hist
     edges = np.array(edges)   # writable: one kernel specialisation
-    MX = np.zeros(n_sites if full else 0)
-    MY = np.zeros(n_sites if full else 0)
     expo = np.zeros(H, dtype=np.int64)
     lsy, ls, lmy = np.zeros(H), np.zeros(H), np.zeros(H)
     scaled = precision == "float"
     field = None
     if positions is None:
-        # the lattice kernel writes dx, dy layer by layer (floor entries: 0)
-        field = (np.zeros(n_sites), np.zeros(n_sites)) if full else (np.zeros(0), np.zeros(0))
+        # the lattice kernel writes every pile entry of MX, MY, dx, dy (no memset)
+        MX, MY, dx, dy = (np.empty(n_sites if full else 0) for _ in range(4))
+        for a in (MX, MY, dx, dy):
+            a[H * W:] = 0.0   # the floor
+        field = (dx, dy)
         _lattice_kernels.response_kernel(H, W, config, site, direction, float(dl), scaled, full,
                                          MX, MY, expo, lsy, ls, lmy, layers, edges, hpos, hneg,
                                          hmisc, *field)
         field = field if full else None
     else:
+        MX = np.zeros(n_sites if full else 0)
+        MY = np.zeros(n_sites if full else 0)
         _geometry_kernels.response_generic_kernel(H, W, positions, config, site, direction,
                                                  float(dl), scaled, full, MX, MY, expo,
                                                  lsy, ls, lmy, layers, edges, hpos, hneg,

@@ -83,8 +83,14 @@ def _bits(a):
 def test_fused_field_equals_the_field_of_the_mantissas(params, precision, dl, data):
     pile = TriangularPile(**params)
     b = data.draw(st.integers(0, pile.n_bonds - 1))
-    r = pile.response(b, precision=precision, dl=dl)
     H, W = pile.H, pile.width
+    junk = [np.full((H + 1) * W, np.nan) for _ in range(8)]   # freed: np.empty may reuse it
+    del junk
+    r = pile.response(b, precision=precision, dl=dl)
+    k0 = pile.bond_site_direction(b)[0] // W   # layers below k0 and the floor: +0.0
+    for a in (r.dx_mantissa, r.dy_mantissa, r.dx, r.dy):
+        assert _bits(a[:k0 * W]) == _bits(np.zeros(k0 * W))
+        assert _bits(a[H * W:]) == _bits(np.zeros(W))
     dx, dy = np.full((H + 1) * W, 7.0), np.full((H + 1) * W, 7.0)
     K.field_from_mantissas(H, W, r.dx_mantissa, r.dy_mantissa, r.exponent, dx, dy, HALF_SQRT3)
     HW = H * W
