@@ -264,8 +264,9 @@ def contact_mismatch(spos, radii, H, W):
 def site_geometry(geometry, H, W, rng, perturbation=None, polydispersity=None, radii=None):
     """The site geometry of a :class:`granular.TriangularPile`: validated
     options, then ``(scaled positions or None, radii, perturbation,
-    polydispersity)`` (radii 0.5 unless polydisperse; ``polydispersity`` NaN
-    for given radii).  Random draws come from ``rng.spawn(1)[0]``.
+    polydispersity)`` (radii 0.5 unless polydisperse: then a read-only
+    broadcast of one float, no per-site memory; ``polydispersity`` NaN for
+    given radii).  Random draws come from ``rng.spawn(1)[0]``.
 
     Examples
     --------
@@ -281,7 +282,7 @@ def site_geometry(geometry, H, W, rng, perturbation=None, polydispersity=None, r
             'polydispersity and radii are only used with geometry="polydisperse"')
     if polydispersity is not None and radii is not None:
         raise InvalidNetworkError("give polydispersity or radii, not both")
-    R = np.full((H + 1) * W, 0.5)
+    R = np.broadcast_to(0.5, ((H + 1) * W,))   # read-only, no memory
     spos, a, p = None, 0.0, 0.0
     if geometry == "generic":
         a = check_perturbation(0.01 if perturbation is None else perturbation)

@@ -146,14 +146,18 @@ class TriangularPile:
     floor_load : ndarray, shape (W, 2)
         Physical load the pile puts on each floor site.
     radii : ndarray, shape (n_sites,)
-        Disk radii (0.5 unless ``geometry="polydisperse"``; the perturbed
-        ``"generic"`` lattice is not a packing, 0.5 is nominal there).
+        Disk radii (0.5 unless ``geometry="polydisperse"``, then a read-only
+        broadcast of one float; the perturbed ``"generic"`` lattice is not a
+        packing, 0.5 is nominal there).
 
     Notes
     -----
-    Cost of the build: O(N) time, ~0.03 us per site; memory: one uniform,
-    one byte of configuration per site and one float per bond (the loads live
-    in a two-layer buffer).
+    Cost of the build: O(N) time, ~0.015 us per site on the perfect lattice
+    (a quarter of it the random draws; timings in the performance docs); memory: one
+    byte of configuration per site (on the lattice the uniforms' S/R/L
+    classes are drawn straight into it; the actual geometries hold one
+    uniform per site during the build) and one float per bond (the loads
+    live in a two-layer buffer).
 
     Examples
     --------
