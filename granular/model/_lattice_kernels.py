@@ -83,16 +83,25 @@ def draw_codes(rng, n, p_S, coin, codes):
         codes[i] = np.int8(u >= p_S) + np.int8(u >= coin)
 
 
+def _packed(s, r, l):
+    """Three small table positions (for S, R, L) in one int, 4 bits each."""
+    return s | r << 4 | l << 8
+
+
 # Positions, in the per-site value table (0.0, A, B, -gx, gx, -0.0) of
 # build_kernel, of the force of each bond of a site in configuration S, R, L
-# (an absent bond gets 0.0) and of the x push on its LR neighbour (-0.0 for an
-# absent LR bond: an exact no-op on the buffer, signed zeros included).
-_F_V = np.array([0, 1, 2], np.int64)
-_F_LL = np.array([1, 0, 3], np.int64)
-_F_LR = np.array([2, 4, 0], np.int64)
-_PUSH_LR_X = np.array([2, 4, 5], np.int64)
-_SLOT0 = np.array([1, 1, 2], np.int64)   # slots: S = (LL, LR), R = (V, LR), L = (V, LL)
-_SLOT1 = np.array([2, 4, 3], np.int64)
+# (an absent bond gets 0.0; the V bond's position is the code itself) and of
+# the x push on its LR neighbour (-0.0 for an absent LR bond: an exact no-op
+# on the buffer, signed zeros included); read by shifts (:func:`_pick`), not
+# from arrays, so the selection costs no loads.
+_P_LL, _P_LR, _P_PUSH = _packed(1, 0, 3), _packed(2, 4, 0), _packed(2, 4, 5)
+_P_S0, _P_S1 = _packed(1, 1, 2), _packed(2, 4, 3)   # slots: S (LL, LR), R (V, LR), L (V, LL)
+
+
+@jit(inline="always")
+def _pick(packed, cfg):
+    """Entry ``cfg`` (0, 1, 2) of a :func:`_packed` triple."""
+    return (packed >> (4 * cfg)) & 15
 
 
 @jit(inline="always")
@@ -114,13 +123,13 @@ def _build_site(i, c, cl, cr, row, low, rll, w, q, tie, tie_cfg, bx, by, v, conf
     v[2] = -gy + 0.5 * gx   # B
     v[3] = -gx
     v[4] = gx
-    fv = v[_F_V[cfg]]
-    fll = v[_F_LL[cfg]]
-    flr = v[_F_LR[cfg]]
+    fv = v[cfg]
+    fll = v[_pick(_P_LL, cfg)]
+    flr = v[_pick(_P_LR, cfg)]
     by[low + c] -= fv
     bx[rll + cl] -= fll
     by[rll + cl] -= 0.5 * fll
-    bx[rll + cr] += v[_PUSH_LR_X[cfg]]
+    bx[rll + cr] += v[_pick(_P_PUSH, cfg)]
     by[rll + cr] -= 0.5 * flr
     return cfg, fv, fll, flr
 
@@ -167,8 +176,8 @@ def build_kernel(H, W, codes, extra, first_bond, weight, config, forces, floor_l
                                                 weight[0], np.int64(codes[i]), tie, tie_cfg,
                                                 bx, by, v, config)
                 n_tensile += (fv < 0.0) + (fll < 0.0) + (flr < 0.0)
-                forces[2 * i] = v[_SLOT0[cfg]]
-                forces[2 * i + 1] = v[_SLOT1[cfg]]
+                forces[2 * i] = v[_pick(_P_S0, cfg)]
+                forces[2 * i + 1] = v[_pick(_P_S1, cfg)]
         else:
             for j in range(W):
                 c, cl, cr, below = sweep_site(j, W, False)
@@ -184,8 +193,8 @@ def build_kernel(H, W, codes, extra, first_bond, weight, config, forces, floor_l
                     forces[b0 + 1] = fll
                     forces[b0 + 2] = flr
                 else:
-                    forces[b0] = v[_SLOT0[cfg]]
-                    forces[b0 + 1] = v[_SLOT1[cfg]]
+                    forces[b0] = v[_pick(_P_S0, cfg)]
+                    forces[b0 + 1] = v[_pick(_P_S1, cfg)]
         if k > 0:
             bx[row:row + W] = 0.0
             by[row:row + W] = 0.0
