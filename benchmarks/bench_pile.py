@@ -26,8 +26,8 @@ What is measured (one core, wall time, median of ``--repeats`` after a warm-up):
 * peak memory: the peak RSS (VmHWM, else ``ru_maxrss``) of a fresh
   subprocess doing build + response (single runs, after a warm-up on a
   tiny pile; "after import" is the peak before the build).
-  ``TriangularPile`` stores per-site arrays (one uniform, one configuration
-  byte, two forces per site), so its streaming H = 10^4 run uses W = 2000;
+  ``TriangularPile`` stores per-site arrays (one configuration byte and two
+  forces per site), so its streaming H = 10^4 run uses W = 2000;
 * lean streaming (``granular.model.lean.LeanPile``, uniforms regenerated per
   block, no forces), ``store="codes"`` (one configuration byte per site)
   and ``store="checkpoints"`` (a load row every ``4 sqrt(H)`` layers, codes
@@ -317,7 +317,7 @@ def main(argv=None):
             res["memory"].append(m)
             print(f"{H:>6} {W:>6} {'streaming' if s else 'full':>10} {m['build']:>8.3f} "
                   f"{m['response']:>9.3f} {m['maxrss_MB']:>10.0f} {m['base_MB']:>14.0f}")
-        print("note: TriangularPile keeps per-site arrays (~30 B/site), so its H = 10^4 run "
+        print("note: TriangularPile keeps per-site arrays (~17 B/site), so its H = 10^4 run "
               "uses W = 2000; the lean pile below stores 1 B/site.")
         for store in ("codes", "checkpoints") if a.lean_H else ():
             m = memory(a.lean_H, a.lean_H, "lean-" + store)
