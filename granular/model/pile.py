@@ -146,14 +146,18 @@ class TriangularPile:
     floor_load : ndarray, shape (W, 2)
         Physical load the pile puts on each floor site.
     radii : ndarray, shape (n_sites,)
-        Disk radii (0.5 unless ``geometry="polydisperse"``; the perturbed
-        ``"generic"`` lattice is not a packing, 0.5 is nominal there).
+        Disk radii (0.5 unless ``geometry="polydisperse"``, then a read-only
+        broadcast of one float; the perturbed ``"generic"`` lattice is not a
+        packing, 0.5 is nominal there).
 
     Notes
     -----
-    Cost of the build: O(N) time, ~0.03 us per site; memory: one uniform,
-    one byte of configuration per site and one float per bond (the loads live
-    in a two-layer buffer).
+    Cost of the build: O(N) time, ~0.015 us per site on the perfect lattice
+    (a quarter of it the random draws; timings in the performance docs); memory: one
+    byte of configuration per site (on the lattice the uniforms' S/R/L
+    classes are drawn straight into it; the actual geometries hold one
+    uniform per site during the build) and one float per bond (the loads
+    live in a two-layer buffer).
 
     Examples
     --------
@@ -205,7 +209,13 @@ class TriangularPile:
         rng = np.random.default_rng(seed)
         self._spos, self.radii, self.perturbation, self.polydispersity = site_geometry(
             geometry, H, W, rng, perturbation, polydispersity, radii)
-        u = rng.random(N)
+        config = np.empty(N, dtype=np.int8)
+        if self._spos is None:   # the uniforms' classes, drawn into config (see build_kernel)
+            u = None
+            _lattice_kernels.draw_codes(rng, N, self.p_S, self.p_S + 0.5 * (1.0 - self.p_S),
+                                        config)
+        else:
+            u = rng.random(N)
         if self.overconstraint > 0:
             extra = rng.random(N) < self.overconstraint
             first = 2 * np.arange(N, dtype=np.int64)
@@ -215,7 +225,6 @@ class TriangularPile:
             extra = np.zeros(0, dtype=bool)
             first = np.zeros(0, dtype=np.int64)
             m = 2 * N
-        config = np.empty(N, dtype=np.int8)
         forces = np.empty(m)
         floor = np.empty((W, 2))
         self._force_tol = None
@@ -223,7 +232,7 @@ class TriangularPile:
         self.n_choice_ties = 0
         if self._spos is None:
             self.n_tensile = int(_lattice_kernels.build_kernel(
-                H, W, u, self.p_S, extra, first, w, config, forces, floor, _TIES.index(tie)))
+                H, W, config, extra, first, w, config, forces, floor, _TIES.index(tie)))
         else:
             force_tol = np.zeros(m)
             counts = np.zeros(3, dtype=np.int64)
