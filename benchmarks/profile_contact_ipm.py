@@ -8,13 +8,18 @@ Run (from the repository root, one thread)::
     python benchmarks/profile_contact_ipm.py --n 10000 --settings default \
         iterative_refinement_enable=False equilibrate_enable=False
     python benchmarks/profile_contact_ipm.py --n 100000 --parts rigid
+    python benchmarks/profile_contact_ipm.py --n 10000 --parts forms --repeats 3
 
 ``--parts``: ``rigid`` (``rigid_limit`` with a CPU-time profile: Clarabel,
 the LU of the vertex check, pebble games), ``refinement`` (``rigid_limit``
 and ``solve_unilateral`` at I = 1 with Clarabel's iterative refinement on,
 then off), ``settings`` (Clarabel's LP alone, force form, tolerance
 ``RIGID_IPM_TOL``, once per ``--settings`` entry: ``default`` or
-comma-separated ``name=value`` of ``clarabel.DefaultSettings``).  CPU times
+comma-separated ``name=value`` of ``clarabel.DefaultSettings``), ``forms``
+(the rigid-limit LP in its two forms, alternately ``--repeats`` times:
+``_contact_ipm.clarabel_forces`` with ``ks_inv = 0``, ``x = f``, and
+``_contact_ipm.clarabel_lp``, ``x = u``, both at ``RIGID_IPM_TOL`` as
+``rigid_limit`` calls them; medians).  CPU times
 (``time.process_time``) are printed beside wall times: on a shared machine
 the wall time is that of a process that got only part of a core.  Peak RSS
 is the process's maximum so far.
@@ -26,6 +31,7 @@ import argparse
 import cProfile
 import pstats
 import resource
+import statistics
 import sys
 import time
 
@@ -119,13 +125,33 @@ def part_settings(net, eps, F, variants):
               f"CPU {c:.2f} s, peak RSS {rss_gb():.2f} GB", flush=True)
 
 
+def part_forms(net, eps, F, repeats):
+    eps, F_all, free, R = _setup(net, eps, F)
+    Ff = F_all[free].reshape(-1)
+    tol = _contact_ipm.RIGID_IPM_TOL
+    forms = {"force form (x = f)": lambda: _contact_ipm.clarabel_forces(
+                 R, np.zeros(R.shape[0]), eps, Ff, tol=tol),
+             "displacement form (x = u)": lambda: _contact_ipm.clarabel_lp(R, eps, Ff, tol=tol)}
+    times = {name: [] for name in forms}
+    for _ in range(repeats):
+        for name, fn in forms.items():
+            pt, w, c = clock(fn)
+            times[name].append((w, c))
+            print(f"  {name}: {pt.iterations} it., wall {w:.2f} s, CPU {c:.2f} s", flush=True)
+    for name, t in times.items():
+        print(f"Clarabel LP, {name}: median wall {statistics.median(x[0] for x in t):.2f} s, "
+              f"CPU {statistics.median(x[1] for x in t):.2f} s ({repeats} runs), "
+              f"peak RSS {rss_gb():.2f} GB", flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=10000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--margin", type=float, default=0.3)
     ap.add_argument("--parts", nargs="+", default=["rigid", "refinement", "settings"],
-                    choices=["rigid", "refinement", "settings"])
+                    choices=["rigid", "refinement", "settings", "forms"])
+    ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--settings", nargs="+",
                     default=["default", "iterative_refinement_enable=False"])
     args = ap.parse_args(argv)
@@ -139,6 +165,8 @@ def main(argv=None):
         part_refinement(net, eps, F)
     if "settings" in args.parts:
         part_settings(net, eps, F, args.settings)
+    if "forms" in args.parts:
+        part_forms(net, eps, F, args.repeats)
     return 0
 
 

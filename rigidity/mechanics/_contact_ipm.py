@@ -22,7 +22,10 @@ with ``f_b > 0`` on the closed contacts and ``lam_b > 0`` on the open ones.
 (The equivalent displacement form ``x = [u, s]``, ``min 1/2 sum ks s^2 - F
 . u`` s.t. ``s >= eps - R u``, ``s >= 0``, has ``m`` more variables and ran
 no faster on the benchmark piles; ``benchmarks/bench_contacts.py`` times it
-as the plain Clarabel reference.)
+as the plain Clarabel reference.)  The rigid-limit LP is the exception: in
+its displacement form ``x = u``, ``min -F . u`` s.t. ``R u >= eps``
+(:func:`clarabel_lp`) it has ``N`` variables and ``m`` constraints, a KKT
+system ``m`` rows smaller than the force form's, and is the form used.
 """
 
 from __future__ import annotations
@@ -66,6 +69,15 @@ VERTEX_PIVOTS = 50
 #: decide), and on the 10^4-disk pile of ``benchmarks/bench_contacts.py``
 #: the refinement cost 40 % of the LP's CPU time (same iteration count)
 IPM_REFINEMENT = False
+#: Clarabel's sparse LDL for the rigid-limit LP, by the size ``N + m`` of its
+#: KKT system: QDLDL up to ``RIGID_QDLDL_MAX`` rows, faer (supernodal) above,
+#: with ``RIGID_THREADS`` threads.  On the piles of ``benchmarks/bench_contacts.py``
+#: (one thread, CPU): 10^4 disks (``N + m = 5e4``) QDLDL 2.9 s, faer 3.8 s for
+#: the whole LP; 10^5 disks (``5e5``) set-up and 3 iterations QDLDL 27 s,
+#: faer 8 s.  Clarabel's own ``"auto"`` takes faer on all threads already at
+#: 10^4 disks, which on a shared 2-core machine cost 21 s CPU
+RIGID_QDLDL_MAX = 100_000
+RIGID_THREADS = 1
 
 
 class IpmFailed(Exception):
@@ -117,6 +129,43 @@ def clarabel_forces(R, ks_inv, eps, F, tol=None):
     gap = abs(sol.obj_val - sol.obj_val_dual) / max(1.0, abs(sol.obj_val))
     acc = max(float(sol.r_prim), float(sol.r_dual), float(gap), np.finfo(float).eps)
     return IpmPoint(f=x, u=z[:N], lam=z[N:], iterations=int(sol.iterations), accuracy=acc)
+
+
+def clarabel_lp(R, eps, F, tol=RIGID_IPM_TOL):
+    """The rigid-limit LP by Clarabel in its displacement form: ``x = u``,
+    ``min -F . u`` s.t. ``-R u + s = -eps``, ``s >= 0`` (no overlap).  The
+    cone's dual variables are the forces (``z = f``, ``R^T f = -F``) and
+    its slacks ``s = R u - eps`` are ``lam``, the same pair as in the force
+    form of :func:`clarabel_forces` with ``ks_inv = 0``.  Its KKT system has
+    ``N + m`` rows against ``N + 2 m`` (same Schur complement ``R^T W
+    R``), which makes it the cheaper form of the two for the LP
+    (``benchmarks/profile_contact_ipm.py --parts forms``; same iteration
+    count).  The sparse LDL of each iteration: see ``RIGID_QDLDL_MAX``;
+    iterative refinement off (``IPM_REFINEMENT``).  Returns an
+    :class:`IpmPoint`; raises :class:`IpmFailed` unless the status is
+    ``Solved`` (an infeasible load is ``DualInfeasible`` here, an unbounded
+    force LP ``PrimalInfeasible``)."""
+    import clarabel
+
+    m, N = R.shape
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = tol
+    settings.tol_ktratio = min(settings.tol_ktratio, tol)
+    settings.iterative_refinement_enable = IPM_REFINEMENT
+    settings.direct_solve_method = "qdldl" if N + m <= RIGID_QDLDL_MAX else "faer"
+    settings.max_threads = RIGID_THREADS
+    sol = clarabel.DefaultSolver(sp.csc_matrix((N, N)), -np.asarray(F, dtype=np.float64),
+                                 (-R).tocsc(), -np.asarray(eps, dtype=np.float64),
+                                 [clarabel.NonnegativeConeT(m)], settings).solve()
+    status = str(sol.status)
+    if status != "Solved":
+        raise IpmFailed(status, int(sol.iterations))
+    gap = abs(sol.obj_val - sol.obj_val_dual) / max(1.0, abs(sol.obj_val))
+    acc = max(float(sol.r_prim), float(sol.r_dual), float(gap), np.finfo(float).eps)
+    return IpmPoint(f=np.asarray(sol.z, dtype=np.float64), u=np.asarray(sol.x, dtype=np.float64),
+                    lam=np.asarray(sol.s, dtype=np.float64), iterations=int(sol.iterations),
+                    accuracy=acc)
 
 
 def _scales(R, eps, F, pt):
@@ -251,7 +300,9 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     or ``None`` when the interior point's contacts do not give one (the
     caller then runs the HiGHS LP).
 
-    The basis ``B``: the closed contacts of :func:`closed_contacts` (less
+    The interior point: :func:`clarabel_lp` (the displacement form) at
+    ``RIGID_IPM_TOL``.  The basis ``B``: the closed contacts of
+    :func:`closed_contacts` (less
     the ambiguous ones if they are more than ``N``), extended by the pebble
     game with the nearest open contacts (smallest ``lam``) until it spans
     the free coordinates; it must be a basis, ``|B| = N`` and no floppy
@@ -267,7 +318,7 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     if N == 0 or pinned.size == 0:
         return None
     try:
-        pt = clarabel_forces(R, np.zeros(m), eps, F, tol=RIGID_IPM_TOL)
+        pt = clarabel_lp(R, eps, F, tol=RIGID_IPM_TOL)
     except IpmFailed as exc:
         if "Infeasible" in exc.status:
             infeasible()

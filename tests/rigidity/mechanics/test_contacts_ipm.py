@@ -210,3 +210,61 @@ def test_stiff_pile_residual_is_polished_and_matches_single_pivot():
     assert new.method.startswith("ipm+") and new.relative_residual <= 1e-14
     check_contact_law(new, net, eps, F, ks=lam * np.ones(net.n_bonds))
     same_answer(new, old, float(old.forces.max()))
+
+
+def test_rigid_lp_displacement_form_is_the_force_form():
+    """:func:`clarabel_lp` (``x = u``, forces the cone duals) and the force
+    form of :func:`clarabel_forces` with ``ks_inv = 0`` solve the same LP:
+    the same forces (``z``, ``f >= 0``, ``R^T f = -F``), gaps ``lam = R u -
+    eps >= 0`` and closed contacts, to their tolerance."""
+    p = layered_packing(5, 7, seed=6, periodic=False, gapped=True, margin=0.3)
+    from rigidity.mechanics._contact_state import _setup
+    e, Fa, free, R = _setup(p.network, p.mismatch, p.loads)
+    Ff = Fa[free].reshape(-1)
+    disp = ipm.clarabel_lp(R, e, Ff, tol=1e-11)
+    force = ipm.clarabel_forces(R, np.zeros(R.shape[0]), e, Ff, tol=1e-11)
+    fs = float(np.abs(force.f).max())
+    assert disp.f.min() >= -1e-9 * fs and disp.lam.min() >= -1e-9
+    np.testing.assert_allclose(R.T @ disp.f, -Ff, rtol=0, atol=1e-8 * fs)
+    np.testing.assert_allclose(disp.lam, R @ disp.u - e, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(disp.f, force.f, rtol=0, atol=1e-6 * fs)
+    assert np.array_equal(ipm.closed_contacts(R, e, Ff, disp)[0],
+                          ipm.closed_contacts(R, e, Ff, force)[0])
+    ref = rigid_limit(p.network, p.mismatch, p.loads, lp_method="highs-ds")
+    assert np.array_equal(ipm.closed_contacts(R, e, Ff, disp)[0], ref.active)
+
+
+@pytest.mark.parametrize("qdldl_max", [0, 10**9])
+def test_rigid_lp_either_ldl_gives_the_simplex_vertex(monkeypatch, qdldl_max):
+    """Both sparse LDLs of the rigid-limit LP (faer above ``RIGID_QDLDL_MAX``
+    KKT rows, QDLDL below; here forced each way) lead to the dual simplex's
+    vertex."""
+    monkeypatch.setattr(ipm, "RIGID_QDLDL_MAX", qdldl_max)
+    p = layered_packing(6, 8, seed=5, periodic=False, gapped=True, margin=0.3)
+    net, eps, F = p.network, p.mismatch, p.loads
+    new, ref = rigid_limit(net, eps, F), rigid_limit(net, eps, F, lp_method="highs-ds")
+    assert new.method == "ipm+vertex" and new.relative_residual <= RES
+    same_answer(new, ref, float(ref.forces.max()))
+
+
+def test_rigid_lp_infeasible_statuses():
+    """In the displacement form an infeasible load (no compressive forces
+    balance it) makes the LP unbounded, ``DualInfeasible``; a compressive
+    self stress on overlapping contacts makes it infeasible,
+    ``PrimalInfeasible``.  ``rigid_limit`` turns both into its diagnosis
+    (``FloppyNetworkError``, ``InvalidNetworkError``) before any fallback."""
+    from rigidity.mechanics._contact_state import _setup
+
+    net = Network([[0, 0], [2.2, 0], [0, 1]], [[0, 2], [1, 2]], pinned=[0, 1])
+    e, Fa, free, R = _setup(net, [0.01, -0.2], [[0, 0], [0, 0], [0, 1]])
+    with pytest.raises(ipm.IpmFailed, match="DualInfeasible"):
+        ipm.clarabel_lp(R, e, Fa[free].reshape(-1))
+    with pytest.raises(FloppyNetworkError):
+        rigid_limit(net, [0.01, -0.2], [[0, 0], [0, 0], [0, 1]])
+    # a disk pressed between two pinned ones: no displacement removes both overlaps
+    net = Network([[0, 0], [1, 0], [2, 0]], [[0, 1], [1, 2]], pinned=[0, 2])
+    e, Fa, free, R = _setup(net, [0.1, 0.1], [[0, 0], [0, 0], [0, 0]])
+    with pytest.raises(ipm.IpmFailed, match="PrimalInfeasible"):
+        ipm.clarabel_lp(R, e, Fa[free].reshape(-1))
+    with pytest.raises(InvalidNetworkError):
+        rigid_limit(net, [0.1, 0.1], [[0, 0], [0, 0], [0, 0]])
