@@ -16,10 +16,12 @@ and ``solve_unilateral`` at I = 1 with Clarabel's iterative refinement on,
 then off), ``settings`` (Clarabel's LP alone, force form, tolerance
 ``RIGID_IPM_TOL``, once per ``--settings`` entry: ``default`` or
 comma-separated ``name=value`` of ``clarabel.DefaultSettings``), ``forms``
-(the rigid-limit LP in its two forms, alternately ``--repeats`` times:
-``_contact_ipm.clarabel_forces`` with ``ks_inv = 0``, ``x = f``, and
-``_contact_ipm.clarabel_lp``, ``x = u``, both at ``RIGID_IPM_TOL`` as
-``rigid_limit`` calls them; medians).  CPU times
+(the rigid-limit LP in its two forms, alternately ``--repeats`` times, the
+settings of ``_contact_ipm.clarabel_lp`` for both: the force form ``x = f``
+of ``clarabel_forces`` with ``ks_inv = 0`` and the displacement form ``x =
+u``, tolerance ``RIGID_IPM_TOL``, refinement off, one thread, the sparse
+LDL ``--ldl``: by default the one ``clarabel_lp`` picks for the
+displacement form's size; medians).  CPU times
 (``time.process_time``) are printed beside wall times: on a shared machine
 the wall time is that of a process that got only part of a core.  Peak RSS
 is the process's maximum so far.
@@ -125,22 +127,44 @@ def part_settings(net, eps, F, variants):
               f"CPU {c:.2f} s, peak RSS {rss_gb():.2f} GB", flush=True)
 
 
-def part_forms(net, eps, F, repeats):
+def part_forms(net, eps, F, repeats, ldl):
+    import clarabel
+
     eps, F_all, free, R = _setup(net, eps, F)
     Ff = F_all[free].reshape(-1)
+    m, N = R.shape
     tol = _contact_ipm.RIGID_IPM_TOL
-    forms = {"force form (x = f)": lambda: _contact_ipm.clarabel_forces(
-                 R, np.zeros(R.shape[0]), eps, Ff, tol=tol),
-             "displacement form (x = u)": lambda: _contact_ipm.clarabel_lp(R, eps, Ff, tol=tol)}
+    if ldl == "rule":  # as _contact_ipm.clarabel_lp picks it
+        ldl = "qdldl" if N + m <= _contact_ipm.RIGID_QDLDL_MAX else "faer"
+
+    def settings():
+        s = clarabel.DefaultSettings()
+        s.verbose, s.max_threads, s.direct_solve_method = False, 1, ldl
+        s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = tol
+        s.tol_ktratio = min(s.tol_ktratio, tol)
+        s.iterative_refinement_enable = _contact_ipm.IPM_REFINEMENT
+        return s
+
+    A = sp.vstack([R.T, -sp.identity(m, format="csr")]).tocsc()
+    b = np.concatenate([-Ff, np.zeros(m)])
+    forms = {
+        "force form (x = f)": lambda: clarabel.DefaultSolver(
+            sp.csc_matrix((m, m)), -eps, A, b,
+            [clarabel.ZeroConeT(N), clarabel.NonnegativeConeT(m)], settings()).solve(),
+        "displacement form (x = u)": lambda: clarabel.DefaultSolver(
+            sp.csc_matrix((N, N)), -Ff, (-R).tocsc(), -eps, [clarabel.NonnegativeConeT(m)],
+            settings()).solve()}
     times = {name: [] for name in forms}
     for _ in range(repeats):
         for name, fn in forms.items():
-            pt, w, c = clock(fn)
+            sol, w, c = clock(fn)
             times[name].append((w, c))
-            print(f"  {name}: {pt.iterations} it., wall {w:.2f} s, CPU {c:.2f} s", flush=True)
+            print(f"  {name}: {sol.status}, {sol.iterations} it., wall {w:.2f} s, CPU {c:.2f} s",
+                  flush=True)
     for name, t in times.items():
-        print(f"Clarabel LP, {name}: median wall {statistics.median(x[0] for x in t):.2f} s, "
-              f"CPU {statistics.median(x[1] for x in t):.2f} s ({repeats} runs), "
+        print(f"Clarabel LP ({ldl}, one thread), {name}: median wall "
+              f"{statistics.median(x[0] for x in t):.2f} s, CPU "
+              f"{statistics.median(x[1] for x in t):.2f} s ({repeats} runs), "
               f"peak RSS {rss_gb():.2f} GB", flush=True)
 
 
@@ -152,6 +176,7 @@ def main(argv=None):
     ap.add_argument("--parts", nargs="+", default=["rigid", "refinement", "settings"],
                     choices=["rigid", "refinement", "settings", "forms"])
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--ldl", default="rule", choices=["rule", "qdldl", "faer"])
     ap.add_argument("--settings", nargs="+",
                     default=["default", "iterative_refinement_enable=False"])
     args = ap.parse_args(argv)
@@ -166,7 +191,7 @@ def main(argv=None):
     if "settings" in args.parts:
         part_settings(net, eps, F, args.settings)
     if "forms" in args.parts:
-        part_forms(net, eps, F, args.repeats)
+        part_forms(net, eps, F, args.repeats, args.ldl)
     return 0
 
 

@@ -300,7 +300,8 @@ def rigid_limit(network, mismatch, loads=None, *, active_rtol=ACTIVE_RTOL,
         A contact is active when its force exceeds ``active_rtol`` times the
         largest load or force; smaller LP forces are set to 0.
     lp_method : {"ipm", "highs-ipm", "highs-ds"}, default "ipm"
-        ``"ipm"``: Clarabel's interior point identifies the closed contacts,
+        ``"ipm"``: Clarabel's interior point (on the dual LP below, ``x =
+        u``; its cone duals are the forces) identifies the closed contacts,
         extended by a pebble game to a basis, whose square solve gives a
         vertex accepted by an exact KKT test (``method = "ipm+vertex"``);
         when it fails (or without pinned sites) the HiGHS interior point
