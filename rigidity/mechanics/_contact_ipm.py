@@ -73,9 +73,10 @@ IPM_REFINEMENT = False
 #: KKT system: QDLDL up to ``RIGID_QDLDL_MAX`` rows, faer (supernodal) above,
 #: with ``RIGID_THREADS`` threads.  On the piles of ``benchmarks/bench_contacts.py``
 #: (one thread, CPU): 10^4 disks (``N + m = 5e4``) QDLDL 2.9 s, faer 3.8 s for
-#: the whole LP; 10^5 disks (``5e5``) set-up and 3 iterations QDLDL 27 s,
-#: faer 8 s.  Clarabel's own ``"auto"`` takes faer on all threads already at
-#: 10^4 disks, which on a shared 2-core machine cost 21 s CPU
+#: the whole LP; 3 10^4 disks (``1.5e5``) QDLDL 22 s, faer 16 s; 10^5 disks
+#: (``5e5``) set-up and 3 iterations QDLDL 27 s, faer 8 s.  Clarabel's own
+#: ``"auto"`` takes faer on all threads already at 10^4 disks, which on a
+#: shared 2-core machine cost 21 s CPU
 RIGID_QDLDL_MAX = 100_000
 RIGID_THREADS = 1
 
@@ -302,8 +303,8 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
 
     The interior point: :func:`clarabel_lp` (the displacement form) at
     ``RIGID_IPM_TOL``.  The basis ``B``: the closed contacts of
-    :func:`closed_contacts` (less
-    the ambiguous ones if they are more than ``N``), extended by the pebble
+    :func:`closed_contacts` (less the ambiguous ones if they are more than
+    ``N``), extended by the pebble
     game with the nearest open contacts (smallest ``lam``) until it spans
     the free coordinates; it must be a basis, ``|B| = N`` and no floppy
     mode.  Then ``R_B^T f_B = -F`` and ``R_B u = eps_B`` (one sparse LU of
