@@ -79,6 +79,16 @@ IPM_REFINEMENT = False
 #: shared 2-core machine cost 21 s CPU
 RIGID_QDLDL_MAX = 100_000
 RIGID_THREADS = 1
+#: the rigid limit's interior point: first Mehrotra's method on the normal
+#: equations with CHOLMOD (:mod:`rigidity.mechanics._lp_ipm`, when ``cvxopt``
+#: imports and ``N + m <= NORMAL_IPM_MAX``), Clarabel after it only if it
+#: gives no vertex.  On the piles of ``benchmarks/bench_contacts.py`` it gave
+#: the vertex at 3025 and 10^4 disks (``N + m = 5e4``, two packings: 30 it.,
+#: 1.7-1.9 s CPU against Clarabel's 2.9-3.3 s), but not at 10^5 (``5e5``: its
+#: primal residual stalls near 1e-4, the closed set misses 53 contacts, the
+#: basis has 751 negative forces), hence the bound
+RIGID_NORMAL_IPM = True
+NORMAL_IPM_MAX = 100_000
 
 
 class IpmFailed(Exception):
@@ -301,8 +311,14 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     or ``None`` when the interior point's contacts do not give one (the
     caller then runs the HiGHS LP).
 
-    The interior point: :func:`clarabel_lp` (the displacement form) at
-    ``RIGID_IPM_TOL``.  The basis ``B``: the closed contacts of
+    The interior point: first (with ``RIGID_NORMAL_IPM``, ``cvxopt``
+    importable and ``N + m <= NORMAL_IPM_MAX``)
+    :func:`rigidity.mechanics._lp_ipm.normal_lp`, Mehrotra's
+    method on the normal equations with CHOLMOD; if it stops without a
+    point or its point gives no vertex, :func:`clarabel_lp` (the
+    displacement form) at ``RIGID_IPM_TOL``, whose statuses decide an
+    infeasible LP (``ipm_iterations`` then counts both).  From a point
+    (:func:`_point_vertex`): the basis ``B``, the closed contacts of
     :func:`closed_contacts` (less the ambiguous ones if they are more than
     ``N``), extended by the pebble
     game with the nearest open contacts (smallest ``lam``) until it spans
@@ -315,15 +331,37 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     accepted when every other gap ``eps - R u <= GAP_RTOL l_scale`` and the
     relative equilibrium residual is ``<= VERTEX_RTOL``.  Without pinned
     sites (trivial motions) ``None``."""
+    from . import _lp_ipm
+
     m, N = R.shape
     if N == 0 or pinned.size == 0:
         return None
+    iterations = 0
+    if RIGID_NORMAL_IPM and N + m <= NORMAL_IPM_MAX and _lp_ipm.available():
+        try:
+            f, u, lam, it, acc = _lp_ipm.normal_lp(R, eps, F, IpmFailed)
+        except IpmFailed as exc:
+            iterations += exc.iterations
+        else:
+            iterations += it
+            pt = IpmPoint(f=f, u=u, lam=lam, iterations=it, accuracy=acc)
+            out = _point_vertex(R, eps, F, pt, n_sites, bonds, pinned)
+            if out is not None:
+                return (*out, iterations)
     try:
         pt = clarabel_lp(R, eps, F, tol=RIGID_IPM_TOL)
     except IpmFailed as exc:
         if "Infeasible" in exc.status:
             infeasible()
         raise
+    out = _point_vertex(R, eps, F, pt, n_sites, bonds, pinned)
+    return None if out is None else (*out, iterations + pt.iterations)
+
+
+def _point_vertex(R, eps, F, pt, n_sites, bonds, pinned):
+    """The basis that the interior point ``pt`` names, then :func:`_vertex`;
+    ``(f, u)`` or None."""
+    N = R.shape[1]
     fscale, lscale = _scales(R, eps, F, pt)
     closed, ambiguous = closed_contacts(R, eps, F, pt)
     if closed.sum() > N:
@@ -332,8 +370,7 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
                                      pinned)
     if floppy or int(B.sum()) != N:
         return None
-    out = _vertex(R, eps, F, B, fscale)
-    return None if out is None else (*out, pt.iterations)
+    return _vertex(R, eps, F, B, fscale)
 
 
 def _vertex(R, eps, F, B, fscale):

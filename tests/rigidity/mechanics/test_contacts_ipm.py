@@ -168,6 +168,7 @@ def test_ipm_status_other_than_solved_is_a_convergence_error(monkeypatch):
         return s
 
     monkeypatch.setattr(clarabel, "DefaultSettings", one_iteration)
+    monkeypatch.setattr(ipm, "RIGID_NORMAL_IPM", False)  # Clarabel first in the rigid limit
     p = layered_packing(3, 5, seed=0, periodic=False, gapped=True)
     net, eps, F = p.network, p.mismatch, p.loads
     with pytest.raises(ConvergenceError, match="MaxIterations"):
@@ -268,3 +269,43 @@ def test_rigid_lp_infeasible_statuses():
         ipm.clarabel_lp(R, e, Fa[free].reshape(-1))
     with pytest.raises(InvalidNetworkError):
         rigid_limit(net, [0.1, 0.1], [[0, 0], [0, 0], [0, 0]])
+
+
+@settings(max_examples=budget(25), deadline=None)
+@given(packings(max_layers=3, max_cols=5))
+def test_normal_lp_point_and_vertex(p):
+    """Mehrotra's method on the normal equations (CHOLMOD): its point is
+    feasible to its tolerances and optimal (the dual simplex's objective),
+    and without Clarabel behind it ``rigid_limit`` still finds the dual
+    simplex's vertex from it."""
+    pytest.importorskip("cvxopt")
+    import rigidity.mechanics._lp_ipm as lp
+    from rigidity.mechanics._contact_state import _setup
+
+    net, eps, F = p.network, p.mismatch, p.loads
+    ref = rigid_limit(net, eps, F, lp_method="highs-ds")
+    e, Fa, free, R = _setup(net, eps, F)
+    Ff = Fa[free].reshape(-1)
+    f, u, lam, it, acc = lp.normal_lp(R, e, Ff, ipm.IpmFailed)
+    assert it <= lp.LP_MAXITER and f.min() > 0 and lam.min() > 0
+    scale = 1.0 + float(np.abs(Ff).max())
+    assert np.abs(R.T @ f + Ff).max() <= lp.LP_PRIMAL_TOL * scale
+    assert np.abs(R @ u - e - lam).max() <= lp.LP_GAP_TOL * (1.0 + float(np.abs(e).max()))
+    opt = float(e @ ref.forces)
+    assert abs(float(e @ f) - opt) <= 1e-6 * max(1.0, abs(opt))
+
+
+def test_rigid_limit_by_the_normal_lp_alone(monkeypatch):
+    """With Clarabel made to fail, the vertex comes from the normal-equation
+    interior point: the dual simplex's vertex on a pile."""
+    pytest.importorskip("cvxopt")
+
+    def no_clarabel(*a, **kw):
+        raise ipm.IpmFailed("NotCalled", 0)
+
+    monkeypatch.setattr(ipm, "clarabel_lp", no_clarabel)
+    p = layered_packing(8, 10, seed=7, periodic=False, gapped=True, margin=0.3)
+    net, eps, F = p.network, p.mismatch, p.loads
+    new, ref = rigid_limit(net, eps, F), rigid_limit(net, eps, F, lp_method="highs-ds")
+    assert new.method == "ipm+vertex" and new.relative_residual <= RES
+    same_answer(new, ref, float(ref.forces.max()))
