@@ -144,10 +144,11 @@ def normal_lp(R, eps, F, failed):
             comp = float(x @ s) / max(1.0, abs(pobj))
             if comp <= LP_COMP_TOL and rdn <= LP_GAP_TOL and rpn <= LP_PRIMAL_TOL:
                 return x, -y, s, it, max(comp, rdn, np.finfo(float).eps)
-            if it == LP_MAXITER or not (np.isfinite(gap) and np.isfinite(rpn) and np.isfinite(rdn)):
+            if it == LP_MAXITER:
                 break
-            if float(s.min()) <= 0.0 or float(x.min()) <= 0.0:
-                break
+            if not (np.isfinite(gap) and np.isfinite(rpn) and np.isfinite(rdn)) or \
+                    float(s.min()) <= 0.0 or float(x.min()) <= 0.0:
+                raise failed("Diverged", it)
             d = x / s
             factor(d)
 
