@@ -31,7 +31,7 @@ from ._game_kernels import _closure, _first_free, _gather, _n_free, _triangulari
 TRI_MIN = 4
 
 
-@jit
+@jit(inline="always")
 def _cl_find(cl_par, x):
     while cl_par[x] != x:
         cl_par[x] = cl_par[cl_par[x]]
@@ -39,7 +39,7 @@ def _cl_find(cl_par, x):
     return x
 
 
-@jit
+@jit(inline="always")
 def _union_count(uf, uf_flag, cnt, x, y):
     """Merge the element classes of x and y, keeping bond counts at the root;
     returns how many bonds became overconstrained."""
@@ -61,7 +61,7 @@ def _union_count(uf, uf_flag, cnt, x, y):
     return gain
 
 
-@jit
+@jit(inline="always")
 def _play(a, b, el, slot_site, slot_elem, is_pinned, uf, uf_flag, cnt, stamp, par, pslot,
           queue, state):
     """The 4-pebble test of bond (a, b) with element id ``el``, as
@@ -81,12 +81,15 @@ def _play(a, b, el, slot_site, slot_elem, is_pinned, uf, uf_flag, cnt, stamp, pa
     if not uf_flag[root]:
         uf_flag[root] = 1
         gain = cnt[root]
+    last = -1
     for i in range(r):
         v = queue[i]
         for s in range(2 * v, 2 * v + 2):
             e2 = slot_elem[s]
-            if e2 >= 0:
+            if e2 >= 0 and e2 != last:
+                # runs of one element (a block's star) need one union
                 gain += _union_count(uf, uf_flag, cnt, el, e2)
+                last = e2
     if r >= TRI_MIN:
         root = _uf_find(uf, el)
         _triangularize(r, a, b, fa, fb, el, slot_site, slot_elem, 2, 3, is_pinned,
@@ -98,19 +101,45 @@ def _play(a, b, el, slot_site, slot_elem, is_pinned, uf, uf_flag, cnt, stamp, pa
     return False, gain
 
 
-@jit
-def _in_cluster(u, root, i, indptr, nbr_bond, cl_par):
-    """Does site u hold a bond (among the first i) of the cluster ``root``?"""
+@jit(inline="always")
+def _in_cluster(u, root, indptr, nbr_bond, cl_par):
+    """Does site u hold an added bond of the cluster ``root``?"""
     for q in range(indptr[u], indptr[u + 1]):
         e = nbr_bond[q]
-        if e < i and _cl_find(cl_par, e) == root:
+        if cl_par[e] >= 0 and _cl_find(cl_par, e) == root:
             return True
     return False
 
 
 @jit
-def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_elem,
-                 is_pinned, uf, uf_flag, stamp, par, pslot, queue, state, out):
+def local_ids_kernel(n, ends):
+    """Bond ids that follow the site labels: a stable counting sort of the
+    bonds by their larger end.  Returns ``(jid, loc_ends)``: ``jid[i]`` is the
+    id of the i-th bond of ``ends``, ``loc_ends[jid[i]] == ends[i]`` (int32)."""
+    m = ends.shape[0]
+    count = np.zeros(n + 1, dtype=np.int32)
+    for i in range(m):
+        a = ends[i, 0]
+        b = ends[i, 1]
+        count[(a if a > b else b) + 1] += 1
+    for v in range(n):
+        count[v + 1] += count[v]
+    jid = np.empty(m, dtype=np.int32)
+    loc_ends = np.empty((m, 2), dtype=np.int32)
+    for i in range(m):
+        a = ends[i, 0]
+        b = ends[i, 1]
+        key = a if a > b else b
+        pos = count[key]
+        count[key] += 1
+        jid[i] = pos
+        loc_ends[pos, 0] = a
+        loc_ends[pos, 1] = b
+    return jid, loc_ends
+
+
+@jit
+def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr, nbr_bond, state, out):
     """Add the bonds ``ends`` in order; after the first ``at[c]`` bonds write
     row ``c`` of ``out``: dof, redundant, clusters, largest cluster sites,
     largest cluster bonds, overconstrained bonds, spanning (0/1).
@@ -131,20 +160,45 @@ def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_
     """
     m = ends.shape[0]
     nchk = at.shape[0]
-    cnt = np.zeros(uf.shape[0], dtype=np.int32)
-    cl_par = np.arange(m, dtype=np.int32)
-    cl_sites = np.zeros(m, dtype=np.int32)
-    cl_bonds = np.zeros(m, dtype=np.int32)
-    cl_bits = np.zeros(m, dtype=np.uint8)
-    cl_head = np.full(m, -1, dtype=np.int32)
-    cl_tail = np.full(m, -1, dtype=np.int32)
-    nxt = np.full(m, -1, dtype=np.int32)
-    decided = np.zeros(m, dtype=np.int32)  # burn id that decided cluster (root)
-    mark = np.full(n, -1, dtype=np.int64)
-    seen = np.zeros(n, dtype=np.int64)  # burn id that listed the site
+    # Arrays read together for one site, bond or element share a row, so a
+    # bond at a random place costs a few cache misses, not one per array.
+    slots = np.full((2 * n, 2), -1, dtype=np.int32)
+    slot_site = slots[:, 0]
+    slot_elem = slots[:, 1]
+    srch = np.zeros((max(n, 1), 3), dtype=np.int64)
+    stamp = srch[:, 0]
+    par = srch[:, 1]
+    pslot = srch[:, 2]
+    queue = np.zeros(max(n, 1), dtype=np.int32)
+    is_pinned = np.zeros(n, dtype=np.bool_)
+    elem = np.zeros((2 * max(m, 1), 3), dtype=np.int32)
+    uf = elem[:, 0]
+    uf_flag = elem[:, 1]
+    cnt = elem[:, 2]
+    for x in range(uf.shape[0]):
+        uf[x] = x
+    clr = np.full((m, 8), -1, dtype=np.int32)
+    cl_par = clr[:, 0]  # -1: bond not added yet
+    cl_head = clr[:, 1]
+    cl_tail = clr[:, 2]
+    nxt = clr[:, 3]
+    cl_sites = clr[:, 4]
+    cl_bonds = clr[:, 5]
+    cl_bits = clr[:, 6]
+    decided = clr[:, 7]  # burn id that decided cluster (root)
+    for x in range(m):
+        cl_sites[x] = 0
+        cl_bonds[x] = 0
+        cl_bits[x] = 0
+        decided[x] = 0
+    ms = np.zeros((n, 2), dtype=np.int32)
+    mark = ms[:, 0]
+    seen = ms[:, 1]  # burn id that listed the site
+    for x in range(n):
+        mark[x] = -1
     absorbed = np.empty(m, dtype=np.int32)
     slist = np.empty(n, dtype=np.int32)
-    buf = np.empty(n, dtype=np.int32)
+    buf = np.empty(max(n, 1), dtype=np.int32)
     n_clusters = 0
     big_sites = 0
     big_bonds = 0
@@ -158,7 +212,8 @@ def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_
     for i in range(last):
         a = ends[i, 0]
         b = ends[i, 1]
-        el = 2 * i
+        j0 = jid[i]
+        el = 2 * j0
         uf[el] = el
         uf_flag[el] = 0
         cnt[el] = 1
@@ -171,12 +226,12 @@ def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_
             nb_b = 0
             for q in range(indptr[b], indptr[b + 1]):
                 e = nbr_bond[q]
-                if e < i:
+                if cl_par[e] >= 0:
                     buf[nb_b] = _cl_find(cl_par, e)
                     nb_b += 1
             for q in range(indptr[a], indptr[a + 1]):
                 e = nbr_bond[q]
-                if e < i:
+                if cl_par[e] >= 0:
                     r = _cl_find(cl_par, e)
                     for j in range(nb_b):
                         if buf[j] == r:
@@ -186,9 +241,9 @@ def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_
                         break
             if root < 0:
                 return 2
-            cl_par[i] = root
-            nxt[cl_tail[root]] = i
-            cl_tail[root] = i
+            cl_par[j0] = root
+            nxt[cl_tail[root]] = j0
+            cl_tail[root] = j0
             cl_bonds[root] += 1
             big_bonds = max(big_bonds, cl_bonds[root])
         else:
@@ -215,7 +270,7 @@ def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_
                     h += 1
                     for q in range(indptr[u], indptr[u + 1]):
                         e = nbr_bond[q]
-                        if e >= i:
+                        if cl_par[e] < 0:
                             continue
                         K = _cl_find(cl_par, e)
                         if decided[K] == burn:
@@ -243,7 +298,7 @@ def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_
                 e = cl_head[K]
                 while e >= 0:
                     for t in range(2):
-                        u = ends[e, t]
+                        u = loc_ends[e, t]
                         if seen[u] != burn:
                             seen[u] = burn
                             mark[u] = rig
@@ -251,13 +306,13 @@ def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_
                             ns += 1
                     e = nxt[e]
             if held < 0:
-                cl_par[i] = i
-                cl_head[i] = i
-                cl_tail[i] = i
-                cl_sites[i] = 2
-                cl_bonds[i] = 1
-                cl_bits[i] = site_bits[a] | site_bits[b]
-                root = i
+                cl_par[j0] = j0
+                cl_head[j0] = j0
+                cl_tail[j0] = j0
+                cl_sites[j0] = 2
+                cl_bonds[j0] = 1
+                cl_bits[j0] = site_bits[a] | site_bits[b]
+                root = j0
                 n_clusters += 1
             else:
                 root = held
@@ -266,7 +321,7 @@ def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_
                 for j in range(ns):
                     u = slist[j]
                     bits |= site_bits[u]
-                    if not _in_cluster(u, held, i, indptr, nbr_bond, cl_par):
+                    if not _in_cluster(u, held, indptr, nbr_bond, cl_par):
                         extra += 1
                 nb = cl_bonds[held] + 1
                 for j in range(nabs):
@@ -275,9 +330,9 @@ def sweep_kernel(n, ends, at, site_bits, indptr, nbr, nbr_bond, slot_site, slot_
                     cl_par[K] = held
                     nxt[cl_tail[held]] = cl_head[K]
                     cl_tail[held] = cl_tail[K]
-                cl_par[i] = held
-                nxt[cl_tail[held]] = i
-                cl_tail[held] = i
+                cl_par[j0] = held
+                nxt[cl_tail[held]] = j0
+                cl_tail[held] = j0
                 cl_sites[held] += extra
                 cl_bonds[held] = nb
                 cl_bits[held] = bits

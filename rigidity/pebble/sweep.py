@@ -258,18 +258,11 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
             raise InvalidNetworkError("spanning: expected a pair (bottom, top) of site sets")
         bits[_site_set(spanning[0], n, "spanning[0]")] |= 1
         bits[_site_set(spanning[1], n, "spanning[1]")] |= 2
-    indptr, nbr, nbr_bond = C.adjacency_kernel(n, ends)
-    w = max(n, 1)
+    jid, loc_ends = S.local_ids_kernel(n, ends)
+    indptr, nbr, nbr_bond = C.adjacency_kernel(n, loc_ends)
     out = np.zeros((chk.shape[0], 7), dtype=np.int64)
     state = np.array([0, 0, 2 * n, 0, 0, 0], dtype=np.int64)
-    status = S.sweep_kernel(
-        n, ends, chk, bits, indptr, nbr, nbr_bond,
-        np.full(2 * n, -1, dtype=np.int32), np.full(2 * n, -1, dtype=np.int32),
-        np.zeros(n, dtype=np.bool_), np.arange(2 * max(m, 1), dtype=np.int32),
-        np.zeros(2 * max(m, 1), dtype=np.uint8), np.zeros(w, dtype=np.int64),
-        np.zeros(w, dtype=np.int32), np.zeros(w, dtype=np.int32), np.zeros(w, dtype=np.int32),
-        state, out,
-    )
+    status = S.sweep_kernel(n, ends, jid, loc_ends, chk, bits, indptr, nbr, nbr_bond, state, out)
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"percolation sweep failed with status {status} (a bug)")
     wx = wy = None
