@@ -78,7 +78,8 @@ def _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot):
 def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
     """Breadth-first search from ``root`` for a free pebble on a site other
     than ``a`` and ``b``; if one is found, reverse the path so the pebble
-    moves to ``root``.  Returns True on success."""
+    moves to ``root``.  Returns 0 on success, else the number of sites seen
+    (all stamped ``state[0]``, listed in ``queue``)."""
     state[0] += 1
     cur = state[0]
     stamp[root] = cur
@@ -101,29 +102,52 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, 
                 if fs >= 0:
                     _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot)
                     state[3] += head
-                    return True
+                    return 0
             queue[tail] = w
             tail += 1
     state[3] += head
-    return False
+    return tail
+
+
+@jit(inline="always")
+def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
+    """Gather free pebbles on ``a`` (up to k) then ``b`` until ``need`` are on
+    the pair or no more can be found.
+
+    Returns ``(fa, fb, r)``, the pebbles on a and b and: when the last search
+    failed and saw both a and b, ``r`` sites listed in ``queue[:r]``, which
+    are the closure of {a, b} (everything a failed search sees is listed, so
+    the set is closed; as a set equal to :func:`_closure`, in another
+    order); otherwise ``r = -1``."""
+    fa = _n_free(slot_site, k, a)
+    fb = _n_free(slot_site, k, b)
+    r = -1
+    while fa < k and fa + fb < need:
+        t = _find_pebble(a, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state)
+        if t == 0:
+            fa += 1
+        else:
+            r = t
+            break
+    while fb < k and fa + fb < need:
+        t = _find_pebble(b, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state)
+        if t == 0:
+            fb += 1
+            r = -1
+        else:
+            r = t
+            break
+    if r > 0 and (stamp[a] != state[0] or stamp[b] != state[0]):
+        r = -1
+    return fa, fb, r
 
 
 @jit(inline="always")
 def _gather(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
     """Gather free pebbles on ``a`` (up to k) then ``b`` until ``need`` are on
     the pair or no more can be found.  Returns (pebbles on a, pebbles on b)."""
-    fa = _n_free(slot_site, k, a)
-    fb = _n_free(slot_site, k, b)
-    while fa < k and fa + fb < need:
-        if _find_pebble(a, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
-            fa += 1
-        else:
-            break
-    while fb < k and fa + fb < need:
-        if _find_pebble(b, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
-            fb += 1
-        else:
-            break
+    fa, fb, _ = _gather_region(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue,
+                               state)
     return fa, fb
 
 
@@ -263,7 +287,8 @@ def _add_one(a, b, el, slot_site, slot_elem, k, l, is_pinned, uf, uf_flag,
     union-find, then triangularize the region when ``tri_min > 0`` and it
     has at least ``tri_min`` sites.
     """
-    fa, fb = _gather(a, b, l + 1, slot_site, slot_elem, k, stamp, par, pslot, queue, state)
+    fa, fb, r = _gather_region(a, b, l + 1, slot_site, slot_elem, k, stamp, par, pslot, queue,
+                               state)
     if fa + fb >= l + 1:
         if fa > 0:
             v = a
@@ -278,7 +303,8 @@ def _add_one(a, b, el, slot_site, slot_elem, k, l, is_pinned, uf, uf_flag,
         return True
     if el < 0:
         return False
-    r = _closure(a, b, slot_site, k, stamp, queue, state)
+    if r < 0:
+        r = _closure(a, b, slot_site, k, stamp, queue, state)
     state[4] += r
     uf_flag[_uf_find(uf, el)] = 1
     last = -1

@@ -4,18 +4,27 @@ arrive.  Arrays in, arrays out; status codes instead of exceptions.
 
 State beyond the game's (see :mod:`rigidity.pebble._game_kernels`):
 
-All work arrays are int32 (the caller keeps sites and bonds below 2**30).
+All work arrays are int32 (the caller keeps sites and bonds below 2**29).
+Bonds are numbered in site order (:func:`local_ids_kernel`), so the data of
+bonds at nearby sites is nearby in memory; arrays read together for one
+site, bond or element share a row.
 
+Elements
+    Element ids are bond ids (``m`` of them): an independent bond covers an
+    edge with its own id; a redundant bond never does, so the block that
+    triangularizes its region takes its id (the game proper numbers blocks
+    apart, 2 b + 1).
 ``cnt[x]``
     For a union-find root ``x`` of the game's element classes: how many user
-    bonds the class holds (blocks hold none).  The overconstrained bonds are
-    those of flagged classes, so their number changes only when a class is
-    flagged or two classes merge.
+    bonds the class holds.  The overconstrained bonds are those of flagged
+    classes, so their number changes only when a class is flagged or two
+    classes merge.
 ``cl_par``
     Union-find over bonds whose classes are the rigid clusters (clusters
-    partition the bonds).  At a root ``r``: ``cl_sites[r]``, ``cl_bonds[r]``,
-    ``cl_bits[r]`` (bit 0 / 1: the cluster holds a "bottom" / "top" site) and
-    the cluster's bonds as a linked list ``cl_head[r] -> nxt[.] -> ...``.
+    partition the bonds); ``-1`` for a bond not added yet.  At a root ``r``:
+    ``cl_sites[r]``, ``cl_bonds[r]``, ``cl_bits[r]`` (bit 0 / 1: the cluster
+    holds a "bottom" / "top" site) and the cluster's bonds as a linked list
+    ``cl_head[r] -> nxt[.] -> ...``.
 """
 
 from __future__ import annotations
@@ -25,10 +34,21 @@ import numpy as np
 from rigidity.jit import jit
 
 from ._cluster_kernels import _test_site
-from ._game_kernels import _closure, _first_free, _gather, _n_free, _triangularize, _uf_find
+from ._game_kernels import (
+    _closure,
+    _first_free,
+    _gather_region,
+    _n_free,
+    _uf_find,
+    _write_star,
+)
 
 #: triangularize failed-search regions with at least this many sites
 TRI_MIN = 4
+#: search stamps are int32: before a bond, a stamp counter this high is reset
+#: (a bond takes at most 5 + 2 m < 2**30 new stamps: the caller keeps m < 2**29);
+#: passed to :func:`sweep_kernel` as ``stamp_reset``
+STAMP_RESET = 2**30
 
 
 @jit(inline="always")
@@ -66,15 +86,19 @@ def _play(a, b, el, slot_site, slot_elem, is_pinned, uf, uf_flag, cnt, stamp, pa
           queue, state):
     """The 4-pebble test of bond (a, b) with element id ``el``, as
     ``_game_kernels._add_one`` with k, l = 2, 3, also counting the bonds
-    that become overconstrained.  Returns (independent, gain)."""
-    fa, fb = _gather(a, b, 4, slot_site, slot_elem, 2, stamp, par, pslot, queue, state)
+    that become overconstrained.  Returns (independent, gain).
+
+    Element ids are bond ids; a redundant bond's id is reused by the block
+    that triangularizes its region, so there are ``m`` elements, not 2m."""
+    fa, fb, r = _gather_region(a, b, 4, slot_site, slot_elem, 2, stamp, par, pslot, queue, state)
     if fa + fb >= 4:
         s = _first_free(slot_site, 2, a)
         slot_site[s] = b
         slot_elem[s] = el
         state[2] -= 1
         return True, 0
-    r = _closure(a, b, slot_site, 2, stamp, queue, state)
+    if r < 0:  # the failed search did not list the closure of {a, b}
+        r = _closure(a, b, slot_site, 2, stamp, queue, state)
     state[4] += r
     root = _uf_find(uf, el)
     gain = 0
@@ -91,24 +115,41 @@ def _play(a, b, el, slot_site, slot_elem, is_pinned, uf, uf_flag, cnt, stamp, pa
                 gain += _union_count(uf, uf_flag, cnt, el, e2)
                 last = e2
     if r >= TRI_MIN:
-        root = _uf_find(uf, el)
-        _triangularize(r, a, b, fa, fb, el, slot_site, slot_elem, 2, 3, is_pinned,
-                       uf, uf_flag, queue, state)
-        new_root = _uf_find(uf, el)
-        if new_root != root:  # the block element became the root: move the count
-            cnt[new_root] += cnt[root]
-            cnt[root] = 0
+        # as _game_kernels._triangularize (no pinned sites here), but the
+        # block's virtual edges take the element of the redundant bond (it is
+        # in the class already and covers no edge of its own)
+        state[1] += 1
+        _write_star(a, b, fa, fb, el, el, el, queue, r, slot_site, slot_elem, 2, is_pinned)
     return False, gain
 
 
 @jit(inline="always")
-def _in_cluster(u, root, indptr, nbr_bond, cl_par):
-    """Does site u hold an added bond of the cluster ``root``?"""
-    for q in range(indptr[u], indptr[u + 1]):
-        e = nbr_bond[q]
-        if cl_par[e] >= 0 and _cl_find(cl_par, e) == root:
-            return True
-    return False
+def _larger(K, H, cl_sites):
+    """Is cluster K before cluster H in the order (more sites, then smaller
+    root)?  The largest absorbed cluster is the first in this order."""
+    return cl_sites[K] > cl_sites[H] or (cl_sites[K] == cl_sites[H] and K < H)
+
+
+@jit
+def bond_adjacency_kernel(n, ends):
+    """The bonds at each site, CSR: ``nbr_bond[indptr[v]:indptr[v + 1]]``
+    (int32, the caller keeps 2 m below 2**31; counting sort).  The
+    neighbour across bond e from u is ``ends[e, 0] + ends[e, 1] - u``."""
+    m = ends.shape[0]
+    indptr = np.zeros(n + 1, dtype=np.int32)
+    for i in range(m):
+        indptr[ends[i, 0] + 1] += 1
+        indptr[ends[i, 1] + 1] += 1
+    for v in range(n):
+        indptr[v + 1] += indptr[v]
+    fill = indptr[:-1].copy()
+    nbr_bond = np.empty(2 * m, dtype=np.int32)
+    for i in range(m):
+        for t in range(2):
+            v = ends[i, t]
+            nbr_bond[fill[v]] = i
+            fill[v] += 1
+    return indptr, nbr_bond
 
 
 @jit
@@ -139,7 +180,8 @@ def local_ids_kernel(n, ends):
 
 
 @jit
-def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr, nbr_bond, state, out):
+def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr_bond, state, out,
+                 stamp_reset):
     """Add the bonds ``ends`` in order; after the first ``at[c]`` bonds write
     row ``c`` of ``out``: dof, redundant, clusters, largest cluster sites,
     largest cluster bonds, overconstrained bonds, spanning (0/1).
@@ -165,13 +207,13 @@ def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr, nbr_bond, s
     slots = np.full((2 * n, 2), -1, dtype=np.int32)
     slot_site = slots[:, 0]
     slot_elem = slots[:, 1]
-    srch = np.zeros((max(n, 1), 3), dtype=np.int64)
+    srch = np.zeros((max(n, 1), 3), dtype=np.int32)  # stamps: see STAMP_RESET
     stamp = srch[:, 0]
     par = srch[:, 1]
     pslot = srch[:, 2]
     queue = np.zeros(max(n, 1), dtype=np.int32)
     is_pinned = np.zeros(n, dtype=np.bool_)
-    elem = np.zeros((2 * max(m, 1), 3), dtype=np.int32)
+    elem = np.zeros((max(m, 1), 3), dtype=np.int32)
     uf = elem[:, 0]
     uf_flag = elem[:, 1]
     cnt = elem[:, 2]
@@ -185,7 +227,7 @@ def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr, nbr_bond, s
     cl_sites = clr[:, 4]
     cl_bonds = clr[:, 5]
     cl_bits = clr[:, 6]
-    decided = clr[:, 7]  # burn id that decided cluster (root)
+    decided = clr[:, 7]  # 2 burn (+1 if rigid): decided in burn `burn` (roots)
     for x in range(m):
         cl_sites[x] = 0
         cl_bonds[x] = 0
@@ -199,6 +241,7 @@ def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr, nbr_bond, s
     absorbed = np.empty(m, dtype=np.int32)
     slist = np.empty(n, dtype=np.int32)
     buf = np.empty(max(n, 1), dtype=np.int32)
+    best = np.empty(max(n, 1), dtype=np.int32)  # per slist entry: largest rigid cluster there
     n_clusters = 0
     big_sites = 0
     big_bonds = 0
@@ -210,10 +253,13 @@ def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr, nbr_bond, s
         c += 1
     last = at[nchk - 1] if nchk else 0  # bonds after the last checkpoint are not played
     for i in range(last):
+        if state[0] >= stamp_reset:
+            stamp[:] = 0
+            state[0] = 0
         a = ends[i, 0]
         b = ends[i, 1]
         j0 = jid[i]
-        el = 2 * j0
+        el = j0
         uf[el] = el
         uf_flag[el] = 0
         cnt[el] = 1
@@ -267,30 +313,37 @@ def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr, nbr_bond, s
             while True:
                 while h < ns:
                     u = slist[h]
-                    h += 1
+                    bu = -1  # the first of the largest rigid clusters at u
                     for q in range(indptr[u], indptr[u + 1]):
                         e = nbr_bond[q]
                         if cl_par[e] < 0:
                             continue
                         K = _cl_find(cl_par, e)
-                        if decided[K] == burn:
+                        d = decided[K]
+                        if d == 2 * burn:  # decided floppy
                             continue
-                        decided[K] = burn
-                        x = nbr[q]
-                        if mark[x] != rig and mark[x] != flop:
-                            _test_site(x, a, b, rig, flop, slot_site, slot_elem, 2, mark, stamp,
-                                       par, pslot, queue, state, buf, 0, True)
-                        if mark[x] != rig:
-                            continue
-                        if held < 0:
-                            held = K
-                        elif cl_sites[K] > cl_sites[held]:
-                            absorbed[nabs] = held
-                            nabs += 1
-                            held = K
-                        else:
-                            absorbed[nabs] = K
-                            nabs += 1
+                        if d != 2 * burn + 1:
+                            x = loc_ends[e, 0] + loc_ends[e, 1] - u
+                            if mark[x] != rig and mark[x] != flop:
+                                _test_site(x, a, b, rig, flop, slot_site, slot_elem, 2, mark,
+                                           stamp, par, pslot, queue, state, buf, 0, True)
+                            if mark[x] != rig:
+                                decided[K] = 2 * burn
+                                continue
+                            decided[K] = 2 * burn + 1
+                            if held < 0:
+                                held = K
+                            elif _larger(K, held, cl_sites):
+                                absorbed[nabs] = held
+                                nabs += 1
+                                held = K
+                            else:
+                                absorbed[nabs] = K
+                                nabs += 1
+                        if bu < 0 or _larger(K, bu, cl_sites):
+                            bu = K
+                    best[h] = bu
+                    h += 1
                 if k_scan == nabs:
                     break
                 K = absorbed[k_scan]
@@ -319,9 +372,8 @@ def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr, nbr_bond, s
                 extra = 0
                 bits = cl_bits[held]
                 for j in range(ns):
-                    u = slist[j]
-                    bits |= site_bits[u]
-                    if not _in_cluster(u, held, indptr, nbr_bond, cl_par):
+                    bits |= site_bits[slist[j]]
+                    if best[j] != held:  # held is first of all, so first where it is
                         extra += 1
                 nb = cl_bonds[held] + 1
                 for j in range(nabs):

@@ -21,7 +21,6 @@ from rigidity.arrays import readonly as _ro
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
 from rigidity.network import Network
 
-from . import _cluster_kernels as C
 from . import _sweep_kernels as S
 from .torus import decompose_torus
 
@@ -249,7 +248,7 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
         )
     ends = np.ascontiguousarray(ends, dtype=np.int64)
     m = ends.shape[0]
-    if max(2 * n, 2 * m + 2) >= 2**31 - 1:
+    if max(n, m) >= 2**29:
         raise InvalidNetworkError(f"{n} sites / {m} bonds: too many for the int32 work arrays")
     chk = _checkpoints(at, m)
     bits = np.zeros(n, dtype=np.uint8)
@@ -259,10 +258,12 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
         bits[_site_set(spanning[0], n, "spanning[0]")] |= 1
         bits[_site_set(spanning[1], n, "spanning[1]")] |= 2
     jid, loc_ends = S.local_ids_kernel(n, ends)
-    indptr, nbr, nbr_bond = C.adjacency_kernel(n, loc_ends)
+    indptr, nbr_bond = S.bond_adjacency_kernel(n, loc_ends)
     out = np.zeros((chk.shape[0], 7), dtype=np.int64)
     state = np.array([0, 0, 2 * n, 0, 0, 0], dtype=np.int64)
-    status = S.sweep_kernel(n, ends, jid, loc_ends, chk, bits, indptr, nbr, nbr_bond, state, out)
+    status = S.sweep_kernel(
+        n, ends, jid, loc_ends, chk, bits, indptr, nbr_bond, state, out, S.STAMP_RESET
+    )
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"percolation sweep failed with status {status} (a bug)")
     wx = wy = None

@@ -86,6 +86,24 @@ def test_open_lattice_every_prefix(L, seed):
     assert r.spanning[-1] and not r.spanning[0]
 
 
+
+@pytest.mark.parametrize("reset", [1, 5, 40])
+def test_search_stamp_reset(monkeypatch, reset):
+    """The int32 search stamps are cleared when the counter reaches
+    ``STAMP_RESET``: with a tiny threshold (a reset before almost every bond)
+    the rows are still those of decompose."""
+    from rigidity.pebble import _sweep_kernels as S
+
+    L = 12
+    bonds = triangular_lattice_bonds(L, periodic=False)
+    bonds = bonds[np.random.default_rng(3).permutation(len(bonds))]
+    at = np.arange(0, len(bonds) + 1, 11)
+    bottom, top = np.arange(L), np.arange(L * L - L, L * L)
+    monkeypatch.setattr(S, "STAMP_RESET", reset)
+    r = percolation_sweep((L * L, bonds), at, spanning=(bottom, top))
+    assert as_rows(r) == by_decompose(L * L, bonds, at, bottom, top)
+
+
 def test_network_input_and_result():
     net = triangular_lattice(6, 1.0, periodic=True)
     r = percolation_sweep(net, [0, net.n_bonds])
