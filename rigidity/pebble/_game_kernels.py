@@ -146,8 +146,7 @@ def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue
 def _gather(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
     """Gather free pebbles on ``a`` (up to k) then ``b`` until ``need`` are on
     the pair or no more can be found.  Returns (pebbles on a, pebbles on b)."""
-    fa, fb, _ = _gather_region(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue,
-                               state)
+    fa, fb, _ = _gather_region(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue, state)
     return fa, fb
 
 
@@ -201,8 +200,21 @@ def _uf_union(uf, uf_flag, x, y):
 
 
 @jit(inline="always")
-def _write_star(c1, c2, pa, pb, center_elem, leaf_elem_free, leaf_elem_pinned,
-                sites, r, slot_site, slot_elem, k, is_pinned):
+def _write_star(
+    c1,
+    c2,
+    pa,
+    pb,
+    center_elem,
+    leaf_elem_free,
+    leaf_elem_pinned,
+    sites,
+    r,
+    slot_site,
+    slot_elem,
+    k,
+    is_pinned,
+):
     """Replace every out-edge of the sites ``sites[:r]`` by a star on the
     centres ``c1, c2``: c1 keeps ``pa`` pebbles, c2 keeps ``pb``; the
     remaining 2k - pa - pb slots of the centres join them to each other;
@@ -235,8 +247,9 @@ def _write_star(c1, c2, pa, pb, center_elem, leaf_elem_free, leaf_elem_pinned,
 
 
 @jit(inline="always")
-def _triangularize(r, a, b, fa, fb, el, slot_site, slot_elem, k, l, is_pinned,
-                   uf, uf_flag, queue, state):
+def _triangularize(
+    r, a, b, fa, fb, el, slot_site, slot_elem, k, l, is_pinned, uf, uf_flag, queue, state
+):
     """Replace the pebble-graph edges of the rigid region ``queue[:r]`` (the
     failed-search region of redundant element ``el``) by a star.
 
@@ -269,16 +282,32 @@ def _triangularize(r, a, b, fa, fb, el, slot_site, slot_elem, k, l, is_pinned,
     _uf_union(uf, uf_flag, el, blk)
     if c2 >= 0:
         pa = k if k < l else l
-        _write_star(c1, c2, pa, l - pa, GROUND, blk, GROUND,
-                    queue, r, slot_site, slot_elem, k, is_pinned)
+        _write_star(
+            c1, c2, pa, l - pa, GROUND, blk, GROUND, queue, r, slot_site, slot_elem, k, is_pinned
+        )
     else:
-        _write_star(a, b, fa, fb, blk, blk, blk,
-                    queue, r, slot_site, slot_elem, k, is_pinned)
+        _write_star(a, b, fa, fb, blk, blk, blk, queue, r, slot_site, slot_elem, k, is_pinned)
 
 
 @jit(inline="always")
-def _add_one(a, b, el, slot_site, slot_elem, k, l, is_pinned, uf, uf_flag,
-             tri_min, stamp, par, pslot, queue, state):
+def _add_one(
+    a,
+    b,
+    el,
+    slot_site,
+    slot_elem,
+    k,
+    l,
+    is_pinned,
+    uf,
+    uf_flag,
+    tri_min,
+    stamp,
+    par,
+    pslot,
+    queue,
+    state,
+):
     """The (l+1)-pebble test for edge (a, b) with element id ``el``.
 
     Independent: cover it and return True.  Redundant: return False; for a
@@ -287,8 +316,9 @@ def _add_one(a, b, el, slot_site, slot_elem, k, l, is_pinned, uf, uf_flag,
     union-find, then triangularize the region when ``tri_min > 0`` and it
     has at least ``tri_min`` sites.
     """
-    fa, fb, r = _gather_region(a, b, l + 1, slot_site, slot_elem, k, stamp, par, pslot, queue,
-                               state)
+    fa, fb, r = _gather_region(
+        a, b, l + 1, slot_site, slot_elem, k, stamp, par, pslot, queue, state
+    )
     if fa + fb >= l + 1:
         if fa > 0:
             v = a
@@ -318,14 +348,31 @@ def _add_one(a, b, el, slot_site, slot_elem, k, l, is_pinned, uf, uf_flag,
                 _uf_union(uf, uf_flag, el, e2)
                 last = e2
     if tri_min > 0 and r >= tri_min:
-        _triangularize(r, a, b, fa, fb, el, slot_site, slot_elem, k, l, is_pinned,
-                       uf, uf_flag, queue, state)
+        _triangularize(
+            r, a, b, fa, fb, el, slot_site, slot_elem, k, l, is_pinned, uf, uf_flag, queue, state
+        )
     return False
 
 
 @jit
-def add_bonds_kernel(ends, first_bond, slot_site, slot_elem, k, l, is_pinned, uf, uf_flag,
-                     tri_min, stamp, par, pslot, queue, state, independent):
+def add_bonds_kernel(
+    ends,
+    first_bond,
+    slot_site,
+    slot_elem,
+    k,
+    l,
+    is_pinned,
+    uf,
+    uf_flag,
+    tri_min,
+    stamp,
+    par,
+    pslot,
+    queue,
+    state,
+    independent,
+):
     """Add the bonds ``ends`` (shape (m, 2)) with ids ``first_bond + i``;
     write ``independent[first_bond + i]``.  Returns the number accepted."""
     acc = 0
@@ -334,8 +381,24 @@ def add_bonds_kernel(ends, first_bond, slot_site, slot_elem, k, l, is_pinned, uf
         el = 2 * bid
         uf[el] = el
         uf_flag[el] = 0
-        ok = _add_one(ends[i, 0], ends[i, 1], el, slot_site, slot_elem, k, l, is_pinned,
-                      uf, uf_flag, tri_min, stamp, par, pslot, queue, state)
+        ok = _add_one(
+            ends[i, 0],
+            ends[i, 1],
+            el,
+            slot_site,
+            slot_elem,
+            k,
+            l,
+            is_pinned,
+            uf,
+            uf_flag,
+            tri_min,
+            stamp,
+            par,
+            pslot,
+            queue,
+            state,
+        )
         independent[bid] = ok
         if ok:
             acc += 1
@@ -343,8 +406,22 @@ def add_bonds_kernel(ends, first_bond, slot_site, slot_elem, k, l, is_pinned, uf
 
 
 @jit
-def init_ground_kernel(pinned, slot_site, slot_elem, k, l, is_pinned, star_ok,
-                       uf, uf_flag, stamp, par, pslot, queue, state):
+def init_ground_kernel(
+    pinned,
+    slot_site,
+    slot_elem,
+    k,
+    l,
+    is_pinned,
+    star_ok,
+    uf,
+    uf_flag,
+    stamp,
+    par,
+    pslot,
+    queue,
+    state,
+):
     """Join the pinned sites into one rigid ground with virtual GROUND edges.
 
     With ``star_ok`` (always for (2, 3)) the ground is a star on the first two
@@ -358,8 +435,21 @@ def init_ground_kernel(pinned, slot_site, slot_elem, k, l, is_pinned, star_ok,
         return 0
     if star_ok:
         pa = k if k < l else l
-        _write_star(pinned[0], pinned[1], pa, l - pa, GROUND, GROUND, GROUND,
-                    pinned, m, slot_site, slot_elem, k, is_pinned)
+        _write_star(
+            pinned[0],
+            pinned[1],
+            pa,
+            l - pa,
+            GROUND,
+            GROUND,
+            GROUND,
+            pinned,
+            m,
+            slot_site,
+            slot_elem,
+            k,
+            is_pinned,
+        )
         nv = k * m - l
         state[2] -= nv
         return nv
@@ -368,9 +458,24 @@ def init_ground_kernel(pinned, slot_site, slot_elem, k, l, is_pinned, star_ok,
         acc = 0
         for _ in range(k):
             for j in range(i):
-                if _add_one(pinned[i], pinned[j], GROUND, slot_site, slot_elem, k, l,
-                            is_pinned, uf, uf_flag, 0,
-                            stamp, par, pslot, queue, state):
+                if _add_one(
+                    pinned[i],
+                    pinned[j],
+                    GROUND,
+                    slot_site,
+                    slot_elem,
+                    k,
+                    l,
+                    is_pinned,
+                    uf,
+                    uf_flag,
+                    0,
+                    stamp,
+                    par,
+                    pslot,
+                    queue,
+                    state,
+                ):
                     acc += 1
                     if acc == k:
                         break

@@ -82,8 +82,9 @@ def _union_count(uf, uf_flag, cnt, x, y):
 
 
 @jit(inline="always")
-def _play(a, b, el, slot_site, slot_elem, is_pinned, uf, uf_flag, cnt, stamp, par, pslot,
-          queue, state):
+def _play(
+    a, b, el, slot_site, slot_elem, is_pinned, uf, uf_flag, cnt, stamp, par, pslot, queue, state
+):
     """The 4-pebble test of bond (a, b) with element id ``el``, as
     ``_game_kernels._add_one`` with k, l = 2, 3, also counting the bonds
     that become overconstrained.  Returns (independent, gain).
@@ -180,8 +181,7 @@ def local_ids_kernel(n, ends):
 
 
 @jit
-def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr_bond, state, out,
-                 stamp_reset):
+def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr_bond, state, out, stamp_reset):
     """Add the bonds ``ends`` in order; after the first ``at[c]`` bonds write
     row ``c`` of ``out``: dof, redundant, clusters, largest cluster sites,
     largest cluster bonds, overconstrained bonds, spanning (0/1).
@@ -195,7 +195,14 @@ def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr_bond, state,
     absorbed cluster but the largest are scanned for further clusters; the
     largest need not be (a cluster absorbed only through it would share two
     sites with it), so a cluster's sites are scanned only when it merges into
-    a larger one.
+    a larger one.  "Largest" is first in the order of :func:`_larger`, so a
+    listed site already belongs to it iff it is the first of the rigid
+    clusters met at that site, which the scan records (``best``).
+
+    Bond ``i`` of ``ends`` has id ``jid[i]`` (:func:`local_ids_kernel`);
+    ``loc_ends``, ``indptr`` and ``nbr_bond`` use those ids.  The search
+    stamps are cleared before a bond once their counter reaches
+    ``stamp_reset``.
 
     Returns status: 0 success, 1 a failed gather, 2 a redundant bond whose
     ends share no cluster (both internal errors).
@@ -263,8 +270,22 @@ def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr_bond, state,
         uf[el] = el
         uf_flag[el] = 0
         cnt[el] = 1
-        ok, gain = _play(a, b, el, slot_site, slot_elem, is_pinned, uf, uf_flag, cnt,
-                         stamp, par, pslot, queue, state)
+        ok, gain = _play(
+            a,
+            b,
+            el,
+            slot_site,
+            slot_elem,
+            is_pinned,
+            uf,
+            uf_flag,
+            cnt,
+            stamp,
+            par,
+            pslot,
+            queue,
+            state,
+        )
         n_over += gain
         if not ok:
             # the one old cluster holding both a and b takes the bond
@@ -325,8 +346,25 @@ def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr_bond, state,
                         if d != 2 * burn + 1:
                             x = loc_ends[e, 0] + loc_ends[e, 1] - u
                             if mark[x] != rig and mark[x] != flop:
-                                _test_site(x, a, b, rig, flop, slot_site, slot_elem, 2, mark,
-                                           stamp, par, pslot, queue, state, buf, 0, True)
+                                _test_site(
+                                    x,
+                                    a,
+                                    b,
+                                    rig,
+                                    flop,
+                                    slot_site,
+                                    slot_elem,
+                                    2,
+                                    mark,
+                                    stamp,
+                                    par,
+                                    pslot,
+                                    queue,
+                                    state,
+                                    buf,
+                                    0,
+                                    True,
+                                )
                             if mark[x] != rig:
                                 decided[K] = 2 * burn
                                 continue

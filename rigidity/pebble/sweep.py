@@ -87,8 +87,10 @@ class SweepResult:
     def __repr__(self):
         span = "" if self.spanning is None else f", spanning from {self._first(self.spanning)}"
         wrap = "" if self.wraps_x is None else f", wrapping from {self._first(self.wraps)}"
-        return (f"SweepResult(n_sites={self.n_sites}, n_bonds={self.n_bonds}, "
-                f"checkpoints={len(self)}{span}{wrap})")
+        return (
+            f"SweepResult(n_sites={self.n_sites}, n_bonds={self.n_bonds}, "
+            f"checkpoints={len(self)}{span}{wrap})"
+        )
 
     def _first(self, flags):
         hit = np.flatnonzero(flags)
@@ -106,8 +108,9 @@ def _site_set(sites, n, name):
     arr = arr.astype(np.int64)
     bad = (arr < 0) | (arr >= n)
     if bad.any():
-        raise InvalidNetworkError(f"{name}: site index {int(arr[bad][0])} is out of range "
-                                  f"0..{n - 1}")
+        raise InvalidNetworkError(
+            f"{name}: site index {int(arr[bad][0])} is out of range 0..{n - 1}"
+        )
     mask = np.zeros(n, dtype=bool)
     mask[arr] = True
     return mask
@@ -120,12 +123,14 @@ def _checkpoints(at, m):
     arr = arr.astype(np.int64)
     if arr.size:
         if arr[0] < 0 or arr[-1] > m:
-            raise InvalidNetworkError(f"at: bond counts must lie in 0..{m}; got "
-                                      f"{int(arr.min())}..{int(arr.max())}")
+            raise InvalidNetworkError(
+                f"at: bond counts must lie in 0..{m}; got {int(arr.min())}..{int(arr.max())}"
+            )
         if np.any(np.diff(arr) < 0):
             i = int(np.flatnonzero(np.diff(arr) < 0)[0])
-            raise InvalidNetworkError(f"at: must be sorted; at[{i}] = {int(arr[i])} > "
-                                      f"at[{i + 1}] = {int(arr[i + 1])}")
+            raise InvalidNetworkError(
+                f"at: must be sorted; at[{i}] = {int(arr[i])} > at[{i + 1}] = {int(arr[i + 1])}"
+            )
     return arr
 
 
@@ -188,7 +193,8 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
     InvalidNetworkError
         Malformed bonds (out of range, self-loop, duplicate), pinned sites,
         bad checkpoints (not sorted, out of range) or bad site sets;
-        ``wrapping=True`` without a periodic Network.
+        ``wrapping=True`` without a periodic Network; ``2**29`` or more
+        sites or bonds (the work arrays are int32).
     InvalidNetworkTypeError
         ``graph`` is neither a Network nor an ``(n_sites, bonds)`` pair.
 
@@ -204,7 +210,8 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
     merge are visited; a redundant bond joins the cluster of its ends.
     Integer-exact, generic rigidity, no tolerance.  Cost: the game plus, per
     independent bond, pebble tests on the clusters around its ends and
-    small-into-large merging; memory O(n + m) integers.
+    small-into-large merging.  Memory: int32 work arrays, about 68 bytes
+    per bond and 60 per site besides the validated int64 bonds (16 per bond).
 
     Wrapping is not kept bond by bond: the torus clusters are those of the
     (2, 2) game on the gain graph, not of this (2, 3) game.  It is found by
@@ -233,7 +240,8 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
     if wrapping and not (isinstance(graph, Network) and graph.box is not None):
         raise InvalidNetworkError(
             "wrapping=True needs a periodic rigidity.Network (one with a box): the windings "
-            "of its bonds say which cycles wrap")
+            "of its bonds say which cycles wrap"
+        )
     if isinstance(graph, Network):
         if graph.pinned.shape[0]:
             raise InvalidNetworkError("percolation_sweep does not support pinned sites")
@@ -272,10 +280,17 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
         wx, wy, n_torus = _torus_wrapping(graph, chk)
         wx, wy = _ro(wx), _ro(wy)
     return SweepResult(
-        n_sites=n, n_bonds=m, at=_ro(chk), dof=_ro(out[:, 0].copy()),
-        n_redundant=_ro(out[:, 1].copy()), n_clusters=_ro(out[:, 2].copy()),
-        largest_cluster_sites=_ro(out[:, 3].copy()), largest_cluster_bonds=_ro(out[:, 4].copy()),
+        n_sites=n,
+        n_bonds=m,
+        at=_ro(chk),
+        dof=_ro(out[:, 0].copy()),
+        n_redundant=_ro(out[:, 1].copy()),
+        n_clusters=_ro(out[:, 2].copy()),
+        largest_cluster_sites=_ro(out[:, 3].copy()),
+        largest_cluster_bonds=_ro(out[:, 4].copy()),
         n_overconstrained=_ro(out[:, 5].copy()),
         spanning=None if spanning is None else _ro(out[:, 6].astype(bool)),
-        wraps_x=wx, wraps_y=wy, n_torus_counts=n_torus,
+        wraps_x=wx,
+        wraps_y=wy,
+        n_torus_counts=n_torus,
     )

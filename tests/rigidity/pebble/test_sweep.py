@@ -20,8 +20,15 @@ from rigidity import (
 from rigidity.pebble.torus import bond_windings, decompose_torus
 from rigidity.testing.strategies import budget, gnp_graphs, henneberg_graphs, networks
 
-FIELDS = ("dof", "n_redundant", "n_clusters", "largest_cluster_sites", "largest_cluster_bonds",
-          "n_overconstrained", "spanning")
+FIELDS = (
+    "dof",
+    "n_redundant",
+    "n_clusters",
+    "largest_cluster_sites",
+    "largest_cluster_bonds",
+    "n_overconstrained",
+    "spanning",
+)
 
 
 def by_decompose(n, bonds, at, bottom, top):
@@ -86,7 +93,6 @@ def test_open_lattice_every_prefix(L, seed):
     assert r.spanning[-1] and not r.spanning[0]
 
 
-
 @pytest.mark.parametrize("reset", [1, 5, 40])
 def test_search_stamp_reset(monkeypatch, reset):
     """The int32 search stamps are cleared when the counter reaches
@@ -114,8 +120,10 @@ def test_network_input_and_result():
         r.dof[0] = 1
 
 
-@pytest.mark.parametrize("at, match", [([3, 1], "sorted"), ([-1], "0..3"), ([4], "0..3"),
-                                       ([[1]], "1-D"), ([0.5], "integer")])
+@pytest.mark.parametrize(
+    "at, match",
+    [([3, 1], "sorted"), ([-1], "0..3"), ([4], "0..3"), ([[1]], "1-D"), ([0.5], "integer")],
+)
 def test_bad_checkpoints(at, match):
     with pytest.raises(InvalidNetworkError, match=match):
         percolation_sweep((3, [(0, 1), (1, 2), (2, 0)]), at)
@@ -143,8 +151,11 @@ def periodic_sweeps(draw, max_sites=7):
     that windings of +-1 are common; dense, so that clusters can wrap), its
     bonds in a drawn order, and checkpoints."""
     n = draw(st.integers(1, max_sites))
-    pts = draw(st.lists(st.tuples(st.integers(0, 15), st.integers(0, 15)), min_size=n,
-                        max_size=n, unique=True))
+    pts = draw(
+        st.lists(
+            st.tuples(st.integers(0, 15), st.integers(0, 15)), min_size=n, max_size=n, unique=True
+        )
+    )
     lx = draw(st.sampled_from([1.0, 1.5]))
     box = draw(st.sampled_from([(lx, lx), (lx, None), (lx, 0.5 * lx)]))
     ly = box[1] if box[1] is not None else lx
