@@ -31,7 +31,7 @@ from ._torus_kernels import K2, _gather, _reverse_path
 from ._torus_region_kernels import _pot, _region_balance, _wfind
 
 
-@jit
+@jit(inline="always")
 def _search(x, a, b, rig, out, slot_site, slot_elem, slot_g, mark, stamp, par, pslot, queue,
             state, move):
     """Search from x for a free pebble off {a, b} or a site marked ``out``.
@@ -79,85 +79,53 @@ def _search(x, a, b, rig, out, slot_site, slot_elem, slot_g, mark, stamp, par, p
     return -1
 
 
-@jit
-def _extend_balanced(t, rig, queue, slot_site, slot_g, mark, pot, loc, xst, ptr, adj, bfs,
-                     asg, state):
-    """Windings for the sites ``queue[:t]`` (a failed search) from the edges
-    with tail among them (heads among them or already in the cluster, whose
-    potentials ``pot`` are known).  True and ``pot`` written if consistent."""
-    state[0] += 1
-    cur = state[0]
-    for i in range(t):
-        v = queue[i]
-        xst[v] = cur
-        loc[v] = i
-        ptr[i] = 0
-        asg[i] = 0
-    ptr[t] = 0
-    for i in range(t):
-        v = queue[i]
-        for s in range(v * K2, v * K2 + K2):
-            w = slot_site[s]
-            if w >= 0:
-                ptr[i + 1] += 1
-                if xst[w] == cur:
-                    ptr[loc[w] + 1] += 1
-    for i in range(t):
-        ptr[i + 1] += ptr[i]
-    for i in range(t):
-        bfs[i] = ptr[i]
+@jit(inline="always")
+def _extend_tree(t, rig, queue, par, pslot, slot_site, slot_g, mark, stamp, cur, pot):
+    """Windings for the sites ``queue[:t]`` of a failed :func:`_search` from
+    ``queue[0]`` (stamp ``cur``) from their edges, whose heads are among them
+    or already in the cluster (potentials ``pot`` known).  True and ``pot``
+    written if consistent.
+
+    Each site but the first was reached through the edge ``pslot[w]`` of
+    ``par[w]``, listed before it: the potentials are the search tree's,
+    shifted to agree with the first edge into the cluster; consistent iff
+    every edge agrees with them."""
+    x = queue[0]
+    pot[x, 0] = 0
+    pot[x, 1] = 0
+    for i in range(1, t):
+        w = queue[i]
+        u = par[w]
+        s = pslot[w]
+        pot[w, 0] = pot[u, 0] + slot_g[s, 0]
+        pot[w, 1] = pot[u, 1] + slot_g[s, 1]
+    anchored = False
+    dx = 0
+    dy = 0
     for i in range(t):
         v = queue[i]
         for s in range(v * K2, v * K2 + K2):
             w = slot_site[s]
-            if w >= 0:
-                adj[bfs[i]] = s
-                bfs[i] += 1
-                if xst[w] == cur:
-                    j = loc[w]
-                    adj[bfs[j]] = s
-                    bfs[j] += 1
-    tail = 0
-    for i in range(t):
-        v = queue[i]
-        for s in range(v * K2, v * K2 + K2):
-            w = slot_site[s]
-            if w >= 0 and xst[w] != cur and mark[w] == rig and asg[i] == 0:
-                pot[v, 0] = pot[w, 0] - slot_g[s, 0]
-                pot[v, 1] = pot[w, 1] - slot_g[s, 1]
-                asg[i] = 1
-                bfs[tail] = i
-                tail += 1
-    head = 0
-    while head < tail:
-        i = bfs[head]
-        head += 1
-        v = queue[i]
-        for q in range(ptr[i], ptr[i + 1]):
-            s = adj[q]
-            u = s // K2
-            w = slot_site[s]
-            o = w if u == v else u
-            if xst[o] != cur:
-                continue
-            j = loc[o]
-            if asg[j]:
-                continue
-            sg = 1 if u == v else -1
-            pot[o, 0] = pot[v, 0] + sg * slot_g[s, 0]
-            pot[o, 1] = pot[v, 1] + sg * slot_g[s, 1]
-            asg[j] = 1
-            bfs[tail] = j
-            tail += 1
-    if tail < t:
+            if w >= 0 and mark[w] == rig:
+                dx = pot[w, 0] - slot_g[s, 0] - pot[v, 0]
+                dy = pot[w, 1] - slot_g[s, 1] - pot[v, 1]
+                anchored = True
+                break
+        if anchored:
+            break
+    if not anchored:
         return False
+    for i in range(t):
+        v = queue[i]
+        pot[v, 0] += dx
+        pot[v, 1] += dy
     for i in range(t):
         v = queue[i]
         for s in range(v * K2, v * K2 + K2):
             w = slot_site[s]
             if w < 0:
                 continue
-            if xst[w] != cur and mark[w] != rig:
+            if mark[w] != rig and stamp[w] != cur:
                 return False
             if pot[w, 0] - pot[v, 0] != slot_g[s, 0] or pot[w, 1] - pot[v, 1] != slot_g[s, 1]:
                 return False
@@ -167,7 +135,7 @@ def _extend_balanced(t, rig, queue, slot_site, slot_g, mark, pot, loc, xst, ptr,
 @jit
 def torus_clusters_kernel(ends, gains, slot_site, slot_elem, slot_g, is_ground, pinned,
                           indptr, nbr, nbr_bond, stamp, par, pslot, queue, wpar, woff, wst,
-                          loc, xst, ptr, adj, bfs, asg, state, move):
+                          state, move):
     """Partition the bonds into rigid clusters on the torus.
 
     Returns ``(status, n_clusters, bond_cluster, cl_ptr, cl_sites,
@@ -187,7 +155,10 @@ def torus_clusters_kernel(ends, gains, slot_site, slot_elem, slot_g, is_ground, 
     pot = np.zeros((n, 2), dtype=np.int64)
     ncl = 0
     nsites = 0
-    for e in range(m):
+    # bonds in site order (the adjacency lists): consecutive burns start next
+    # to each other, as in the finite burn
+    for qe in range(2 * m):
+        e = nbr_bond[qe]
         if bond_cluster[e] >= 0:
             continue
         a = ends[e, 0]
@@ -252,9 +223,8 @@ def torus_clusters_kernel(ends, gains, slot_site, slot_elem, slot_g, is_ground, 
                             pslot, queue, state, move)
                 if t < 0:
                     continue
-                if not torus and not _extend_balanced(t, rig, queue, slot_site, slot_g, mark,
-                                                      pot, loc, xst, ptr, adj, bfs, asg,
-                                                      state):
+                if not torus and not _extend_tree(t, rig, queue, par, pslot, slot_site, slot_g,
+                                                  mark, stamp, state[0], pot):
                     mark[x] = out
                     continue
                 for i in range(t):

@@ -59,13 +59,14 @@ from ._torus_region_kernels import (
     _pot,
     _region_balance,
     _region_element,
+    _tree_balance,
     _triangularize,
     _unbalanced_cycle,
     _union_region,
 )
 
 
-@jit
+@jit(inline="always")
 def _reverse_path(root, w, fs, slot_site, slot_elem, slot_g, par, pslot):
     """Move the free pebble in slot ``fs`` of ``w`` to ``root`` along the
     search tree, reversing each edge (and negating its gain)."""
@@ -86,7 +87,7 @@ def _reverse_path(root, w, fs, slot_site, slot_elem, slot_g, par, pslot):
     slot_g[xs, 1] = 0
 
 
-@jit
+@jit(inline="always")
 def _find_pebble(root, a, b, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state):
     """Breadth-first search from ``root`` for a free pebble off {a, b};
     bring it to ``root``.  Returns 0 on success, else the number of sites
@@ -100,7 +101,6 @@ def _find_pebble(root, a, b, slot_site, slot_elem, slot_g, stamp, par, pslot, qu
     while head < tail:
         u = queue[head]
         head += 1
-        state[3] += 1
         for s in range(u * K2, u * K2 + K2):
             w = slot_site[s]
             if w < 0 or stamp[w] == cur:
@@ -112,13 +112,15 @@ def _find_pebble(root, a, b, slot_site, slot_elem, slot_g, stamp, par, pslot, qu
                 fs = _first_free(slot_site, K2, w)
                 if fs >= 0:
                     _reverse_path(root, w, fs, slot_site, slot_elem, slot_g, par, pslot)
+                    state[3] += head
                     return 0
             queue[tail] = w
             tail += 1
+    state[3] += head
     return tail
 
 
-@jit
+@jit(inline="always")
 def _gather_region(a, b, need, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state):
     """Gather free pebbles on a (up to 2) then b until ``need`` are on the pair.
 
@@ -149,7 +151,7 @@ def _gather_region(a, b, need, slot_site, slot_elem, slot_g, stamp, par, pslot, 
     return fa, fb, r
 
 
-@jit
+@jit(inline="always")
 def _gather(a, b, need, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state):
     """Gather free pebbles on a (up to 2) then b until ``need`` are on the pair."""
     fa, fb, _ = _gather_region(a, b, need, slot_site, slot_elem, slot_g, stamp, par, pslot,
@@ -157,17 +159,19 @@ def _gather(a, b, need, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, 
     return fa, fb
 
 
-@jit
+@jit(inline="always")
 def _region(a, b, r, slot_site, stamp, queue, state):
     """The closure of {a, b} in ``queue[:r]``: the one a failed gather left
-    (``r > 0``) or a fresh one.  Counts its sites in ``state[4]``."""
+    (``r > 0``, a search tree in ``par``, ``pslot``) or a fresh one.  Counts
+    its sites in ``state[4]``.  Returns ``(r, tree)``."""
+    tree = r > 0
     if r < 0:
         r = _closure(a, b, slot_site, K2, stamp, queue, state)
     state[4] += r
-    return r
+    return r, tree
 
 
-@jit
+@jit(inline="always")
 def _cover(a, b, gx, gy, el, fa, slot_site, slot_elem, slot_g, state):
     """Cover edge a -> b (gain g) with a free pebble of a (fa > 0) or b."""
     if fa > 0:
@@ -187,12 +191,17 @@ def _cover(a, b, gx, gy, el, fa, slot_site, slot_elem, slot_g, state):
 
 
 # ------------------------------------------------------------- the bond test
-@jit
-def _three_case(a, b, gx, gy, r, queue, slot_site, slot_g, wpar, woff, wst, state):
-    """With exactly 3 pebbles on {a, b} and region ``queue[:r]``: is the bond
-    redundant (balanced region, consistent gain)?  Returns (redundant, balanced,
-    wcur)."""
-    bal, wcur = _region_balance(r, queue, slot_site, slot_g, wpar, woff, wst, state)
+@jit(inline="always")
+def _three_case(a, b, gx, gy, r, tree, queue, par, pslot, slot_site, slot_g, wpar, woff, wst,
+                state):
+    """With exactly 3 pebbles on {a, b} and region ``queue[:r]`` (a search
+    tree if ``tree``): is the bond redundant (balanced region, consistent
+    gain)?  Returns (redundant, balanced, wcur)."""
+    if tree:
+        bal, wcur = _tree_balance(r, queue, par, pslot, slot_site, slot_g, wpar, woff, wst,
+                                  state)
+    else:
+        bal, wcur = _region_balance(r, queue, slot_site, slot_g, wpar, woff, wst, state)
     if not bal:
         return False, bal, wcur
     pax, pay = _pot(a, wpar, woff, wst, wcur)
@@ -200,7 +209,7 @@ def _three_case(a, b, gx, gy, r, queue, slot_site, slot_g, wpar, woff, wst, stat
     return (pbx - pax == gx and pby - pay == gy), bal, wcur
 
 
-@jit
+@jit(inline="always")
 def _find_slot(u, w, gx, gy, el, slot_site, slot_elem, slot_g):
     """Current slot of the edge u -> w (gain g, element el), either way round."""
     for s in range(u * K2, u * K2 + K2):
@@ -213,7 +222,7 @@ def _find_slot(u, w, gx, gy, el, slot_site, slot_elem, slot_g):
             return s
     return -1
 
-@jit
+@jit(inline="always")
 def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_flag, tri_min,
              stamp, par, pslot, queue, wpar, woff, wst, loc, ptr, adj, bfs, bpar, depth, pot,
              cyc, cyc_e, r2buf, state):
@@ -224,10 +233,10 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
     if fa + fb >= 4:
         _cover(a, b, gx, gy, el, fa, slot_site, slot_elem, slot_g, state)
         return True
-    r = _region(a, b, r, slot_site, stamp, queue, state)
+    r, tree = _region(a, b, r, slot_site, stamp, queue, state)
     if fa + fb == 3:
-        red, bal, wcur = _three_case(a, b, gx, gy, r, queue, slot_site, slot_g, wpar, woff,
-                                     wst, state)
+        red, bal, wcur = _three_case(a, b, gx, gy, r, tree, queue, par, pslot, slot_site,
+                                     slot_g, wpar, woff, wst, state)
         if not red:
             if bal and tri_min > 0 and r >= tri_min:
                 # a balanced region inside one overconstrained region: a star
@@ -288,9 +297,9 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
                                    queue, state)
         found = False
         if fa + fb == 3:
-            r = _region(a, b, r, slot_site, stamp, queue, state)
-            red, bal, wcur = _three_case(a, b, gx, gy, r, queue, slot_site, slot_g, wpar,
-                                         woff, wst, state)
+            r, tree = _region(a, b, r, slot_site, stamp, queue, state)
+            red, bal, wcur = _three_case(a, b, gx, gy, r, tree, queue, par, pslot, slot_site,
+                                         slot_g, wpar, woff, wst, state)
             if red:
                 found = True
                 _union_region(el, r, queue, slot_elem, uf, uf_flag)
@@ -322,7 +331,7 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
     # no balanced circuit: the circuit is the whole (2, 2)-tight region
     fa, fb, r = _gather_region(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot,
                                queue, state)
-    r = _region(a, b, r, slot_site, stamp, queue, state)
+    r, _ = _region(a, b, r, slot_site, stamp, queue, state)
     _union_region(el, r, queue, slot_elem, uf, uf_flag)
     if tri_min > 0 and r >= tri_min:
         _triangularize(r, a, b, fa, fb, False, 0, el, queue, slot_site, slot_elem, slot_g,

@@ -16,7 +16,7 @@ K2 = 2
 
 
 # ------------------------------------------------------- winding potentials
-@jit
+@jit(inline="always")
 def _wfind(v, wpar, woff, wst, cur):
     """Weighted union-find: (root, pot(v) - pot(root)); lazily reset by stamp."""
     if wst[v] != cur:
@@ -48,7 +48,7 @@ def _wfind(v, wpar, woff, wst, cur):
     return r, ox, oy
 
 
-@jit
+@jit(inline="always")
 def _region_balance(r, queue, slot_site, slot_g, wpar, woff, wst, state):
     """Windings of the edges with tail in ``queue[:r]``: True if balanced.
     Leaves the potentials in the weighted union-find (stamp ``state[0]``) if
@@ -57,11 +57,12 @@ def _region_balance(r, queue, slot_site, slot_g, wpar, woff, wst, state):
     cur = state[0]
     for i in range(r):
         v = queue[i]
+        # a union hangs w's root under v's: v's root and offset stay valid
+        rv, ovx, ovy = _wfind(v, wpar, woff, wst, cur)
         for s in range(v * K2, v * K2 + K2):
             w = slot_site[s]
             if w < 0:
                 continue
-            rv, ovx, ovy = _wfind(v, wpar, woff, wst, cur)
             rw, owx, owy = _wfind(w, wpar, woff, wst, cur)
             if rv == rw:
                 if owx - ovx != slot_g[s, 0] or owy - ovy != slot_g[s, 1]:
@@ -73,7 +74,41 @@ def _region_balance(r, queue, slot_site, slot_g, wpar, woff, wst, state):
     return True, cur
 
 
-@jit
+@jit(inline="always")
+def _tree_balance(r, queue, par, pslot, slot_site, slot_g, wpar, woff, wst, state):
+    """As :func:`_region_balance` for a region ``queue[:r]`` that a failed
+    search from ``queue[0]`` left: every other site was reached through the
+    edge ``pslot[w]`` of ``par[w]``, listed before it, so the potentials are
+    the tree's (written as a flat union-find rooted at ``queue[0]``) and the
+    region is balanced iff every edge agrees with them."""
+    state[0] += 1
+    cur = state[0]
+    root = queue[0]
+    wst[root] = cur
+    wpar[root] = root
+    woff[root, 0] = 0
+    woff[root, 1] = 0
+    for i in range(1, r):
+        w = queue[i]
+        u = par[w]
+        s = pslot[w]
+        wst[w] = cur
+        wpar[w] = root
+        woff[w, 0] = woff[u, 0] + slot_g[s, 0]
+        woff[w, 1] = woff[u, 1] + slot_g[s, 1]
+    for i in range(r):
+        v = queue[i]
+        for s in range(v * K2, v * K2 + K2):
+            w = slot_site[s]
+            if w < 0:
+                continue
+            if (woff[w, 0] - woff[v, 0] != slot_g[s, 0]
+                    or woff[w, 1] - woff[v, 1] != slot_g[s, 1]):
+                return False, cur
+    return True, cur
+
+
+@jit(inline="always")
 def _pot(v, wpar, woff, wst, cur):
     _, ox, oy = _wfind(v, wpar, woff, wst, cur)
     return ox, oy
@@ -83,12 +118,15 @@ def _pot(v, wpar, woff, wst, cur):
 @jit
 def _union_region(el, r, queue, slot_elem, uf, uf_flag):
     uf_flag[_uf_find(uf, el)] = 1
+    last = -1
     for i in range(r):
         v = queue[i]
         for s in range(v * K2, v * K2 + K2):
             e2 = slot_elem[s]
-            if e2 >= 0:
+            if e2 >= 0 and e2 != last:
+                # runs of one element (a block's star) need one union
                 _uf_union(uf, uf_flag, el, e2)
+                last = e2
 
 
 @jit

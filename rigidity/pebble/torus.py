@@ -37,6 +37,9 @@ __all__ = ["TorusDecomposition", "decompose_torus", "bond_windings", "check_toru
 
 #: regions with at least this many sites are triangularized
 TRIANGULARIZE_MIN_SITES = 4
+#: pebble targets, elements, gains and search work arrays are int32 (as in
+#: :class:`~rigidity.PebbleGame`): slots and element ids must stay below this
+MAX_INDEX = 2**31 - 1
 
 
 @dataclass(frozen=True, repr=False, eq=False)
@@ -182,6 +185,11 @@ def _check(network):
             "the torus count needs a periodic network: this Network has no box "
             "(pass box=(Lx, Ly) to Network)"
         )
+    n, m = network.n_sites, network.bonds.shape[0]
+    if 2 * max(n, 1) > MAX_INDEX or 2 * m + 2 > MAX_INDEX:
+        raise InvalidNetworkError(
+            f"{n} sites and {m} bonds are more than the torus game's int32 arrays hold"
+        )
 
 
 def decompose_torus(network, *, order="auto", triangularize=True) -> TorusDecomposition:
@@ -290,23 +298,30 @@ def decompose_torus(network, *, order="auto", triangularize=True) -> TorusDecomp
     )
 
 
+def _gain_dtype(n, gains):
+    """int32 for the gains of pebble-graph edges unless a potential difference
+    (a path of at most n bonds) could leave its range."""
+    gmax = int(np.abs(gains).max()) if gains.size else 0
+    return np.int32 if (n + 1) * (gmax + 1) < MAX_INDEX else np.int64
+
+
 def _play(n, ends, gains, pin, triangularize):
     """Allocate the game state, play all bonds, return the final state."""
     m = ends.shape[0]
     nn = max(n, 1)
-    slot_site = np.full(2 * nn, -1, dtype=np.int64)
-    slot_elem = np.full(2 * nn, -1, dtype=np.int64)
-    slot_g = np.zeros((2 * nn, 2), dtype=np.int64)
+    slot_site = np.full(2 * nn, -1, dtype=np.int32)
+    slot_elem = np.full(2 * nn, -1, dtype=np.int32)
+    slot_g = np.zeros((2 * nn, 2), dtype=_gain_dtype(n, gains))
     is_ground = np.zeros(nn, dtype=np.bool_)
     state = np.array([0, 0, 2 * n, 0, 0, 0, 0], dtype=np.int64)
     n_virtual = 0
     if pin.shape[0] >= 2:
         is_ground[pin] = True
         n_virtual = int(T.init_ground_kernel(pin, slot_site, slot_elem, slot_g, state))
-    uf = np.arange(2 * m + 2, dtype=np.int64)
+    uf = np.arange(2 * m + 2, dtype=np.int32)
     uf_flag = np.zeros(2 * m + 2, dtype=np.uint8)
-    z = [np.zeros(nn, dtype=np.int64) for _ in range(7)]
-    stamp, par, pslot, queue, wpar, wst, loc = z
+    stamp, wpar, wst, loc = (np.zeros(nn, dtype=np.int64) for _ in range(4))
+    par, pslot, queue = (np.zeros(nn, dtype=np.int32) for _ in range(3))
     woff = np.zeros((nn, 2), dtype=np.int64)
     ptr = np.zeros(nn + 1, dtype=np.int64)
     adj = np.zeros(4 * nn, dtype=np.int64)
@@ -334,18 +349,14 @@ def _burn(g, n, ends, gains, pin):
     """Rigid clusters on the final game state."""
     nn = max(n, 1)
     indptr, nbr, nbr_bond = adjacency_kernel(n, ends)
-    w = [np.zeros(nn, dtype=np.int64) for _ in range(9)]
-    stamp, par, pslot, queue, wpar, wst, loc, xst, asg = w
+    stamp, wpar, wst = (np.zeros(nn, dtype=np.int64) for _ in range(3))
+    par, pslot, queue = (np.zeros(nn, dtype=np.int32) for _ in range(3))
     woff = np.zeros((nn, 2), dtype=np.int64)
-    ptr = np.zeros(nn + 1, dtype=np.int64)
-    adj = np.zeros(4 * nn, dtype=np.int64)
-    bfs = np.zeros(nn, dtype=np.int64)
     state = np.zeros(7, dtype=np.int64)
     state[0] = 1
     status, ncl, bond_cluster, cl_ptr, cl_sites, cl_torus = C.torus_clusters_kernel(
         ends, gains, g["slot_site"], g["slot_elem"], g["slot_g"], g["is_ground"], pin,
-        indptr, nbr, nbr_bond, stamp, par, pslot, queue, wpar, woff, wst, loc, xst, ptr, adj,
-        bfs, asg, state, True,
+        indptr, nbr, nbr_bond, stamp, par, pslot, queue, wpar, woff, wst, state, True,
     )
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"torus rigid-cluster burn failed with status {status} (a bug)")
