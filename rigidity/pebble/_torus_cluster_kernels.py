@@ -18,6 +18,11 @@ search's sites must also keep the cluster balanced; otherwise x is out (any
 tight set holding a, b and x holds them, so no balanced one does).
 Sites known to be out (or reaching a free pebble) are marked, as are sites
 known to be in, so later searches in the same burn stop when they meet them.
+Bonds are burnt from in site order (the adjacency lists), so consecutive
+burns start next to each other.
+
+Also here: the windings of the bonds (minimum images) and of each cluster
+(whether it wraps).
 """
 
 from __future__ import annotations
@@ -274,39 +279,26 @@ def torus_clusters_kernel(ends, gains, slot_site, slot_elem, slot_g, is_ground, 
 
 
 @jit
-def cluster_windings_kernel(n, ends, gains, bond_cluster, ncl):
+def cluster_windings_kernel(n, ends, gains, bond_cluster, cl_torus):
     """Whether the bonds of each cluster hold a cycle of nonzero net x (y)
-    winding: weighted union-find over each cluster's bonds in turn."""
+    winding: one weighted union-find over the bonds of the torus-rigid
+    clusters, which share no site (so its trees never mix two clusters);
+    balanced clusters have no such cycle."""
     m = ends.shape[0]
+    ncl = cl_torus.shape[0]
     wx = np.zeros(ncl, dtype=np.bool_)
     wy = np.zeros(ncl, dtype=np.bool_)
-    # the labelled bonds grouped by cluster (counting sort, stable)
-    start = np.zeros(ncl + 1, dtype=np.int64)
-    for e in range(m):
-        c = bond_cluster[e]
-        if c >= 0:
-            start[c + 1] += 1
-    for c in range(ncl):
-        start[c + 1] += start[c]
-    nlab = start[ncl]
-    order = np.empty(nlab, dtype=np.int64)
-    for e in range(m):
-        c = bond_cluster[e]
-        if c >= 0:
-            order[start[c]] = e
-            start[c] += 1
     wpar = np.zeros(max(n, 1), dtype=np.int64)
     woff = np.zeros((max(n, 1), 2), dtype=np.int64)
     wst = np.full(max(n, 1), -1, dtype=np.int64)
-    for q in range(nlab):
-        e = order[q]
+    for e in range(m):
         c = bond_cluster[e]
-        if wx[c] and wy[c]:
-            continue  # nothing more to learn about this cluster
+        if c < 0 or not cl_torus[c] or (wx[c] and wy[c]):
+            continue  # no cluster, balanced, or nothing more to learn about it
         u = ends[e, 0]
         w = ends[e, 1]
-        ru, oux, ouy = _wfind(u, wpar, woff, wst, c)
-        rw, owx, owy = _wfind(w, wpar, woff, wst, c)
+        ru, oux, ouy = _wfind(u, wpar, woff, wst, 0)
+        rw, owx, owy = _wfind(w, wpar, woff, wst, 0)
         if ru == rw:
             if owx - oux != gains[e, 0]:
                 wx[c] = True
@@ -317,3 +309,20 @@ def cluster_windings_kernel(n, ends, gains, bond_cluster, ncl):
             woff[rw, 0] = gains[e, 0] + oux - owx
             woff[rw, 1] = gains[e, 1] + ouy - owy
     return wx, wy
+
+
+@jit
+def bond_windings_kernel(positions, ends, box):
+    """Winding of each bond's minimum image along the periodic axes (``box``
+    entry not NaN): ``-rint(d / L)`` for the plain difference ``d`` of the
+    ends' coordinates (round half to even, as ``np.round``)."""
+    m = ends.shape[0]
+    g = np.zeros((m, 2), dtype=np.int64)
+    for ax in range(2):
+        L = box[ax]
+        if np.isnan(L):
+            continue
+        for e in range(m):
+            d = positions[ends[e, 1], ax] - positions[ends[e, 0], ax]
+            g[e, ax] = -np.int64(np.rint(d / L))
+    return g

@@ -144,15 +144,8 @@ def bond_windings(network) -> np.ndarray:
     >>> bond_windings(net).tolist()
     [[-1, 0]]
     """
-    box = network.box
-    pos = network.positions
-    b = network.bonds
-    plain = pos[b[:, 1]] - pos[b[:, 0]]
-    g = np.zeros(plain.shape, dtype=np.int64)
-    for ax in range(2):
-        if not np.isnan(box[ax]):
-            g[:, ax] = -np.round(plain[:, ax] / box[ax]).astype(np.int64)
-    return g
+    box = np.asarray(network.box, dtype=np.float64)
+    return C.bond_windings_kernel(network.positions, network.bonds, box)
 
 
 def check_torus_call(network, k, l, pinned):  # noqa: E741
@@ -282,7 +275,7 @@ def decompose_torus(network, *, order="auto", triangularize=True) -> TorusDecomp
     src = np.repeat(cl_ptr[old_of_new] - new_ptr[:-1], sizes) + np.arange(new_ptr[-1])
     cl_sites = cl_sites[src]
     cl_torus = cl_torus[old_of_new]
-    wx, wy = C.cluster_windings_kernel(n, ends, gains, bond_cluster, ncl)
+    wx, wy = C.cluster_windings_kernel(n, ends, gains, bond_cluster, cl_torus)
     n_pin = int(pin.shape[0])
     rank = int(2 * n - g["free"] - g["n_virtual"])
     dof = 2 * (n - n_pin) - rank

@@ -205,6 +205,15 @@ def test_windings_of_minimum_images():
     )
 
 
+@settings(max_examples=budget(60))
+@given(periodic_networks(max_sites=8, pinned="never"))
+def test_windings_kernel_matches_numpy(net):
+    """The compiled windings against the numpy formula of ``naive.py``; the
+    16-grid puts many bonds at exactly half a box (ties round half to even)."""
+    box = [None if np.isnan(x) else float(x) for x in net.box]
+    assert np.array_equal(bond_windings(net), naive.bond_gains(net.positions, net.bonds, box))
+
+
 def test_wrapping_body_skips_circuit_tests():
     """On the L = 512 full lattice (spatial order) nearly every redundant bond
     is a new site's third bond on a wrapping body: its region and circuit are
