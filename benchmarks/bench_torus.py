@@ -10,7 +10,9 @@ For each (L, p) with p in ``--probs`` (default 0.66 and 1.0), on
 warm-up on a tiny lattice (compilation not timed): the wall time of
 ``rigidity.decompose(net)`` (finite count: 3 trivial motions) and of
 ``rigidity.decompose(net, torus=True)`` (fixed torus), median over
-``--repeats`` runs each, alternating; their ratio; dof and redundant bonds of
+``--repeats`` runs each, alternating; their ratio, and the ratio of the
+medians of the process CPU times (less disturbed by other load on a shared
+machine than the wall times); dof and redundant bonds of
 both; and, on the torus, the number of rigid clusters that wrap and the
 sites of the largest one.  Goal: torus within 2x of the finite count at
 L = 1024.
@@ -26,14 +28,12 @@ import rigidity
 from rigidity import decompose, triangular_lattice
 
 
-def _time(f, repeats):
-    out = []
-    res = None
-    for _ in range(repeats):
-        t = time.perf_counter()
-        res = f()
-        out.append(time.perf_counter() - t)
-    return statistics.median(out), res
+def _time(f):
+    """Wall and process CPU time of one call, and its result."""
+    t = time.perf_counter()
+    c = time.process_time()
+    res = f()
+    return time.perf_counter() - t, time.process_time() - c, res
 
 
 def main(argv=None):
@@ -47,7 +47,7 @@ def main(argv=None):
     decompose(warm)
     decompose(warm, torus=True)
     print(f"rigidity {rigidity.__version__}; median of {args.repeats} runs, seconds")
-    head = (f"{'L':>5} {'p':>5} | {'finite':>8} {'torus':>8} {'ratio':>6} | "
+    head = (f"{'L':>5} {'p':>5} | {'finite':>8} {'torus':>8} {'ratio':>6} {'cpu':>6} | "
             f"{'dof fin':>8} {'dof tor':>8} | {'red fin':>8} {'red tor':>8} | "
             f"{'wrap':>4} {'largest':>8}")
     print(head)
@@ -55,16 +55,19 @@ def main(argv=None):
     for L in args.sizes:
         for p in args.probs:
             net = triangular_lattice(L, p, seed=args.seed)
-            tf, tt = [], []
+            tf, tt, cf, ct = [], [], [], []
             for _ in range(args.repeats):
-                a, f = _time(lambda net=net: decompose(net), 1)
-                b, t = _time(lambda net=net: decompose(net, torus=True), 1)
+                a, ca, f = _time(lambda net=net: decompose(net))
+                b, cb, t = _time(lambda net=net: decompose(net, torus=True))
                 tf.append(a)
                 tt.append(b)
+                cf.append(ca)
+                ct.append(cb)
             mf, mt = statistics.median(tf), statistics.median(tt)
+            cpu = statistics.median(ct) / statistics.median(cf)
             wrap = int(t.wraps.sum())
             largest = int(t.cluster_n_sites.max()) if t.n_clusters else 0
-            print(f"{L:>5} {p:>5.2f} | {mf:>8.2f} {mt:>8.2f} {mt / mf:>6.2f} | "
+            print(f"{L:>5} {p:>5.2f} | {mf:>8.2f} {mt:>8.2f} {mt / mf:>6.2f} {cpu:>6.2f} | "
                   f"{f.dof:>8} {t.dof:>8} | {f.n_redundant:>8} {t.n_redundant:>8} | "
                   f"{wrap:>4} {largest:>8}", flush=True)
 

@@ -18,8 +18,8 @@ search's sites must also keep the cluster balanced; otherwise x is out (any
 tight set holding a, b and x holds them, so no balanced one does).
 Sites known to be out (or reaching a free pebble) are marked, as are sites
 known to be in, so later searches in the same burn stop when they meet them.
-Bonds are burnt from in site order (the adjacency lists), so consecutive
-burns start next to each other.
+Clusters are started from the bonds in site order (the adjacency lists), so
+consecutive burns start next to each other.
 
 Also here: the windings of the bonds (minimum images) and of each cluster
 (whether it wraps).

@@ -29,7 +29,9 @@ graph after gathering):
   bond is redundant on F - f exactly when f is outside the circuit, so the
   bond is tested on F - f for each edge f of one short unbalanced cycle:
   the first test that finds it redundant (3-pebble case) gives the balanced
-  circuit; none does iff the circuit is unbalanced.  The tests are skipped
+  circuit; none does iff the circuit is unbalanced.  A test moves pebbles
+  only inside R (closed in F, so in F - f): one that finds nothing is undone
+  by restoring R's slots from a copy.  The tests are skipped
   when the outcome is forced: an end of the bond with exactly 2 edges in R
   and all of R's other elements in one overconstrained region (see
   :func:`~rigidity.pebble._torus_region_kernels._joins_one_region`), e.g. a
@@ -270,6 +272,17 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
     r2 = r
     for i in range(r):
         r2buf[i] = queue[i]
+    # every test moves pebbles only inside the region (closed in F, so in
+    # F - f): a failed test restores its slots from this copy (rows
+    # nc .. nc + 2 r2 of cyc_e)
+    for i in range(r2):
+        for j in range(K2):
+            s = r2buf[i] * K2 + j
+            q = nc + i * K2 + j
+            cyc_e[q, 0] = slot_site[s]
+            cyc_e[q, 1] = slot_elem[s]
+            cyc_e[q, 2] = slot_g[s, 0]
+            cyc_e[q, 3] = slot_g[s, 1]
     for i in range(nc):
         s = cyc[i]
         cyc_e[i, 0] = s // K2
@@ -320,14 +333,26 @@ def _add_one(a, b, gx, gy, el, slot_site, slot_elem, slot_g, is_ground, uf, uf_f
                                    state)
         elif fa + fb < 3:
             state[6] = 3
+            return False
+        if not found:
+            # back to F, pebbles as before the test
+            for i2 in range(r2):
+                for j in range(K2):
+                    s = r2buf[i2] * K2 + j
+                    q = nc + i2 * K2 + j
+                    slot_site[s] = cyc_e[q, 0]
+                    slot_elem[s] = cyc_e[q, 1]
+                    slot_g[s, 0] = cyc_e[q, 2]
+                    slot_g[s, 1] = cyc_e[q, 3]
+            state[2] -= 1
+            continue
         # put f back (F is independent, so it can be covered again)
         fu, fw = _gather(u, w, 3, slot_site, slot_elem, slot_g, stamp, par, pslot, queue, state)
         if fu + fw < 3:
             state[6] = 4
             return False
         _cover(u, w, hx, hy, fel, fu, slot_site, slot_elem, slot_g, state)
-        if found:
-            return False
+        return False
     # no balanced circuit: the circuit is the whole (2, 2)-tight region
     fa, fb, r = _gather_region(a, b, 4, slot_site, slot_elem, slot_g, stamp, par, pslot,
                                queue, state)

@@ -321,7 +321,8 @@ def _play(n, ends, gains, pin, triangularize):
     bfs, bpar, depth = (np.zeros(nn, dtype=np.int64) for _ in range(3))
     pot = np.zeros((nn, 2), dtype=np.int64)
     cyc = np.zeros(nn + 1, dtype=np.int64)
-    cyc_e = np.zeros((nn + 1, 5), dtype=np.int64)
+    # a cycle's edges, then a region's slots (circuit tests; pages touched lazily)
+    cyc_e = np.zeros((3 * nn + 1, 5), dtype=np.int64)
     r2buf = np.zeros(nn, dtype=np.int64)
     independent = np.zeros(m, dtype=np.bool_)
     tri_min = TRIANGULARIZE_MIN_SITES if triangularize else 0
