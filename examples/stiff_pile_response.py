@@ -105,9 +105,16 @@ def sample_responses(H, Is, dR, seed, store=None):
 
 def study(Hs, Is, samples, dR, seed, max_I_large, max_I_huge=1.0, samples_huge=None,
           store=None):
+    """``samples`` per ``H < 64``; at ``H >= 64`` ``samples_huge``: one number, or one per
+    ``H >= 64`` in the order of ``Hs`` (the last one repeats)."""
     rows = []
+    huge = [] if samples_huge is None else np.atleast_1d(samples_huge).tolist()
+    big = [H for H in Hs if H >= 64]
     for H in Hs:
-        n_samples = samples if H < 64 or samples_huge is None else samples_huge
+        if H < 64 or not huge:
+            n_samples = samples
+        else:
+            n_samples = int(huge[min(big.index(H), len(huge) - 1)])
         I_H = [I for I in Is if _keep(I, H, max_I_large, max_I_huge)]
         per = {I: [] for I in I_H}
         for j in range(n_samples):
@@ -201,7 +208,8 @@ def main(argv=None):
     p.add_argument("--H", type=int, nargs="+", default=[8, 16, 32])
     p.add_argument("--I", type=float, nargs="+", default=[1e-2, 1e-1, 1.0, 10.0, 100.0, 1e3, 1e4])
     p.add_argument("--samples", type=int, default=4)
-    p.add_argument("--samples-huge", type=int, default=2, help="samples at H >= 64")
+    p.add_argument("--samples-huge", type=int, nargs="+", default=[2],
+                   help="samples at H >= 64 (one number, or one per H >= 64)")
     p.add_argument("--dR", type=float, default=0.1)
     p.add_argument("--seed", type=int, default=17)
     p.add_argument("--max-I-large", type=float, default=math.inf,
