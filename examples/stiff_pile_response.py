@@ -76,6 +76,20 @@ def _decode(d):
     return types.SimpleNamespace(**out)
 
 
+def _pack(rs):
+    """The responses of one sample at one ``I`` as ``{"shared": ..., "responses": [...]}``:
+    the fields equal in every response (the pile, ``I``, the active network's counts)
+    stored once, the rest per response."""
+    ds = [_encode(r) for r in rs]
+    shared = {k: v for k, v in ds[0].items() if all(d[k] == v for d in ds)} if ds else {}
+    return {"shared": shared,
+            "responses": [{k: v for k, v in d.items() if k not in shared} for d in ds]}
+
+
+def _unpack(entry):
+    return [_decode({**entry["shared"], **d}) for d in entry["responses"]]
+
+
 def sample_responses(H, Is, dR, seed, store=None):
     """Responses of one sample at each ``I`` of ``Is`` (list per ``I``), one
     :func:`stiff_pile_responses` call per ``I`` (each a cold contact solve).  With
@@ -93,13 +107,13 @@ def sample_responses(H, Is, dR, seed, store=None):
         name = "inf" if math.isinf(I) else repr(float(I))
         if name not in doc["I"]:
             (rs,) = stiff_pile_responses(H, [I], polydispersity=dR, seed=list(seed))
-            doc["I"][name] = [_encode(r) for r in rs]
+            doc["I"][name] = _pack(rs)
             if store:
                 tmp = store + ".tmp"
                 with open(tmp, "w") as fh:
                     json.dump(doc, fh)
                 os.replace(tmp, store)
-        out.append([_decode(d) for d in doc["I"][name]])
+        out.append(_unpack(doc["I"][name]))
     return out
 
 
