@@ -20,9 +20,9 @@ Clarabel's dual variables are then ``z[:N] = u`` (displacements) and ``z[N:]
 contact's own compliance is removed): at the solution ``f_b lam_b = 0``
 with ``f_b > 0`` on the closed contacts and ``lam_b > 0`` on the open ones.
 (The equivalent displacement form ``x = [u, s]``, ``min 1/2 sum ks s^2 - F
-. u`` s.t. ``s >= eps - R u``, ``s >= 0``, has ``m`` more variables and ran
-no faster on the benchmark piles; ``benchmarks/bench_contacts.py`` times it
-as the plain Clarabel reference.)  The rigid-limit LP is the exception: in
+. u`` s.t. ``s >= eps - R u``, ``s >= 0``, has ``m`` more variables and is no
+faster (``docs/contact_solver_scale.md``); ``benchmarks/bench_contacts.py``
+times it as the plain Clarabel reference.)  The rigid-limit LP is the exception: in
 its displacement form ``x = u``, ``min -F . u`` s.t. ``R u >= eps``
 (:func:`clarabel_lp`) it has ``N`` variables and ``m`` constraints, a KKT
 system ``m`` rows smaller than the force form's, and is the form used.
@@ -60,23 +60,21 @@ POLISH_SHIFT = 1e-10
 #: the relative equilibrium residual a rigid-limit basis solve must reach
 VERTEX_RTOL = 1e-12
 #: Clarabel's tolerances for the rigid-limit LP: tighter, as its verdict must
-#: give a feasible basis (at 1e-8 the 10^4-disk pile's basis was not)
+#: give a feasible basis (1e-8 does not suffice on 10^4-disk piles)
 RIGID_IPM_TOL = 1e-11
 #: at most this many primal simplex pivots from the interior point's basis
 VERTEX_PIVOTS = 50
 #: Clarabel's iterative refinement of each KKT solve: off.  Its output only
 #: identifies the closed contacts (the exact solve and KKT test that follow
-#: decide), and on the 10^4-disk pile of ``benchmarks/bench_contacts.py``
-#: the refinement cost 40 % of the LP's CPU time (same iteration count)
+#: decide), and refinement adds about 40 % to the LP's time at the same
+#: iteration count (``docs/contact_solver_scale.md``)
 IPM_REFINEMENT = False
 #: Clarabel's sparse LDL for the rigid-limit LP, by the size ``N + m`` of its
 #: KKT system: QDLDL up to ``RIGID_QDLDL_MAX`` rows, faer (supernodal) above,
-#: with ``RIGID_THREADS`` threads.  On the piles of ``benchmarks/bench_contacts.py``
-#: (one thread, CPU): 10^4 disks (``N + m = 5e4``) QDLDL 2.9 s, faer 3.8 s for
-#: the whole LP; 3 10^4 disks (``1.5e5``) QDLDL 22 s, faer 16 s; 10^5 disks
-#: (``5e5``) set-up and 3 iterations QDLDL 27 s, faer 8 s.  Clarabel's own
-#: ``"auto"`` takes faer on all threads already at 10^4 disks, which on a
-#: shared 2-core machine cost 21 s CPU
+#: with ``RIGID_THREADS`` threads: QDLDL is the faster of the two below about
+#: 10^5 KKT rows, faer above (measurements in ``docs/contact_solver_scale.md``).
+#: Clarabel's own ``"auto"`` takes faer on all threads already at 10^4 disks,
+#: which costs several times the CPU time when the cores are shared
 RIGID_QDLDL_MAX = 100_000
 RIGID_THREADS = 1
 #: the rigid limit's interior point: first Mehrotra's method on the normal
