@@ -217,6 +217,53 @@ class DisplacementHistogramEnsemble:
         self.n_samples += 1
         return self
 
+    def add_field(self, dy, width):
+        """Add one displacement field given as a plain array, layer by layer.
+
+        Parameters
+        ----------
+        dy : array_like of float, shape (n_layers * width,)
+            ``dy[k * width:(k + 1) * width]`` is layer ``k`` (any network laid
+            out in layers, e.g. the active contact network of a stiff pile);
+            binned as float64 with :func:`displacement_histogram`'s rules
+            (exact zeros and non-finite values counted apart).
+        width : int
+            Sites per layer (>= 1, dividing ``len(dy)``).
+
+        Returns
+        -------
+        DisplacementHistogramEnsemble
+            ``self``; cost O(width log n_bins) per height.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from granular.observables import DisplacementHistogramEnsemble
+        >>> ens = DisplacementHistogramEnsemble([0, 1], bins=[-1.0, 0.0, 1.0])
+        >>> h = ens.add_field([0.5, -2.0, 0.0, 1.0], 2).histogram
+        >>> h.positive.tolist(), h.negative.tolist(), h.zeros.tolist()
+        ([[1, 0], [0, 1]], [[0, 1], [0, 0]], [0, 1])
+        """
+        if not isinstance(width, (int, np.integer)) or isinstance(width, bool) or width < 1:
+            raise InvalidInputError(f"width must be an integer >= 1; got {width!r}")
+        y = np.asarray(dy)
+        if y.ndim != 1 or y.dtype.kind not in "fiu":
+            raise InvalidNetworkTypeError("dy must be a 1-d array of real numbers")
+        if y.size % width:
+            raise InvalidInputError(f"len(dy) = {y.size} is not a multiple of width = {width}")
+        n_layers = y.size // width
+        layers = self.heights + self.base_layer
+        if np.any(layers >= n_layers):
+            raise InvalidInputError(
+                f"heights {self.heights.tolist()} above layer {self.base_layer} exceed the "
+                f"field's {n_layers} layers")
+        y = y.astype(np.float64, copy=False)
+        for j, k in enumerate(layers.tolist()):
+            _lattice_kernels.bin_layer(np.ascontiguousarray(y[k * width:(k + 1) * width]), 0,
+                                       self._kedges, j, self._pos, self._neg, self._misc)
+        self.n_samples += 1
+        return self
+
     def _add_streamed(self, response):
         h = response.histogram
         if h is None:

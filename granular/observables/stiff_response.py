@@ -58,12 +58,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from granular.model.histogram import DEFAULT_LOG_BINS, DisplacementHistogramEnsemble
 from granular.model.pile import check_pile_size
 from granular.model.response import classify_growth
 from rigidity import Network, rigid_limit, solve_elastic, solve_unilateral
-from rigidity.exceptions import InvalidNetworkError
+from rigidity.exceptions import InvalidInputError, InvalidNetworkError
 
-from .._validation import resolve_alias
+from .._validation import check_edges, check_heights, resolve_alias
 from .stiff_limit import _check, stiff_pile_problem
 
 __all__ = ["StiffResponse", "stiff_pile_response", "stiff_pile_responses", "GROW_THRESHOLD"]
@@ -112,6 +113,13 @@ class StiffResponse:
         :attr:`rigidity.ElasticSolution.method`.
     contact_residual, elastic_residual : float
         Relative residuals of the two solves.
+    histogram : DisplacementHistogram or None
+        P_h(dy) of this response at the asked heights (``heights=`` of
+        :func:`stiff_pile_responses`; None when none were asked): the ``width``
+        sites of layer ``h``, least-norm gauge as ``ln_Dy``; values with
+        ``|dy|`` inside the elastic solve's accuracy window (the ``grows``
+        window: ``1e3 * elastic_residual * scale + 1e-12 * scale``, ``scale``
+        the largest of ``|dl|`` and the displacements) are counted as zeros.
     """
 
     I: float
@@ -137,6 +145,7 @@ class StiffResponse:
     elastic_method: str
     contact_residual: float
     elastic_residual: float
+    histogram: object = None
 
 
 def _ln(x):
@@ -154,7 +163,7 @@ def _held_sites(dec, net):
     return held
 
 
-def _respond(pile, net, st, bond, dl, I, lam, dR, seed):
+def _respond(pile, net, st, bond, dl, I, lam, dR, seed, heights, bins):
     act = np.flatnonzero(st.active)
     j = int(np.searchsorted(act, bond))
     sub = Network(net.positions, net.bonds[act], pinned=net.pinned, box=(net.box[0], None))
@@ -169,13 +178,18 @@ def _respond(pile, net, st, bond, dl, I, lam, dR, seed):
     scale = max(abs(dl), float(np.abs(sol.displacements).max()))
     window = 1e3 * sol.relative_residual * scale + 1e-12 * scale
     grows = classify_growth(top_max, GROW_THRESHOLD * abs(dl), window)
+    hist = None
+    if heights is not None:
+        resolved = np.where(np.abs(dy) > window, dy, 0.0)
+        hist = DisplacementHistogramEnsemble(heights, bins).add_field(
+            resolved, pile.width).histogram
     dec = st.decomposition
     return StiffResponse(
         I, lam, pile.H, pile.width, N, float(dR), seed, int(bond), float(dl), int(act.size),
         int(dec.n_redundant), int(dec.n_floppy), bool(dec.n_redundant == 0 and dec.n_floppy == 0),
         int(N - held.sum()), _ln(float(dy @ dy)), _ln(float(dy[held] @ dy[held])), top_max,
         grows, "least-norm", st.method, sol.method, float(st.relative_residual),
-        float(sol.relative_residual))
+        float(sol.relative_residual), hist)
 
 
 def _contact_state(net, eps, F, I, H, dR):
@@ -186,7 +200,7 @@ def _contact_state(net, eps, F, I, H, dR):
 
 
 def stiff_pile_responses(H, I_values, width=None, polydispersity=None, seed=None, *,
-                         bonds="all", dl=1.0):
+                         bonds="all", dl=1.0, heights=None, bins=DEFAULT_LOG_BINS):
     """Responses of one stiff-pile sample at several ``I`` (module docstring).
 
     Parameters
@@ -208,6 +222,12 @@ def stiff_pile_responses(H, I_values, width=None, polydispersity=None, seed=None
         active bottom contact at every ``I``).
     dl : float, default 1.0
         The stretch (finite, nonzero).
+    heights : array_like of int, optional
+        Layers ``h`` (``0 <= h < H``; the stretched contact's upper site is in
+        layer 0) at which each response's P_h(dy) is binned
+        (:attr:`StiffResponse.histogram`); default: none.
+    bins : array_like, default :data:`granular.observables.DEFAULT_LOG_BINS`
+        Edges in ``ln |dy|``.
 
     Returns
     -------
@@ -219,6 +239,8 @@ def stiff_pile_responses(H, I_values, width=None, polydispersity=None, seed=None
     InvalidNetworkError
         Bad ``H``, ``width``, ``dR``, ``I``, ``dl`` or ``bonds`` (checked before
         any solve), or a given bond that is not an active bottom contact.
+    InvalidInputError, InvalidNetworkTypeError
+        Bad ``heights`` (or ``h >= H``) or ``bins`` (before any solve).
 
     Notes
     -----
@@ -235,6 +257,9 @@ def stiff_pile_responses(H, I_values, width=None, polydispersity=None, seed=None
     >>> (r,), = stiff_pile_responses(6, [float("inf")], seed=1, bonds="random")
     >>> r.n_redundant, r.floppy_gauge, bool(r.elastic_residual < 1e-8)
     (0, 'least-norm', True)
+    >>> (r,), = stiff_pile_responses(6, [float("inf")], seed=1, bonds="random", heights=[0, 5])
+    >>> r.histogram.total.tolist()
+    [6, 6]
     """
     H, W = check_pile_size(H, width)
     dR = resolve_alias(polydispersity, None, "polydispersity", "dR", 0.1)
@@ -246,6 +271,11 @@ def stiff_pile_responses(H, I_values, width=None, polydispersity=None, seed=None
     if not (bonds in ("all", "random") or
             (isinstance(bonds, (int, np.integer)) and not isinstance(bonds, bool))):
         raise InvalidNetworkError(f"bonds must be 'all', 'random' or an int; got {bonds!r}")
+    if heights is not None:
+        heights = check_heights(heights)
+        bins = check_edges(bins)
+        if np.any(heights >= H):
+            raise InvalidInputError(f"heights {heights.tolist()} must be below H = {H}")
     pile, _, eps, F = stiff_pile_problem(H, W, dR, seed)
     if not isinstance(bonds, str) and not 0 <= bonds < 3 * W:
         raise InvalidNetworkError(
@@ -265,8 +295,8 @@ def stiff_pile_responses(H, I_values, width=None, polydispersity=None, seed=None
             if not st.active[bonds]:
                 raise InvalidNetworkError(f"bond {bonds} is not active at I = {I}")
             chosen = [int(bonds)]
-        out.append(tuple(_respond(pile, net, st, int(b), float(dl), I, lam, dR, seed)
-                         for b in chosen))
+        out.append(tuple(_respond(pile, net, st, int(b), float(dl), I, lam, dR, seed, heights,
+                                  bins) for b in chosen))
     return tuple(out)
 
 

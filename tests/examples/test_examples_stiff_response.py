@@ -31,6 +31,15 @@ def test_stiff_pile_response_quick(tmp_path):
     assert stored == [f"H{H}_s{j}_seed17.json" for H in (4, 8) for j in (0, 1)]
     sl = doc["slope_ln_Dy_per_layer"]["inf"]
     assert set(sl) == {"slope", "error"} and sl["error"] > 0
+    # P_h at every layer of these small piles, every site counted once per response
+    for r in rows:
+        ph = r["P_h"]
+        assert ph["heights"] == list(range(r["H"]))
+        assert all(0.0 <= z <= 1.0 for z in ph["zero_fraction"])
+        top = ph["top_pooled"]
+        assert top["zeros_below"] + top["above"] + sum(n for _, n in top["counts"]) \
+            == r["responses"] * r["H"]
+    assert set(doc["cutoff_growth_per_layer"]) == {"H4", "H8"}
 
 
 def test_stored_responses_round_trip(tmp_path):
@@ -51,3 +60,25 @@ def test_stored_responses_round_trip(tmp_path):
     import pytest
     with pytest.raises(SystemExit):
         ex.sample_responses(4, Is, 0.1, [6, 4, 0], path)
+
+
+def test_stored_without_ph_is_solved_again_and_checked(tmp_path):
+    spec = importlib.util.spec_from_file_location("spr", EXAMPLES / "stiff_pile_response.py")
+    ex = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ex)
+    import pytest
+    Is = [1.0, float("inf")]
+    path = str(tmp_path / "s.json")
+    plain, hs = ex.sample_study(4, Is, 0.1, [5, 4, 0], path)            # no P_h asked
+    assert hs == [None, None]
+    got, hs = ex.sample_study(4, Is, 0.1, [5, 4, 0], path, heights=[0, 3])
+    assert all(h["heights"] == [0, 3] and h["n_responses"] == len(rs) for h, rs in zip(hs, got))
+    assert [[r.ln_Dy for r in rs] for rs in got] == [[r.ln_Dy for r in rs] for rs in plain]
+    with open(path) as fh:
+        doc = json.load(fh)
+    doc["I"]["1.0"]["responses"][0]["ln_Dy"] += 1e-9          # a stored number that is wrong
+    del doc["I"]["1.0"]["histogram"]
+    with open(path, "w") as fh:
+        json.dump(doc, fh)
+    with pytest.raises(SystemExit, match="differ"):
+        ex.sample_study(4, Is, 0.1, [5, 4, 0], path, heights=[0, 3])

@@ -73,6 +73,35 @@ def test_histogram_counts_and_numpy_reference(pile, data, precision):
     assert h.positive.flags.writeable is False and "DisplacementHistogram(" in repr(h)
 
 
+@settings(max_examples=budget(20))
+@given(piles(max_H=12, max_width=12), st.data())
+def test_add_field_equals_add_response(pile, data):
+    """A float response's dy given as a plain array bins exactly as the response."""
+    b = data.draw(st.sampled_from(pile.bottom_bonds().tolist()))
+    r = pile.response(b, precision="unscaled")
+    heights = np.arange(pile.H)
+    a = DisplacementHistogramEnsemble(heights, EDGES).add(r).histogram
+    f = DisplacementHistogramEnsemble(heights, EDGES).add_field(np.asarray(r.dy), pile.width)
+    assert f.histogram.equal_counts(a)
+    for j, k in enumerate(heights):
+        check_against_reference(f.histogram, j, np.asarray(r.dy)[pile.layer == k], EDGES)
+
+
+def test_add_field_validation():
+    ens = DisplacementHistogramEnsemble([0, 2], EDGES)
+    with pytest.raises(InvalidInputError):
+        ens.add_field(np.zeros(6), 0)
+    with pytest.raises(InvalidInputError):
+        ens.add_field(np.zeros(7), 2)
+    with pytest.raises(InvalidInputError):
+        ens.add_field(np.zeros(4), 2)       # 2 layers: height 2 is beyond
+    with pytest.raises(InvalidNetworkTypeError):
+        ens.add_field(np.zeros((3, 2)), 2)
+    with pytest.raises(InvalidNetworkTypeError):
+        ens.add_field(np.array(["a"] * 6), 2)
+    assert ens.n_samples == 0
+
+
 def test_histogram_default_bins_medium_pile():
     pile = TriangularPile(300, seed=5)
     r = next(r for r in (pile.response(int(b)) for b in pile.bottom_bonds()) if r.grows)

@@ -8,7 +8,7 @@ import pytest
 from granular.observables.stiff_limit import stiff_pile_problem
 from granular.observables.stiff_response import stiff_pile_response, stiff_pile_responses
 from rigidity import Network, rigid_limit, solve_unilateral
-from rigidity.exceptions import InvalidNetworkError
+from rigidity.exceptions import InvalidInputError, InvalidNetworkError, InvalidNetworkTypeError
 from tests.naive import dense_R
 
 
@@ -16,6 +16,11 @@ def _dense_response(H, W, I, seed, bond, dR=0.1):
     """Independent dense solve: active contacts, dense R, least-norm u with
     R_A u = dl e_b projected on the complement of the floppy motions
     (pseudo-inverse of the dense stiffness matrix, unit stiffness)."""
+    dy, act = _dense_dy(H, W, I, seed, bond, dR)
+    return float(np.log(dy @ dy)), act
+
+
+def _dense_dy(H, W, I, seed, bond, dR=0.1):
     pile, _, eps, F = stiff_pile_problem(H, W, dR, seed)
     net = pile.network()
     st = rigid_limit(net, eps, F) if math.isinf(I) else \
@@ -32,7 +37,45 @@ def _dense_response(H, W, I, seed, bond, dR=0.1):
     u = s * (np.linalg.pinv(s[:, None] * A * s[None, :], rcond=1e-10) @ (s * (R.T @ mis)))
     N = H * W
     dy = u.reshape(-1, 2)[:N, 1]
-    return float(np.log(dy @ dy)), act
+    return dy, act
+
+
+@pytest.mark.parametrize("I", [1e-2, 1e2, math.inf])
+def test_histogram_matches_dense_field(I):
+    """P_h of each response against numpy's binning of the dense solve's dy: every
+    site counted once per height; counts agree except for values the two solves
+    may place differently (within 1e-6 of a bin edge in ln|dy|, or |dy| between
+    1e-14 and 1e-8, where 'zero within accuracy' is decided)."""
+    H = W = 6
+    edges = np.arange(-40.0, 10.5, 1.0)
+    heights = [0, 2, 5]
+    rs, = stiff_pile_responses(H, [I], width=W, seed=1, heights=heights, bins=edges)
+    assert rs
+    for r in rs:
+        h = r.histogram
+        assert np.array_equal(h.total, np.full(3, W)) and h.n_samples == 1
+        dy, _ = _dense_dy(H, W, I, 1, r.bond)
+        for j, k in enumerate(heights):
+            y = dy[k * W:(k + 1) * W]
+            a = np.abs(y)
+            lg = np.log(np.where(a > 0, a, 1.0))
+            near = np.min(np.abs(lg[:, None] - edges[None, :]), axis=1) < 1e-6
+            amb = int(np.count_nonzero(((a > 1e-14) & (a < 1e-8)) | near))
+            big = a >= 1e-8
+            pos, _ = np.histogram(lg[big & (y > 0)], edges)
+            neg, _ = np.histogram(lg[big & (y < 0)], edges)
+            diff = (np.abs(h.positive[j] - pos).sum() + np.abs(h.negative[j] - neg).sum()
+                    + abs(int(h.zeros[j]) - int(np.count_nonzero(a <= 1e-14))))
+            assert diff <= 2 * amb, (I, r.bond, k)
+
+
+def test_histogram_validation_before_solve():
+    with pytest.raises(InvalidInputError):
+        stiff_pile_responses(4, [1.0], seed=0, heights=[4])
+    with pytest.raises(InvalidInputError):
+        stiff_pile_responses(4, [1.0], seed=0, heights=[0], bins=[1.0, 0.0])
+    with pytest.raises(InvalidNetworkTypeError):
+        stiff_pile_responses(4, [1.0], seed=0, heights=[0.5])
 
 
 @pytest.mark.parametrize("I", [1e-2, 1.0, math.inf])
