@@ -127,6 +127,43 @@ def _pack(rs):
             "responses": [{k: v for k, v in d.items() if k not in shared} for d in ds]}
 
 
+#: Fields of a response that name the route (solver methods) or its roundoff (residuals):
+#: not compared when a stored ``I`` is solved again.
+_ROUTE_FIELDS = ("contact_method", "elastic_method", "contact_residual", "elastic_residual")
+#: Tolerance of that comparison on the floats (``ln_Dy``, ``ln_Dy_rigid``: absolute;
+#: ``max_dy_top``, ``scale``: relative).  The elastic solves are accepted at relative
+#: residuals <= 1e-13 and differ between runs of other library builds by a few ulps
+#: (2e-15 in ln D_y at H = 128); 1e-10 is far above that and far below any digit reported.
+REPRODUCE_TOL = 1e-10
+
+
+def _same_responses(a, b, tol=REPRODUCE_TOL):
+    """Whether two stored entries of one (sample, I) hold the same responses: every
+    discrete field equal, the floats within ``tol`` (:data:`REPRODUCE_TOL`), the
+    :data:`_ROUTE_FIELDS` not compared."""
+    ra, rb = _unpack(a), _unpack(b)
+    if len(ra) != len(rb):
+        return False
+    for x, y in zip(ra, rb):
+        dx, dy = vars(x), vars(y)
+        if set(dx) != set(dy):
+            return False
+        for k, u in dx.items():
+            v = dy[k]
+            if k in _ROUTE_FIELDS:
+                continue
+            if isinstance(u, float) and isinstance(v, float):
+                if not (math.isfinite(u) and math.isfinite(v)):
+                    if not (u == v or (math.isnan(u) and math.isnan(v))):
+                        return False
+                elif not math.isclose(u, v, rel_tol=tol, abs_tol=tol if k.startswith("ln_")
+                                      else 0.0):
+                    return False
+            elif u != v:
+                return False
+    return True
+
+
 def _unpack(entry):
     return [_decode({**entry["shared"], **d}) for d in entry["responses"]]
 
@@ -162,8 +199,7 @@ def sample_study(H, Is, dR, seed, store=None, heights=None):
             (rs,) = stiff_pile_responses(H, [I], polydispersity=dR, seed=list(seed),
                                          heights=want, bins=PH_EDGES)
             entry = _pack(rs)
-            if stale and (entry["shared"], entry["responses"]) != (old["shared"],
-                                                                   old["responses"]):
+            if stale and not _same_responses(old, entry):
                 raise SystemExit(f"{store}, I = {name}: the responses solved again differ "
                                  "from the stored ones")
             entry["histogram"] = _pack_histogram(rs)
@@ -182,7 +218,8 @@ def ph_summary(hists, q=0.99):
     """P_h over the samples of one (H, I): per height the pooled ``q``-quantile of
     ``ln|dy|`` over all sites (zeros, i.e. ``|dy|`` inside the solve's accuracy,
     included as -inf; the upper edge of the bin where the quantile falls), its
-    standard error over samples, and the fraction of zeros."""
+    standard error over samples, and the fraction of zeros; ``samples`` counts the
+    samples that hold P_h (a stored sample without it is left out)."""
     hists = [h for h in hists if h is not None]
     if not hists:
         return None
@@ -210,8 +247,8 @@ def ph_summary(hists, q=0.99):
     lo, c, hi = (sum(x) for x in zip(*[_dense_counts(h, len(heights) - 1) for h in hists]))
     top = {"zeros_below": int(lo), "above": int(hi),
            "counts": [[int(i), int(c[i])] for i in np.flatnonzero(c)]}
-    return {"heights": heights, "cutoff_ln_dy": cut, "cutoff_se": se, "zero_fraction": zero,
-            "quantile": q, "top_pooled": top}
+    return {"heights": heights, "samples": len(hists), "cutoff_ln_dy": cut, "cutoff_se": se,
+            "zero_fraction": zero, "quantile": q, "top_pooled": top}
 
 
 def cutoff_slope(ph, H):
@@ -406,13 +443,13 @@ def main(argv=None):
         return ", ".join(f"{k:g}: {v[0]:.3f}" + (f" ± {v[1]:.3f}" if v[1] is not None else "")
                          for k, v in d.items())
     if any(r.get("P_h") for r in rows):
-        log("| H | I | P_h cutoff ln δ_M(h) at h = 0 … H-1 | growth per layer (h >= H/8) "
-            "| zero fraction at the top |")
-        log("|---|---|---|---|---|")
+        log("| H | I | samples | P_h cutoff ln δ_M(h) at h = 0 … H-1 | growth per layer "
+            "(h >= H/8) | zero fraction at the top |")
+        log("|---|---|---|---|---|---|")
         for r in rows:
             ph = r.get("P_h")
             if ph:
-                log(f"| {r['H']} | {r['I']:g} | "
+                log(f"| {r['H']} | {r['I']:g} | {ph['samples']} | "
                     + " ".join(f"{v:.2f}" for v in ph["cutoff_ln_dy"])
                     + f" | {cutoff_slope(ph, r['H']):.4f} | {ph['zero_fraction'][-1]:.2f} |")
     log("slope of <ln D_y> vs H per I: " + fmt(s_all))

@@ -34,7 +34,7 @@ def test_stiff_pile_response_quick(tmp_path):
     # P_h at every layer of these small piles, every site counted once per response
     for r in rows:
         ph = r["P_h"]
-        assert ph["heights"] == list(range(r["H"]))
+        assert ph["heights"] == list(range(r["H"])) and ph["samples"] == r["samples"]
         assert all(0.0 <= z <= 1.0 for z in ph["zero_fraction"])
         top = ph["top_pooled"]
         assert top["zeros_below"] + top["above"] + sum(n for _, n in top["counts"]) \
@@ -76,7 +76,15 @@ def test_stored_without_ph_is_solved_again_and_checked(tmp_path):
     assert [[r.ln_Dy for r in rs] for rs in got] == [[r.ln_Dy for r in rs] for rs in plain]
     with open(path) as fh:
         doc = json.load(fh)
-    doc["I"]["1.0"]["responses"][0]["ln_Dy"] += 1e-9          # a stored number that is wrong
+    doc["I"]["1.0"]["responses"][0]["ln_Dy"] += 1e-14         # roundoff of another build: kept
+    del doc["I"]["1.0"]["histogram"]
+    with open(path, "w") as fh:
+        json.dump(doc, fh)
+    again, _ = ex.sample_study(4, Is, 0.1, [5, 4, 0], path, heights=[0, 3])
+    assert [[r.ln_Dy for r in rs] for rs in again] == [[r.ln_Dy for r in rs] for rs in plain]
+    with open(path) as fh:
+        doc = json.load(fh)
+    doc["I"]["1.0"]["responses"][0]["ln_Dy"] += 1e-6          # a stored number that is wrong
     del doc["I"]["1.0"]["histogram"]
     with open(path, "w") as fh:
         json.dump(doc, fh)
