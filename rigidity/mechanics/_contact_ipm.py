@@ -79,14 +79,13 @@ RIGID_QDLDL_MAX = 100_000
 RIGID_THREADS = 1
 #: the rigid limit's interior point: first Mehrotra's method on the normal
 #: equations with CHOLMOD (:mod:`rigidity.mechanics._lp_ipm`, when ``cvxopt``
-#: imports and ``N + m <= NORMAL_IPM_MAX``), Clarabel after it only if it
-#: gives no vertex.  On the piles of ``benchmarks/bench_contacts.py`` it gave
-#: the vertex at 3025 and 10^4 disks (``N + m = 5e4``, two packings: 30 it.,
-#: 1.7-1.9 s CPU against Clarabel's 2.9-3.3 s), but not at 10^5 (``5e5``: its
-#: primal residual stalls near 1e-4, the closed set misses 53 contacts, the
-#: basis has 751 negative forces), hence the bound
+#: imports and, unless ``NORMAL_IPM_MAX`` is None, ``N + m <= NORMAL_IPM_MAX``),
+#: Clarabel after it only if it gives no vertex.  On the piles of
+#: ``benchmarks/bench_contacts.py`` it gave the vertex at 3025, 10^4 and 10^5
+#: disks (``N + m = 5e5``; there after one or two simplex pivots), at about
+#: half of Clarabel's CPU time (``docs/contact_solver_scale.md``)
 RIGID_NORMAL_IPM = True
-NORMAL_IPM_MAX = 100_000
+NORMAL_IPM_MAX = None
 
 
 class IpmFailed(Exception):
@@ -310,7 +309,7 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     caller then runs the HiGHS LP).
 
     The interior point: first (with ``RIGID_NORMAL_IPM``, ``cvxopt``
-    importable and ``N + m <= NORMAL_IPM_MAX``)
+    importable and ``N + m <= NORMAL_IPM_MAX`` unless that is None)
     :func:`rigidity.mechanics._lp_ipm.normal_lp`, Mehrotra's
     method on the normal equations with CHOLMOD; if it stops without a
     point or its point gives no vertex, :func:`clarabel_lp` (the
@@ -335,7 +334,8 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     if N == 0 or pinned.size == 0:
         return None
     iterations = 0
-    if RIGID_NORMAL_IPM and N + m <= NORMAL_IPM_MAX and _lp_ipm.available():
+    if RIGID_NORMAL_IPM and (NORMAL_IPM_MAX is None or N + m <= NORMAL_IPM_MAX) \
+            and _lp_ipm.available():
         try:
             f, u, lam, it, acc = _lp_ipm.normal_lp(R, eps, F, IpmFailed)
         except IpmFailed as exc:
@@ -403,13 +403,31 @@ def _vertex(R, eps, F, B, fscale):
         uB = usolve(eps[B])
         if not (np.all(np.isfinite(fB)) and np.all(np.isfinite(uB))):
             return None
-        if fB.min(initial=0.0) < -STEP_RTOL * fscale:
-            return None  # not primal feasible: no simplex from here
-        f = np.zeros(m)
-        f[B] = np.maximum(fB, 0.0)
         Ru = R @ uB
         gaps = eps - Ru
         gaps[B] = -np.inf
+        basic = np.flatnonzero(B)
+        if fB.min(initial=0.0) < -STEP_RTOL * fscale:
+            if it == VERTEX_PIVOTS:
+                return None
+            # a dual simplex pivot: the most negative force leaves; f_k moves by
+            # -t alpha_j as f_j grows by t (alpha_j = R_j R_B^-1 e_k), so a
+            # contact with alpha_j < 0 enters, the least overlapping per unit
+            # (an overlap counts as 0: the ratio test of the dual simplex)
+            k = int(np.argmin(fB))
+            e = np.zeros(N)
+            e[k] = 1.0
+            alpha = R @ usolve(e)
+            alpha[B] = 0.0
+            cand = np.flatnonzero(alpha < -1e-14 * np.abs(alpha).max(initial=0.0))
+            if cand.size == 0:
+                return None
+            j = cand[np.argmin(np.maximum(-gaps[cand], 0.0) / -alpha[cand])]
+            B[basic[k]] = False
+            B[j] = True
+            continue
+        f = np.zeros(m)
+        f[B] = np.maximum(fB, 0.0)
         lscale = float(np.abs(eps).max()) + float(np.abs(Ru).max())
         j = int(np.argmax(gaps))
         if gaps[j] <= GAP_RTOL * lscale:
@@ -423,6 +441,6 @@ def _vertex(R, eps, F, B, fscale):
         if pos.size == 0:
             return None
         k = pos[np.argmin(np.maximum(fB[pos], 0.0) / w[pos])]
-        B[np.flatnonzero(B)[k]] = False
+        B[basic[k]] = False
         B[j] = True
     return None  # pragma: no cover

@@ -41,12 +41,15 @@ LP_GAP_TOL = 1e-8
 LP_PRIMAL_TOL = 1e-3
 #: at most this many iterations
 LP_MAXITER = 80
-#: the normal matrix gets ``NORMAL_SHIFT * max(diag)`` on its diagonal
-NORMAL_SHIFT = 1e-14
+#: the normal matrix gets ``shift * max(diag)`` on its diagonal, ``shift`` the
+#: first of these with which CHOLMOD's Cholesky succeeds (kept for the later
+#: iterations; none: :class:`IpmFailed`).  The shift is the error of every
+#: solve: with a fixed ``1e-14`` the primal residual stalled at ``1e-5 ... 1e-4``
+#: on 10^5 disks and the point named no vertex; with ``1e-20`` it stays below
+#: ``1e-7`` there (``docs/contact_solver_scale.md``)
+NORMAL_SHIFTS = (1e-20, 1e-17, 1e-14, 1e-11)
 #: the fraction of the largest feasible step taken
 STEP_FRACTION = 0.995
-#: refinement steps of each normal-equation solve
-REFINE_STEPS = 0
 
 
 def available():
@@ -110,14 +113,22 @@ def normal_lp(R, eps, F, failed):
         M = spmatrix(matrix(np.ones(pattern.size)), rows, cols, (N, N))
         symbolic = cholmod.symbolic(M, uplo="L")
 
+        level = [0]  # index into NORMAL_SHIFTS, kept for the later iterations
+
         def factor(d):
             vals = P @ d
-            vals[diag] += NORMAL_SHIFT * max(float(vals[diag].max(initial=0.0)), 1.0)
-            M.V = matrix(vals)
-            try:
-                cholmod.numeric(M, symbolic)
-            except ArithmeticError:
-                raise failed("NotPositiveDefinite", 0) from None
+            base = vals[diag].copy()
+            top = max(float(base.max(initial=0.0)), 1.0)
+            while True:  # the smallest shift (from the current level up) that factorises
+                vals[diag] = base + NORMAL_SHIFTS[level[0]] * top
+                M.V = matrix(vals)
+                try:
+                    cholmod.numeric(M, symbolic)
+                    return
+                except ArithmeticError:
+                    if level[0] + 1 == len(NORMAL_SHIFTS):
+                        raise failed("NotPositiveDefinite", 0) from None
+                    level[0] += 1
 
         def solve(r):
             x = matrix(np.asarray(r, dtype=np.float64))
@@ -155,8 +166,6 @@ def normal_lp(R, eps, F, failed):
             def newton(rc, rp=rp, rd=rd, d=d, x=x, s=s):
                 g = rp + RT @ (d * rd - rc / s)
                 dy = solve(g)
-                for _ in range(REFINE_STEPS):  # against the unshifted R^T D R
-                    dy += solve(g - RT @ (d * (R @ dy)))
                 ds = rd - R @ dy
                 return (rc - x * ds) / s, dy, ds
 
