@@ -322,9 +322,10 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     the free coordinates; it must be a basis, ``|B| = N`` and no floppy
     mode.  Then ``R_B^T f_B = -F`` and ``R_B u = eps_B`` (one sparse LU of
     the square ``R_B``, COLAMD order, two refinement steps on each system)
-    give a basic solution; while it is feasible
-    (``f_B >= -STEP_RTOL f_scale``) but some open contact overlaps, primal
-    simplex pivots (:func:`_vertex`, at most ``VERTEX_PIVOTS``).  It is
+    give a basic solution; while some basic force is negative (``f_B <
+    -STEP_RTOL f_scale``), dual simplex pivots, and while it is feasible but
+    some open contact overlaps, primal simplex pivots (:func:`_vertex`, at
+    most ``VERTEX_PIVOTS`` in all).  It is
     accepted when every other gap ``eps - R u <= GAP_RTOL l_scale`` and the
     relative equilibrium residual is ``<= VERTEX_RTOL``.  Without pinned
     sites (trivial motions) ``None``."""
@@ -373,9 +374,13 @@ def _point_vertex(R, eps, F, pt, n_sites, bonds, pinned):
 
 def _vertex(R, eps, F, B, fscale):
     """From the basis ``B``: the basic solution, then at most
-    ``VERTEX_PIVOTS`` primal simplex pivots (the most overlapping open
-    contact enters, the ratio test picks the one that opens) while it is
-    feasible but not optimal.  ``(f, u)`` at a KKT-checked vertex, or None."""
+    ``VERTEX_PIVOTS`` simplex pivots: dual ones while a basic force is
+    negative (it leaves; the dual ratio test, overlaps counted as 0, picks
+    the contact that enters: from a dual feasible basis the dual simplex),
+    primal ones while it is feasible but not optimal (the most overlapping
+    open contact enters, the ratio test picks the one that opens).  Each
+    pivot refactorises ``R_B``.  ``(f, u)`` at a KKT-checked vertex, or
+    None."""
     import scipy.sparse.linalg as spla
 
     m, N = R.shape

@@ -9,16 +9,19 @@ and its dual ``max -F . y`` s.t. ``R y + s = -eps``, ``s >= 0`` (``y = -u``,
 Mehrotra's starting point, separate primal and dual steps of 0.995 times the
 largest feasible one): each iteration factorises the ``N x N`` normal matrix
 ``R^T D R``, ``D = diag(f / lam)``, by CHOLMOD's supernodal Cholesky
-(``cvxopt.cholmod``; symbolic factorisation once) with a relative diagonal
-shift ``NORMAL_SHIFT``, and solves it twice.  That is the same Schur
+(``cvxopt.cholmod``; symbolic factorisation once) with the smallest relative
+diagonal shift of ``NORMAL_SHIFTS`` that factorises, and solves it twice.  That is the same Schur
 complement Clarabel factorises inside its ``N + m`` KKT system, at a third
 of the cost per iteration (CHOLMOD 0.03 s at 10^4 disks, 0.6 s at 10^5, one
 thread).
 
-Precision: the normal equations lose the primal residual near the end (it
-stalls near ``1e-7`` relative at 10^4 disks, ``1e-4`` at 10^5), so the method
-stops at a relative complementarity ``LP_COMP_TOL`` and dual residual
-``LP_GAP_TOL`` with a primal residual below ``LP_PRIMAL_TOL``; its point only
+Precision: each solve is off by the shift times the step (its relative
+residual ``1e-8 ... 1e-7`` late in the iteration at 10^5 disks with the shift
+``1e-20``), so the primal residual is not driven to rounding but stays near
+that level (a fixed shift ``1e-14`` let it stall at ``1e-5 ... 1e-4`` at 10^5
+disks, where that point named no vertex).  The method stops at a relative
+complementarity ``LP_COMP_TOL`` and dual residual ``LP_GAP_TOL`` with a primal
+residual below ``LP_PRIMAL_TOL``; its point only
 *identifies* the closed contacts, and the exact basis solve and KKT test of
 :func:`rigidity.mechanics._contact_ipm.rigid` decide.  Anything else (no
 convergence in ``LP_MAXITER`` iterations, a failed factorisation, an
