@@ -10,8 +10,9 @@ Run (from the repository root, one thread)::
     python benchmarks/profile_contact_ipm.py --n 100000 --parts rigid
     python benchmarks/profile_contact_ipm.py --n 10000 --parts forms --repeats 3
 
-``--parts``: ``rigid`` (``rigid_limit`` with a CPU-time profile: Clarabel,
-the LU of the vertex check, pebble games), ``refinement`` (``rigid_limit``
+``--parts``: ``rigid`` (``rigid_limit`` with a CPU-time profile: the
+normal-equation interior point and its CHOLMOD factorisations, Clarabel,
+the LUs of the vertex check, pebble games), ``refinement`` (``rigid_limit``
 and ``solve_unilateral`` at I = 1 with Clarabel's iterative refinement on,
 then off), ``settings`` (Clarabel's LP alone, force form, tolerance
 ``RIGID_IPM_TOL``, once per ``--settings`` entry: ``default`` or
@@ -65,7 +66,9 @@ def part_rigid(net, eps, F):
           f"n_redundant {st.n_redundant}, rel. residual {st.relative_residual:.1e}; "
           f"wall {w:.2f} s, CPU {c:.2f} s, peak RSS {rss_gb():.2f} GB", flush=True)
     stats = pstats.Stats(prof).stats
-    parts = {"Clarabel solve": "'solve' of 'builtins.DefaultSolver'",
+    parts = {"normal-equation IPM (normal_lp)": "'normal_lp'",
+             "  of which CHOLMOD numeric": "cvxopt.cholmod.numeric",
+             "Clarabel solve": "'solve' of 'builtins.DefaultSolver'",
              "sparse LU (gstrf)": "gstrf", "pebble game": "add_bonds_kernel",
              "HiGHS (linprog)": "_linprog_highs"}
     for label, key in parts.items():
