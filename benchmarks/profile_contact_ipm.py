@@ -9,6 +9,7 @@ Run (from the repository root, one thread)::
         iterative_refinement_enable=False equilibrate_enable=False
     python benchmarks/profile_contact_ipm.py --n 100000 --parts rigid
     python benchmarks/profile_contact_ipm.py --n 10000 --parts forms --repeats 3
+    python benchmarks/profile_contact_ipm.py --n 100000 --parts normal --repeats 1
 
 ``--parts``: ``rigid`` (``rigid_limit`` with a CPU-time profile: the
 normal-equation interior point and its CHOLMOD factorisations, Clarabel,
@@ -22,7 +23,9 @@ settings of ``_contact_ipm.clarabel_lp`` for both: the force form ``x = f``
 of ``clarabel_forces`` with ``ks_inv = 0`` and the displacement form ``x =
 u``, tolerance ``RIGID_IPM_TOL``, refinement off, one thread, the sparse
 LDL ``--ldl``: by default the one ``clarabel_lp`` picks for the
-displacement form's size; medians).  CPU times
+displacement form's size; medians), ``normal`` (``rigid_limit`` with
+the normal-equation interior point and with Clarabel only, alternately
+``--repeats`` times: CPU medians, ratio, same vertex).  CPU times
 (``time.process_time``) are printed beside wall times: on a shared machine
 the wall time is that of a process that got only part of a core.  Peak RSS
 is the process's maximum so far.
@@ -171,13 +174,41 @@ def part_forms(net, eps, F, repeats, ldl):
               f"peak RSS {rss_gb():.2f} GB", flush=True)
 
 
+def part_normal(net, eps, F, repeats):
+    """``rigid_limit`` with the normal-equation interior point (the default)
+    and without it (``RIGID_NORMAL_IPM = False``: Clarabel's point),
+    alternately ``repeats`` times; CPU medians, their ratio, and whether the
+    two vertices agree."""
+    saved = _contact_ipm.RIGID_NORMAL_IPM
+    times, states = {True: [], False: []}, {}
+    try:
+        for _ in range(repeats):
+            for normal in (True, False):
+                _contact_ipm.RIGID_NORMAL_IPM = normal
+                st, w, c = clock(lambda: rigid_limit(net, eps, F))
+                times[normal].append((w, c))
+                states[normal] = st
+                print(f"  {'normal-equation IPM' if normal else 'Clarabel only'}: {st.method}, "
+                      f"{st.iterations} it., rel. residual {st.relative_residual:.1e}, wall "
+                      f"{w:.2f} s, CPU {c:.2f} s", flush=True)
+    finally:
+        _contact_ipm.RIGID_NORMAL_IPM = saved
+    med = {k: statistics.median(x[1] for x in v) for k, v in times.items()}
+    a, b = states[True], states[False]
+    diff = float(np.abs(a.forces - b.forces).max()) / max(float(b.forces.max()), 1e-300)
+    print(f"rigid_limit, CPU medians of {repeats}: normal-equation IPM {med[True]:.2f} s, "
+          f"Clarabel only {med[False]:.2f} s, ratio {med[True] / med[False]:.2f}; same active "
+          f"{bool(np.array_equal(a.active, b.active))}, max rel. force diff {diff:.1e}; "
+          f"peak RSS {rss_gb():.2f} GB", flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=10000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--margin", type=float, default=0.3)
     ap.add_argument("--parts", nargs="+", default=["rigid", "refinement", "settings"],
-                    choices=["rigid", "refinement", "settings", "forms"])
+                    choices=["rigid", "refinement", "settings", "forms", "normal"])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--ldl", default="rule", choices=["rule", "qdldl", "faer"])
     ap.add_argument("--settings", nargs="+",
@@ -195,6 +226,8 @@ def main(argv=None):
         part_settings(net, eps, F, args.settings)
     if "forms" in args.parts:
         part_forms(net, eps, F, args.repeats, args.ldl)
+    if "normal" in args.parts:
+        part_normal(net, eps, F, args.repeats)
     return 0
 
 
