@@ -36,7 +36,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._contact_block import _block_phase, block_active_set
-from ._contact_linalg import GAP_RTOL, STEP_RTOL, spanning_working_set
+from ._contact_linalg import GAP_RTOL, STEP_RTOL, BasisLU, spanning_working_set
 
 #: a contact is *ambiguous* (its state not told by the interior point)
 #: when both ``f_b / f_scale`` and ``lam_b / l_scale`` are below ``BAND_FACTOR
@@ -378,74 +378,53 @@ def _vertex(R, eps, F, B, fscale):
     negative (it leaves; the dual ratio test, overlaps counted as 0, picks
     the contact that enters: from a dual feasible basis the dual simplex),
     primal ones while it is feasible but not optimal (the most overlapping
-    open contact enters, the ratio test picks the one that opens).  Each
-    pivot refactorises ``R_B``.  ``(f, u)`` at a KKT-checked vertex, or
-    None."""
-    import scipy.sparse.linalg as spla
-
+    open contact enters, the ratio test picks the one that opens).  One LU
+    of ``R_B``, updated across pivots (:class:`BasisLU`).  ``(f, u)`` at a
+    KKT-checked vertex, or None."""
     m, N = R.shape
-    B = B.copy()
-    for it in range(VERTEX_PIVOTS + 1):
-        RB = R[B].tocsc()
-        try:  # R_B^T f = g and R_B u = h: one LU of the square R_B (COLAMD)
-            lu = spla.splu(RB, permc_spec="COLAMD")
-        except RuntimeError:  # singular basis (degenerate positions)
-            return None
-
-        def fsolve(g, RB=RB, lu=lu):
-            x = lu.solve(g, trans="T")
-            for _ in range(2):
-                x += lu.solve(g - RB.T @ x, trans="T")
-            return x
-
-        def usolve(h, RB=RB, lu=lu):
-            x = lu.solve(h)
-            for _ in range(2):
-                x += lu.solve(h - RB @ x)
-            return x
-
-        fB = fsolve(-F)
-        uB = usolve(eps[B])
-        if not (np.all(np.isfinite(fB)) and np.all(np.isfinite(uB))):
-            return None
-        Ru = R @ uB
-        gaps = eps - Ru
-        gaps[B] = -np.inf
-        basic = np.flatnonzero(B)
-        if fB.min(initial=0.0) < -STEP_RTOL * fscale:
+    try:  # R_B^T f = g and R_B u = h: one LU of the square R_B (COLAMD)
+        lu = BasisLU(R, np.flatnonzero(B))
+        for it in range(VERTEX_PIVOTS + 1):
+            basic = lu.basic
+            fB = lu.solve_t(-F)
+            uB = lu.solve(eps[basic])
+            if not (np.all(np.isfinite(fB)) and np.all(np.isfinite(uB))):
+                return None
+            Ru = R @ uB
+            gaps = eps - Ru
+            gaps[basic] = -np.inf
+            if fB.min(initial=0.0) < -STEP_RTOL * fscale:
+                if it == VERTEX_PIVOTS:
+                    return None
+                # a dual simplex pivot: the most negative force leaves; f_k moves by
+                # -t alpha_j as f_j grows by t (alpha_j = R_j R_B^-1 e_k), so a
+                # contact with alpha_j < 0 enters, the least overlapping per unit
+                # (an overlap counts as 0: the ratio test of the dual simplex)
+                k = int(np.argmin(fB))
+                e = np.zeros(N)
+                e[k] = 1.0
+                alpha = R @ lu.solve(e)
+                alpha[basic] = 0.0
+                cand = np.flatnonzero(alpha < -1e-14 * np.abs(alpha).max(initial=0.0))
+                if cand.size == 0:
+                    return None
+                lu.replace(k, int(cand[np.argmin(np.maximum(-gaps[cand], 0.0) / -alpha[cand])]))
+                continue
+            f = np.zeros(m)
+            f[basic] = np.maximum(fB, 0.0)
+            lscale = float(np.abs(eps).max()) + float(np.abs(Ru).max())
+            j = int(np.argmax(gaps))
+            if gaps[j] <= GAP_RTOL * lscale:
+                r = R.T @ f + F
+                s = float((abs(R.T) @ np.abs(f) + np.abs(F)).max())
+                return (f, uB) if float(np.abs(r).max()) <= VERTEX_RTOL * s else None
             if it == VERTEX_PIVOTS:
                 return None
-            # a dual simplex pivot: the most negative force leaves; f_k moves by
-            # -t alpha_j as f_j grows by t (alpha_j = R_j R_B^-1 e_k), so a
-            # contact with alpha_j < 0 enters, the least overlapping per unit
-            # (an overlap counts as 0: the ratio test of the dual simplex)
-            k = int(np.argmin(fB))
-            e = np.zeros(N)
-            e[k] = 1.0
-            alpha = R @ usolve(e)
-            alpha[B] = 0.0
-            cand = np.flatnonzero(alpha < -1e-14 * np.abs(alpha).max(initial=0.0))
-            if cand.size == 0:
+            w = lu.solve_t(R[j].toarray().ravel())  # f_B moves by -t w as f_j grows by t
+            pos = np.flatnonzero(w > 1e-14 * np.abs(w).max())
+            if pos.size == 0:
                 return None
-            j = cand[np.argmin(np.maximum(-gaps[cand], 0.0) / -alpha[cand])]
-            B[basic[k]] = False
-            B[j] = True
-            continue
-        f = np.zeros(m)
-        f[B] = np.maximum(fB, 0.0)
-        lscale = float(np.abs(eps).max()) + float(np.abs(Ru).max())
-        j = int(np.argmax(gaps))
-        if gaps[j] <= GAP_RTOL * lscale:
-            r = R.T @ f + F
-            s = float((abs(R.T) @ np.abs(f) + np.abs(F)).max())
-            return (f, uB) if float(np.abs(r).max()) <= VERTEX_RTOL * s else None
-        if it == VERTEX_PIVOTS:
-            return None
-        w = fsolve(R[j].toarray().ravel())  # f_B moves by -t w as f_j grows by t
-        pos = np.flatnonzero(w > 1e-14 * np.abs(w).max())
-        if pos.size == 0:
-            return None
-        k = pos[np.argmin(np.maximum(fB[pos], 0.0) / w[pos])]
-        B[basic[k]] = False
-        B[j] = True
+            lu.replace(int(pos[np.argmin(np.maximum(fB[pos], 0.0) / w[pos])]), j)
+    except RuntimeError:  # singular basis (degenerate positions)
+        return None
     return None  # pragma: no cover

@@ -351,3 +351,74 @@ def active_set(R, ks, eps, F, f0, n_sites, bonds, pinned, maxiter, gauge=(), cou
             f[block] = 0.0
             B[block] = False  # contact `block` opens
     raise AssertionError("unreachable")  # pragma: no cover
+
+
+#: :class:`BasisLU`: at most this many row replacements before a new LU
+BASIS_UPDATES = 20
+
+
+class BasisLU:
+    """Solves with the square basis matrix ``R_B`` (rows ``basic`` of ``R``,
+    in that order) across simplex pivots.
+
+    One sparse LU of ``R_B`` (SuperLU, COLAMD order); a pivot replaces the
+    row at position ``p`` by row ``j`` of ``R`` as a Sherman-Morrison update
+    of that LU (``R_B + e_p d^T``, ``d = R_j - R_{basic[p]}``: two solves
+    and two vectors of length ``N``), refactorised after
+    ``BASIS_UPDATES`` updates or when the update's pivot ``1 + d . R_B^-1
+    e_p`` is below ``1e-8`` of its terms.  Every solve is refined twice
+    against the current ``R_B`` itself, so the updates' rounding does not
+    reach the result.  Raises ``RuntimeError`` (SuperLU's) on a singular
+    basis."""
+
+    def __init__(self, R, basic):
+        self.R, self.basic = R, np.array(basic, dtype=np.int64)
+        self._factor()
+
+    def _factor(self):
+        import scipy.sparse.linalg as spla
+
+        self.RB = self.R[self.basic].tocsr()
+        self.lu = spla.splu(self.RB.tocsc(), permc_spec="COLAMD")
+        self.updates = []
+
+    def _raw(self, h):
+        x = self.lu.solve(h)
+        for _, d, z, _, c in self.updates:
+            x -= z * (float(d @ x) / c)
+        return x
+
+    def _raw_t(self, g):
+        y = self.lu.solve(g, trans="T")
+        for p, _, _, w, c in self.updates:
+            y -= w * (y[p] / c)
+        return y
+
+    def solve(self, h):
+        """``x`` with ``R_B x = h``."""
+        x = self._raw(h)
+        for _ in range(2):
+            x += self._raw(h - self.RB @ x)
+        return x
+
+    def solve_t(self, g):
+        """``x`` with ``R_B^T x = g``."""
+        x = self._raw_t(g)
+        for _ in range(2):
+            x += self._raw_t(g - self.RB.T @ x)
+        return x
+
+    def replace(self, p, j):
+        """Row ``j`` of ``R`` in place of the basic row at position ``p``."""
+        d = (self.R[j] - self.R[self.basic[p]]).toarray().ravel()
+        self.basic[p] = j
+        if len(self.updates) < BASIS_UPDATES:
+            e = np.zeros(d.size)
+            e[p] = 1.0
+            z = self._raw(e)
+            c = 1.0 + float(d @ z)
+            if abs(c) > 1e-8 * (1.0 + float(np.abs(d).sum() * np.abs(z).max())):
+                self.updates.append((p, d, z, self._raw_t(d), c))
+                self.RB = self.R[self.basic].tocsr()
+                return
+        self._factor()

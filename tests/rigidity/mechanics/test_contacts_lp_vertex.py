@@ -156,3 +156,38 @@ def test_normal_path_and_clarabel_path_give_the_same_vertex(monkeypatch, seed):
     for st_ in (normal, ref):
         assert np.array_equal(st_.active, clar.active)
         np.testing.assert_allclose(st_.forces, clar.forces, rtol=0, atol=1e-9 * fs)
+
+
+@settings(max_examples=budget(30), deadline=None)
+@given(st.integers(2, 12), st.integers(0, 2**31 - 1), st.integers(1, 30))
+def test_basis_lu_updates_match_dense_solves(N, seed, pivots):
+    """:class:`BasisLU` after ``pivots`` row replacements (more than
+    ``BASIS_UPDATES``: refactorisations too) against numpy's dense solve
+    of the current basis matrix."""
+    import scipy.sparse as sp
+
+    from rigidity.mechanics._contact_linalg import BasisLU
+
+    rng = np.random.default_rng(seed)
+    m = 2 * N + 3
+    R = sp.random(m, N, density=0.4, random_state=rng, format="csr") + \
+        sp.vstack([sp.identity(N), sp.csr_matrix((m - N, N))]).tocsr()
+    assume(np.linalg.cond(R[:N].toarray()) < 1e6)
+    lu = BasisLU(R, np.arange(N))
+    for _ in range(pivots):
+        p, j = int(rng.integers(N)), int(rng.integers(m))
+        if j in lu.basic:
+            continue
+        trial = lu.basic.copy()
+        trial[p] = j
+        if np.linalg.cond(R[trial].toarray()) > 1e6:
+            continue
+        lu.replace(p, j)
+        A = R[lu.basic].toarray()
+        h = rng.normal(size=N)
+        scale = np.abs(np.linalg.solve(A, h)).max()
+        np.testing.assert_allclose(lu.solve(h), np.linalg.solve(A, h), rtol=0,
+                                   atol=1e-10 * scale)
+        scale = np.abs(np.linalg.solve(A.T, h)).max()
+        np.testing.assert_allclose(lu.solve_t(h), np.linalg.solve(A.T, h), rtol=0,
+                                   atol=1e-10 * scale)
