@@ -82,8 +82,8 @@ RIGID_THREADS = 1
 #: imports and, unless ``NORMAL_IPM_MAX`` is None, ``N + m <= NORMAL_IPM_MAX``),
 #: Clarabel after it only if it gives no vertex.  On the piles of
 #: ``benchmarks/bench_contacts.py`` it gave the vertex at 3025, 10^4 and 10^5
-#: disks (``N + m = 5e5``; there after one or two simplex pivots), at about
-#: half of Clarabel's CPU time (``docs/contact_solver_scale.md``)
+#: disks (``N + m = 5e5``; there after at most two simplex pivots), at 0.45
+#: (10^4) to 0.6 (10^5) of Clarabel's CPU time (``docs/contact_solver_scale.md``)
 RIGID_NORMAL_IPM = True
 NORMAL_IPM_MAX = None
 

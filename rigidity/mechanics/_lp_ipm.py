@@ -9,17 +9,18 @@ and its dual ``max -F . y`` s.t. ``R y + s = -eps``, ``s >= 0`` (``y = -u``,
 Mehrotra's starting point, separate primal and dual steps of 0.995 times the
 largest feasible one): each iteration factorises the ``N x N`` normal matrix
 ``R^T D R``, ``D = diag(f / lam)``, by CHOLMOD's supernodal Cholesky
-(``cvxopt.cholmod``; symbolic factorisation once) with the smallest relative
-diagonal shift of ``NORMAL_SHIFTS`` that factorises, and solves it twice.  That is the same Schur
-complement Clarabel factorises inside its ``N + m`` KKT system, at a third
-of the cost per iteration (CHOLMOD 0.03 s at 10^4 disks, 0.6 s at 10^5, one
-thread).
+(``cvxopt.cholmod``; symbolic factorisation once) with the smallest
+relative diagonal shift of ``NORMAL_SHIFTS`` that factorises, and solves it
+twice.  That is the same Schur complement Clarabel factorises inside its
+``N + m`` KKT system, at a third of the cost per iteration (CHOLMOD 0.03 s
+at 10^4 disks, 0.6 s at 10^5, one thread).
 
-Precision: each solve is off by the shift times the step (its relative
-residual ``1e-8 ... 1e-7`` late in the iteration at 10^5 disks with the shift
-``1e-20``), so the primal residual is not driven to rounding but stays near
-that level (a fixed shift ``1e-14`` let it stall at ``1e-5 ... 1e-4`` at 10^5
-disks, where that point named no vertex).  The method stops at a relative
+Precision: each solve is off by about the shift times the step (late in the
+iteration its relative residual is ``1e-8 ... 3e-7`` at 10^5 disks with the
+shift ``1e-20``), and the primal residual stays near that error instead of
+falling to rounding (below ``1e-6`` relative at 10^5 disks; a shift of
+``1e-14`` would leave it at ``1e-5 ... 1e-4``, too coarse a point to name the
+vertex there).  The method stops at a relative
 complementarity ``LP_COMP_TOL`` and dual residual ``LP_GAP_TOL`` with a primal
 residual below ``LP_PRIMAL_TOL``; its point only
 *identifies* the closed contacts, and the exact basis solve and KKT test of
@@ -46,10 +47,10 @@ LP_PRIMAL_TOL = 1e-3
 LP_MAXITER = 80
 #: the normal matrix gets ``shift * max(diag)`` on its diagonal, ``shift`` the
 #: first of these with which CHOLMOD's Cholesky succeeds (kept for the later
-#: iterations; none: :class:`IpmFailed`).  The shift is the error of every
-#: solve: with a fixed ``1e-14`` the primal residual stalled at ``1e-5 ... 1e-4``
-#: on 10^5 disks and the point named no vertex; with ``1e-20`` it stays below
-#: ``1e-7`` there (``docs/contact_solver_scale.md``)
+#: iterations; none: :class:`IpmFailed`).  The shift sets the error of every
+#: solve and so the primal residual: ``1e-14`` leaves it at ``1e-5 ... 1e-4`` on
+#: 10^5 disks, a point that names no vertex there; ``1e-20`` below ``1e-6``
+#: (``docs/contact_solver_scale.md``)
 NORMAL_SHIFTS = (1e-20, 1e-17, 1e-14, 1e-11)
 #: the fraction of the largest feasible step taken
 STEP_FRACTION = 0.995
