@@ -18,7 +18,7 @@ at 10^4 disks, 0.6 s at 10^5, one thread).
 Precision: each solve is off by about the shift times the step (late in the
 iteration its relative residual is ``1e-8 ... 3e-7`` at 10^5 disks with the
 shift ``1e-20``), and the primal residual stays near that error instead of
-falling to rounding (below ``1e-6`` relative at 10^5 disks; a shift of
+falling to rounding (``1e-7 ... 1.4e-6`` relative at 10^5 disks; a shift of
 ``1e-14`` would leave it at ``1e-5 ... 1e-4``, too coarse a point to name the
 vertex there).  The method stops at a relative
 complementarity ``LP_COMP_TOL`` and dual residual ``LP_GAP_TOL`` with a primal
@@ -49,7 +49,7 @@ LP_MAXITER = 80
 #: first of these with which CHOLMOD's Cholesky succeeds (kept for the later
 #: iterations; none: :class:`IpmFailed`).  The shift sets the error of every
 #: solve and so the primal residual: ``1e-14`` leaves it at ``1e-5 ... 1e-4`` on
-#: 10^5 disks, a point that names no vertex there; ``1e-20`` below ``1e-6``
+#: 10^5 disks, a point that names no vertex there; ``1e-20`` at most ``1.4e-6``
 #: (``docs/contact_solver_scale.md``)
 NORMAL_SHIFTS = (1e-20, 1e-17, 1e-14, 1e-11)
 #: the fraction of the largest feasible step taken
