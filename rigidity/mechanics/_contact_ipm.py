@@ -36,7 +36,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._contact_block import _block_phase, block_active_set
-from ._contact_linalg import GAP_RTOL, STEP_RTOL, spanning_working_set
+from ._contact_linalg import GAP_RTOL, STEP_RTOL, BasisLU, spanning_working_set
 
 #: a contact is *ambiguous* (its state not told by the interior point)
 #: when both ``f_b / f_scale`` and ``lam_b / l_scale`` are below ``BAND_FACTOR
@@ -79,14 +79,13 @@ RIGID_QDLDL_MAX = 100_000
 RIGID_THREADS = 1
 #: the rigid limit's interior point: first Mehrotra's method on the normal
 #: equations with CHOLMOD (:mod:`rigidity.mechanics._lp_ipm`, when ``cvxopt``
-#: imports and ``N + m <= NORMAL_IPM_MAX``), Clarabel after it only if it
-#: gives no vertex.  On the piles of ``benchmarks/bench_contacts.py`` it gave
-#: the vertex at 3025 and 10^4 disks (``N + m = 5e4``, two packings: 30 it.,
-#: 1.7-1.9 s CPU against Clarabel's 2.9-3.3 s), but not at 10^5 (``5e5``: its
-#: primal residual stalls near 1e-4, the closed set misses 53 contacts, the
-#: basis has 751 negative forces), hence the bound
+#: imports and, unless ``NORMAL_IPM_MAX`` is None, ``N + m <= NORMAL_IPM_MAX``),
+#: Clarabel after it only if it gives no vertex.  On the piles of
+#: ``benchmarks/bench_contacts.py`` it gave the vertex at 3025, 10^4 and 10^5
+#: disks (``N + m = 5e5``; there after at most two simplex pivots), at 0.45
+#: (10^4) to 0.6 (10^5) of Clarabel's CPU time (``docs/contact_solver_scale.md``)
 RIGID_NORMAL_IPM = True
-NORMAL_IPM_MAX = 100_000
+NORMAL_IPM_MAX = None
 
 
 class IpmFailed(Exception):
@@ -310,7 +309,7 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     caller then runs the HiGHS LP).
 
     The interior point: first (with ``RIGID_NORMAL_IPM``, ``cvxopt``
-    importable and ``N + m <= NORMAL_IPM_MAX``)
+    importable and ``N + m <= NORMAL_IPM_MAX`` unless that is None)
     :func:`rigidity.mechanics._lp_ipm.normal_lp`, Mehrotra's
     method on the normal equations with CHOLMOD; if it stops without a
     point or its point gives no vertex, :func:`clarabel_lp` (the
@@ -323,9 +322,10 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     the free coordinates; it must be a basis, ``|B| = N`` and no floppy
     mode.  Then ``R_B^T f_B = -F`` and ``R_B u = eps_B`` (one sparse LU of
     the square ``R_B``, COLAMD order, two refinement steps on each system)
-    give a basic solution; while it is feasible
-    (``f_B >= -STEP_RTOL f_scale``) but some open contact overlaps, primal
-    simplex pivots (:func:`_vertex`, at most ``VERTEX_PIVOTS``).  It is
+    give a basic solution; while some basic force is negative (``f_B <
+    -STEP_RTOL f_scale``), dual simplex pivots, and while it is feasible but
+    some open contact overlaps, primal simplex pivots (:func:`_vertex`, at
+    most ``VERTEX_PIVOTS`` in all).  It is
     accepted when every other gap ``eps - R u <= GAP_RTOL l_scale`` and the
     relative equilibrium residual is ``<= VERTEX_RTOL``.  Without pinned
     sites (trivial motions) ``None``."""
@@ -335,7 +335,8 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     if N == 0 or pinned.size == 0:
         return None
     iterations = 0
-    if RIGID_NORMAL_IPM and N + m <= NORMAL_IPM_MAX and _lp_ipm.available():
+    if RIGID_NORMAL_IPM and (NORMAL_IPM_MAX is None or N + m <= NORMAL_IPM_MAX) \
+            and _lp_ipm.available():
         try:
             f, u, lam, it, acc = _lp_ipm.normal_lp(R, eps, F, IpmFailed)
         except IpmFailed as exc:
@@ -373,56 +374,57 @@ def _point_vertex(R, eps, F, pt, n_sites, bonds, pinned):
 
 def _vertex(R, eps, F, B, fscale):
     """From the basis ``B``: the basic solution, then at most
-    ``VERTEX_PIVOTS`` primal simplex pivots (the most overlapping open
-    contact enters, the ratio test picks the one that opens) while it is
-    feasible but not optimal.  ``(f, u)`` at a KKT-checked vertex, or None."""
-    import scipy.sparse.linalg as spla
-
+    ``VERTEX_PIVOTS`` simplex pivots: dual ones while a basic force is
+    negative (it leaves; the dual ratio test, overlaps counted as 0, picks
+    the contact that enters: from a dual feasible basis the dual simplex),
+    primal ones while it is feasible but not optimal (the most overlapping
+    open contact enters, the ratio test picks the one that opens).  One LU
+    of ``R_B``, updated across pivots (:class:`BasisLU`).  ``(f, u)`` at a
+    KKT-checked vertex, or None."""
     m, N = R.shape
-    B = B.copy()
-    for it in range(VERTEX_PIVOTS + 1):
-        RB = R[B].tocsc()
-        try:  # R_B^T f = g and R_B u = h: one LU of the square R_B (COLAMD)
-            lu = spla.splu(RB, permc_spec="COLAMD")
-        except RuntimeError:  # singular basis (degenerate positions)
-            return None
-
-        def fsolve(g, RB=RB, lu=lu):
-            x = lu.solve(g, trans="T")
-            for _ in range(2):
-                x += lu.solve(g - RB.T @ x, trans="T")
-            return x
-
-        def usolve(h, RB=RB, lu=lu):
-            x = lu.solve(h)
-            for _ in range(2):
-                x += lu.solve(h - RB @ x)
-            return x
-
-        fB = fsolve(-F)
-        uB = usolve(eps[B])
-        if not (np.all(np.isfinite(fB)) and np.all(np.isfinite(uB))):
-            return None
-        if fB.min(initial=0.0) < -STEP_RTOL * fscale:
-            return None  # not primal feasible: no simplex from here
-        f = np.zeros(m)
-        f[B] = np.maximum(fB, 0.0)
-        Ru = R @ uB
-        gaps = eps - Ru
-        gaps[B] = -np.inf
-        lscale = float(np.abs(eps).max()) + float(np.abs(Ru).max())
-        j = int(np.argmax(gaps))
-        if gaps[j] <= GAP_RTOL * lscale:
-            r = R.T @ f + F
-            s = float((abs(R.T) @ np.abs(f) + np.abs(F)).max())
-            return (f, uB) if float(np.abs(r).max()) <= VERTEX_RTOL * s else None
-        if it == VERTEX_PIVOTS:
-            return None
-        w = fsolve(R[j].toarray().ravel())  # f_B moves by -t w as f_j grows by t
-        pos = np.flatnonzero(w > 1e-14 * np.abs(w).max())
-        if pos.size == 0:
-            return None
-        k = pos[np.argmin(np.maximum(fB[pos], 0.0) / w[pos])]
-        B[np.flatnonzero(B)[k]] = False
-        B[j] = True
+    try:  # R_B^T f = g and R_B u = h: one LU of the square R_B (COLAMD)
+        lu = BasisLU(R, np.flatnonzero(B))
+        for it in range(VERTEX_PIVOTS + 1):
+            basic = lu.basic
+            fB = lu.solve_t(-F)
+            uB = lu.solve(eps[basic])
+            if not (np.all(np.isfinite(fB)) and np.all(np.isfinite(uB))):
+                return None
+            Ru = R @ uB
+            gaps = eps - Ru
+            gaps[basic] = -np.inf
+            if fB.min(initial=0.0) < -STEP_RTOL * fscale:
+                if it == VERTEX_PIVOTS:
+                    return None
+                # a dual simplex pivot: the most negative force leaves; f_k moves by
+                # -t alpha_j as f_j grows by t (alpha_j = R_j R_B^-1 e_k), so a
+                # contact with alpha_j < 0 enters, the least overlapping per unit
+                # (an overlap counts as 0: the ratio test of the dual simplex)
+                k = int(np.argmin(fB))
+                e = np.zeros(N)
+                e[k] = 1.0
+                alpha = R @ lu.solve(e)
+                alpha[basic] = 0.0
+                cand = np.flatnonzero(alpha < -1e-14 * np.abs(alpha).max(initial=0.0))
+                if cand.size == 0:
+                    return None
+                lu.replace(k, int(cand[np.argmin(np.maximum(-gaps[cand], 0.0) / -alpha[cand])]))
+                continue
+            f = np.zeros(m)
+            f[basic] = np.maximum(fB, 0.0)
+            lscale = float(np.abs(eps).max()) + float(np.abs(Ru).max())
+            j = int(np.argmax(gaps))
+            if gaps[j] <= GAP_RTOL * lscale:
+                r = R.T @ f + F
+                s = float((abs(R.T) @ np.abs(f) + np.abs(F)).max())
+                return (f, uB) if float(np.abs(r).max()) <= VERTEX_RTOL * s else None
+            if it == VERTEX_PIVOTS:
+                return None
+            w = lu.solve_t(R[j].toarray().ravel())  # f_B moves by -t w as f_j grows by t
+            pos = np.flatnonzero(w > 1e-14 * np.abs(w).max())
+            if pos.size == 0:
+                return None
+            lu.replace(int(pos[np.argmin(np.maximum(fB[pos], 0.0) / w[pos])]), j)
+    except RuntimeError:  # singular basis (degenerate positions)
+        return None
     return None  # pragma: no cover

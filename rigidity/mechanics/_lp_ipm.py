@@ -9,16 +9,20 @@ and its dual ``max -F . y`` s.t. ``R y + s = -eps``, ``s >= 0`` (``y = -u``,
 Mehrotra's starting point, separate primal and dual steps of 0.995 times the
 largest feasible one): each iteration factorises the ``N x N`` normal matrix
 ``R^T D R``, ``D = diag(f / lam)``, by CHOLMOD's supernodal Cholesky
-(``cvxopt.cholmod``; symbolic factorisation once) with a relative diagonal
-shift ``NORMAL_SHIFT``, and solves it twice.  That is the same Schur
-complement Clarabel factorises inside its ``N + m`` KKT system, at a third
-of the cost per iteration (CHOLMOD 0.03 s at 10^4 disks, 0.6 s at 10^5, one
-thread).
+(``cvxopt.cholmod``; symbolic factorisation once) with the smallest
+relative diagonal shift of ``NORMAL_SHIFTS`` that factorises, and solves it
+twice.  That is the same Schur complement Clarabel factorises inside its
+``N + m`` KKT system, at a third of the cost per iteration (CHOLMOD 0.03 s
+at 10^4 disks, 0.6 s at 10^5, one thread).
 
-Precision: the normal equations lose the primal residual near the end (it
-stalls near ``1e-7`` relative at 10^4 disks, ``1e-4`` at 10^5), so the method
-stops at a relative complementarity ``LP_COMP_TOL`` and dual residual
-``LP_GAP_TOL`` with a primal residual below ``LP_PRIMAL_TOL``; its point only
+Precision: each solve is off by about the shift times the step (late in the
+iteration its relative residual is ``1e-8 ... 3e-7`` at 10^5 disks with the
+shift ``1e-20``), and the primal residual stays near that error instead of
+falling to rounding (``1e-7 ... 1.4e-6`` relative at 10^5 disks; a shift of
+``1e-14`` would leave it at ``1e-5 ... 1e-4``, too coarse a point to name the
+vertex there).  The method stops at a relative
+complementarity ``LP_COMP_TOL`` and dual residual ``LP_GAP_TOL`` with a primal
+residual below ``LP_PRIMAL_TOL``; its point only
 *identifies* the closed contacts, and the exact basis solve and KKT test of
 :func:`rigidity.mechanics._contact_ipm.rigid` decide.  Anything else (no
 convergence in ``LP_MAXITER`` iterations, a failed factorisation, an
@@ -41,12 +45,15 @@ LP_GAP_TOL = 1e-8
 LP_PRIMAL_TOL = 1e-3
 #: at most this many iterations
 LP_MAXITER = 80
-#: the normal matrix gets ``NORMAL_SHIFT * max(diag)`` on its diagonal
-NORMAL_SHIFT = 1e-14
+#: the normal matrix gets ``shift * max(diag)`` on its diagonal, ``shift`` the
+#: first of these with which CHOLMOD's Cholesky succeeds (kept for the later
+#: iterations; none: :class:`IpmFailed`).  The shift sets the error of every
+#: solve and so the primal residual: ``1e-14`` leaves it at ``1e-5 ... 1e-4`` on
+#: 10^5 disks, a point that names no vertex there; ``1e-20`` at most ``1.4e-6``
+#: (``docs/contact_solver_scale.md``)
+NORMAL_SHIFTS = (1e-20, 1e-17, 1e-14, 1e-11)
 #: the fraction of the largest feasible step taken
 STEP_FRACTION = 0.995
-#: refinement steps of each normal-equation solve
-REFINE_STEPS = 0
 
 
 def available():
@@ -110,14 +117,22 @@ def normal_lp(R, eps, F, failed):
         M = spmatrix(matrix(np.ones(pattern.size)), rows, cols, (N, N))
         symbolic = cholmod.symbolic(M, uplo="L")
 
+        level = [0]  # index into NORMAL_SHIFTS, kept for the later iterations
+
         def factor(d):
             vals = P @ d
-            vals[diag] += NORMAL_SHIFT * max(float(vals[diag].max(initial=0.0)), 1.0)
-            M.V = matrix(vals)
-            try:
-                cholmod.numeric(M, symbolic)
-            except ArithmeticError:
-                raise failed("NotPositiveDefinite", 0) from None
+            base = vals[diag].copy()
+            top = max(float(base.max(initial=0.0)), 1.0)
+            while True:  # the smallest shift (from the current level up) that factorises
+                vals[diag] = base + NORMAL_SHIFTS[level[0]] * top
+                M.V = matrix(vals)
+                try:
+                    cholmod.numeric(M, symbolic)
+                    return
+                except ArithmeticError:
+                    if level[0] + 1 == len(NORMAL_SHIFTS):
+                        raise failed("NotPositiveDefinite", 0) from None
+                    level[0] += 1
 
         def solve(r):
             x = matrix(np.asarray(r, dtype=np.float64))
@@ -155,8 +170,6 @@ def normal_lp(R, eps, F, failed):
             def newton(rc, rp=rp, rd=rd, d=d, x=x, s=s):
                 g = rp + RT @ (d * rd - rc / s)
                 dy = solve(g)
-                for _ in range(REFINE_STEPS):  # against the unshifted R^T D R
-                    dy += solve(g - RT @ (d * (R @ dy)))
                 ds = rd - R @ dy
                 return (rc - x * ds) / s, dy, ds
 
