@@ -83,18 +83,38 @@ def draw_codes(rng, n, p_S, coin, codes):
         codes[i] = np.int8(u >= p_S) + np.int8(u >= coin)
 
 
+@jit(inline="always")
+def _pulled_load(c, cl, cr, up_v, up_ll, up_lr):
+    """The load ``(gx, by)`` of the site in column ``c`` (LL/LR neighbours
+    ``cl``, ``cr``) of a top-down build, before its weight: ``up_v[c]`` is the
+    V force of the site above it, ``up_lr[cl]`` and ``up_ll[cr]`` the LR and
+    LL forces of the two sites resting on it from the sides (0 for absent
+    bonds).  The terms are added in the order a top-down sweep pushing each
+    site's forces onto its lower neighbours would add them (V first, then
+    the lower column first), starting from 0.0: so the sums, rounding and
+    signed zeros included, are those of that push formulation."""
+    a = up_lr[cl]
+    b = up_ll[cr]
+    if cl < cr:
+        gx = (0.0 + a) - b
+        by = ((0.0 - up_v[c]) - 0.5 * a) - 0.5 * b
+    else:   # periodic wrap: column cr (0 or 1) is swept before cl
+        gx = (0.0 - b) + a
+        by = ((0.0 - up_v[c]) - 0.5 * b) - 0.5 * a
+    return gx, by
+
+
 def _packed(s, r, l):
     """Three small table positions (for S, R, L) in one int, 4 bits each."""
     return s | r << 4 | l << 8
 
 
-# Positions, in the per-site value table (0.0, A, B, -gx, gx, -0.0) of
-# build_kernel, of the force of each bond of a site in configuration S, R, L
-# (an absent bond gets 0.0; the V bond's position is the code itself) and of
-# the x push on its LR neighbour (-0.0 for an absent LR bond: an exact no-op
-# on the buffer, signed zeros included); read by shifts (:func:`_pick`), not
-# from arrays, so the selection costs no loads.
-_P_LL, _P_LR, _P_PUSH = _packed(1, 0, 3), _packed(2, 4, 0), _packed(2, 4, 5)
+# Positions, in the per-site value table (0.0, A, B, -gx, gx) of
+# :func:`_build_site`, of the force of each bond of a site in configuration S,
+# R, L (an absent bond gets 0.0; the V bond's position is the code itself)
+# and of its two stored forces; read by shifts (:func:`_pick`), not from
+# arrays, so the selection costs no loads and no branch on the random choice.
+_P_LL, _P_LR = _packed(1, 0, 3), _packed(2, 4, 0)
 _P_S0, _P_S1 = _packed(1, 1, 2), _packed(2, 4, 3)   # slots: S (LL, LR), R (V, LR), L (V, LL)
 
 
@@ -105,20 +125,20 @@ def _pick(packed, cfg):
 
 
 @jit(inline="always")
-def _build_site(i, c, cl, cr, row, low, rll, w, q, tie, tie_cfg, bx, by, v, config):
-    """One site of :func:`build_kernel`: its configuration from its code ``q``
-    and load (``bx``, ``by`` at ``row + c``, minus its weight ``w``), its
-    three candidate bond forces (0 for absent bonds) pushed onto the loads of
-    its lower neighbours (layer offsets ``low`` for V, ``rll`` for LL/LR);
-    the value table ``v`` (6,) then holds ``(0, A, B, -gx, gx, -0)``.
-    Returns ``(cfg, fv, fll, flr)``."""
-    gx = bx[row + c]
-    gy = by[row + c] - w
+def _build_site(c, cl, cr, w, q, tie, tie_cfg, up_v, up_ll, up_lr, v):
+    """One site of :func:`build_kernel`: its load (:func:`_pulled_load`,
+    minus its weight ``w``), its configuration from its code ``q`` and the
+    load's ``gx`` (integer arithmetic), its three candidate bond forces (0 for
+    absent bonds) picked from the value table ``v`` (5,) = ``(0, A, B, -gx,
+    gx)``, ``A = -gy - gx/2``, ``B = -gy + gx/2``, and written over the
+    column's entries of ``up_v``, ``up_ll``, ``up_lr`` (they become the forces
+    "from above" of the sites below).  Returns ``(cfg, fv, fll, flr)``."""
+    gx, by = _pulled_load(c, cl, cr, up_v, up_ll, up_lr)
+    gy = by - w
     pos = np.int64(gx > 0.0)
     neg = np.int64(gx < 0.0)
     on_tie = q if tie == 0 else tie_cfg
     cfg = (q != 0) * (pos + 2 * neg + (1 - pos - neg) * on_tie)
-    config[i] = cfg
     v[1] = -gy - 0.5 * gx   # A
     v[2] = -gy + 0.5 * gx   # B
     v[3] = -gx
@@ -126,12 +146,27 @@ def _build_site(i, c, cl, cr, row, low, rll, w, q, tie, tie_cfg, bx, by, v, conf
     fv = v[cfg]
     fll = v[_pick(_P_LL, cfg)]
     flr = v[_pick(_P_LR, cfg)]
-    by[low + c] -= fv
-    bx[rll + cl] -= fll
-    by[rll + cl] -= 0.5 * fll
-    bx[rll + cr] += v[_pick(_P_PUSH, cfg)]
-    by[rll + cr] -= 0.5 * flr
+    up_v[c] = fv
+    up_ll[c] = fll
+    up_lr[c] = flr
     return cfg, fv, fll, flr
+
+
+@jit
+def _build_layer_plain(k, W, codes, w, tie, tie_cfg, up_v, up_ll, up_lr, v, config, forces):
+    """Layer ``k`` of :func:`build_kernel` in the plain case (one weight
+    ``w``, bonds ``2 i, 2 i + 1``).  Returns its number of tensile forces."""
+    n_tensile = 0
+    for j in range(W):
+        c, cl, cr, _ = sweep_site(j, W, False)
+        i = k * W + c
+        cfg, fv, fll, flr = _build_site(c, cl, cr, w, np.int64(codes[i]), tie, tie_cfg,
+                                        up_v, up_ll, up_lr, v)
+        config[i] = cfg
+        n_tensile += (fv < 0.0) + (fll < 0.0) + (flr < 0.0)
+        forces[2 * i] = v[_pick(_P_S0, cfg)]
+        forces[2 * i + 1] = v[_pick(_P_S1, cfg)]
+    return n_tensile
 
 
 @jit
@@ -148,17 +183,22 @@ def build_kernel(H, W, codes, extra, first_bond, weight, config, forces, floor_l
     ``weight`` (N,) or (1,).  Writes ``config`` (N,), ``forces`` (M,) (the
     third bond of an extra site gets 0: the forces that decide the choice are
     those of the isostatic sub-network) and ``floor_load`` (W, 2), the scaled
-    loads passed to the floor.  Loads live in a rolling two-layer buffer.
-    The configuration is integer arithmetic and the forces are picked from a
-    small table by it (:func:`_build_site`), so no branch depends on the
-    random choices; the plain case (no extra bonds, bonds ``2 i, 2 i + 1``,
-    one weight) has its own loop.
-    Returns the number of tensile (negative) forces.
+    loads passed to the floor.  Returns the number of tensile (negative)
+    forces.
+
+    Each site *pulls* its load from the three forces of the sites resting on
+    it, kept per column in three rows of width W (:func:`_build_site`): no
+    read-modify-write of a load buffer, and the sums are those of pushing
+    the forces down site by site in the sweep's order (bit for bit).  The
+    configuration is integer arithmetic and the forces are picked from a
+    small table by it, so no branch depends on the random choices; the plain
+    case (no extra bonds, bonds ``2 i, 2 i + 1``, one weight) has its own
+    loop.  O(N) time, O(W) scratch.
     """
-    bx = np.zeros(2 * W)   # x and y loads of two layers, layer k at (k % 2) W
-    by = np.zeros(2 * W)
-    v = np.zeros(6)
-    v[5] = -0.0
+    up_v = np.zeros(W)    # per column: the forces of the last site built there
+    up_ll = np.zeros(W)
+    up_lr = np.zeros(W)
+    v = np.zeros(5)
     has_extra = extra.shape[0] > 0
     given_first = first_bond.shape[0] > 0
     per_site_w = weight.shape[0] > 1
@@ -166,41 +206,33 @@ def build_kernel(H, W, codes, extra, first_bond, weight, config, forces, floor_l
     tie_cfg = 0 if tie == 3 else tie
     n_tensile = 0
     for k in range(H - 1, -1, -1):
-        row = (k % 2) * W
-        low = ((k + 1) % 2) * W  # layer k - 1 (the floor when k == 0)
         if plain:
-            for j in range(W):
-                c, cl, cr, below = sweep_site(j, W, False)
-                i = k * W + c
-                cfg, fv, fll, flr = _build_site(i, c, cl, cr, row, low, low if below else row,
-                                                weight[0], np.int64(codes[i]), tie, tie_cfg,
-                                                bx, by, v, config)
-                n_tensile += (fv < 0.0) + (fll < 0.0) + (flr < 0.0)
-                forces[2 * i] = v[_pick(_P_S0, cfg)]
-                forces[2 * i + 1] = v[_pick(_P_S1, cfg)]
-        else:
-            for j in range(W):
-                c, cl, cr, below = sweep_site(j, W, False)
-                i = k * W + c
-                w = weight[i] if per_site_w else weight[0]
-                cfg, fv, fll, flr = _build_site(i, c, cl, cr, row, low, low if below else row,
-                                                w, np.int64(codes[i]), tie, tie_cfg, bx, by, v,
-                                                config)
-                n_tensile += (fv < 0.0) + (fll < 0.0) + (flr < 0.0)
-                b0 = first_bond[i] if given_first else 2 * i
-                if has_extra and extra[i]:
-                    forces[b0] = fv
-                    forces[b0 + 1] = fll
-                    forces[b0 + 2] = flr
-                else:
-                    forces[b0] = v[_pick(_P_S0, cfg)]
-                    forces[b0 + 1] = v[_pick(_P_S1, cfg)]
-        if k > 0:
-            bx[row:row + W] = 0.0
-            by[row:row + W] = 0.0
-    for c in range(W):
-        floor_load[c, 0] = bx[W + c]
-        floor_load[c, 1] = by[W + c]
+            n_tensile += _build_layer_plain(k, W, codes, weight[0], tie, tie_cfg, up_v, up_ll,
+                                            up_lr, v, config, forces)
+            continue
+        for j in range(W):
+            c, cl, cr, _ = sweep_site(j, W, False)
+            i = k * W + c
+            w = weight[i] if per_site_w else weight[0]
+            cfg, fv, fll, flr = _build_site(c, cl, cr, w, np.int64(codes[i]), tie, tie_cfg,
+                                            up_v, up_ll, up_lr, v)
+            config[i] = cfg
+            n_tensile += (fv < 0.0) + (fll < 0.0) + (flr < 0.0)
+            b0 = first_bond[i] if given_first else 2 * i
+            if has_extra and extra[i]:
+                forces[b0] = fv
+                forces[b0 + 1] = fll
+                forces[b0 + 2] = flr
+            else:
+                forces[b0] = v[_pick(_P_S0, cfg)]
+                forces[b0 + 1] = v[_pick(_P_S1, cfg)]
+    for c in range(W):   # the floor: layer -1, loaded by layer 0
+        if c % 2 == 1:
+            gx, by = _pulled_load(c, c - 1, c + 1 if c < W - 1 else 0, up_v, up_ll, up_lr)
+        else:            # an even floor site carries the V bond of layer 0 only
+            gx, by = 0.0, 0.0 - up_v[c]
+        floor_load[c, 0] = gx
+        floor_load[c, 1] = by
     return n_tensile
 
 
@@ -361,7 +393,10 @@ def quiet_layer(k, W, exponent, lsum_y, lsum, lmax_y, hist_layer, hmisc):
 def lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur, v):
     """Scaled displacements of layer ``k`` (into ``cur``) from those of layer
     ``k - 1`` (``prev``) on the perfect lattice; ``config[i - cfg_off]`` is
-    the code of site ``i``; ``v`` (5,) scratch (:func:`_solve_site`)."""
+    the code of site ``i``; ``v`` (5,) scratch (:func:`_solve_site`).
+    Returns the largest ``|X|``, ``|Y|`` of the layer (0.0 if all are 0; NaNs
+    are skipped), the maximum :func:`finish_layer` computes."""
+    m = 0.0
     for j in range(W):
         c, cl, cr, below = sweep_site(j, W, True)
         low = prev if below else cur  # holder of the LL/LR neighbours
@@ -378,6 +413,64 @@ def lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur, v):
                            low[cl, 1], low[cr, 0], low[cr, 1], dlv, dll, dlr, v)
         cur[c, 0] = X
         cur[c, 1] = Y
+        m = max(m, abs(X), abs(Y))
+    return m
+
+
+@jit
+def close_layer(cur, k, W, e, m, scaled, full, MX, MY, exponent, lsum_y, lsum, lmax_y,
+                field, dx, dy):
+    """:func:`finish_layer` and :func:`field_layer` in one pass over the layer,
+    the same values bit for bit, given the layer's maximum ``m`` (from
+    :func:`lattice_layer`): rescale ``cur`` (if ``scaled``), record the
+    exponent and the sums, store the mantissas if ``full`` and the physical
+    field if ``field``.  Returns the new exponent."""
+    mode = 0   # 0: no rescaling, 1: by the power of two f, 2: by ldexp
+    sh = 0
+    f = 1.0
+    if scaled and m > 0.0:
+        sh = math.frexp(m)[1]
+        if -1000 < sh < 1000:   # a power of two: the product is ldexp, rounding included
+            f = math.ldexp(1.0, -sh)
+            mode = 1
+        else:
+            mode = 2
+        e += sh
+    exponent[k] = e
+    simple = -1022 <= e <= 1023
+    g = math.ldexp(1.0, e) if simple else 1.0
+    sy = 0.0
+    sd = 0.0
+    my = 0.0
+    base = k * W
+    for c in range(W):
+        x = cur[c, 0]
+        y = cur[c, 1]
+        if mode == 1:
+            x *= f
+            y *= f
+        elif mode == 2:
+            x = math.ldexp(x, -sh)
+            y = math.ldexp(y, -sh)
+        cur[c, 0] = x
+        cur[c, 1] = y
+        sy += y * y
+        sd += (4.0 / 3.0) * x * x + y * y
+        my = max(my, abs(y))
+        if full:
+            MX[base + c] = x
+            MY[base + c] = y
+        if field:
+            if simple:
+                dy[base + c] = y * g
+                dx[base + c] = (x * g) / _HALF_SQRT3
+            else:
+                dy[base + c] = scaled_value(y, e)
+                dx[base + c] = scaled_value(x, e) / _HALF_SQRT3
+    lsum_y[k] = sy
+    lsum[k] = sd
+    lmax_y[k] = my
+    return e
 
 
 @jit
@@ -413,10 +506,9 @@ def response_layers(k_lo, k_hi, W, config, cfg_off, site, direction, dl, scaled,
                     a[k * W:(k + 1) * W] = 0.0
             continue
         # the floor and the layers below the perturbation are 0: prev is then 0
-        lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur, v)
-        e = finish_layer(cur, k, W, e, scaled, full, MX, MY, exponent, lsum_y, lsum, lmax_y)
-        if field:
-            field_layer(k, W, MX, MY, e, dx, dy, _HALF_SQRT3)
+        m = lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur, v)
+        e = close_layer(cur, k, W, e, m, scaled, full, MX, MY, exponent, lsum_y, lsum, lmax_y,
+                        field, dx, dy)
         bin_chosen(cur, k, W, e, hist_layer, edges, hpos, hneg, hmisc)
         prev, cur = cur, prev
         n += 1
