@@ -27,6 +27,7 @@ import numpy as np
 
 from granular import TriangularPile
 from granular.model import _lattice_kernels as K
+from granular.model import _lattice_response as P
 
 
 def cpu_min(fn, repeats):
@@ -58,7 +59,7 @@ def bench(H, repeats):
                               repeats),
         "build_kernel": cpu_min(lambda: K.build_kernel(H, W, codes, e0, f0, w, cfg, forces,
                                                        floor, 0), repeats),
-        "response_kernel_full": cpu_min(lambda: K.response_kernel(
+        "response_kernel_full": cpu_min(lambda: P.response_kernel(
             H, W, conf, 0, 1, 1.0, True, True, MX, MY, ex, s1, s2, s3, hl, ed, z, z, hm,
             dx, dy), repeats),
         "TriangularPile": cpu_min(lambda: TriangularPile(H, seed=0), repeats),

@@ -13,8 +13,8 @@
   piles restricted to the stretched bond's overconstrained region;
 * :mod:`~granular.model.point_loads` -- the forces of a point overload.
 
-Private: the compiled kernels (``_lattice_kernels``, ``_geometry_kernels``,
-``_lean_kernels``), the exact rational pile (``_rational``) and the dispatch
+Private: the compiled kernels (``_lattice_kernels``, ``_lattice_response``,
+``_geometry_kernels``, ``_lean_kernels``), the exact rational pile (``_rational``) and the dispatch
 behind :meth:`TriangularPile.response` (``_response_dispatch``).
 """
 

@@ -26,14 +26,8 @@ import numpy as np
 
 from rigidity.jit import jit
 
-from ._lattice_kernels import (
-    bin_chosen,
-    bond_slot,
-    finish_layer,
-    lower_site,
-    quiet_layer,
-    srl_choice,
-)
+from ._lattice_kernels import bond_slot, lower_site, srl_choice
+from ._lattice_response import bin_chosen, finish_layer, quiet_layer
 from .sweep import sweep_site
 
 
@@ -160,9 +154,9 @@ def response_generic_kernel(H, W, P, config, site, direction, dl, scaled, full, 
     geometry: each site's two support bonds give ``E . (U_i - U_j) = dl_b``
     with ``E = -a`` (upward scaled unit vector), a 2x2 solve per site.
     Scaling, outputs and the rolling layers as
-    :func:`granular.model._lattice_kernels.response_kernel` (``lsum`` uses the
+    :func:`granular.model._lattice_response.response_kernel` (``lsum`` uses the
     physical ``|du|^2 = 4/3 X^2 + Y^2``), P_h of the layers ``hist_layer``
-    binned on the fly (:func:`granular.model._lattice_kernels.bin_layer`)."""
+    binned on the fly (:func:`granular.model._lattice_response.bin_layer`)."""
     prev = np.zeros((W, 2))
     cur = np.zeros((W, 2))
     k0 = site // W

@@ -15,7 +15,7 @@ Conventions
   2**exponent[layer]`` without forming ``dy``, so ``|dy|`` far beyond float64
   is fine.  ``ln |dy| = log(|ldexp(m, e)|)`` if ``-1000 < e < 1000``, else
   ``log(|m|) + e ln 2``; one numba kernel
-  (:func:`granular.model._lattice_kernels.bin_layer`) does this for full fields and
+  (:func:`granular.model._lattice_response.bin_layer`) does this for full fields and
   inside the streaming propagation, so both give the same counts.  Bins are
   half-open ``[a, b)`` except the last, ``[a, b]`` (as :func:`numpy.histogram`).
 * Positive and negative ``dy`` are counted separately; exact zeros, values
@@ -35,7 +35,7 @@ from rigidity.arrays import readonly as _ro
 from rigidity.exceptions import InvalidInputError, InvalidNetworkTypeError, RigidityError
 
 from .._validation import check_edges, check_heights
-from . import _lattice_kernels
+from . import _lattice_response
 from .response import Response
 
 __all__ = ["DEFAULT_LOG_BINS", "DisplacementHistogram", "DisplacementHistogramEnsemble",
@@ -93,7 +93,7 @@ class DisplacementHistogram:
 
     @classmethod
     def _from_kernel(cls, heights, edges, hpos, hneg, hmisc, n_samples=1):
-        """From the arrays filled by :func:`granular.model._lattice_kernels.bin_layer`."""
+        """From the arrays filled by :func:`granular.model._lattice_response.bin_layer`."""
         return cls(heights, edges, _ro(hpos), _ro(hneg), _ro(hmisc[:, 0].copy()),
                    _ro(hmisc[:, 1:3].copy()), _ro(hmisc[:, 3:5].copy()),
                    _ro(hmisc[:, 5].copy()), n_samples)
@@ -202,7 +202,7 @@ class DisplacementHistogramEnsemble:
                            else response.dy_mantissa, dtype=float)
             expo = response.exponent if response.dy_mantissa is not None else None
             for j, k in enumerate(layers.tolist()):
-                _lattice_kernels.bin_layer(np.array(m[k * W:(k + 1) * W]),
+                _lattice_response.bin_layer(np.array(m[k * W:(k + 1) * W]),
                                         0 if expo is None else int(expo[k]), self._kedges, j,
                                         self._pos, self._neg, self._misc)
         else:

@@ -12,7 +12,7 @@ with the same integer seed, with the same S/R/L codes, but:
   output per double), the loads live in the two-layer buffer of the
   top-down build and the forces are not stored;
 * **streaming responses**: :meth:`LeanPile.response` propagates bottom-up
-  with two rolling layers (:func:`granular.model._lattice_kernels.response_layers`),
+  with two rolling layers (:func:`granular.model._lattice_response.response_layers`),
   so ``dy`` is None and only the per-layer summaries (``log_Dy``,
   ``layer_log_max_dy``, ...) and, if asked for, P_h at chosen heights
   (:attr:`Response.histogram`) are returned.
@@ -48,7 +48,7 @@ from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
 from rigidity.memory import check_memory
 
 from .._validation import check_bond_index, check_pile_size, check_response_args
-from . import _lattice_kernels, _lean_kernels
+from . import _lattice_kernels, _lattice_response, _lean_kernels
 from .propagation import histogram_arrays, response_from_kernel
 
 __all__ = ["LeanPile"]
@@ -294,14 +294,14 @@ class LeanPile:
         args = (site, d, float(dl), scaled, False, none, none, prev, cur)
         tail = (expo, lsy, ls, lmy, layers, edges, hpos, hneg, hmisc, none, none)
         if self._config is not None:
-            _lattice_kernels.response_layers(0, H, W, self._config, 0, *args, 0, *tail)
+            _lattice_response.response_layers(0, H, W, self._config, 0, *args, 0, *tail)
         else:
             scratch = np.empty(self._B * W, dtype=np.int8)
             e = 0
             for j in range(self._ckpt.shape[0]):
                 k_lo, k_hi = self._block_codes(j, scratch)
-                e = _lattice_kernels.response_layers(k_lo, k_hi, W, scratch, k_lo * W, *args, e,
-                                                  *tail)
+                e = _lattice_response.response_layers(k_lo, k_hi, W, scratch, k_lo * W, *args,
+                                                      e, *tail)
         return response_from_kernel(H, W, int(bond), precision, True, grow_threshold, dl, expo,
                                     lsy, ls, lmy, hist=hist, base_layer=site // W)
 

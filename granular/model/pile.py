@@ -461,7 +461,7 @@ class TriangularPile:
         from those of their lower ends (``e . (u_i - u_j) = dl_b``, ``e`` the
         unit vector from the lower end up), solved layer by layer from the
         floor (fixed) up: O(N) time.  Scale: see
-        :func:`granular.model._lattice_kernels.response_kernel`.  ``O_v > 0``
+        :func:`granular.model._lattice_response.response_kernel`.  ``O_v > 0``
         (``precision="float"``, non-streaming): a mismatch ``+dl`` on
         ``bond`` (its rest length grows by ``dl``), solved on ``bond``'s
         overconstrained region and kinematically elsewhere

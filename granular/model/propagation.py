@@ -16,7 +16,7 @@ import numpy as np
 from rigidity.arrays import readonly as _ro
 from rigidity.exceptions import InvalidNetworkError
 
-from . import _geometry_kernels, _lattice_kernels
+from . import _geometry_kernels, _lattice_response
 from .response import Response, _log_or_ninf, _logsum, classify_growth
 
 __all__ = ["propagated_response", "response_from_kernel", "histogram_arrays",
@@ -103,7 +103,7 @@ def response_from_kernel(H, W, bond, precision, streaming, grow_threshold, dl, e
         dy[HW:] = 0.0
         dx[HW:] = 0.0
         # ldexp(mantissa, exponent of its layer), then dx / (sqrt(3)/2), in one compiled pass
-        _lattice_kernels.field_from_mantissas(H, W, MX, MY, expo, dx, dy, _HALF_SQRT3)
+        _lattice_response.field_from_mantissas(H, W, MX, MY, expo, dx, dy, _HALF_SQRT3)
         dy, dx = _ro(dy), _ro(dx)
         MX, MY = _ro(MX), _ro(MY)
     else:
@@ -149,8 +149,8 @@ def propagated_response(H, W, config, bond, site, direction, dl, precision, stre
         for a in (MX, MY, dx, dy):
             a[H * W:] = 0.0   # the floor
         field = (dx, dy)
-        _lattice_kernels.response_kernel(H, W, config, site, direction, float(dl), scaled, full,
-                                         MX, MY, expo, lsy, ls, lmy, layers, edges, hpos, hneg,
+        _lattice_response.response_kernel(H, W, config, site, direction, float(dl), scaled, full,
+                                          MX, MY, expo, lsy, ls, lmy, layers, edges, hpos, hneg,
                                          hmisc, *field)
         field = field if full else None
     else:

@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 
 from granular import TriangularPile
 from granular.model import _lattice_kernels as K
+from granular.model import _lattice_response as P
 from granular.testing import pile_parameters
 from rigidity.testing.strategies import budget
 from tests.naive import ldexp_exact, srl_codes
@@ -92,7 +93,7 @@ def test_fused_field_equals_the_field_of_the_mantissas(params, precision, dl, da
         assert _bits(a[:k0 * W]) == _bits(np.zeros(k0 * W))
         assert _bits(a[H * W:]) == _bits(np.zeros(W))
     dx, dy = np.full((H + 1) * W, 7.0), np.full((H + 1) * W, 7.0)
-    K.field_from_mantissas(H, W, r.dx_mantissa, r.dy_mantissa, r.exponent, dx, dy, HALF_SQRT3)
+    P.field_from_mantissas(H, W, r.dx_mantissa, r.dy_mantissa, r.exponent, dx, dy, HALF_SQRT3)
     HW = H * W
     assert _bits(r.dy[:HW]) == _bits(dy[:HW]) and _bits(r.dx[:HW]) == _bits(dx[:HW])
     assert np.all(r.dy[HW:] == 0.0) and np.all(r.dx[HW:] == 0.0)

@@ -10,7 +10,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from granular.model import _lattice_kernels as K
+from granular.model import _lattice_response as K
 from tests.naive import ldexp_exact
 
 HALF_SQRT3 = math.sqrt(3.0) / 2.0
