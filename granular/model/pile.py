@@ -48,6 +48,7 @@ import numpy as np
 
 from granular._validation import check_pile_memory
 from rigidity import Network, solve_elastic
+from rigidity.arrays import fresh as _fresh
 from rigidity.arrays import readonly as _ro
 from rigidity.exceptions import InvalidNetworkError, RigidityError
 
@@ -209,7 +210,7 @@ class TriangularPile:
         rng = np.random.default_rng(seed)
         self._spos, self.radii, self.perturbation, self.polydispersity = site_geometry(
             geometry, H, W, rng, perturbation, polydispersity, radii)
-        config = np.empty(N, dtype=np.int8)
+        config = _fresh(N, np.int8)   # written once: huge pages where possible
         if self._spos is None:   # the uniforms' classes, drawn into config (see build_kernel)
             u = None
             _lattice_kernels.draw_codes(rng, N, self.p_S, self.p_S + 0.5 * (1.0 - self.p_S),
@@ -225,7 +226,7 @@ class TriangularPile:
             extra = np.zeros(0, dtype=bool)
             first = np.zeros(0, dtype=np.int64)
             m = 2 * N
-        forces = np.empty(m)
+        forces = _fresh(m)
         floor = np.empty((W, 2))
         self._force_tol = None
         self.n_tensile_undecided = 0

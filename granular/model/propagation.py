@@ -13,6 +13,7 @@ import sys
 
 import numpy as np
 
+from rigidity.arrays import fresh as _fresh
 from rigidity.arrays import readonly as _ro
 from rigidity.exceptions import InvalidNetworkError
 
@@ -144,8 +145,9 @@ def propagated_response(H, W, config, bond, site, direction, dl, precision, stre
     scaled = precision == "float"
     field = None
     if positions is None:
-        # the lattice kernel writes every pile entry of MX, MY, dx, dy (no memset)
-        MX, MY, dx, dy = (np.empty(n_sites if full else 0) for _ in range(4))
+        # the lattice kernel writes every pile entry of MX, MY, dx, dy (no memset), each
+        # once: fresh() gives them huge pages where it can (a fault per 2 MiB, not 4 KiB)
+        MX, MY, dx, dy = (_fresh(n_sites if full else 0) for _ in range(4))
         for a in (MX, MY, dx, dy):
             a[H * W:] = 0.0   # the floor
         field = (dx, dy)
