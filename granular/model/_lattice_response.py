@@ -164,26 +164,37 @@ def _interleave(ev, od, h, out, base):
 
 
 @jit
-def _interleave_scaled(ev, od, h, g, div, out, base):
-    """:func:`_interleave` of ``(v * g) / div`` (``g`` a power of two)."""
+def _interleave_scaled(ev, od, h, g, out, base):
+    """:func:`_interleave` of ``v * g`` (``g`` a power of two)."""
     for j in range(h):
-        out[base + 2 * j] = (ev[j] * g) / div
-        out[base + 2 * j + 1] = (od[j] * g) / div
+        out[base + 2 * j] = ev[j] * g
+        out[base + 2 * j + 1] = od[j] * g
 
 
 @jit
-def _store_rows(cex, cey, cox, coy, h, base, MX, MY, field, e, dx, dy):
+def _interleave_divided(ev, od, h, g, div, out, base, te, to):
+    """:func:`_interleave` of ``(v * g) / div``: the divisions first, at unit
+    stride into the scratch rows ``te``, ``to`` (h,) (they vectorise there),
+    then the copies."""
+    for j in range(h):
+        te[j] = (ev[j] * g) / div
+        to[j] = (od[j] * g) / div
+    _interleave(te, to, h, out, base)
+
+
+@jit
+def _store_rows(cex, cey, cox, coy, h, base, MX, MY, field, e, dx, dy, te, to):
     """Interleave the rows into the mantissas ``MX``, ``MY`` from ``base`` on
     and, if ``field``, the physical field (:func:`field_layer`'s values: ``y
-    2**e``, ``(x 2**e) / (sqrt(3)/2)``; ``(v * 2**e) / 1.0`` is ``v * 2**e``)."""
+    2**e``, ``(x 2**e) / (sqrt(3)/2)``); ``te``, ``to`` (h,) scratch."""
     _interleave(cex, cox, h, MX, base)
     _interleave(cey, coy, h, MY, base)
     if not field:
         return
     if -1022 <= e <= 1023:
         g = math.ldexp(1.0, e)
-        _interleave_scaled(cey, coy, h, g, 1.0, dy, base)
-        _interleave_scaled(cex, cox, h, g, _HALF_SQRT3, dx, base)
+        _interleave_scaled(cey, coy, h, g, dy, base)
+        _interleave_divided(cex, cox, h, g, _HALF_SQRT3, dx, base, te, to)
     else:
         for j in range(h):
             dy[base + 2 * j] = scaled_value(cey[j], e)
@@ -235,6 +246,8 @@ def response_layers(k_lo, k_hi, W, config, cfg_off, site, direction, dl, scaled,
     rows = np.empty((8, h))   # p_ex, p_ey, p_ox, p_oy, c_ex, c_ey, c_ox, c_oy
     mrow = np.empty(h)
     ybuf = np.empty(W)
+    te = np.empty(h)   # scratch of the field's divisions
+    to = np.empty(h)
     for j in range(h):
         rows[0, j] = prev[2 * j, 0]
         rows[1, j] = prev[2 * j, 1]
@@ -276,7 +289,7 @@ def response_layers(k_lo, k_hi, W, config, cfg_off, site, direction, dl, scaled,
         lsum[k] = sd
         lmax_y[k] = my
         if full:
-            _store_rows(cex, cey, cox, coy, h, k * W, MX, MY, field, e, dx, dy)
+            _store_rows(cex, cey, cox, coy, h, k * W, MX, MY, field, e, dx, dy, te, to)
         if hist_layer.shape[0] > 0:
             _bin_rows(k, W, e, cey, coy, ybuf, hist_layer, edges, hpos, hneg, hmisc)
         p = q
