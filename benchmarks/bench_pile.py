@@ -15,7 +15,9 @@ What is measured (one core, wall time, median of ``--repeats`` after a warm-up):
   (``log_Dy``: accumulated per layer inside the response kernel, so its cost
   is in the response times; the value is printed), and
   ``displacement_histogram`` at heights 0, H/4, H/2, H-1;  ``total`` = build
-  + full response + P_h (target < 0.3 s at H = 2000);
+  + full response + P_h (target < 0.3 s at H = 2000), and the process CPU
+  time of build + full response (its median is printed beside the wall-time
+  target of 0.15 s at H = 2000);
 * against a plain-numpy prototype (:func:`numpy_build`,
   :func:`numpy_response`: the same formulas vectorised over the W/2 sites of
   a half-level) at ``--numpy-H`` (default 500): build + full response of
@@ -78,18 +80,24 @@ def warm_up():
 
 
 def bench(H, repeats):
-    rows = {k: [] for k in ("build", "response", "streaming", "P_h", "total")}
+    rows = {k: [] for k in ("build", "response", "streaming", "P_h", "total",
+                            "build_response_cpu")}
     log_dy = []
     heights = sorted({0, H // 4, H // 2, H - 1})
     for s in range(repeats):
+        c0 = time.process_time()
         tb, pile = timed(lambda: TriangularPile(H, seed=s))
+        cb = time.process_time() - c0
         b = first_growing(pile)
+        c0 = time.process_time()
         tr, r = timed(lambda pile=pile, b=b: pile.response(b))
+        rows["build_response_cpu"].append(cb + time.process_time() - c0)
         ts, rs = timed(lambda pile=pile, b=b: pile.response(b, streaming=True))
         th, _ = timed(lambda r=r: displacement_histogram(r, heights))
         assert rs.log_Dy == r.log_Dy
         log_dy.append(r.log_Dy)
-        for k, v in zip(rows, (tb, tr, ts, th, tb + tr + th)):
+        for k, v in zip(("build", "response", "streaming", "P_h", "total"),
+                        (tb, tr, ts, th, tb + tr + th)):
             rows[k].append(v)
         del pile, r, rs
     out = {k: statistics.median(v) for k, v in rows.items()}
@@ -297,7 +305,8 @@ def main(argv=None):
               f"({big[0]['total']:.3f} s)")
         br = big[0]["build"] + big[0]["response"]
         print(f"target H = 2000 build + one response <= 0.15 s: "
-              f"{'met' if br <= 0.15 else 'NOT met'} ({br:.3f} s)")
+              f"{'met' if br <= 0.15 else 'NOT met'} ({br:.3f} s); CPU time "
+              f"{big[0]['build_response_cpu']:.3f} s (median of the sums)")
     res["numpy"] = []
     for H in a.numpy_H:
         r = bench_numpy(H, a.repeats)
