@@ -18,6 +18,8 @@ import math
 
 import numpy as np
 
+from rigidity.jit import bits_float as _float
+from rigidity.jit import float_bits as _bits
 from rigidity.jit import jit
 
 from .sweep import sweep_site
@@ -152,20 +154,107 @@ def _build_site(c, cl, cr, w, q, tie, tie_cfg, up_v, up_ll, up_lr, v):
     return cfg, fv, fll, flr
 
 
+@jit(inline="always")
+def _plain_site(q, a, b, up, wrap, w, tie, tie_cfg):
+    """One site of the plain build: :func:`_build_site`'s values (the same
+    operations in the same order) with the forces selected by masking their
+    bits with the configuration (all-ones or zero masks: exact, signed zeros
+    included; no branch and no value table).  ``a``, ``b``, ``up``: the LR
+    force of the LL neighbour above, the LL force of the LR neighbour above
+    and the V force of the site above; ``wrap``: the periodic seam
+    (:func:`_pulled_load`'s other order).  Returns ``(cfg, fv, fll, flr,
+    slot0, slot1)``."""
+    if wrap:
+        gx = (0.0 - b) + a
+        by = ((0.0 - up) - 0.5 * b) - 0.5 * a
+    else:
+        gx = (0.0 + a) - b
+        by = ((0.0 - up) - 0.5 * a) - 0.5 * b
+    gy = by - w
+    pos = np.int64(gx > 0.0)
+    neg = np.int64(gx < 0.0)
+    on_tie = q if tie == 0 else tie_cfg
+    cfg = (q != 0) * (pos + 2 * neg + (1 - pos - neg) * on_tie)
+    ia = _bits(-gy - 0.5 * gx)   # A
+    ib = _bits(-gy + 0.5 * gx)   # B
+    ig = _bits(gx)
+    ing = _bits(-gx)
+    ms = -np.int64(cfg == 0)
+    mr = -np.int64(cfg == 1)
+    ml = -np.int64(cfg == 2)
+    fv = _float((ia & mr) | (ib & ml))                  # S: +0.0
+    fll = _float((ia & ms) | (ing & ml))                # R: +0.0
+    flr = _float((ib & ms) | (ig & mr))                 # L: +0.0
+    s0 = _float((ia & ~ml) | (ib & ml))                 # slots as _P_S0, _P_S1
+    s1 = _float((ib & ms) | (ig & mr) | (ing & ml))
+    return cfg, fv, fll, flr, s0, s1
+
+
+@jit(inline="always")
+def _plain_one(config, forces, i, j, jl, jr, wrap, w, tie, tie_cfg, up_v, up_ll, up_lr, left,
+               right):
+    """Site ``i`` (position ``j`` of its half-layer) of :func:`_plain_half`."""
+    cfg, fv, fll, flr, s0, s1 = _plain_site(np.int64(config[i]), left[jl], right[jr], up_v[j],
+                                            wrap, w, tie, tie_cfg)
+    config[i] = cfg
+    up_v[j] = fv
+    up_ll[j] = fll
+    up_lr[j] = flr
+    forces[2 * i] = s0
+    forces[2 * i + 1] = s1
+    return (fv < 0.0) + (fll < 0.0) + (flr < 0.0)
+
+
 @jit
-def _build_layer_plain(k, W, codes, w, tie, tie_cfg, up_v, up_ll, up_lr, v, config, forces):
-    """Layer ``k`` of :func:`build_kernel` in the plain case (one weight
-    ``w``, bonds ``2 i, 2 i + 1``).  Returns its number of tensile forces."""
+def _plain_half(config, forces, base, off, h, w, tie, tie_cfg, up_v, up_ll, up_lr, left, right):
+    """One half-layer of the plain build: the sites ``c = 2 j + off`` (``j <
+    h``) of the layer whose site 0 is ``base``.  ``up_v``, ``up_ll``,
+    ``up_lr`` (h,): the forces of the sites above these columns (replaced by
+    theirs); ``left``, ``right``: the LR and LL force rows of the other
+    parity, read at ``j - 1 + off`` and ``j + off`` (periodic).  The site on
+    the periodic seam (``j = h - 1`` for odd columns, 0 for even) is done
+    apart.  Returns the number of tensile forces."""
     n_tensile = 0
-    for j in range(W):
-        c, cl, cr, _ = sweep_site(j, W, False)
-        i = k * W + c
-        cfg, fv, fll, flr = _build_site(c, cl, cr, w, np.int64(codes[i]), tie, tie_cfg,
-                                        up_v, up_ll, up_lr, v)
-        config[i] = cfg
-        n_tensile += (fv < 0.0) + (fll < 0.0) + (flr < 0.0)
-        forces[2 * i] = v[_pick(_P_S0, cfg)]
-        forces[2 * i + 1] = v[_pick(_P_S1, cfg)]
+    if off == 1:
+        for j in range(h - 1):
+            n_tensile += _plain_one(config, forces, base + 2 * j + 1, j, j, j + 1, False, w, tie,
+                                    tie_cfg, up_v, up_ll, up_lr, left, right)
+        n_tensile += _plain_one(config, forces, base + 2 * h - 1, h - 1, h - 1, 0, True, w, tie,
+                                tie_cfg, up_v, up_ll, up_lr, left, right)
+    else:
+        n_tensile += _plain_one(config, forces, base, 0, h - 1, 0, True, w, tie, tie_cfg, up_v,
+                                up_ll, up_lr, left, right)
+        for j in range(1, h):
+            n_tensile += _plain_one(config, forces, base + 2 * j, j, j - 1, j, False, w, tie,
+                                    tie_cfg, up_v, up_ll, up_lr, left, right)
+    return n_tensile
+
+
+@jit
+def _build_plain(H, W, config, w, tie, tie_cfg, up_v, up_ll, up_lr, forces):
+    """The layers of :func:`build_kernel` in the plain case (one weight ``w``,
+    bonds ``2 i, 2 i + 1``; the codes are read from ``config`` and replaced
+    by the configurations), the forces from above kept in six rows of W / 2
+    by column parity (each half-layer reads them at unit stride).  On return
+    ``up_v``, ``up_ll``, ``up_lr`` (W,) hold the forces of layer 0 per
+    column.  Returns the number of tensile forces."""
+    h = W // 2
+    rows = np.zeros((6, h))   # V, LL, LR of the even columns, then of the odd ones
+    n_tensile = 0
+    for k in range(H - 1, -1, -1):
+        # odd columns 2 j + 1 first: LL above = even column 2 j, LR above = 2 j + 2
+        n_tensile += _plain_half(config, forces, k * W, 1, h, w, tie, tie_cfg, rows[3], rows[4],
+                                 rows[5], rows[2], rows[1])
+        # then the even ones 2 j: LL above = odd column 2 j - 1, LR above = 2 j + 1
+        n_tensile += _plain_half(config, forces, k * W, 0, h, w, tie, tie_cfg, rows[0], rows[1],
+                                 rows[2], rows[5], rows[4])
+    for j in range(h):
+        up_v[2 * j] = rows[0, j]
+        up_ll[2 * j] = rows[1, j]
+        up_lr[2 * j] = rows[2, j]
+        up_v[2 * j + 1] = rows[3, j]
+        up_ll[2 * j + 1] = rows[4, j]
+        up_lr[2 * j + 1] = rows[5, j]
     return n_tensile
 
 
@@ -193,7 +282,8 @@ def build_kernel(H, W, codes, extra, first_bond, weight, config, forces, floor_l
     configuration is integer arithmetic and the forces are picked from a
     small table by it, so no branch depends on the random choices; the plain
     case (no extra bonds, bonds ``2 i, 2 i + 1``, one weight) has its own
-    loop.  O(N) time, O(W) scratch.
+    loops (:func:`_build_plain`: parity-split rows, forces selected by bit
+    masks).  O(N) time, O(W) scratch.
     """
     up_v = np.zeros(W)    # per column: the forces of the last site built there
     up_ll = np.zeros(W)
@@ -205,11 +295,14 @@ def build_kernel(H, W, codes, extra, first_bond, weight, config, forces, floor_l
     plain = not (has_extra or given_first or per_site_w)
     tie_cfg = 0 if tie == 3 else tie
     n_tensile = 0
+    if plain:
+        if codes.ctypes.data != config.ctypes.data:
+            config[:] = codes
+        n_tensile = _build_plain(H, W, config, weight[0], tie, tie_cfg, up_v, up_ll, up_lr,
+                                 forces)
     for k in range(H - 1, -1, -1):
         if plain:
-            n_tensile += _build_layer_plain(k, W, codes, weight[0], tie, tie_cfg, up_v, up_ll,
-                                            up_lr, v, config, forces)
-            continue
+            break
         for j in range(W):
             c, cl, cr, _ = sweep_site(j, W, False)
             i = k * W + c
