@@ -51,7 +51,8 @@ def fresh(n, dtype=np.float64) -> np.ndarray:
     memory, whose faults dominate a large array that is written once (about
     2.5 us a 4 KiB fault against about 0.1 ms a 2 MiB one).  Mappings are
     pooled, up to 64 MiB in all: a mapping of the right length that no array
-    or view uses any more (CPython reference count) is handed out again,
+    or view uses any more (its reference count, against that of an object
+    only a list refers to, measured the same way) is handed out again,
     already faulted in, so a loop that builds and drops arrays of the same
     sizes pays no faults and no zeroing; pooled memory stays resident until
     reused or :func:`release_pool`.  Larger mappings are released when their
@@ -104,13 +105,21 @@ def fresh(n, dtype=np.float64) -> np.ndarray:
         return np.frombuffer(m, dtype, int(n))
 
 
+def _counts(items):
+    """The reference counts of ``items``' elements, as seen from here (the
+    interpreter's own temporary references included)."""
+    return [sys.getrefcount(x) for x in items]
+
+
+_UNUSED = _counts([object()])[0]   # the count of an object only a list refers to
+
+
 def _reusable(size):
-    """A pooled mapping of ``size`` bytes that no array uses any more (its
-    only references: the pool's list, the loop variable and
-    :func:`sys.getrefcount`'s argument; every array or view of it holds one
+    """A pooled mapping of ``size`` bytes that no array uses any more (only
+    the pool refers to it: every array or view of it holds a reference
     more), or None."""
-    for m in _pool:
-        if len(m) == size and sys.getrefcount(m) == 3:
+    for m, c in zip(_pool, _counts(_pool)):
+        if c == _UNUSED and len(m) == size:
             return m
     return None
 
@@ -118,11 +127,13 @@ def _reusable(size):
 def _keep(m):
     """Pool the new mapping ``m`` if the pool, after dropping unused mappings
     (oldest first) while it is over :data:`_POOL_BYTES`, has room for it."""
+    used = [c > _UNUSED for c in _counts(_pool)]
     total = sum(len(x) for x in _pool)
     j = 0
     while total + len(m) > _POOL_BYTES and j < len(_pool):
-        if sys.getrefcount(_pool[j]) == 2:   # the list and the argument: unused
-            total -= len(_pool.pop(j))       # unmapped with its last reference
+        if not used[j]:
+            total -= len(_pool.pop(j))   # unmapped with its last reference
+            used.pop(j)
         else:
             j += 1
     if total + len(m) <= _POOL_BYTES:
