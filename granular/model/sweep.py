@@ -18,12 +18,14 @@ parity first and the other second:
 
 :func:`sweep_site` gives the ``j``-th site of that order.  It is compiled
 inline into each kernel (``inline="always"``), so the sweep is written once
-and costs what the hand-written double loop costs.  The one exception is the
-float response on the perfect lattice
-(:func:`granular.model._lattice_response.lattice_halves`): it runs the same
-upward order on a layer held split by column parity (two unit-stride loops,
-so that they vectorise); the tests compare it with the generic-geometry
-kernel, which uses :func:`sweep_site`.
+and costs what the hand-written double loop costs.  Two exceptions on the
+perfect lattice run the same orders on layers held split by column parity
+(unit-stride loops): the float response
+(:func:`granular.model._lattice_response.lattice_halves`, vectorised; the
+tests compare it with the generic-geometry kernel, which uses
+:func:`sweep_site`) and the plain build
+(:func:`granular.model._lattice_kernels._build_plain`; the tests compare it
+bit for bit with the general build loop, which uses :func:`sweep_site`).
 """
 
 from __future__ import annotations
