@@ -18,6 +18,8 @@ import math
 
 import numpy as np
 
+from rigidity.jit import bits_float as _float
+from rigidity.jit import float_bits as _bits
 from rigidity.jit import jit
 
 from .sweep import sweep_site
@@ -83,18 +85,38 @@ def draw_codes(rng, n, p_S, coin, codes):
         codes[i] = np.int8(u >= p_S) + np.int8(u >= coin)
 
 
+@jit(inline="always")
+def _pulled_load(c, cl, cr, up_v, up_ll, up_lr):
+    """The load ``(gx, by)`` of the site in column ``c`` (LL/LR neighbours
+    ``cl``, ``cr``) of a top-down build, before its weight: ``up_v[c]`` is the
+    V force of the site above it, ``up_lr[cl]`` and ``up_ll[cr]`` the LR and
+    LL forces of the two sites resting on it from the sides (0 for absent
+    bonds).  The terms are added in the order a top-down sweep pushing each
+    site's forces onto its lower neighbours would add them (V first, then
+    the lower column first), starting from 0.0: so the sums, rounding and
+    signed zeros included, are those of that push formulation."""
+    a = up_lr[cl]
+    b = up_ll[cr]
+    if cl < cr:
+        gx = (0.0 + a) - b
+        by = ((0.0 - up_v[c]) - 0.5 * a) - 0.5 * b
+    else:   # periodic wrap: column cr (0 or 1) is swept before cl
+        gx = (0.0 - b) + a
+        by = ((0.0 - up_v[c]) - 0.5 * b) - 0.5 * a
+    return gx, by
+
+
 def _packed(s, r, l):
     """Three small table positions (for S, R, L) in one int, 4 bits each."""
     return s | r << 4 | l << 8
 
 
-# Positions, in the per-site value table (0.0, A, B, -gx, gx, -0.0) of
-# build_kernel, of the force of each bond of a site in configuration S, R, L
-# (an absent bond gets 0.0; the V bond's position is the code itself) and of
-# the x push on its LR neighbour (-0.0 for an absent LR bond: an exact no-op
-# on the buffer, signed zeros included); read by shifts (:func:`_pick`), not
-# from arrays, so the selection costs no loads.
-_P_LL, _P_LR, _P_PUSH = _packed(1, 0, 3), _packed(2, 4, 0), _packed(2, 4, 5)
+# Positions, in the per-site value table (0.0, A, B, -gx, gx) of
+# :func:`_build_site`, of the force of each bond of a site in configuration S,
+# R, L (an absent bond gets 0.0; the V bond's position is the code itself)
+# and of its two stored forces; read by shifts (:func:`_pick`), not from
+# arrays, so the selection costs no loads and no branch on the random choice.
+_P_LL, _P_LR = _packed(1, 0, 3), _packed(2, 4, 0)
 _P_S0, _P_S1 = _packed(1, 1, 2), _packed(2, 4, 3)   # slots: S (LL, LR), R (V, LR), L (V, LL)
 
 
@@ -105,20 +127,20 @@ def _pick(packed, cfg):
 
 
 @jit(inline="always")
-def _build_site(i, c, cl, cr, row, low, rll, w, q, tie, tie_cfg, bx, by, v, config):
-    """One site of :func:`build_kernel`: its configuration from its code ``q``
-    and load (``bx``, ``by`` at ``row + c``, minus its weight ``w``), its
-    three candidate bond forces (0 for absent bonds) pushed onto the loads of
-    its lower neighbours (layer offsets ``low`` for V, ``rll`` for LL/LR);
-    the value table ``v`` (6,) then holds ``(0, A, B, -gx, gx, -0)``.
-    Returns ``(cfg, fv, fll, flr)``."""
-    gx = bx[row + c]
-    gy = by[row + c] - w
+def _build_site(c, cl, cr, w, q, tie, tie_cfg, up_v, up_ll, up_lr, v):
+    """One site of :func:`build_kernel`: its load (:func:`_pulled_load`,
+    minus its weight ``w``), its configuration from its code ``q`` and the
+    load's ``gx`` (integer arithmetic), its three candidate bond forces (0 for
+    absent bonds) picked from the value table ``v`` (5,) = ``(0, A, B, -gx,
+    gx)``, ``A = -gy - gx/2``, ``B = -gy + gx/2``, and written over the
+    column's entries of ``up_v``, ``up_ll``, ``up_lr`` (they become the forces
+    "from above" of the sites below).  Returns ``(cfg, fv, fll, flr)``."""
+    gx, by = _pulled_load(c, cl, cr, up_v, up_ll, up_lr)
+    gy = by - w
     pos = np.int64(gx > 0.0)
     neg = np.int64(gx < 0.0)
     on_tie = q if tie == 0 else tie_cfg
     cfg = (q != 0) * (pos + 2 * neg + (1 - pos - neg) * on_tie)
-    config[i] = cfg
     v[1] = -gy - 0.5 * gx   # A
     v[2] = -gy + 0.5 * gx   # B
     v[3] = -gx
@@ -126,12 +148,114 @@ def _build_site(i, c, cl, cr, row, low, rll, w, q, tie, tie_cfg, bx, by, v, conf
     fv = v[cfg]
     fll = v[_pick(_P_LL, cfg)]
     flr = v[_pick(_P_LR, cfg)]
-    by[low + c] -= fv
-    bx[rll + cl] -= fll
-    by[rll + cl] -= 0.5 * fll
-    bx[rll + cr] += v[_pick(_P_PUSH, cfg)]
-    by[rll + cr] -= 0.5 * flr
+    up_v[c] = fv
+    up_ll[c] = fll
+    up_lr[c] = flr
     return cfg, fv, fll, flr
+
+
+@jit(inline="always")
+def _plain_site(q, a, b, up, wrap, w, tie, tie_cfg):
+    """One site of the plain build: :func:`_build_site`'s values (the same
+    operations in the same order) with the forces selected by masking their
+    bits with the configuration (all-ones or zero masks: exact, signed zeros
+    included; no branch and no value table).  ``a``, ``b``, ``up``: the LR
+    force of the LL neighbour above, the LL force of the LR neighbour above
+    and the V force of the site above; ``wrap``: the periodic seam
+    (:func:`_pulled_load`'s other order).  Returns ``(cfg, fv, fll, flr,
+    slot0, slot1)``."""
+    if wrap:
+        gx = (0.0 - b) + a
+        by = ((0.0 - up) - 0.5 * b) - 0.5 * a
+    else:
+        gx = (0.0 + a) - b
+        by = ((0.0 - up) - 0.5 * a) - 0.5 * b
+    gy = by - w
+    pos = np.int64(gx > 0.0)
+    neg = np.int64(gx < 0.0)
+    on_tie = q if tie == 0 else tie_cfg
+    cfg = (q != 0) * (pos + 2 * neg + (1 - pos - neg) * on_tie)
+    ia = _bits(-gy - 0.5 * gx)   # A
+    ib = _bits(-gy + 0.5 * gx)   # B
+    ig = _bits(gx)
+    ing = _bits(-gx)
+    ms = -np.int64(cfg == 0)
+    mr = -np.int64(cfg == 1)
+    ml = -np.int64(cfg == 2)
+    fv = _float((ia & mr) | (ib & ml))                  # S: +0.0
+    fll = _float((ia & ms) | (ing & ml))                # R: +0.0
+    flr = _float((ib & ms) | (ig & mr))                 # L: +0.0
+    s0 = _float((ia & ~ml) | (ib & ml))                 # slots as _P_S0, _P_S1
+    s1 = _float((ib & ms) | (ig & mr) | (ing & ml))
+    return cfg, fv, fll, flr, s0, s1
+
+
+@jit(inline="always")
+def _plain_one(config, forces, i, j, jl, jr, wrap, w, tie, tie_cfg, up_v, up_ll, up_lr, left,
+               right):
+    """Site ``i`` (position ``j`` of its half-layer) of :func:`_plain_half`."""
+    cfg, fv, fll, flr, s0, s1 = _plain_site(np.int64(config[i]), left[jl], right[jr], up_v[j],
+                                            wrap, w, tie, tie_cfg)
+    config[i] = cfg
+    up_v[j] = fv
+    up_ll[j] = fll
+    up_lr[j] = flr
+    forces[2 * i] = s0
+    forces[2 * i + 1] = s1
+    return (fv < 0.0) + (fll < 0.0) + (flr < 0.0)
+
+
+@jit
+def _plain_half(config, forces, base, off, h, w, tie, tie_cfg, up_v, up_ll, up_lr, left, right):
+    """One half-layer of the plain build: the sites ``c = 2 j + off`` (``j <
+    h``) of the layer whose site 0 is ``base``.  ``up_v``, ``up_ll``,
+    ``up_lr`` (h,): the forces of the sites above these columns (replaced by
+    theirs); ``left``, ``right``: the LR and LL force rows of the other
+    parity, read at ``j - 1 + off`` and ``j + off`` (periodic).  The site on
+    the periodic seam (``j = h - 1`` for odd columns, 0 for even) is done
+    apart.  Returns the number of tensile forces."""
+    n_tensile = 0
+    if off == 1:
+        for j in range(h - 1):
+            n_tensile += _plain_one(config, forces, base + 2 * j + 1, j, j, j + 1, False, w, tie,
+                                    tie_cfg, up_v, up_ll, up_lr, left, right)
+        n_tensile += _plain_one(config, forces, base + 2 * h - 1, h - 1, h - 1, 0, True, w, tie,
+                                tie_cfg, up_v, up_ll, up_lr, left, right)
+    else:
+        n_tensile += _plain_one(config, forces, base, 0, h - 1, 0, True, w, tie, tie_cfg, up_v,
+                                up_ll, up_lr, left, right)
+        for j in range(1, h):
+            n_tensile += _plain_one(config, forces, base + 2 * j, j, j - 1, j, False, w, tie,
+                                    tie_cfg, up_v, up_ll, up_lr, left, right)
+    return n_tensile
+
+
+@jit
+def _build_plain(H, W, config, w, tie, tie_cfg, up_v, up_ll, up_lr, forces):
+    """The layers of :func:`build_kernel` in the plain case (one weight ``w``,
+    bonds ``2 i, 2 i + 1``; the codes are read from ``config`` and replaced
+    by the configurations), the forces from above kept in six rows of W / 2
+    by column parity (each half-layer reads them at unit stride).  On return
+    ``up_v``, ``up_ll``, ``up_lr`` (W,) hold the forces of layer 0 per
+    column.  Returns the number of tensile forces."""
+    h = W // 2
+    rows = np.zeros((6, h))   # V, LL, LR of the even columns, then of the odd ones
+    n_tensile = 0
+    for k in range(H - 1, -1, -1):
+        # odd columns 2 j + 1 first: LL above = even column 2 j, LR above = 2 j + 2
+        n_tensile += _plain_half(config, forces, k * W, 1, h, w, tie, tie_cfg, rows[3], rows[4],
+                                 rows[5], rows[2], rows[1])
+        # then the even ones 2 j: LL above = odd column 2 j - 1, LR above = 2 j + 1
+        n_tensile += _plain_half(config, forces, k * W, 0, h, w, tie, tie_cfg, rows[0], rows[1],
+                                 rows[2], rows[5], rows[4])
+    for j in range(h):
+        up_v[2 * j] = rows[0, j]
+        up_ll[2 * j] = rows[1, j]
+        up_lr[2 * j] = rows[2, j]
+        up_v[2 * j + 1] = rows[3, j]
+        up_ll[2 * j + 1] = rows[4, j]
+        up_lr[2 * j + 1] = rows[5, j]
+    return n_tensile
 
 
 @jit
@@ -148,59 +272,60 @@ def build_kernel(H, W, codes, extra, first_bond, weight, config, forces, floor_l
     ``weight`` (N,) or (1,).  Writes ``config`` (N,), ``forces`` (M,) (the
     third bond of an extra site gets 0: the forces that decide the choice are
     those of the isostatic sub-network) and ``floor_load`` (W, 2), the scaled
-    loads passed to the floor.  Loads live in a rolling two-layer buffer.
-    The configuration is integer arithmetic and the forces are picked from a
-    small table by it (:func:`_build_site`), so no branch depends on the
-    random choices; the plain case (no extra bonds, bonds ``2 i, 2 i + 1``,
-    one weight) has its own loop.
-    Returns the number of tensile (negative) forces.
+    loads passed to the floor.  Returns the number of tensile (negative)
+    forces.
+
+    Each site *pulls* its load from the three forces of the sites resting on
+    it, kept per column in three rows of width W (:func:`_build_site`): no
+    read-modify-write of a load buffer, and the sums are those of pushing
+    the forces down site by site in the sweep's order (bit for bit).  The
+    configuration is integer arithmetic and the forces are picked from a
+    small table by it, so no branch depends on the random choices; the plain
+    case (no extra bonds, bonds ``2 i, 2 i + 1``, one weight) has its own
+    loops (:func:`_build_plain`: parity-split rows, forces selected by bit
+    masks).  O(N) time, O(W) scratch.
     """
-    bx = np.zeros(2 * W)   # x and y loads of two layers, layer k at (k % 2) W
-    by = np.zeros(2 * W)
-    v = np.zeros(6)
-    v[5] = -0.0
+    up_v = np.zeros(W)    # per column: the forces of the last site built there
+    up_ll = np.zeros(W)
+    up_lr = np.zeros(W)
+    v = np.zeros(5)
     has_extra = extra.shape[0] > 0
     given_first = first_bond.shape[0] > 0
     per_site_w = weight.shape[0] > 1
     plain = not (has_extra or given_first or per_site_w)
     tie_cfg = 0 if tie == 3 else tie
     n_tensile = 0
+    if plain:
+        if codes.ctypes.data != config.ctypes.data:
+            config[:] = codes
+        n_tensile = _build_plain(H, W, config, weight[0], tie, tie_cfg, up_v, up_ll, up_lr,
+                                 forces)
     for k in range(H - 1, -1, -1):
-        row = (k % 2) * W
-        low = ((k + 1) % 2) * W  # layer k - 1 (the floor when k == 0)
         if plain:
-            for j in range(W):
-                c, cl, cr, below = sweep_site(j, W, False)
-                i = k * W + c
-                cfg, fv, fll, flr = _build_site(i, c, cl, cr, row, low, low if below else row,
-                                                weight[0], np.int64(codes[i]), tie, tie_cfg,
-                                                bx, by, v, config)
-                n_tensile += (fv < 0.0) + (fll < 0.0) + (flr < 0.0)
-                forces[2 * i] = v[_pick(_P_S0, cfg)]
-                forces[2 * i + 1] = v[_pick(_P_S1, cfg)]
-        else:
-            for j in range(W):
-                c, cl, cr, below = sweep_site(j, W, False)
-                i = k * W + c
-                w = weight[i] if per_site_w else weight[0]
-                cfg, fv, fll, flr = _build_site(i, c, cl, cr, row, low, low if below else row,
-                                                w, np.int64(codes[i]), tie, tie_cfg, bx, by, v,
-                                                config)
-                n_tensile += (fv < 0.0) + (fll < 0.0) + (flr < 0.0)
-                b0 = first_bond[i] if given_first else 2 * i
-                if has_extra and extra[i]:
-                    forces[b0] = fv
-                    forces[b0 + 1] = fll
-                    forces[b0 + 2] = flr
-                else:
-                    forces[b0] = v[_pick(_P_S0, cfg)]
-                    forces[b0 + 1] = v[_pick(_P_S1, cfg)]
-        if k > 0:
-            bx[row:row + W] = 0.0
-            by[row:row + W] = 0.0
-    for c in range(W):
-        floor_load[c, 0] = bx[W + c]
-        floor_load[c, 1] = by[W + c]
+            break
+        for j in range(W):
+            c, cl, cr, _ = sweep_site(j, W, False)
+            i = k * W + c
+            w = weight[i] if per_site_w else weight[0]
+            cfg, fv, fll, flr = _build_site(c, cl, cr, w, np.int64(codes[i]), tie, tie_cfg,
+                                            up_v, up_ll, up_lr, v)
+            config[i] = cfg
+            n_tensile += (fv < 0.0) + (fll < 0.0) + (flr < 0.0)
+            b0 = first_bond[i] if given_first else 2 * i
+            if has_extra and extra[i]:
+                forces[b0] = fv
+                forces[b0 + 1] = fll
+                forces[b0 + 2] = flr
+            else:
+                forces[b0] = v[_pick(_P_S0, cfg)]
+                forces[b0 + 1] = v[_pick(_P_S1, cfg)]
+    for c in range(W):   # the floor: layer -1, loaded by layer 0
+        if c % 2 == 1:
+            gx, by = _pulled_load(c, c - 1, c + 1 if c < W - 1 else 0, up_v, up_ll, up_lr)
+        else:            # an even floor site carries the V bond of layer 0 only
+            gx, by = 0.0, 0.0 - up_v[c]
+        floor_load[c, 0] = gx
+        floor_load[c, 1] = by
     return n_tensile
 
 
@@ -216,293 +341,3 @@ def bonds_kernel(H, W, config, extra, first_bond, ends):
             if s >= 0:
                 ends[b0 + s, 0] = i
                 ends[b0 + s, 1] = lower_site(i, d, H, W)
-
-
-@jit
-def _solve_site(cfg, xv, yv, xl, yl, xr, yr, dlv, dll, dlr, v):
-    """Scaled displacement ``(X, Y)`` of a site from those of its V, LL and LR
-    neighbours and the stretches of its bonds: ``E . (u_i - u_j) = dl`` for
-    its two support bonds, ``E_V = (0, 1)``, ``E_LL = (1, 1/2)``,
-    ``E_LR = (-1, 1/2)``.  The three solves are evaluated into the scratch
-    table ``v`` (5,) and one is picked by ``cfg`` (no branch on ``cfg``; each
-    is the same arithmetic as alone)."""
-    a = dll + xl + 0.5 * yl   # S: = X + Y/2
-    b = dlr - xr + 0.5 * yr   # S: = -X + Y/2
-    Yv = yv + dlv             # R, L
-    v[0] = 0.5 * (a - b)                  # X of S
-    v[1] = xr + 0.5 * (Yv - yr) - dlr     # X of R
-    v[2] = xl - 0.5 * (Yv - yl) + dll     # X of L
-    v[3] = a + b                          # Y of S
-    v[4] = Yv                             # Y of R, L
-    return v[cfg], v[3 + (cfg != 0)]
-
-
-@jit
-def finish_layer(cur, k, W, e, scaled, full, MX, MY, exponent, lsum_y, lsum, lmax_y):
-    """Close layer ``k`` of a bottom-up response: rescale ``cur`` by the power
-    of two that brings its largest entry into [0.5, 1) (if ``scaled``), record
-    the layer's exponent and its sums (``sum Y^2``, ``sum 4/3 X^2 + Y^2``,
-    ``max |Y|``), store the field if ``full``.  Returns the new exponent."""
-    m = 0.0
-    for c in range(W):
-        m = max(m, abs(cur[c, 0]), abs(cur[c, 1]))
-    if scaled and m > 0.0:
-        sh = math.frexp(m)[1]
-        if -1000 < sh < 1000:   # a power of two: the product is ldexp, rounding included
-            f = math.ldexp(1.0, -sh)
-            for c in range(W):
-                cur[c, 0] *= f
-                cur[c, 1] *= f
-        else:
-            for c in range(W):
-                cur[c, 0] = math.ldexp(cur[c, 0], -sh)
-                cur[c, 1] = math.ldexp(cur[c, 1], -sh)
-        e += sh
-    exponent[k] = e
-    sy = 0.0
-    sd = 0.0
-    my = 0.0
-    for c in range(W):
-        x = cur[c, 0]
-        y = cur[c, 1]
-        sy += y * y
-        sd += (4.0 / 3.0) * x * x + y * y
-        my = max(my, abs(y))
-        if full:
-            MX[k * W + c] = x
-            MY[k * W + c] = y
-    lsum_y[k] = sy
-    lsum[k] = sd
-    lmax_y[k] = my
-    return e
-
-
-@jit
-def bin_layer(m, e, edges, j, hpos, hneg, hmisc):
-    """Add the values ``m[c] * 2**e`` (``m`` the mantissas of one layer) to
-    row ``j`` of a histogram log-binned in ``ln |dy|``.
-
-    ``ln |dy|`` is ``log(|ldexp(m, e)|)`` when ``-1000 < e < 1000`` (exact
-    and finite), else ``log(|m|) + e ln 2``.  Bins of ``edges`` are
-    half-open ``[a, b)`` except the last, ``[a, b]``.  ``hpos``/``hneg``
-    (n_h, n_bins) count ``dy > 0``/``dy < 0``; ``hmisc`` (n_h, 6) counts
-    exact zeros, below the first edge (+, -), above the last edge (+, -) and
-    non-finite values (NaN, +-inf, or ``ln |dy| = +inf``).
-    """
-    nb = edges.shape[0] - 1
-    lo = edges[0]
-    hi = edges[nb]
-    small = -1000 < e < 1000
-    ln2e = e * math.log(2.0)
-    for c in range(m.shape[0]):
-        x = m[c]
-        if not math.isfinite(x):
-            hmisc[j, 5] += 1
-            continue
-        if x == 0.0:
-            hmisc[j, 0] += 1
-            continue
-        if small:
-            v = abs(math.ldexp(x, e))
-            lg = math.log(v) if v > 0.0 else -math.inf
-        else:
-            lg = math.log(abs(x)) + ln2e
-        if lg == math.inf:
-            hmisc[j, 5] += 1
-            continue
-        col = 0 if x > 0.0 else 1
-        if lg < lo:
-            hmisc[j, 1 + col] += 1
-        elif lg > hi:
-            hmisc[j, 3 + col] += 1
-        else:
-            if lg == hi:
-                b = nb - 1
-            else:   # the last edge <= lg: numpy.searchsorted(edges, lg, "right") - 1
-                a = 0
-                z = nb
-                while z - a > 1:
-                    mid = (a + z) // 2
-                    if edges[mid] <= lg:
-                        a = mid
-                    else:
-                        z = mid
-                b = a
-            if col == 0:
-                hpos[j, b] += 1
-            else:
-                hneg[j, b] += 1
-
-
-@jit
-def bin_chosen(cur, k, W, e, hist_layer, edges, hpos, hneg, hmisc):
-    """Bin ``cur[:, 1]`` (layer ``k``, exponent ``e``) into every histogram row
-    ``j`` with ``hist_layer[j] == k``."""
-    for j in range(hist_layer.shape[0]):
-        if hist_layer[j] == k:
-            bin_layer(cur[:, 1], e, edges, j, hpos, hneg, hmisc)
-
-
-@jit
-def quiet_layer(k, W, exponent, lsum_y, lsum, lmax_y, hist_layer, hmisc):
-    """Summaries of a layer ``k`` below the perturbation (it does not move):
-    zero sums, exponent 0, and its ``W`` sites counted as zeros (``hmisc[j,
-    0]``) in every histogram ``j`` of that layer."""
-    exponent[k] = 0
-    lsum_y[k] = 0.0
-    lsum[k] = 0.0
-    lmax_y[k] = 0.0
-    for j in range(hist_layer.shape[0]):
-        if hist_layer[j] == k:
-            hmisc[j, 0] += W
-
-
-@jit
-def lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur, v):
-    """Scaled displacements of layer ``k`` (into ``cur``) from those of layer
-    ``k - 1`` (``prev``) on the perfect lattice; ``config[i - cfg_off]`` is
-    the code of site ``i``; ``v`` (5,) scratch (:func:`_solve_site`)."""
-    for j in range(W):
-        c, cl, cr, below = sweep_site(j, W, True)
-        low = prev if below else cur  # holder of the LL/LR neighbours
-        i = k * W + c
-        dlv = dll = dlr = 0.0
-        if i == site:
-            if direction == 0:
-                dlv = dl
-            elif direction == 1:
-                dll = dl
-            else:
-                dlr = dl
-        X, Y = _solve_site(config[i - cfg_off], prev[c, 0], prev[c, 1], low[cl, 0],
-                           low[cl, 1], low[cr, 0], low[cr, 1], dlv, dll, dlr, v)
-        cur[c, 0] = X
-        cur[c, 1] = Y
-
-
-@jit
-def response_layers(k_lo, k_hi, W, config, cfg_off, site, direction, dl, scaled, full, MX, MY,
-                    prev, cur, e, exponent, lsum_y, lsum, lmax_y, hist_layer, edges, hpos,
-                    hneg, hmisc, dx, dy):
-    """Layers ``k_lo .. k_hi - 1`` of the bottom-up response of an isostatic
-    perfect-lattice pile (see :func:`response_kernel`).
-
-    ``prev`` (W, 2) holds layer ``k_lo - 1`` in the frame of exponent ``e``
-    (zeros for the floor) and, on return, layer ``k_hi - 1``; ``cur`` is
-    scratch.  ``config[i - cfg_off]`` is the code of site ``i`` (a block of
-    codes).  Layers in ``hist_layer`` are binned into ``hpos``, ``hneg``,
-    ``hmisc`` (:func:`bin_layer`; layers below the perturbation are zeros).
-    ``dx``, ``dy`` (N,) or empty: if given (``full`` only), each layer's
-    physical field is written as soon as its exponent is known
-    (:func:`field_layer`, the values of :func:`field_from_mantissas`), which
-    saves a second pass over the mantissas; every entry of layers
-    ``k_lo .. k_hi - 1`` of ``MX``, ``MY``, ``dx``, ``dy`` is then written
-    (+0.0 below the perturbation), so they need no initialisation.
-    Returns the exponent of layer ``k_hi - 1``.
-    """
-    k0 = site // W
-    p_in = prev
-    n = 0
-    v = np.empty(5)
-    field = full and dx.shape[0] > 0
-    for k in range(k_lo, k_hi):
-        if k < k0:
-            quiet_layer(k, W, exponent, lsum_y, lsum, lmax_y, hist_layer, hmisc)
-            if field:   # the arrays may be uninitialised: a quiet layer is +0.0
-                for a in (MX, MY, dx, dy):
-                    a[k * W:(k + 1) * W] = 0.0
-            continue
-        # the floor and the layers below the perturbation are 0: prev is then 0
-        lattice_layer(k, W, config, cfg_off, site, direction, dl, prev, cur, v)
-        e = finish_layer(cur, k, W, e, scaled, full, MX, MY, exponent, lsum_y, lsum, lmax_y)
-        if field:
-            field_layer(k, W, MX, MY, e, dx, dy, _HALF_SQRT3)
-        bin_chosen(cur, k, W, e, hist_layer, edges, hpos, hneg, hmisc)
-        prev, cur = cur, prev
-        n += 1
-    if n % 2 == 1:
-        p_in[:, :] = prev
-    return e
-
-
-@jit
-def response_kernel(H, W, config, site, direction, dl, scaled, full, MX, MY, exponent,
-                    lsum_y, lsum, lmax_y, hist_layer, edges, hpos, hneg, hmisc, dx, dy):
-    """Bottom-up induced displacements of an isostatic pile (O(N) time).
-
-    Bond ``(site, direction)`` is stretched by ``dl``.  Each site's two
-    support bonds fix its scaled displacement ``(X, Y)`` from those of their
-    lower ends: with ``E`` the scaled unit vector from the lower end up,
-    ``E . (u_i - u_j) = dl_b``, ``E_V = (0, 1)``, ``E_LL = (1, 1/2)``,
-    ``E_LR = (-1, 1/2)``.
-
-    Scaling: the values of layer ``k`` are mantissas times ``2**exponent[k]``.
-    A layer is computed in the frame of the layer below, then (if ``scaled``)
-    divided by the power of two that brings its largest entry into
-    ``[0.5, 1)``: exact in binary floating point (no rounding, except for
-    entries that fall below 2^-1022 of their layer's maximum and become
-    subnormal), so the result equals plain float64 wherever the latter does
-    not overflow.
-    Layers below the perturbed site are zero with exponent 0.
-
-    ``full``: mantissas are written to ``MX``, ``MY`` (N,); otherwise only two
-    rolling layers of width W are kept.  Per layer ``k`` (always): ``lsum_y[k]
-    = sum MY^2``, ``lsum[k] = sum (4/3 MX^2 + MY^2)`` (physical ``|du|^2``:
-    ``dx = X / (sqrt(3)/2)``) and ``lmax_y[k] = max |MY|``, all in the layer's
-    own frame.  P_h: the layers ``hist_layer`` (n_h,) are binned on the fly
-    (:func:`bin_layer`, ``edges`` in ``ln |dy|``; empty arrays: none).
-    ``dx``, ``dy`` (N,) or empty (``full`` only): the physical field of
-    :func:`field_from_mantissas`, written layer by layer; then ``MX``, ``MY``,
-    ``dx``, ``dy`` need no initialisation (entries from ``H W`` on, the
-    floor, are not written).
-    """
-    prev = np.zeros((W, 2))
-    cur = np.zeros((W, 2))
-    return response_layers(0, H, W, config, 0, site, direction, dl, scaled, full, MX, MY,
-                           prev, cur, 0, exponent, lsum_y, lsum, lmax_y, hist_layer, edges,
-                           hpos, hneg, hmisc, dx, dy)
-
-
-@jit
-def scaled_value(m, e):
-    """``m * 2**e`` correctly rounded (numpy's ``ldexp``, overflow to
-    ``+-inf``): one multiplication by the power of two when ``-1022 <= e <=
-    1023`` (exact, or one rounding into the subnormals, as ``ldexp``); for
-    ``e > 1023`` exact steps of ``2**1023`` first (a product that overflows is
-    inf, as is the result); for ``e < -1022`` :func:`math.ldexp` itself."""
-    if -1022 <= e <= 1023:
-        return m * math.ldexp(1.0, e)
-    if e < -1022:
-        return math.ldexp(m, e)
-    v = m
-    r = e
-    while r > 1023 and math.isfinite(v):
-        v *= math.ldexp(1.0, 1023)   # exact while finite
-        r -= 1023
-    return v * math.ldexp(1.0, r) if math.isfinite(v) else v
-
-
-@jit
-def field_layer(k, W, MX, MY, e, dx, dy, half_sqrt3):
-    """Physical displacements of layer ``k`` from its mantissas (exponent
-    ``e``): ``dy[i] = MY[i] * 2**e`` and ``dx[i] = (MX[i] * 2**e) /
-    half_sqrt3`` for ``i = k W .. k W + W - 1`` (:func:`scaled_value`;
-    bit-identical to ``numpy.ldexp`` followed by the division).  O(W)."""
-    simple = -1022 <= e <= 1023
-    f = math.ldexp(1.0, e) if simple else 1.0
-    for i in range(k * W, (k + 1) * W):
-        if simple:
-            dy[i] = MY[i] * f
-            dx[i] = (MX[i] * f) / half_sqrt3
-        else:
-            dy[i] = scaled_value(MY[i], e)
-            dx[i] = scaled_value(MX[i], e) / half_sqrt3
-
-
-@jit
-def field_from_mantissas(H, W, MX, MY, exponent, dx, dy, half_sqrt3):
-    """Physical displacements of the pile sites from the mantissas of a
-    full-field response: :func:`field_layer` for every layer ``k`` with
-    exponent ``exponent[k]``.  One pass, O(H W); floor entries untouched."""
-    for k in range(H):
-        field_layer(k, W, MX, MY, exponent[k], dx, dy, half_sqrt3)
