@@ -259,7 +259,7 @@ class DisplacementHistogramEnsemble:
                 f"field's {n_layers} layers")
         y = y.astype(np.float64, copy=False)
         for j, k in enumerate(layers.tolist()):
-            _lattice_kernels.bin_layer(np.ascontiguousarray(y[k * width:(k + 1) * width]), 0,
+            _lattice_response.bin_layer(np.ascontiguousarray(y[k * width:(k + 1) * width]), 0,
                                        self._kedges, j, self._pos, self._neg, self._misc)
         self.n_samples += 1
         return self
