@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from . import _qp_ipm
 from ._contact_block import _block_phase, block_active_set
 from ._contact_linalg import GAP_RTOL, STEP_RTOL, spanning_working_set
 
@@ -87,6 +88,15 @@ RIGID_THREADS = 1
 #: basis has 751 negative forces), hence the bound
 RIGID_NORMAL_IPM = True
 NORMAL_IPM_MAX = 100_000
+
+
+#: soft contacts: first Mehrotra's method on the normal equations with CHOLMOD
+#: (:mod:`rigidity.mechanics._qp_ipm`, when ``cvxopt`` imports) to the relative
+#: tolerance ``QP_NORMAL_TOL``; Clarabel (``IPM_TOL``, then ``RETRY_IPM_TOL``)
+#: after it only if it stops without a point or the block iterations from its
+#: verdict do not reach the KKT point
+QP_NORMAL_IPM = True
+QP_NORMAL_TOL = 1e-8
 
 
 class IpmFailed(Exception):
@@ -223,6 +233,19 @@ def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, cou
         res = _block_phase(R, ks, eps, F, B0, *args, count, cap=WARM_MAXITER)
         if res[0]:
             return res[1], res[2], count.block, "warm+block"
+    if QP_NORMAL_IPM and pinned.size and _qp_ipm.available():
+        try:
+            f, u, lam, it, acc = _qp_ipm.normal_qp(R, ks, eps, F, IpmFailed, tol=QP_NORMAL_TOL)
+        except IpmFailed as exc:  # Clarabel decides (an infeasible load, too)
+            count.ipm += exc.iterations
+        else:
+            count.ipm += it
+            pt = IpmPoint(f=f, u=u, lam=lam, iterations=it, accuracy=acc)
+            closed, _ = closed_contacts(R, eps, F, pt)
+            res = _block_phase(R, ks, eps, F, closed, *args, count, cap=WARM_MAXITER, u0=pt.u)
+            if res[0]:
+                return res[1], res[2], count.block, \
+                    "ipm+polish" if count.block == 1 else "ipm+block"
     for tol in (IPM_TOL, RETRY_IPM_TOL):
         try:
             pt = clarabel_forces(R, 1.0 / ks, eps, F, tol=tol)

@@ -169,6 +169,7 @@ def test_ipm_status_other_than_solved_is_a_convergence_error(monkeypatch):
 
     monkeypatch.setattr(clarabel, "DefaultSettings", one_iteration)
     monkeypatch.setattr(ipm, "RIGID_NORMAL_IPM", False)  # Clarabel first in the rigid limit
+    monkeypatch.setattr(ipm, "QP_NORMAL_IPM", False)  # ... and for soft contacts
     p = layered_packing(3, 5, seed=0, periodic=False, gapped=True)
     net, eps, F = p.network, p.mismatch, p.loads
     with pytest.raises(ConvergenceError, match="MaxIterations"):

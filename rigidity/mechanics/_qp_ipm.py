@@ -1,0 +1,186 @@
+"""Normal-equation interior point for the force QP of unilateral contacts (private).
+
+The QP of :func:`rigidity.solve_unilateral` in its force form (``x = f``)::
+
+    minimise  1/2 sum_b f_b^2 / ks_b - eps . f   subject to  R^T f = -F,  f >= 0,
+
+with the dual ``R y + s - f / ks = -eps``, ``s >= 0``, where ``y = -u`` and
+``s = lam = R u - eps + f / ks`` (minus the gap left once each contact's own
+compliance is removed), as in :func:`rigidity.mechanics._contact_ipm.clarabel_forces`.
+
+Method: Mehrotra's predictor-corrector with an infeasible start (Mehrotra's
+starting point) and one step length for primal and dual (``QP_STEP_FRACTION``
+times the largest feasible one).  As the Hessian ``diag(1 / ks)`` is
+diagonal, eliminating ``df`` and ``ds`` from the Newton system leaves the
+``N x N`` normal matrix ``R^T D R`` with ``D = 1 / (1 / ks + s / f)``; it is
+factorised by CHOLMOD's supernodal Cholesky (``cvxopt.cholmod``, symbolic
+factorisation once, one numeric factorisation and two solves per iteration)
+with a relative diagonal shift ``QP_SHIFT``.  ``D <= ks``: the stiffness
+bounds the weights of the closed contacts, which keeps the normal matrix
+better conditioned than the LP's (:mod:`rigidity.mechanics._lp_ipm`).  Each
+solve is refined (``QP_REFINE_STEPS``) against the unshifted matrix.
+
+Precision and cost: the point only *identifies* the closed contacts; the
+exact sub-network solve and KKT test of
+:func:`rigidity.mechanics._contact_ipm.unilateral` decide (relative residual
+<= 1e-12), and Clarabel runs whenever this method raises or its verdict does
+not pass.  It stops when the relative primal and dual residuals and the
+relative complementarity ``f . s / max(1, |objective|)`` are all below
+``tol``.  No convergence in ``QP_MAXITER`` iterations, a failed
+factorisation or a diverging iterate (an infeasible load) raise the caller's
+exception.  Per iteration: one sparse product ``P d`` (the lower triangle of
+``R^T D R`` is linear in ``D``; ``P`` built once), one numeric
+factorisation, two or three solves.  Limits: needs ``cvxopt``
+(:func:`available`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+#: at most this many iterations
+QP_MAXITER = 80
+#: the normal matrix gets ``QP_SHIFT * max(diag)`` on its diagonal
+QP_SHIFT = 1e-14
+#: the fraction of the largest feasible step taken
+QP_STEP_FRACTION = 0.995
+#: refinement steps of each normal-equation solve (against the unshifted matrix)
+QP_REFINE_STEPS = 1
+
+
+def available():
+    """True when ``cvxopt`` (CHOLMOD) can be imported."""
+    try:
+        import cvxopt.cholmod  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def normal_pattern(R):
+    """The lower triangle (with the diagonal) of ``R^T D R`` as a linear map
+    of ``d``: ``(P, rows, cols, diag)`` with ``values = P @ d`` in the order
+    of the entries ``(rows, cols)`` (column-major) and ``diag`` the
+    positions of the diagonal entries among them."""
+    Rc = sp.csr_matrix(R, dtype=np.float64)
+    Rc.sort_indices()
+    m, N = Rc.shape
+    count = np.diff(Rc.indptr)
+    k = int(count.max(initial=0))
+    cols_p = np.full((m, k), -1, dtype=np.int64)
+    vals_p = np.zeros((m, k))
+    slot = np.arange(Rc.nnz) - np.repeat(Rc.indptr[:-1], count)
+    row_of = np.repeat(np.arange(m), count)
+    cols_p[row_of, slot], vals_p[row_of, slot] = Rc.indices, Rc.data
+    keys, coef, owner = [], [], []
+    for i in range(k):
+        for j in range(k):
+            p, q = cols_p[:, i], cols_p[:, j]
+            sel = (p >= 0) & (q >= 0) & (p >= q)
+            keys.append(q[sel] * N + p[sel])
+            coef.append(vals_p[sel, i] * vals_p[sel, j])
+            owner.append(np.flatnonzero(sel))
+    keys = np.concatenate(keys) if keys else np.zeros(0, dtype=np.int64)
+    coef = np.concatenate(coef) if coef else np.zeros(0)
+    owner = np.concatenate(owner) if owner else np.zeros(0, dtype=np.int64)
+    diag_keys = np.arange(N, dtype=np.int64) * (N + 1)
+    pattern = np.unique(np.concatenate([keys, diag_keys]))
+    P = sp.csr_matrix((coef, (np.searchsorted(pattern, keys), owner)), shape=(pattern.size, m))
+    return P, pattern % N, pattern // N, np.searchsorted(pattern, diag_keys)
+
+
+def _max_step(v, dv):
+    neg = dv < 0
+    return min(1.0, float(np.min(-v[neg] / dv[neg]))) if neg.any() else 1.0
+
+
+def normal_qp(R, ks, eps, F, failed, tol=1e-8):
+    """Mehrotra's method on ``R^T D R`` for the force QP: ``(f, u, lam,
+    iterations, accuracy)``, ``accuracy`` the largest of the final relative
+    primal and dual residuals and complementarity, or ``failed(status,
+    iterations)`` raised (``failed`` an exception class taking those two)."""
+    from cvxopt import cholmod, matrix, spmatrix
+
+    R = sp.csr_matrix(R, dtype=np.float64)
+    RT = R.T.tocsr()
+    m, N = R.shape
+    q = 1.0 / np.asarray(ks, dtype=np.float64)
+    c, b = -np.asarray(eps, dtype=np.float64), -np.asarray(F, dtype=np.float64)
+    P, prow, pcol, diag = normal_pattern(R)
+    options = dict(cholmod.options)
+    cholmod.options["supernodal"] = 2
+    # an infeasible load diverges: overflows end the iteration (the finiteness
+    # checks), they are not errors
+    errstate = np.errstate(over="ignore", divide="ignore", invalid="ignore")
+    errstate.__enter__()
+    try:
+        M = spmatrix(matrix(np.ones(prow.size)), matrix(prow.tolist()), matrix(pcol.tolist()),
+                     (N, N))
+        symbolic = cholmod.symbolic(M, uplo="L")
+
+        def factor(d):
+            vals = P @ d
+            vals[diag] += QP_SHIFT * max(float(vals[diag].max(initial=0.0)), 1.0)
+            M.V = matrix(vals)
+            try:
+                cholmod.numeric(M, symbolic)
+            except ArithmeticError:
+                raise failed("NotPositiveDefinite", 0) from None
+
+        def chol_solve(r):
+            x = matrix(np.asarray(r, dtype=np.float64))
+            cholmod.solve(symbolic, x)
+            return np.asarray(x).ravel()
+
+        factor(np.ones(m))  # Mehrotra's start: least-squares x, y, s, shifted positive
+        x = R @ chol_solve(b)
+        y = chol_solve(RT @ c)
+        s = c - R @ y
+        x += max(-1.5 * float(x.min()), 0.0)
+        s += max(-1.5 * float(s.min()), 0.0)
+        nb, nc = 1.0 + float(np.abs(b).max()), 1.0 + float(np.abs(c).max())
+        xs = float(x @ s)
+        if xs > 0.0:
+            x, s = x + 0.5 * xs / float(s.sum()), s + 0.5 * xs / float(x.sum())
+        else:  # an exact least-squares point (e.g. no load): any interior start
+            x, s = x + nb, s + nc
+        for it in range(QP_MAXITER + 1):
+            rp, rd = b - RT @ x, c - R @ y - s + q * x
+            pobj = float(c @ x) + 0.5 * float(q @ (x * x))
+            rpn, rdn = float(np.abs(rp).max()) / nb, float(np.abs(rd).max()) / nc
+            comp = float(x @ s) / max(1.0, abs(pobj))
+            if comp <= tol and rdn <= tol and rpn <= tol:
+                return x, -y, s, it, max(comp, rdn, rpn, np.finfo(float).eps)
+            if it == QP_MAXITER:
+                break
+            if not (np.isfinite(pobj) and np.isfinite(rpn) and np.isfinite(rdn)) or \
+                    float(s.min()) <= 0.0 or float(x.min()) <= 0.0:
+                raise failed("Diverged", it)
+            d = x / (q * x + s)
+            factor(d)
+
+            def newton(rc, rp=rp, rd=rd, d=d, x=x, s=s):
+                # d (R dy) = dx - d (rc / x - rd);  R^T dx = rp
+                v = d * (rd - rc / x)
+                g = rp + RT @ v
+                dy = chol_solve(g)
+                for _ in range(QP_REFINE_STEPS):
+                    dy += chol_solve(g - RT @ (d * (R @ dy)))
+                dx = d * (R @ dy) - v
+                ds = (rc - s * dx) / x
+                return dx, dy, ds
+
+            mu = float(x @ s) / m
+            dxa, _, dsa = newton(-x * s)
+            a = min(_max_step(x, dxa), _max_step(s, dsa))
+            mu_aff = float((x + a * dxa) @ (s + a * dsa)) / m
+            sigma = min(1.0, (mu_aff / mu) ** 3) if mu > 0 else 0.0
+            dx, dy, ds = newton(-x * s - dxa * dsa + sigma * mu)
+            a = QP_STEP_FRACTION * min(_max_step(x, dx), _max_step(s, ds))
+            x, y, s = x + a * dx, y + a * dy, s + a * ds
+        raise failed("MaxIterations", QP_MAXITER)
+    finally:
+        errstate.__exit__(None, None, None)
+        cholmod.options.clear()
+        cholmod.options.update(options)
