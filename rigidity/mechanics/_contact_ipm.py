@@ -218,16 +218,23 @@ def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, cou
 
     With a warm start ``B0``: at most ``WARM_MAXITER`` block iterations
     from it (``"warm+block"`` when they reach the KKT point).  Otherwise (or
-    if they do not) the interior point at ``IPM_TOL``, then at most
-    ``WARM_MAXITER`` block iterations from its closed contacts: the first is
-    the exact solve on that set and its KKT test (``"ipm+polish"`` when it
-    passes), later ones correct the set (``"ipm+block"``).  If they do not
-    converge, the same with the interior point at ``RETRY_IPM_TOL``; then
-    :func:`rigidity.mechanics._contact_block.block_active_set` from its set
-    (``"ipm+block"`` with ``"+continuation"`` / ``"+active-set"`` when those
-    ran).  ``infeasible()`` is called when Clarabel reports the loads
-    infeasible (it raises the diagnosis); any other status but ``Solved``
-    raises :class:`IpmFailed`."""
+    if they do not), with ``QP_NORMAL_IPM``, pinned sites and ``cvxopt``
+    importable: :func:`rigidity.mechanics._qp_ipm.normal_qp` (Mehrotra on
+    the normal equations, CHOLMOD) to ``QP_NORMAL_TOL``, then at most
+    ``WARM_MAXITER`` block iterations from its closed contacts: the first
+    is the exact solve on that set and its KKT test
+    (``"ipm+normal+polish"`` when it passes), later ones correct the set
+    (``"ipm+normal+block"``).  If it raises (no convergence, a failed
+    factorisation, a diverging iterate: e.g. an infeasible load) or its
+    block iterations do not converge, the same with Clarabel's point at
+    ``IPM_TOL`` (``"ipm+polish"`` / ``"ipm+block"``), then at
+    ``RETRY_IPM_TOL``; then
+    :func:`rigidity.mechanics._contact_block.block_active_set` from
+    Clarabel's last set (``"ipm+block"`` with ``"+continuation"`` /
+    ``"+active-set"`` when those ran).  ``count.ipm`` counts the iterations
+    of every interior point that ran.  ``infeasible()`` is called when
+    Clarabel reports the loads infeasible (it raises the diagnosis); any
+    other status of Clarabel but ``Solved`` raises :class:`IpmFailed`."""
     args = (n_sites, bonds, pinned)
     if B0 is not None:
         res = _block_phase(R, ks, eps, F, B0, *args, count, cap=WARM_MAXITER)
@@ -242,10 +249,11 @@ def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, cou
             count.ipm += it
             pt = IpmPoint(f=f, u=u, lam=lam, iterations=it, accuracy=acc)
             closed, _ = closed_contacts(R, eps, F, pt)
+            start = count.block
             res = _block_phase(R, ks, eps, F, closed, *args, count, cap=WARM_MAXITER, u0=pt.u)
             if res[0]:
                 return res[1], res[2], count.block, \
-                    "ipm+polish" if count.block == 1 else "ipm+block"
+                    "ipm+normal+" + ("polish" if count.block - start == 1 else "block")
     for tol in (IPM_TOL, RETRY_IPM_TOL):
         try:
             pt = clarabel_forces(R, 1.0 / ks, eps, F, tol=tol)
@@ -255,10 +263,11 @@ def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, cou
             raise
         count.ipm += pt.iterations
         closed, _ = closed_contacts(R, eps, F, pt)
+        start = count.block
         res = _block_phase(R, ks, eps, F, closed, *args, count, cap=WARM_MAXITER, u0=pt.u)
         if res[0]:
             return res[1], res[2], count.block, \
-                "ipm+polish" if count.block == 1 else "ipm+block"
+                "ipm+" + ("polish" if count.block - start == 1 else "block")
     # a nearly right set on which the block iterations stall (stiff grains): the full
     # block method (continuation, then its single-pivot safeguard)
     f, u, iters = block_active_set(R, ks, eps, F, closed, *args, maxiter, feasible,

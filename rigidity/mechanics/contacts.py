@@ -91,10 +91,12 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
         CONTINUATION_DEPTH = 4`` phases of ``max(60, ceil(sqrt(n_bonds)))``
         iterations).
     method : {"ipm", "block", "active-set"}, default "ipm"
-        ``"ipm"``: an interior point (Clarabel) identifies the closed
-        contacts, the block method makes the answer exact from there (see
-        Notes); ``"block"``: the primal-dual active-set method with its
-        safeguard, from ``initial`` or all contacts closed;
+        ``"ipm"``: an interior point (Mehrotra's method on the normal
+        equations with CHOLMOD, Clarabel after it when its point does not
+        lead to the answer) identifies the closed contacts, the block method
+        makes the answer exact from there (see Notes); ``"block"``: the
+        primal-dual active-set method with its safeguard, from ``initial``
+        or all contacts closed;
         ``"active-set"``: the single-pivot primal active-set method from the
         rigid-limit LP vertex (slowest).  The last two are kept as
         references.
@@ -109,9 +111,12 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     Returns
     -------
     ContactState
-        ``method`` names what ran: ``"ipm+polish"`` (the exact solve on
-        the interior point's contacts passed the KKT test), ``"ipm+block"``
-        (block iterations corrected that set), ``"warm+block"`` (converged
+        ``method`` names what ran: ``"ipm+normal+polish"`` (the exact solve
+        on the contacts of the normal-equation interior point passed the
+        KKT test), ``"ipm+normal+block"`` (block iterations corrected that
+        set), ``"ipm+polish"`` / ``"ipm+block"`` (the same from Clarabel's
+        point: the normal-equation point did not lead there, or ``cvxopt``
+        is missing, or no site is pinned), ``"warm+block"`` (converged
         from ``initial``), ``"primal-dual-active-set"``, with
         ``"+continuation"`` / ``"+active-set"`` when those phases ran, or
         ``"active-set"``; ``iterations`` the active-set steps, and
@@ -169,14 +174,21 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     Methods, in short (the full discussion, with why each terminates, is the
     "contact solver" section of the mechanics page of the documentation):
 
-    * ``"ipm"`` (default): Clarabel's interior point solves the force QP to
-      1e-8; a contact is taken as closed when its force outweighs its
-      complementary gap (contacts where both are below ``10 sqrt(accuracy)``
-      are reported as ambiguous, not forced); the exact sub-network solve and
-      KKT test on that set decide, and a set that fails goes to at most 5
-      block iterations, then once more from a 1e-12 interior point, and only
-      then to the full block method; the block iterations from the interior
-      point solve relative to its displacements (on a floppy active network
+    * ``"ipm"`` (default): an interior point solves the force QP to 1e-8
+      (relative residuals and complementarity): first Mehrotra's
+      predictor-corrector on the ``N x N`` normal equations ``R^T D R``,
+      factorised by CHOLMOD's supernodal Cholesky (``cvxopt``; pinned
+      networks only), then, if it stops without a point or its point does
+      not lead to the answer within 5 block iterations, Clarabel's
+      (``IPM_TOL = 1e-8``); a contact is taken as closed when its force
+      outweighs its complementary gap (contacts where both are below ``10
+      sqrt(accuracy)`` are reported as ambiguous, not forced); the exact
+      sub-network solve and KKT test on that set decide, and a set that
+      fails goes to at most 5 block iterations, then once more from a
+      1e-12 Clarabel point, and only then to the full block method (an
+      infeasible load is diagnosed on Clarabel's status); the block
+      iterations from the interior point solve relative to its
+      displacements (on a floppy active network
       their floppy components stay the interior point's).  An equilibrium
       polish (up to three refinement steps on the active network, a
       diagonally shifted one where it is floppy) brings the relative
@@ -191,8 +203,9 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
       whose LP certifies optimality or leaves the point: finite in exact
       arithmetic; one contact per step (slow on soft packings).
 
-    Cost: one interior-point solve (sparse, about the cost of a few sparse
-    factorisations of the 2D network) plus one or two sub-network solves;
+    Cost: one interior-point solve (20-60 iterations of one sparse Cholesky
+    of the ``N x N`` normal matrix each, ``N`` twice the free sites) plus
+    one or two sub-network solves; memory about 10 kB per disk at 10^5 disks;
     the block and active-set methods cost one or two factorisations per
     iteration (``benchmarks/bench_contacts.py``).
 
@@ -210,7 +223,7 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
     >>> st.active.tolist(), np.round(st.forces, 6).tolist()
     ([True, False], [1.0, 0.0])
     >>> st.method, st.iterations, st.n_redundant, bool(st.relative_residual < 1e-12)
-    ('ipm+polish', 1, 0, True)
+    ('ipm+normal+polish', 1, 0, True)
 
     Warm start at a larger scale from that state; the single-pivot method
     agrees:
@@ -274,6 +287,9 @@ def solve_unilateral(network, stiffness, mismatch=None, loads=None, scale=1.0, *
         u = _project_out(u, _trivial_motions(pos, free, R))
     # a force at the rounding level is a contact exactly at its threshold: 0
     top = max(float(np.abs(F).max()) if F.size else 0.0, float(f.max()) if m else 0.0)
+    if m and not np.any(F):  # no loads: the overlaps set the force scale (else a
+        # rounding force, e.g. of a closed set whose exact forces are 0, is its own scale)
+        top = max(top, float((ks * np.maximum(eps, 0.0)).max()))
     f = np.where(f > STEP_RTOL * top, f, 0.0)
     return _state(network, R, free, eps, F_all, f, u, 1.0 / ks, iters, name, s, work,
                   ties=_ties(R, eps, f, u, ks, top))

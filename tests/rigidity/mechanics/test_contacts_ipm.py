@@ -59,9 +59,12 @@ def test_ipm_agrees_with_block_and_single_pivot(p, s):
     new = solve_unilateral(net, 1.0, eps, F, scale=s)
     blk = solve_unilateral(net, 1.0, eps, F, scale=s, method="block")
     old = solve_unilateral(net, 1.0, eps, F, scale=s, method="active-set")
-    assert new.method in ("ipm+polish", "ipm+block") or new.method.startswith("ipm+block+")
+    assert new.method in ("ipm+normal+polish", "ipm+normal+block", "ipm+polish", "ipm+block") \
+        or new.method.startswith("ipm+block+")
     assert new.ipm_iterations > 0 and new.iterations >= 1 and new.factorizations >= 1
-    assert (new.method == "ipm+polish") == (new.iterations == 1)
+    # "polish": the last interior point's set passed at once (the first one's: one iteration)
+    assert (new.method == "ipm+normal+polish") <= (new.iterations == 1)
+    assert (new.iterations == 1) <= new.method.endswith("+polish")
     check_contact_law(new, net, eps, F, ks=s * np.ones(net.n_bonds))
     assert new.relative_residual <= RES
     fs = float(old.forces.max())
@@ -117,7 +120,7 @@ def test_a_wrong_start_is_corrected_by_the_kkt_test(monkeypatch):
 
     monkeypatch.setattr(ipm, "closed_contacts", flipped)
     st_ = solve_unilateral(net, 1.0, eps, F, scale=30.0)
-    assert st_.method.startswith("ipm+block") and st_.iterations > 1
+    assert st_.method.startswith(("ipm+normal+block", "ipm+block")) and st_.iterations > 1
     same_answer(st_, ref, float(ref.forces.max()))
 
 

@@ -16,6 +16,7 @@ from test_contacts import check_contact_law
 
 import rigidity.mechanics._contact_ipm as ipm
 from rigidity import FloppyNetworkError, Network, solve_unilateral
+from rigidity.exceptions import ConvergenceError
 from rigidity.mechanics._contact_state import _setup
 from rigidity.testing.strategies import budget, layered_packing, packings
 
@@ -79,13 +80,14 @@ def test_normal_qp_point_is_feasible_and_optimal(p, s):
 @given(walled, st.sampled_from([1e-2, 1.0, 30.0, 1e3]))
 def test_solve_unilateral_by_the_normal_qp_alone(p, s):
     """With Clarabel disabled, the result (when the normal-equation point
-    leads to the KKT point within the block iterations) is the single-pivot
-    method's: the same active contacts and forces."""
+    leads to the KKT point within the block iterations) is the block and
+    single-pivot methods': the same active contacts and forces."""
     def no_clarabel(*a, **kw):
         raise ipm.IpmFailed("NotCalled", 0)
 
     net, eps, F = p.network, p.mismatch, p.loads
     old = solve_unilateral(net, 1.0, eps, F, scale=s, method="active-set")
+    blk = solve_unilateral(net, 1.0, eps, F, scale=s, method="block")
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(ipm, "clarabel_forces", no_clarabel)
         try:
@@ -93,10 +95,12 @@ def test_solve_unilateral_by_the_normal_qp_alone(p, s):
         except Exception as exc:  # the normal point did not suffice: Clarabel was asked
             assert "NotCalled" in str(exc)
             return
-    assert new.method in ("ipm+polish", "ipm+block") and new.ipm_iterations > 0
+    assert new.method in ("ipm+normal+polish", "ipm+normal+block") and new.ipm_iterations > 0
     check_contact_law(new, net, eps, F, ks=s * np.ones(net.n_bonds))
     assert new.relative_residual <= RES
     same_answer(new, old, float(old.forces.max()))
+    same_answer(new, blk, float(old.forces.max()))
+    assert new.n_redundant == old.n_redundant
 
 
 @pytest.mark.parametrize("s", [1e-2, 1.0, 1e3])
@@ -115,7 +119,7 @@ def test_normal_qp_on_a_pile_and_its_fallback(monkeypatch, s):
 
     monkeypatch.setattr(ipm, "clarabel_forces", counted)
     new = solve_unilateral(net, 1.0, eps, F, scale=s)
-    assert not calls and new.method in ("ipm+polish", "ipm+block")
+    assert not calls and new.method in ("ipm+normal+polish", "ipm+normal+block")
     ref = solve_unilateral(net, 1.0, eps, F, scale=s, method="block")
     same_answer(new, ref, float(ref.forces.max()))
 
@@ -124,7 +128,7 @@ def test_normal_qp_on_a_pile_and_its_fallback(monkeypatch, s):
 
     monkeypatch.setattr(qp, "normal_qp", failing)
     old = solve_unilateral(net, 1.0, eps, F, scale=s)
-    assert calls and old.method.startswith("ipm+") and old.relative_residual <= RES
+    assert calls and old.method in ("ipm+polish", "ipm+block") and old.relative_residual <= RES
     assert old.ipm_iterations > 3  # the failed run's iterations are counted
     same_answer(old, ref, float(ref.forces.max()))
     monkeypatch.setattr(ipm, "QP_NORMAL_IPM", False)
@@ -141,3 +145,121 @@ def test_infeasible_load_still_a_floppy_network_error():
         qp.normal_qp(R, np.ones(2), e, Fa[free].reshape(-1), ipm.IpmFailed)
     with pytest.raises(FloppyNetworkError):
         solve_unilateral(net, 1.0, [0.01, -0.2], [[0, 0], [0, 0], [0, 1]])
+
+
+@settings(max_examples=budget(15), deadline=None)
+@given(walled, st.sampled_from([1e-2, 1.0, 1e3]), st.sampled_from([1e-1, 1e-3]))
+def test_a_loose_normal_point_still_gives_the_oracles_answer(p, s, tol):
+    """Whatever the normal-equation point's quality (here stopped at a
+    relative tolerance of 1e-1 or 1e-3, so its verdict is often wrong),
+    the block iterations or the Clarabel fallback end at the KKT point of
+    the block and single-pivot methods."""
+    net, eps, F = p.network, p.mismatch, p.loads
+    old = solve_unilateral(net, 1.0, eps, F, scale=s, method="active-set")
+    blk = solve_unilateral(net, 1.0, eps, F, scale=s, method="block")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(ipm, "QP_NORMAL_TOL", tol)
+        new = solve_unilateral(net, 1.0, eps, F, scale=s)
+    assert new.method.startswith("ipm+") and new.relative_residual <= RES
+    check_contact_law(new, net, eps, F, ks=s * np.ones(net.n_bonds))
+    same_answer(new, old, float(old.forces.max()))
+    same_answer(new, blk, float(old.forces.max()))
+
+
+def _pile(s=1.0):
+    p = layered_packing(8, 12, seed=5, periodic=False, gapped=True, margin=0.3)
+    return p.network, p.mismatch, p.loads
+
+
+def _wrong_verdicts(monkeypatch, n_wrong):
+    """The first ``n_wrong`` block phases after an interior point start
+    from its verdict flipped on every contact, for one exact solve: a
+    verdict that fails the KKT test.  Returns the list of their results'
+    flags (``False``: the verdict failed, as intended)."""
+    real = ipm._block_phase
+    flags = []
+
+    def phase(R, ks, eps, F, B0, *a, cap=None, u0=None):
+        if u0 is not None and len(flags) < n_wrong:
+            res = real(R, ks, eps, F, ~np.asarray(B0), *a, cap=1, u0=u0)
+            flags.append(res[0])
+            return res
+        return real(R, ks, eps, F, B0, *a, cap=cap, u0=u0)
+
+    monkeypatch.setattr(ipm, "_block_phase", phase)
+    return flags
+
+
+@pytest.mark.parametrize("s", [1e-2, 1e3])
+def test_normal_point_failing_its_verdict_falls_back_to_clarabel(monkeypatch, s):
+    """The normal-equation point's set fails the KKT test: Clarabel's point
+    runs next ("ipm+polish" / "ipm+block"), both interior points'
+    iterations are counted, the answer is the block method's."""
+    net, eps, F = _pile()
+    ref = solve_unilateral(net, 1.0, eps, F, scale=s, method="block")
+    first = solve_unilateral(net, 1.0, eps, F, scale=s)
+    assert first.method.startswith("ipm+normal+")
+    calls = []
+    real = ipm.clarabel_forces
+    monkeypatch.setattr(ipm, "clarabel_forces", lambda *a, **kw: calls.append(1) or real(*a, **kw))
+    flags = _wrong_verdicts(monkeypatch, 1)
+    st_ = solve_unilateral(net, 1.0, eps, F, scale=s)
+    assert flags == [False] and len(calls) == 1
+    assert st_.method in ("ipm+polish", "ipm+block") and st_.relative_residual <= RES
+    assert st_.ipm_iterations > first.ipm_iterations  # the normal point's, then Clarabel's
+    assert st_.iterations >= 2  # the failed exact solve is counted
+    same_answer(st_, ref, float(ref.forces.max()))
+
+
+def test_every_interior_point_failing_its_verdict_ends_in_the_block_method(monkeypatch):
+    """The normal point's and both of Clarabel's sets (1e-8, 1e-12) fail:
+    the full block method from Clarabel's last set gives the answer."""
+    net, eps, F = _pile()
+    ref = solve_unilateral(net, 1.0, eps, F, scale=30.0, method="active-set")
+    flags = _wrong_verdicts(monkeypatch, 3)
+    st_ = solve_unilateral(net, 1.0, eps, F, scale=30.0)
+    assert flags == [False, False, False]
+    assert st_.method.startswith("ipm+block") and st_.relative_residual <= RES
+    same_answer(st_, ref, float(ref.forces.max()))
+
+
+def test_no_interior_point_converging_is_a_convergence_error(monkeypatch):
+    """The normal-equation method out of iterations, then Clarabel's: a
+    ``ConvergenceError`` naming Clarabel's status."""
+    import clarabel
+
+    real = clarabel.DefaultSettings
+
+    def one_iteration():
+        s = real()
+        s.max_iter = 1
+        return s
+
+    net, eps, F = _pile()
+    e, Fa, free, R = _setup(net, eps, F)
+    monkeypatch.setattr(qp, "QP_MAXITER", 2)
+    with pytest.raises(ipm.IpmFailed, match="MaxIterations"):
+        qp.normal_qp(R, np.ones(net.n_bonds), e, Fa[free].reshape(-1), ipm.IpmFailed)
+    monkeypatch.setattr(clarabel, "DefaultSettings", one_iteration)
+    with pytest.raises(ConvergenceError, match="MaxIterations"):
+        solve_unilateral(net, 1.0, eps, F)
+
+
+def test_warm_starts_and_free_standing_networks():
+    """``initial=`` a nearby scale's state: block iterations only, no
+    interior point; an all-open start: the normal-equation path after
+    them, same answer.  Without pinned sites Clarabel's path runs."""
+    net, eps, F = _pile()
+    a = solve_unilateral(net, 1.0, eps, F, scale=1.0)
+    b = solve_unilateral(net, 1.0, eps, F, scale=1.2, initial=a)
+    assert b.method == "warm+block" and b.ipm_iterations == 0
+    same_answer(b, solve_unilateral(net, 1.0, eps, F, scale=1.2, method="block"),
+                float(b.forces.max()))
+    bad = solve_unilateral(net, 1.0, eps, F, scale=1.0, initial=np.zeros(net.n_bonds, bool))
+    assert bad.method.startswith("ipm+normal+") and bad.ipm_iterations > 0
+    assert bad.iterations > ipm.WARM_MAXITER  # the failed warm iterations are counted
+    same_answer(bad, a, float(a.forces.max()))
+    pair = Network([[0, 0], [1.9, 0]], [[0, 1]])
+    st_ = solve_unilateral(pair, 1.0, [0.1], [[1, 0], [-1, 0]])
+    assert st_.method == "ipm+polish"
+    np.testing.assert_allclose(st_.forces, [1.0], rtol=1e-12)

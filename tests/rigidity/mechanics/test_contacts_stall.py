@@ -170,7 +170,8 @@ def test_H16_sample3_cold_at_1e6_without_fallback():
     H, I = 16, 1e6
     net, eps, F, lam = stiff(H, [0, 16, 3], I)
     st = solve_unilateral(net, 1.0, eps, F, lam)
-    assert st.method in ("ipm+polish", "ipm+block"), st.method
+    assert st.method in ("ipm+normal+polish", "ipm+normal+block", "ipm+polish", "ipm+block"), \
+        st.method
     assert st.decomposition.n_floppy > 0
     equil, neg, overlap, law = kkt_violation(net, eps, F, st, lam)
     assert equil <= 1e-12 and neg <= 0 and overlap <= GAP_RTOL and law <= GAP_RTOL

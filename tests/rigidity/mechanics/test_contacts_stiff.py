@@ -42,7 +42,8 @@ def rounding(net, eps, st, lam):
 def test_stiff_pile_large_I_without_fallback_and_as_single_pivot(seed, I):
     net, eps, F, lam = stiff(8, seed, I)
     new = solve_unilateral(net, 1.0, eps, F, lam)
-    assert new.method in ("ipm+polish", "ipm+block"), new.method
+    assert new.method in ("ipm+normal+polish", "ipm+normal+block", "ipm+polish", "ipm+block"), \
+        new.method
     assert new.relative_residual <= 1e-12
     old = solve_unilateral(net, 1.0, eps, F, lam, method="active-set",
                            maxiter=50 + 20 * net.n_bonds)
