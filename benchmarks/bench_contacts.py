@@ -19,8 +19,13 @@ relative residual and the number of contacts whose state its raw output
 tells wrongly (the larger of ``f_b / f_scale`` and the multiplier ``/
 l_scale``, against the exact answer) are printed.  ``ipm``: the default
 ``solve_unilateral`` / ``rigid_limit(lp_method="ipm")``; ``ipm warm``:
-``initial=`` the previous I's state.  ``peak RSS`` is the process's
-maximum resident memory so far (``resource.getrusage``).
+``initial=`` the previous I's state; ``ipm clarabel``: the default with
+the normal-equation interior point switched off
+(``_contact_ipm.QP_NORMAL_IPM = False``: Clarabel's point, the path before
+it).  ``peak RSS`` is the process's maximum resident memory during that
+call (its high-water mark is reset before each call through
+``/proc/self/clear_refs``; where that is refused, the maximum so far, and
+the table says "so far").
 
 Packings: the layered polydisperse piles of ``examples/isostatic_transition.py``
 (:func:`rigidity.testing.strategies.layered_packing`, walls and floor
@@ -67,6 +72,7 @@ import time
 import numpy as np
 
 from rigidity import rigid_limit, solve_unilateral
+from rigidity.mechanics import _contact_ipm as _ipm
 from rigidity.testing.strategies import layered_packing
 
 
@@ -78,8 +84,21 @@ def packing(n, seed, margin):
     return p.network, np.asarray(p.mismatch), np.asarray(p.loads)
 
 
+def reset_peak():
+    """Reset the process's resident-memory high-water mark (Linux); False
+    where refused."""
+    try:
+        with open("/proc/self/clear_refs", "w") as fh:
+            fh.write("5")
+    except OSError:
+        return False
+    return True
+
+
 def timed(fn, repeats):
-    """``(result, median wall time, median CPU time of this process)``."""
+    """``(result, median wall time, median CPU time of this process)``; the
+    memory high-water mark reset before."""
+    reset_peak()
     times, cpus, out = [], [], None
     for _ in range(repeats):
         t0, c0 = time.perf_counter(), time.process_time()
@@ -112,6 +131,7 @@ def plain_clarabel(net, eps, F, lam):
     eps, F_all, free, R = _setup(net, eps, F)
     Ff = F_all[free].reshape(-1)
     m, N = R.shape
+    reset_peak()
     t0, c0 = time.perf_counter(), time.process_time()
     if lam is None:
         P, q, A, b = sp.csc_matrix((N, N)), -Ff, (-R).tocsc(), -eps
@@ -146,6 +166,7 @@ def wrong_states(f, mult, R, eps, F_free, u, exact_active):
 def run(args):
     rows = []
     rigid_limit(*packing(10, args.seed, args.margin))  # compile (numba) before timing
+    print("peak RSS: " + ("of each call" if reset_peak() else "so far (the reset was refused)"))
     for n in args.n:
         prev_old = None
         net, eps, F = packing(n, args.seed, args.margin)
@@ -160,30 +181,32 @@ def run(args):
             st, t, c = timed(lambda meth=meth, net=net, eps=eps, F=F: rigid_limit(
                 net, eps, F, lp_method=meth),
                           args.repeats)
+            rss = peak_rss_gb()
             rl = st if rl is None else rl
             same = bool(np.array_equal(np.asarray(st.active), np.asarray(rl.active)))
             diff = rel(np.asarray(st.forces), np.asarray(rl.forces))
             lps[meth] = dict(time=t, cpu_time=c, method=st.method, iterations=st.iterations,
                              n_active=int(st.active.sum()), n_redundant=st.n_redundant,
                              same_active=same, force_diff=diff,
-                             relative_residual=st.relative_residual, peak_rss_gb=peak_rss_gb())
+                             relative_residual=st.relative_residual, peak_rss_gb=rss)
             print(f"  rigid_limit(lp_method={meth!r}): {t:.3g} s (CPU {c:.3g} s; ran {st.method}, "
                   f"{st.iterations} it.), {int(st.active.sum())} active of <= {2 * n_free}, "
                   f"n_redundant {st.n_redundant}, rel. residual {st.relative_residual:.1e}; "
                   f"vs {args.lp_method[0] if rl is st else lps_first(lps)}: same active {same}, "
-                  f"max rel. force diff {diff:.1e}; peak RSS {peak_rss_gb():.2f} GB", flush=True)
+                  f"max rel. force diff {diff:.1e}; peak RSS {rss:.2f} GB", flush=True)
         if plain_lp:
             (t, c), status, it, f, mult, rr, R = plain_clarabel(net, eps, F, None)
+            rss = peak_rss_gb()
             wrong = "—"
             if rl is not None:
                 wrong = wrong_states(f, mult, R, eps, np.asarray(F)[~net.is_pinned].reshape(-1),
                                      np.asarray(rl.displacements)[~net.is_pinned].reshape(-1),
                                      np.asarray(rl.active))
             lps["clarabel"] = dict(time=t, cpu_time=c, status=status, iterations=it,
-                                   relative_residual=rr, wrong_states=wrong)
+                                   relative_residual=rr, wrong_states=wrong, peak_rss_gb=rss)
             print(f"  plain Clarabel LP: {t:.3g} s (CPU {c:.3g} s; {status}, {it} it.), "
                   f"raw rel. residual {rr:.1e}, contacts told wrongly {wrong}; "
-                  f"peak RSS {peak_rss_gb():.2f} GB",
+                  f"peak RSS {rss:.2f} GB",
                   flush=True)
         base["lp"] = lps
         if not args.I:
@@ -201,37 +224,42 @@ def run(args):
             if prev_old is not None and not skip_old:
                 mb, tb = prev_old
                 skip_old = tb is None or tb * (net.n_bonds / mb) ** 2 > args.time_limit
-            todo = {"ipm": {}, "ipm warm": {"initial": warm.get("ipm")},
+            todo = {"ipm": {}, "ipm warm": {"initial": warm.get("ipm")}, "ipm clarabel": {},
                     "block": {"method": "block"},
                     "block warm": {"method": "block", "initial": warm.get("block")}}
             if not skip_old:
                 todo["active-set"] = {"method": "active-set"}
             plain = None
             if "clarabel" in args.methods:
-                plain = plain_clarabel(net, eps, F, lam)
+                plain = plain_clarabel(net, eps, F, lam) + (peak_rss_gb(),)
             for name, kw in todo.items():
                 if name not in args.methods or ("initial" in kw and kw["initial"] is None):
                     continue
-                st, t, c = timed(lambda kw=kw, net=net, eps=eps, F=F, lam=lam: solve_unilateral(
-                    net, 1.0, eps, F, scale=lam, **kw),
-                              args.repeats)
-                res[name] = (st, t, c)
+                normal = _ipm.QP_NORMAL_IPM
+                _ipm.QP_NORMAL_IPM = normal and name != "ipm clarabel"
+                try:
+                    st, t, c = timed(lambda kw=kw, net=net, eps=eps, F=F, lam=lam:
+                                     solve_unilateral(net, 1.0, eps, F, scale=lam, **kw),
+                                     args.repeats)
+                finally:
+                    _ipm.QP_NORMAL_IPM = normal
+                res[name] = (st, t, c, peak_rss_gb())
             if "active-set" in res:
                 prev_old = (net.n_bonds, res["active-set"][1])
             refname = next((r for r in ("active-set", "block", "ipm") if r in res), None)
             ref = None if refname is None else res[refname][0]
             if plain is not None:
-                (t, c), status, it, f, mult, rr, R = plain
+                (t, c), status, it, f, mult, rr, R, rss = plain
                 wrong = "—" if ref is None else wrong_states(
                     f, mult, R, eps, np.asarray(F)[~net.is_pinned].reshape(-1),
                     np.asarray(ref.displacements)[~net.is_pinned].reshape(-1),
                     np.asarray(ref.active))
                 row = dict(base, I=I, scale=lam, method="clarabel", solver=status, time=t,
                            cpu_time=c, iterations=it, relative_residual=rr, wrong_states=wrong,
-                           reference=refname, peak_rss_gb=peak_rss_gb())
+                           reference=refname, peak_rss_gb=rss)
                 rows.append(row)
                 _print(row)
-            for name, (st, t, c) in res.items():
+            for name, (st, t, c, rss) in res.items():
                 row = dict(base, I=I, scale=lam, method=name, solver=st.method, time=t, cpu_time=c,
                            iterations=st.iterations, ipm_iterations=st.ipm_iterations,
                            factorizations=st.factorizations,
@@ -240,7 +268,7 @@ def run(args):
                            relative_residual=st.relative_residual, reference=refname,
                            same_active=bool(np.array_equal(st.active, ref.active)),
                            force_diff=rel(np.asarray(st.forces), np.asarray(ref.forces)),
-                           peak_rss_gb=peak_rss_gb())
+                           peak_rss_gb=rss)
                 rows.append(row)
                 _print(row)
             if skip_old and "active-set" in args.methods:
@@ -292,7 +320,8 @@ def main(argv=None):
     ap.add_argument("--I", type=float, nargs="*", default=[1e-3, 1e-1, 1.0, 10.0, 1e3])
     ap.add_argument("--methods", nargs="+",
                     default=["clarabel", "ipm", "ipm warm", "block", "block warm", "active-set"],
-                    choices=["clarabel", "ipm", "ipm warm", "block", "block warm", "active-set"])
+                    choices=["clarabel", "ipm", "ipm warm", "ipm clarabel", "block", "block warm",
+                             "active-set"])
     ap.add_argument("--lp-method", nargs="+", default=["ipm", "highs-ipm", "highs-ds", "clarabel"],
                     choices=["ipm", "highs-ds", "highs-ipm", "clarabel"],
                     help="rigid-limit LPs (clarabel: the plain call)")
