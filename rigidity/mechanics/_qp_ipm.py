@@ -30,8 +30,12 @@ relative complementarity ``f . s / max(1, |objective|)`` are all below
 factorisation or a diverging iterate (an infeasible load) raise the caller's
 exception.  Per iteration: one sparse product ``P d`` (the lower triangle of
 ``R^T D R`` is linear in ``D``; ``P`` built once), one numeric
-factorisation, two or three solves.  Limits: needs ``cvxopt``
-(:func:`available`).
+factorisation, two or three solves; memory: the normal matrix and its
+Cholesky factor (the pattern of a 2D stiffness matrix, nested-dissection
+fill).  Limits: needs ``cvxopt`` (:func:`available`); called only for
+networks with pinned sites (without, ``R^T D R`` is singular along the
+trivial motions); an infeasible load is not diagnosed here (it ends in
+``"Diverged"`` or ``"MaxIterations"``, and Clarabel's status decides).
 """
 
 from __future__ import annotations
