@@ -56,8 +56,15 @@ class ContactState:
         ``"primal-dual-active-set"`` (block method converged),
         ``"primal-dual-active-set+continuation"`` (after a warm start from
         softer grains), ``"...+active-set"`` (its safeguard ran the
-        single-pivot method), ``"active-set"`` (single pivots only) or
-        ``"highs-ipm"`` or ``"highs-ds"`` (rigid limit: the LP method that ran).
+        single-pivot method), ``"active-set"`` (single pivots only),
+        ``"highs-ipm"`` or ``"highs-ds"`` (rigid limit: the LP method that ran),
+        or for the interior-point defaults ``"ipm+normal+polish"`` /
+        ``"ipm+normal+block"`` (the normal-equation interior point's contacts,
+        exact at once / after block iterations), ``"ipm+polish"`` /
+        ``"ipm+block[+continuation][+active-set]"`` (Clarabel's),
+        ``"warm+block"`` (from ``initial=``), ``"ipm+vertex"`` and
+        ``"ipm+highs-..."`` (rigid limit); see :func:`rigidity.solve_unilateral`
+        and :func:`rigidity.rigid_limit`.
     residual, relative_residual : float
         ``max |R^T f + F|`` on the free coordinates, and divided by
         ``max(|F| + |R|^T |f|)``.
