@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from . import _qp_ipm
 from ._contact_block import _block_phase, block_active_set
 from ._contact_linalg import GAP_RTOL, STEP_RTOL, BasisLU, spanning_working_set
 
@@ -86,6 +87,15 @@ RIGID_THREADS = 1
 #: (10^4) to 0.6 (10^5) of Clarabel's CPU time (``docs/contact_solver_scale.md``)
 RIGID_NORMAL_IPM = True
 NORMAL_IPM_MAX = None
+
+
+#: soft contacts: first Mehrotra's method on the normal equations with CHOLMOD
+#: (:mod:`rigidity.mechanics._qp_ipm`, when ``cvxopt`` imports) to the relative
+#: tolerance ``QP_NORMAL_TOL``; Clarabel (``IPM_TOL``, then ``RETRY_IPM_TOL``)
+#: after it only if it stops without a point or the block iterations from its
+#: verdict do not reach the KKT point
+QP_NORMAL_IPM = True
+QP_NORMAL_TOL = 1e-8
 
 
 class IpmFailed(Exception):
@@ -207,21 +217,42 @@ def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, cou
 
     With a warm start ``B0``: at most ``WARM_MAXITER`` block iterations
     from it (``"warm+block"`` when they reach the KKT point).  Otherwise (or
-    if they do not) the interior point at ``IPM_TOL``, then at most
-    ``WARM_MAXITER`` block iterations from its closed contacts: the first is
-    the exact solve on that set and its KKT test (``"ipm+polish"`` when it
-    passes), later ones correct the set (``"ipm+block"``).  If they do not
-    converge, the same with the interior point at ``RETRY_IPM_TOL``; then
-    :func:`rigidity.mechanics._contact_block.block_active_set` from its set
-    (``"ipm+block"`` with ``"+continuation"`` / ``"+active-set"`` when those
-    ran).  ``infeasible()`` is called when Clarabel reports the loads
-    infeasible (it raises the diagnosis); any other status but ``Solved``
-    raises :class:`IpmFailed`."""
+    if they do not), with ``QP_NORMAL_IPM``, pinned sites and ``cvxopt``
+    importable: :func:`rigidity.mechanics._qp_ipm.normal_qp` (Mehrotra on
+    the normal equations, CHOLMOD) to ``QP_NORMAL_TOL``, then at most
+    ``WARM_MAXITER`` block iterations from its closed contacts: the first
+    is the exact solve on that set and its KKT test
+    (``"ipm+normal+polish"`` when it passes), later ones correct the set
+    (``"ipm+normal+block"``).  If it raises (no convergence, a failed
+    factorisation, a diverging iterate: e.g. an infeasible load) or its
+    block iterations do not converge, the same with Clarabel's point at
+    ``IPM_TOL`` (``"ipm+polish"`` / ``"ipm+block"``), then at
+    ``RETRY_IPM_TOL``; then
+    :func:`rigidity.mechanics._contact_block.block_active_set` from
+    Clarabel's last set (``"ipm+block"`` with ``"+continuation"`` /
+    ``"+active-set"`` when those ran).  ``count.ipm`` counts the iterations
+    of every interior point that ran.  ``infeasible()`` is called when
+    Clarabel reports the loads infeasible (it raises the diagnosis); any
+    other status of Clarabel but ``Solved`` raises :class:`IpmFailed`."""
     args = (n_sites, bonds, pinned)
     if B0 is not None:
         res = _block_phase(R, ks, eps, F, B0, *args, count, cap=WARM_MAXITER)
         if res[0]:
             return res[1], res[2], count.block, "warm+block"
+    if QP_NORMAL_IPM and pinned.size and _qp_ipm.available():
+        try:
+            f, u, lam, it, acc = _qp_ipm.normal_qp(R, ks, eps, F, IpmFailed, tol=QP_NORMAL_TOL)
+        except IpmFailed as exc:  # Clarabel decides (an infeasible load, too)
+            count.ipm += exc.iterations
+        else:
+            count.ipm += it
+            pt = IpmPoint(f=f, u=u, lam=lam, iterations=it, accuracy=acc)
+            closed, _ = closed_contacts(R, eps, F, pt)
+            start = count.block
+            res = _block_phase(R, ks, eps, F, closed, *args, count, cap=WARM_MAXITER, u0=pt.u)
+            if res[0]:
+                return res[1], res[2], count.block, \
+                    "ipm+normal+" + ("polish" if count.block - start == 1 else "block")
     for tol in (IPM_TOL, RETRY_IPM_TOL):
         try:
             pt = clarabel_forces(R, 1.0 / ks, eps, F, tol=tol)
@@ -231,10 +262,11 @@ def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, cou
             raise
         count.ipm += pt.iterations
         closed, _ = closed_contacts(R, eps, F, pt)
+        start = count.block
         res = _block_phase(R, ks, eps, F, closed, *args, count, cap=WARM_MAXITER, u0=pt.u)
         if res[0]:
             return res[1], res[2], count.block, \
-                "ipm+polish" if count.block == 1 else "ipm+block"
+                "ipm+" + ("polish" if count.block - start == 1 else "block")
     # a nearly right set on which the block iterations stall (stiff grains): the full
     # block method (continuation, then its single-pivot safeguard)
     f, u, iters = block_active_set(R, ks, eps, F, closed, *args, maxiter, feasible,
