@@ -70,8 +70,19 @@ def test_response_equals_sparse_solve(geometry, data):
     scale = max(1.0, np.abs(u).max())
     np.testing.assert_allclose(r.dy, u[:, 1], rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(r.dx, u[:, 0], rtol=0, atol=1e-9 * scale)
-    # scaled == unscaled (power-of-two rescaling is exact); streaming summaries equal
-    np.testing.assert_array_equal(pile.response(b, precision="unscaled").dy, r.dy)
+    # scaled == unscaled: a power-of-two rescaling commutes with rounding in the normal
+    # range, so they are equal bit for bit unless the unscaled run passes through
+    # subnormals (tiny perturbations); each subnormal operation then rounds to an
+    # absolute 2**-1075, accumulated over a few operations per layer
+    un = pile.response(b, precision="unscaled").dy
+    tiny = np.finfo(float).tiny
+    both = np.concatenate([un, r.dy])
+    subnormal = np.any((both != 0) & (np.abs(both) < tiny))
+    if not subnormal and not 0 < pile.perturbation < 1e-290:
+        np.testing.assert_array_equal(un, r.dy)
+    else:
+        sub = np.finfo(float).smallest_subnormal
+        np.testing.assert_allclose(un, r.dy, rtol=0, atol=16 * (pile.H + 1) * sub)
     s = pile.response(b, streaming=True, heights=[0])
     assert s.dy is None and s.log_Dy == r.log_Dy
     assert s.histogram.total.tolist() == [pile.width]
