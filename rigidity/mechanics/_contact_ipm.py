@@ -99,12 +99,15 @@ QP_NORMAL_TOL = 1e-8
 
 
 class IpmFailed(Exception):
-    """Clarabel stopped without ``Solved``; ``status`` names how."""
+    """Clarabel stopped without ``Solved``; ``status`` names how.  ``point``:
+    its last iterate where the status is ``AlmostSolved`` (the reduced
+    tolerances met), else None."""
 
-    def __init__(self, status, iterations):
+    def __init__(self, status, iterations, point=None):
         super().__init__(status)
         self.status = status
         self.iterations = iterations
+        self.point = point
 
 
 @dataclass(frozen=True)
@@ -177,13 +180,15 @@ def clarabel_lp(R, eps, F, tol=RIGID_IPM_TOL):
                                  (-R).tocsc(), -np.asarray(eps, dtype=np.float64),
                                  [clarabel.NonnegativeConeT(m)], settings).solve()
     status = str(sol.status)
-    if status != "Solved":
-        raise IpmFailed(status, int(sol.iterations))
     gap = abs(sol.obj_val - sol.obj_val_dual) / max(1.0, abs(sol.obj_val))
     acc = max(float(sol.r_prim), float(sol.r_dual), float(gap), np.finfo(float).eps)
-    return IpmPoint(f=np.asarray(sol.z, dtype=np.float64), u=np.asarray(sol.x, dtype=np.float64),
-                    lam=np.asarray(sol.s, dtype=np.float64), iterations=int(sol.iterations),
-                    accuracy=acc)
+    pt = IpmPoint(f=np.asarray(sol.z, dtype=np.float64), u=np.asarray(sol.x, dtype=np.float64),
+                  lam=np.asarray(sol.s, dtype=np.float64), iterations=int(sol.iterations),
+                  accuracy=acc)
+    if status != "Solved":
+        raise IpmFailed(status, int(sol.iterations),
+                        pt if status == "AlmostSolved" else None)
+    return pt
 
 
 def _scales(R, eps, F, pt):
@@ -346,7 +351,10 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     method on the normal equations with CHOLMOD; if it stops without a
     point or its point gives no vertex, :func:`clarabel_lp` (the
     displacement form) at ``RIGID_IPM_TOL``, whose statuses decide an
-    infeasible LP (``ipm_iterations`` then counts both).  From a point
+    infeasible LP (``ipm_iterations`` then counts both); its
+    ``AlmostSolved`` point is used like a solved one (so with no vertex
+    from it the HiGHS LP runs); any other status propagates as
+    :class:`IpmFailed`.  From a point
     (:func:`_point_vertex`): the basis ``B``, the closed contacts of
     :func:`closed_contacts` (less the ambiguous ones if they are more than
     ``N``), extended by the pebble
@@ -384,7 +392,9 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     except IpmFailed as exc:
         if "Infeasible" in exc.status:
             infeasible()
-        raise
+        if exc.point is None:
+            raise
+        pt = exc.point  # AlmostSolved: treated as Solved; the KKT test of _vertex decides
     out = _point_vertex(R, eps, F, pt, n_sites, bonds, pinned)
     return None if out is None else (*out, iterations + pt.iterations)
 

@@ -313,3 +313,16 @@ def test_rigid_limit_by_the_normal_lp_alone(monkeypatch):
     new, ref = rigid_limit(net, eps, F), rigid_limit(net, eps, F, lp_method="highs-ds")
     assert new.method == "ipm+vertex" and new.relative_residual <= RES
     same_answer(new, ref, float(ref.forces.max()))
+
+
+def test_rigid_limit_almost_solved_falls_back_to_the_simplex():
+    """A 9-disk periodic packing (force chains 50x the weights) on which Clarabel
+    stops ``AlmostSolved`` and neither interior point names the vertex: the HiGHS
+    LP runs (``ipm+highs-ipm``), not a ConvergenceError, and agrees with the dual
+    simplex.  Found by the dev profile of test_rigid_limit_is_isostatic_and_optimal."""
+    p = layered_packing(2, 3, 74822, polydispersity=0.05, periodic=True, gapped=False)
+    st = rigid_limit(p.network, p.mismatch, p.loads)
+    ref = rigid_limit(p.network, p.mismatch, p.loads, lp_method="highs-ds")
+    assert st.method == "ipm+highs-ipm"
+    np.testing.assert_allclose(st.forces, ref.forces, rtol=0, atol=1e-12 * ref.forces.max())
+    assert st.relative_residual <= 1e-12
