@@ -360,7 +360,8 @@ def plot(rows, path):
         rr = [r for r in rows if r["I"] == I]
         b.errorbar([r["H"] for r in rr], [r["ln_Dy"] for r in rr], [r["ln_Dy_se"] for r in rr],
                    marker="o", capsize=2, label=f"I = {I:g}")
-    b.set_xlabel("H")
+    b.set_xscale("log", base=2)
+    b.set_xlabel("H (log scale: a power of H is a straight line)")
     b.set_ylabel("<ln D_y>")
     b.legend(fontsize=8)
     if has_ph:
