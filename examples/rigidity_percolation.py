@@ -80,6 +80,9 @@ import numpy as np
 
 import rigidity
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _sample_store import SampleStore  # noqa: E402
+
 #: reference f(p) = F/N (periodic L = 512, 3 samples, F includes 3 trivial modes)
 REFERENCE_F = {
     0.50: 0.50031,
@@ -224,9 +227,29 @@ def sweep_sample(L, seed, sample, p_grid):
             sw.largest_cluster_sites[k] / n_sites)
 
 
-def p_span_samples(L, n_samples, seed, p_grid=(0.5,)):
-    """:func:`sweep_sample` for ``n_samples`` orders; (p_span, sweeps, f, over, largest)."""
-    rows = [sweep_sample(L, seed, s, p_grid) for s in range(n_samples)]
+def p_span_samples(L, n_samples, seed, p_grid=(0.5,), store=None):
+    """:func:`sweep_sample` for ``n_samples`` orders; (p_span, sweeps, f, over, largest).
+
+    With ``store`` (a directory), finished samples are read from and appended
+    to its JSON-lines file (:class:`_sample_store.SampleStore`): a stopped run
+    resumes where it stopped, and a larger ``n_samples`` adds samples.
+    """
+    st = None
+    if store is not None:
+        st = SampleStore(store, "span", seed, L, {"p_grid": [float(q) for q in p_grid]})
+    rows = []
+    for s in range(n_samples):
+        rec = None if st is None else st.get(s)
+        if rec is None:
+            t0 = time.process_time()
+            ps, sw, f, over, big = sweep_sample(L, seed, s, p_grid)
+            rec = {"p_span": float(ps), "sweeps": int(sw), "f": f.tolist(),
+                   "over": over.tolist(), "largest": big.tolist(),
+                   "cpu_s": time.process_time() - t0}
+            if st is not None:
+                st.add(s, rec)
+        rows.append((rec["p_span"], rec["sweeps"], np.array(rec["f"]), np.array(rec["over"]),
+                     np.array(rec["largest"])))
     ps = np.array([r[0] for r in rows])
     sweeps = int(sum(r[1] for r in rows))
     return (ps, sweeps, *(np.array([r[i] for r in rows]) for i in (2, 3, 4)))
@@ -527,6 +550,9 @@ def parse_args(argv=None):
     ap.add_argument("--out", default=os.path.join(here, "output"),
                     help="output directory for the JSON and PNG files (default examples/output)")
     ap.add_argument("--no-plot", action="store_true", help="write the JSON only")
+    ap.add_argument("--store", default=None,
+                    help="directory of per-sample results (JSON lines) for the spanning part: "
+                    "finished samples are kept there and reused, so a stopped run resumes")
     ap.add_argument("--quick", action="store_true",
                     help="small sizes and few samples (a few seconds; used by the tests)")
     args = ap.parse_args(argv)
@@ -663,7 +689,8 @@ def _span_part(args, res):
     samples, per_size, curves_open = [], [], []
     for L, ns in zip(args.sizes, args.samples):
         t1 = time.perf_counter()
-        ps, sweeps, f_o, over_o, big_o = p_span_samples(L, ns, args.seed, sweep_grid)
+        ps, sweeps, f_o, over_o, big_o = p_span_samples(L, ns, args.seed, sweep_grid,
+                                                        store=args.store)
         samples.append(ps)
         sem = ps.std(ddof=1) / np.sqrt(ps.size)
         per_size.append({"L": L, "n_samples": ns, "mean": float(ps.mean()), "sem": float(sem),

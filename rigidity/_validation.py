@@ -84,8 +84,10 @@ def validate_positions(positions) -> np.ndarray:
     return arr
 
 
-def validate_bonds(bonds, n_sites: int, duplicates: str = "raise") -> np.ndarray:
-    """Return bonds as a C-contiguous int64 array of shape (m, 2).
+def validate_bonds(
+    bonds, n_sites: int, duplicates: str = "raise", keep_int32: bool = False
+) -> np.ndarray:
+    """Return bonds as a C-contiguous int64 (or, with ``keep_int32``, int32) array, shape (m, 2).
 
     Parameters
     ----------
@@ -95,6 +97,9 @@ def validate_bonds(bonds, n_sites: int, duplicates: str = "raise") -> np.ndarray
         ``"raise"`` (default): a bond listed twice (in either orientation) is an
         error.  ``"merge"``: keep the first occurrence of each bond, drop the
         rest (explicitly requested, so not a silent repair).
+    keep_int32 : bool, default False
+        Return C-contiguous int32 bonds as they are (checked, not copied), to
+        spare the memory of an int64 copy of large bond lists.
     """
     if duplicates not in ("raise", "merge"):
         raise InvalidNetworkError(f"duplicates must be 'raise' or 'merge'; got {duplicates!r}")
@@ -110,7 +115,9 @@ def validate_bonds(bonds, n_sites: int, duplicates: str = "raise") -> np.ndarray
             )
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise InvalidNetworkError(f"bonds must have shape (m, 2); got {arr.shape}")
-    arr = np.ascontiguousarray(arr, dtype=INDEX_DTYPE)
+    if not (keep_int32 and arr.dtype == np.int32):
+        arr = np.ascontiguousarray(arr, dtype=INDEX_DTYPE)
+    arr = np.ascontiguousarray(arr)
     if arr.size:
         keep = np.ones(arr.shape[0], dtype=np.bool_)
         code, i, j = _bond_check_kernel(arr, n_sites, duplicates == "merge", keep)

@@ -26,8 +26,20 @@ def _check_L(L, periodic):
         raise InvalidNetworkError(f"a periodic triangular lattice needs an even L >= 4; got {L}")
 
 
-def triangular_lattice_bonds(L, periodic=True):
+def triangular_lattice_bonds(L, periodic=True, dtype=np.int64):
     """All bonds of the L x L triangular lattice, shape (3 L^2, 2) if periodic.
+
+    Bonds are sorted by first end, then second end; the first end is the
+    site whose three "forward" bonds they are.
+
+    Parameters
+    ----------
+    L : int
+    periodic : bool, default True
+    dtype : {numpy.int64, numpy.int32}, default numpy.int64
+        Index type of the result.  int32 halves the memory of large lattices
+        (8 bytes per bond; the arrays are built in that type, the peak of the
+        construction is about 20 bytes per bond).
 
     Examples
     --------
@@ -35,22 +47,44 @@ def triangular_lattice_bonds(L, periodic=True):
     (48, 2)
     >>> triangular_lattice_bonds(3, periodic=False).shape
     (16, 2)
+    >>> triangular_lattice_bonds(3, periodic=False, dtype=np.int32)[:3].tolist()
+    [[0, 1], [0, 3], [1, 2]]
     """
     _check_L(L, periodic)
-    j, i = np.divmod(np.arange(L * L, dtype=np.int64), L)
+    dt = np.dtype(dtype)
+    if dt not in (np.dtype(np.int64), np.dtype(np.int32)):
+        raise InvalidNetworkError(f"dtype must be int64 or int32; got {dt}")
+    if dt == np.int32 and 3 * L * L >= 2**31:
+        raise InvalidNetworkError(f"L = {L}: too many bonds for int32 indices")
+    n = L * L
+    # targets of the three forward bonds of every site, one row per site;
+    # a missing bond (open lattice) gets the sentinel n, sorted last
+    tgt = np.empty((n, 3), dtype=dt)
+    j, i = np.divmod(np.arange(n, dtype=dt), dt.type(L))
     odd = j % 2
-    nbrs = [(i + 1, j), (i - 1 + odd, j + 1), (i + odd, j + 1)]
-    src = np.arange(L * L, dtype=np.int64)
-    out = []
-    for ni, nj in nbrs:
+    for c, (di, dj) in enumerate(((1, 0), (-1, 1), (0, 1))):
+        ni = i + dt.type(di) + (odd if dj else 0)
+        nj = j + dt.type(dj)
+        t = tgt[:, c]
         if periodic:
-            ok = np.ones(L * L, dtype=bool)
+            t[:] = (nj % L) * L + (ni % L)
         else:
-            ok = (ni >= 0) & (ni < L) & (nj < L)
-        t = (nj % L) * L + (ni % L)
-        out.append(np.stack([src[ok], t[ok]], axis=1))
-    bonds = np.concatenate(out)
-    return bonds[np.lexsort((bonds[:, 1], bonds[:, 0]))]
+            t[:] = nj * L + ni
+            t[(ni < 0) | (ni >= L) | (nj >= L)] = n
+        del ni, nj
+    del i, j, odd
+    tgt.sort(axis=1)
+    keep = None if periodic else (tgt != n)
+    m = tgt.size if keep is None else int(np.count_nonzero(keep))
+    bonds = np.empty((m, 2), dtype=dt)
+    src = np.arange(n, dtype=dt)
+    if keep is None:
+        bonds[:, 0] = np.repeat(src, 3)
+        bonds[:, 1] = tgt.reshape(-1)
+    else:
+        bonds[:, 0] = np.repeat(src, keep.sum(axis=1))
+        bonds[:, 1] = tgt[keep]
+    return bonds
 
 
 def triangular_lattice(L, p=1.0, periodic=True, seed=None):

@@ -2,29 +2,37 @@
 game with rigid clusters and overconstrained counts kept current as bonds
 arrive.  Arrays in, arrays out; status codes instead of exceptions.
 
-State beyond the game's (see :mod:`rigidity.pebble._game_kernels`):
-
 All work arrays are int32 (the caller keeps sites and bonds below 2**29).
-Bonds are numbered in site order (:func:`local_ids_kernel`), so the data of
-bonds at nearby sites is nearby in memory; arrays read together for one
-site, bond or element share a row.
+Only *independent* bonds enter the cluster and element structures: they are
+numbered ``k = 0, 1, ...`` in the order they arrive (at most ``2 n``), and
+every site of a rigid cluster is an end of one of its independent bonds (the
+independent bonds of a rigid cluster span it: a circuit is rigid, so a
+redundant bond depends on bonds of its own cluster only).  A redundant bond
+is only counted.  Arrays read together for one bond, site or cluster share a
+row.
 
+Bonds at a site
+    CSR ``csr[indptr[v]:indptr[v + 1]]``, in input order, built once
+    (:func:`bond_csr_kernel`).  An entry holds the input bond id ``i`` while
+    bond ``i`` is not added yet, ``-1`` once it was added as a redundant
+    bond, ``-(k + 2)`` once it was added as independent bond ``k``.
 Elements
-    Element ids are bond ids (``m`` of them): an independent bond covers an
-    edge with its own id; a redundant bond never does, so the block that
-    triangularizes its region takes its id (the game proper numbers blocks
-    apart, 2 b + 1).
-``cnt[x]``
-    For a union-find root ``x`` of the game's element classes: how many user
-    bonds the class holds.  The overconstrained bonds are those of flagged
-    classes, so their number changes only when a class is flagged or two
-    classes merge.
-``cl_par``
-    Union-find over bonds whose classes are the rigid clusters (clusters
-    partition the bonds); ``-1`` for a bond not added yet.  At a root ``r``:
-    ``cl_sites[r]``, ``cl_bonds[r]``, ``cl_bits[r]`` (bit 0 / 1: the cluster
-    holds a "bottom" / "top" site) and the cluster's bonds as a linked list
-    ``cl_head[r] -> nxt[.] -> ...``.
+    The game's element ids are independent-bond numbers ``k``: bond ``k``
+    covers an edge with its own id; the block that triangularizes the region
+    of a redundant bond takes the id of an element of that region (already in
+    its class).  ``uf`` is the union-find of element classes (fundamental
+    circuits), ``cnt[x]`` at a root: the user bonds of the class, negated
+    once the class is overconstrained (so the overconstrained bonds change
+    only when a class is flagged or two classes merge).
+Clusters
+    ``kr[k] = (a, b, par, nxt)``: the ends of bond ``k``, its parent in the
+    union-find whose classes are the rigid clusters (``-(s + 1)`` at a root,
+    ``s`` the cluster's record) and the next bond of its cluster in a
+    circular list (two clusters merge by swapping two ``nxt``).  Records
+    ``rec[s] = (sites, bonds, bits, decided)`` exist for live clusters only
+    (a pool with a free list, grown when full): sites, bonds (independent and
+    redundant), bit 0 / 1 the cluster holds a "bottom" / "top" site, and the
+    burn that decided it (2 burn, + 1 if rigid).
 """
 
 from __future__ import annotations
@@ -52,60 +60,69 @@ STAMP_RESET = 2**30
 
 
 @jit(inline="always")
-def _cl_find(cl_par, x):
-    while cl_par[x] != x:
-        cl_par[x] = cl_par[cl_par[x]]
-        x = cl_par[x]
-    return x
+def _cl_find(par, x):
+    """Root of the cluster of independent bond ``x`` (``par[root] < 0``), with
+    path halving."""
+    while True:
+        p = par[x]
+        if p < 0:
+            return x
+        g = par[p]
+        if g < 0:
+            return p
+        par[x] = g
+        x = g
 
 
 @jit(inline="always")
-def _union_count(uf, uf_flag, cnt, x, y):
-    """Merge the element classes of x and y, keeping bond counts at the root;
-    returns how many bonds became overconstrained."""
+def _union_count(uf, cnt, x, y):
+    """Merge the element classes of x and y, keeping bond counts at the root
+    (negative: overconstrained); returns how many bonds became
+    overconstrained."""
     rx = _uf_find(uf, x)
     ry = _uf_find(uf, y)
     if rx == ry:
         return 0
+    cx = cnt[rx]
+    cy = cnt[ry]
     gain = 0
-    if uf_flag[rx] and not uf_flag[ry]:
-        gain = cnt[ry]
-    elif uf_flag[ry] and not uf_flag[rx]:
-        gain = cnt[rx]
+    if cx < 0 and cy > 0:
+        gain = cy
+    elif cy < 0 and cx > 0:
+        gain = cx
     if ry < rx:
         rx, ry = ry, rx
     uf[ry] = rx
-    cnt[rx] += cnt[ry]
-    if uf_flag[ry]:
-        uf_flag[rx] = 1
+    tot = abs(cx) + abs(cy)
+    cnt[rx] = -tot if (cx < 0 or cy < 0) else tot
     return gain
 
 
 @jit(inline="always")
-def _play(
-    a, b, el, slot_site, slot_elem, is_pinned, uf, uf_flag, cnt, stamp, par, pslot, queue, state
-):
-    """The 4-pebble test of bond (a, b) with element id ``el``, as
-    ``_game_kernels._add_one`` with k, l = 2, 3, also counting the bonds
-    that become overconstrained.  Returns (independent, gain).
+def _play(a, b, knew, slot_site, slot_elem, is_pinned, uf, cnt, stamp, par, pslot, queue, state):
+    """The 4-pebble test of bond (a, b), as ``_game_kernels._add_one`` with
+    k, l = 2, 3, also counting the bonds that become overconstrained.
+    Returns (independent, gain).
 
-    Element ids are bond ids; a redundant bond's id is reused by the block
-    that triangularizes its region, so there are ``m`` elements, not 2m."""
+    An independent bond covers an edge with element ``knew`` (its number).
+    A redundant bond has no element of its own: the classes of its region
+    (the closure of {a, b}) merge, the bond is counted in the merged class,
+    which is flagged, and the block that triangularizes the region takes the
+    id of one of its elements."""
     fa, fb, r = _gather_region(a, b, 4, slot_site, slot_elem, 2, stamp, par, pslot, queue, state)
     if fa + fb >= 4:
         s = _first_free(slot_site, 2, a)
         slot_site[s] = b
-        slot_elem[s] = el
+        slot_elem[s] = knew
+        uf[knew] = knew
+        cnt[knew] = 1
         state[2] -= 1
         return True, 0
     if r < 0:  # the failed search did not list the closure of {a, b}
         r = _closure(a, b, slot_site, 2, stamp, queue, state)
     state[4] += r
-    root = _uf_find(uf, el)
+    e0 = -1
     gain = 0
-    if not uf_flag[root]:
-        uf_flag[root] = 1
-        gain = cnt[root]
     last = -1
     for i in range(r):
         v = queue[i]
@@ -113,29 +130,42 @@ def _play(
             e2 = slot_elem[s]
             if e2 >= 0 and e2 != last:
                 # runs of one element (a block's star) need one union
-                gain += _union_count(uf, uf_flag, cnt, el, e2)
+                if e0 < 0:
+                    e0 = e2
+                else:
+                    gain += _union_count(uf, cnt, e0, e2)
                 last = e2
+    if e0 < 0:  # a region without edges cannot block 4 pebbles
+        return False, -1
+    root = _uf_find(uf, e0)
+    c = cnt[root]
+    if c > 0:
+        cnt[root] = -(c + 1)
+        gain += c + 1
+    else:
+        cnt[root] = c - 1
+        gain += 1
     if r >= TRI_MIN:
-        # as _game_kernels._triangularize (no pinned sites here), but the
-        # block's virtual edges take the element of the redundant bond (it is
-        # in the class already and covers no edge of its own)
+        # as _game_kernels._triangularize (no pinned sites here)
         state[1] += 1
-        _write_star(a, b, fa, fb, el, el, el, queue, r, slot_site, slot_elem, 2, is_pinned)
+        _write_star(a, b, fa, fb, e0, e0, e0, queue, r, slot_site, slot_elem, 2, is_pinned)
     return False, gain
 
 
 @jit(inline="always")
-def _larger(K, H, cl_sites):
+def _larger(K, H, kr, rec):
     """Is cluster K before cluster H in the order (more sites, then smaller
     root)?  The largest absorbed cluster is the first in this order."""
-    return cl_sites[K] > cl_sites[H] or (cl_sites[K] == cl_sites[H] and K < H)
+    sk = rec[-kr[K, 2] - 1, 0]
+    sh = rec[-kr[H, 2] - 1, 0]
+    return sk > sh or (sk == sh and K < H)
 
 
 @jit
-def bond_adjacency_kernel(n, ends):
-    """The bonds at each site, CSR: ``nbr_bond[indptr[v]:indptr[v + 1]]``
-    (int32, the caller keeps 2 m below 2**31; counting sort).  The
-    neighbour across bond e from u is ``ends[e, 0] + ends[e, 1] - u``."""
+def bond_csr_kernel(n, ends):
+    """The bonds at each site, CSR: ``csr[indptr[v]:indptr[v + 1]]`` holds the
+    input ids of the bonds at v, in input order (int32, the caller keeps
+    2 m below 2**31; counting sort)."""
     m = ends.shape[0]
     indptr = np.zeros(n + 1, dtype=np.int32)
     for i in range(m):
@@ -144,44 +174,30 @@ def bond_adjacency_kernel(n, ends):
     for v in range(n):
         indptr[v + 1] += indptr[v]
     fill = indptr[:-1].copy()
-    nbr_bond = np.empty(2 * m, dtype=np.int32)
+    csr = np.empty(2 * m, dtype=np.int32)
     for i in range(m):
         for t in range(2):
             v = ends[i, t]
-            nbr_bond[fill[v]] = i
+            csr[fill[v]] = i
             fill[v] += 1
-    return indptr, nbr_bond
+    return indptr, csr
+
+
+@jit(inline="always")
+def _set_entry(csr, indptr, v, i, val):
+    """Overwrite the entry of bond i at site v (the first entry >= 0 there:
+    bonds are added in input order, the entries are in input order)."""
+    for q in range(indptr[v], indptr[v + 1]):
+        if csr[q] >= 0:
+            if csr[q] != i:
+                return False
+            csr[q] = val
+            return True
+    return False
 
 
 @jit
-def local_ids_kernel(n, ends):
-    """Bond ids that follow the site labels: a stable counting sort of the
-    bonds by their larger end.  Returns ``(jid, loc_ends)``: ``jid[i]`` is the
-    id of the i-th bond of ``ends``, ``loc_ends[jid[i]] == ends[i]`` (int32)."""
-    m = ends.shape[0]
-    count = np.zeros(n + 1, dtype=np.int32)
-    for i in range(m):
-        a = ends[i, 0]
-        b = ends[i, 1]
-        count[(a if a > b else b) + 1] += 1
-    for v in range(n):
-        count[v + 1] += count[v]
-    jid = np.empty(m, dtype=np.int32)
-    loc_ends = np.empty((m, 2), dtype=np.int32)
-    for i in range(m):
-        a = ends[i, 0]
-        b = ends[i, 1]
-        key = a if a > b else b
-        pos = count[key]
-        count[key] += 1
-        jid[i] = pos
-        loc_ends[pos, 0] = a
-        loc_ends[pos, 1] = b
-    return jid, loc_ends
-
-
-@jit
-def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr_bond, state, out, stamp_reset):
+def sweep_kernel(n, ends, at, site_bits, indptr, csr, state, out, stamp_reset, rec_cap):
     """Add the bonds ``ends`` in order; after the first ``at[c]`` bonds write
     row ``c`` of ``out``: dof, redundant, clusters, largest cluster sites,
     largest cluster bonds, overconstrained bonds, spanning (0/1).
@@ -199,18 +215,18 @@ def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr_bond, state,
     listed site already belongs to it iff it is the first of the rigid
     clusters met at that site, which the scan records (``best``).
 
-    Bond ``i`` of ``ends`` has id ``jid[i]`` (:func:`local_ids_kernel`);
-    ``loc_ends``, ``indptr`` and ``nbr_bond`` use those ids.  The search
-    stamps are cleared before a bond once their counter reaches
-    ``stamp_reset``.
+    ``indptr``, ``csr``: :func:`bond_csr_kernel` of ``ends`` (overwritten:
+    see the module docstring).  ``rec_cap``: initial capacity of the cluster
+    records (the pool grows by a quarter when full).  The search stamps are
+    cleared before a bond once their counter reaches ``stamp_reset``.
 
     Returns status: 0 success, 1 a failed gather, 2 a redundant bond whose
-    ends share no cluster (both internal errors).
+    ends share no cluster, 3 a bond missing from the CSR, 4 a redundant bond
+    with an empty region (all internal errors).
     """
-    m = ends.shape[0]
     nchk = at.shape[0]
-    # Arrays read together for one site, bond or element share a row, so a
-    # bond at a random place costs a few cache misses, not one per array.
+    nk_max = max(2 * n, 1)  # independent bonds: at most 2 n - 3
+    # the game
     slots = np.full((2 * n, 2), -1, dtype=np.int32)
     slot_site = slots[:, 0]
     slot_elem = slots[:, 1]
@@ -220,35 +236,24 @@ def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr_bond, state,
     pslot = srch[:, 2]
     queue = np.zeros(max(n, 1), dtype=np.int32)
     is_pinned = np.zeros(n, dtype=np.bool_)
-    elem = np.zeros((max(m, 1), 3), dtype=np.int32)
+    elem = np.empty((nk_max, 2), dtype=np.int32)  # set as bonds arrive
     uf = elem[:, 0]
-    uf_flag = elem[:, 1]
-    cnt = elem[:, 2]
-    for x in range(uf.shape[0]):
-        uf[x] = x
-    clr = np.full((m, 8), -1, dtype=np.int32)
-    cl_par = clr[:, 0]  # -1: bond not added yet
-    cl_head = clr[:, 1]
-    cl_tail = clr[:, 2]
-    nxt = clr[:, 3]
-    cl_sites = clr[:, 4]
-    cl_bonds = clr[:, 5]
-    cl_bits = clr[:, 6]
-    decided = clr[:, 7]  # 2 burn (+1 if rigid): decided in burn `burn` (roots)
-    for x in range(m):
-        cl_sites[x] = 0
-        cl_bonds[x] = 0
-        cl_bits[x] = 0
-        decided[x] = 0
+    cnt = elem[:, 1]
+    # the clusters
+    kr = np.empty((nk_max, 4), dtype=np.int32)  # set as bonds arrive
+    kpar = kr[:, 2]
+    rec = np.empty((max(rec_cap, 1), 4), dtype=np.int32)
+    rec_top = 0  # records 0 .. rec_top - 1 were used once
+    rec_free = -1  # free list through rec[s, 0]
     ms = np.zeros((n, 2), dtype=np.int32)
     mark = ms[:, 0]
     seen = ms[:, 1]  # burn id that listed the site
     for x in range(n):
         mark[x] = -1
-    absorbed = np.empty(m, dtype=np.int32)
-    slist = np.empty(n, dtype=np.int32)
-    buf = np.empty(max(n, 1), dtype=np.int32)
+    absorbed = np.empty(nk_max, dtype=np.int32)  # written up to the clusters of one burn
+    slist = np.empty(max(n, 1), dtype=np.int32)
     best = np.empty(max(n, 1), dtype=np.int32)  # per slist entry: largest rigid cluster there
+    nk = 0
     n_clusters = 0
     big_sites = 0
     big_bonds = 0
@@ -265,58 +270,45 @@ def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr_bond, state,
             state[0] = 0
         a = ends[i, 0]
         b = ends[i, 1]
-        j0 = jid[i]
-        el = j0
-        uf[el] = el
-        uf_flag[el] = 0
-        cnt[el] = 1
         ok, gain = _play(
-            a,
-            b,
-            el,
-            slot_site,
-            slot_elem,
-            is_pinned,
-            uf,
-            uf_flag,
-            cnt,
-            stamp,
-            par,
-            pslot,
-            queue,
-            state,
+            a, b, nk, slot_site, slot_elem, is_pinned, uf, cnt, stamp, par, pslot, queue, state
         )
+        if gain < 0:
+            return 4
         n_over += gain
         if not ok:
             # the one old cluster holding both a and b takes the bond
+            # (queue is free here: a list of the cluster roots at b)
             root = -1
             nb_b = 0
             for q in range(indptr[b], indptr[b + 1]):
-                e = nbr_bond[q]
-                if cl_par[e] >= 0:
-                    buf[nb_b] = _cl_find(cl_par, e)
+                e = csr[q]
+                if e <= -2:
+                    queue[nb_b] = _cl_find(kpar, -e - 2)
                     nb_b += 1
             for q in range(indptr[a], indptr[a + 1]):
-                e = nbr_bond[q]
-                if cl_par[e] >= 0:
-                    r = _cl_find(cl_par, e)
+                e = csr[q]
+                if e <= -2:
+                    r = _cl_find(kpar, -e - 2)
                     for j in range(nb_b):
-                        if buf[j] == r:
+                        if queue[j] == r:
                             root = r
                             break
                     if root >= 0:
                         break
             if root < 0:
                 return 2
-            cl_par[j0] = root
-            nxt[cl_tail[root]] = j0
-            cl_tail[root] = j0
-            cl_bonds[root] += 1
-            big_bonds = max(big_bonds, cl_bonds[root])
+            s = -kpar[root] - 1
+            rec[s, 1] += 1
+            big_bonds = max(big_bonds, rec[s, 1])
+            if not (_set_entry(csr, indptr, a, i, -1) and _set_entry(csr, indptr, b, i, -1)):
+                return 3
         else:
             # _play left the 3 pebbles of (a, b) that remain on a and b
             if _n_free(slot_site, 2, a) + _n_free(slot_site, 2, b) != 3:
                 return 1
+            k0 = nk
+            nk += 1
             burn = i + 1
             rig = 2 * burn
             flop = rig + 1
@@ -336,49 +328,37 @@ def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr_bond, state,
                     u = slist[h]
                     bu = -1  # the first of the largest rigid clusters at u
                     for q in range(indptr[u], indptr[u + 1]):
-                        e = nbr_bond[q]
-                        if cl_par[e] < 0:
+                        e = csr[q]
+                        if e > -2:
                             continue
-                        K = _cl_find(cl_par, e)
-                        d = decided[K]
+                        kk = -e - 2
+                        K = _cl_find(kpar, kk)
+                        sK = -kpar[K] - 1
+                        d = rec[sK, 3]
                         if d == 2 * burn:  # decided floppy
                             continue
                         if d != 2 * burn + 1:
-                            x = loc_ends[e, 0] + loc_ends[e, 1] - u
+                            x = kr[kk, 0] + kr[kk, 1] - u
                             if mark[x] != rig and mark[x] != flop:
+                                # (queue as the list of visited sites: a no-op copy)
                                 _test_site(
-                                    x,
-                                    a,
-                                    b,
-                                    rig,
-                                    flop,
-                                    slot_site,
-                                    slot_elem,
-                                    2,
-                                    mark,
-                                    stamp,
-                                    par,
-                                    pslot,
-                                    queue,
-                                    state,
-                                    buf,
-                                    0,
-                                    True,
+                                    x, a, b, rig, flop, slot_site, slot_elem, 2, mark, stamp,
+                                    par, pslot, queue, state, queue, 0, True,
                                 )
                             if mark[x] != rig:
-                                decided[K] = 2 * burn
+                                rec[sK, 3] = 2 * burn
                                 continue
-                            decided[K] = 2 * burn + 1
+                            rec[sK, 3] = 2 * burn + 1
                             if held < 0:
                                 held = K
-                            elif _larger(K, held, cl_sites):
+                            elif _larger(K, held, kr, rec):
                                 absorbed[nabs] = held
                                 nabs += 1
                                 held = K
                             else:
                                 absorbed[nabs] = K
                                 nabs += 1
-                        if bu < 0 or _larger(K, bu, cl_sites):
+                        if bu < 0 or _larger(K, bu, kr, rec):
                             bu = K
                     best[h] = bu
                     h += 1
@@ -386,51 +366,72 @@ def sweep_kernel(n, ends, jid, loc_ends, at, site_bits, indptr, nbr_bond, state,
                     break
                 K = absorbed[k_scan]
                 k_scan += 1
-                e = cl_head[K]
-                while e >= 0:
+                e = K
+                while True:
                     for t in range(2):
-                        u = loc_ends[e, t]
+                        u = kr[e, t]
                         if seen[u] != burn:
                             seen[u] = burn
                             mark[u] = rig
                             slist[ns] = u
                             ns += 1
-                    e = nxt[e]
+                    e = kr[e, 3]
+                    if e == K:
+                        break
+            kr[k0, 0] = a
+            kr[k0, 1] = b
             if held < 0:
-                cl_par[j0] = j0
-                cl_head[j0] = j0
-                cl_tail[j0] = j0
-                cl_sites[j0] = 2
-                cl_bonds[j0] = 1
-                cl_bits[j0] = site_bits[a] | site_bits[b]
-                root = j0
+                if rec_free >= 0:
+                    s = rec_free
+                    rec_free = rec[s, 0]
+                else:
+                    if rec_top == rec.shape[0]:
+                        grown = np.empty((rec.shape[0] + rec.shape[0] // 4 + 1, 4), dtype=np.int32)
+                        grown[: rec.shape[0]] = rec
+                        rec = grown
+                    s = rec_top
+                    rec_top += 1
+                kpar[k0] = -(s + 1)
+                kr[k0, 3] = k0
+                rec[s, 0] = 2
+                rec[s, 1] = 1
+                rec[s, 2] = site_bits[a] | site_bits[b]
+                rec[s, 3] = 0
                 n_clusters += 1
             else:
-                root = held
+                s = -kpar[held] - 1
                 extra = 0
-                bits = cl_bits[held]
+                bits = rec[s, 2]
                 for j in range(ns):
                     bits |= site_bits[slist[j]]
                     if best[j] != held:  # held is first of all, so first where it is
                         extra += 1
-                nb = cl_bonds[held] + 1
+                nb = rec[s, 1] + 1
                 for j in range(nabs):
                     K = absorbed[j]
-                    nb += cl_bonds[K]
-                    cl_par[K] = held
-                    nxt[cl_tail[held]] = cl_head[K]
-                    cl_tail[held] = cl_tail[K]
-                cl_par[j0] = held
-                nxt[cl_tail[held]] = j0
-                cl_tail[held] = j0
-                cl_sites[held] += extra
-                cl_bonds[held] = nb
-                cl_bits[held] = bits
+                    sK = -kpar[K] - 1
+                    nb += rec[sK, 1]
+                    rec[sK, 0] = rec_free
+                    rec_free = sK
+                    kpar[K] = held
+                    t = kr[held, 3]
+                    kr[held, 3] = kr[K, 3]
+                    kr[K, 3] = t
+                kpar[k0] = held
+                kr[k0, 3] = kr[held, 3]
+                kr[held, 3] = k0
+                rec[s, 0] += extra
+                rec[s, 1] = nb
+                rec[s, 2] = bits
                 n_clusters += 1 - (nabs + 1)
-            big_sites = max(big_sites, cl_sites[root])
-            big_bonds = max(big_bonds, cl_bonds[root])
-            if cl_bits[root] == 3:
+            s = -kpar[_cl_find(kpar, k0)] - 1
+            big_sites = max(big_sites, rec[s, 0])
+            big_bonds = max(big_bonds, rec[s, 1])
+            if rec[s, 2] == 3:
                 spans = 1
+            if not (_set_entry(csr, indptr, a, i, -(k0 + 2))
+                    and _set_entry(csr, indptr, b, i, -(k0 + 2))):
+                return 3
         while c < nchk and at[c] == i + 1:
             out[c, 0] = state[2]
             out[c, 1] = (i + 1) - (2 * n - state[2])

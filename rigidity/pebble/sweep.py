@@ -248,13 +248,12 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
         n, ends = graph.n_sites, graph.bonds
     elif isinstance(graph, tuple) and len(graph) == 2:
         n = validate_n_sites(graph[0])
-        ends = validate_bonds(graph[1], n)
+        ends = validate_bonds(graph[1], n, keep_int32=True)
     else:
         raise InvalidNetworkTypeError(
             "percolation_sweep needs a rigidity.Network or an (n_sites, bonds) tuple; got "
             f"{type(graph).__name__}"
         )
-    ends = np.ascontiguousarray(ends, dtype=np.int64)
     m = ends.shape[0]
     if max(n, m) >= 2**29:
         raise InvalidNetworkError(f"{n} sites / {m} bonds: too many for the int32 work arrays")
@@ -265,13 +264,14 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
             raise InvalidNetworkError("spanning: expected a pair (bottom, top) of site sets")
         bits[_site_set(spanning[0], n, "spanning[0]")] |= 1
         bits[_site_set(spanning[1], n, "spanning[1]")] |= 2
-    jid, loc_ends = S.local_ids_kernel(n, ends)
-    indptr, nbr_bond = S.bond_adjacency_kernel(n, loc_ends)
+    # int32 bonds are used as given (no copy); others are copied to int32
+    ends = np.ascontiguousarray(ends, dtype=np.int32)
+    indptr, csr = S.bond_csr_kernel(n, ends)
     out = np.zeros((chk.shape[0], 7), dtype=np.int64)
     state = np.array([0, 0, 2 * n, 0, 0, 0], dtype=np.int64)
-    status = S.sweep_kernel(
-        n, ends, jid, loc_ends, chk, bits, indptr, nbr_bond, state, out, S.STAMP_RESET
-    )
+    # cluster records: about n are alive at most on lattices (near p = 1/2)
+    status = S.sweep_kernel(n, ends, chk, bits, indptr, csr, state, out, S.STAMP_RESET, n + 16)
+    del indptr, csr
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"percolation sweep failed with status {status} (a bug)")
     wx = wy = None
