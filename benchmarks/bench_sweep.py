@@ -13,8 +13,16 @@ CPU time (``time.process_time``) of the sweep, median and min over
 building the bond array.  With ``--check``, the rows at a few checkpoints are
 compared with :func:`rigidity.decompose` of the same prefixes.
 
+With ``--int32`` the bonds are built as int32 and shuffled in place (the
+same order as the int64 permutation), which ``percolation_sweep`` uses
+without a copy.  ``--memory`` is the memory mode: one sweep per size, int32
+bonds, and besides the sweep's peak above the bonds (``+RSS``) the peak RSS of
+the whole process (``peak``: imports, bonds and sweep) and the RSS after
+imports and warm-up (``base``), so ``peak - base`` is what a caller holding
+the bonds as int32 needs.
+
 Targets (one core): L = 512 (786 432 bonds, 1000 checkpoints) <= 3 s,
-L = 1024 <= 15 s.
+L = 1024 <= 15 s, L = 4096 <= 600 s and <= 2 GB.
 """
 
 from __future__ import annotations
@@ -29,7 +37,7 @@ import subprocess
 import sys
 import time
 
-TARGET_S = {512: 3.0, 1024: 15.0}
+TARGET_S = {512: 3.0, 1024: 15.0, 4096: 600.0}
 
 
 def _maxrss_mb():
@@ -45,14 +53,20 @@ def _reset_peak():
         return False
 
 
-def worker(L, seed, n_chk, repeats, check):
+def worker(L, seed, n_chk, repeats, check, int32):
     import numpy as np
 
     import rigidity
 
     rigidity.percolation_sweep((3, [(0, 1), (1, 2), (2, 0)]), [0, 3])  # warm-up
-    bonds = rigidity.triangular_lattice_bonds(L, periodic=True)
-    bonds = np.ascontiguousarray(bonds[np.random.default_rng(seed).permutation(len(bonds))])
+    gc.collect()
+    base_mb = _maxrss_mb()
+    if int32:
+        bonds = rigidity.triangular_lattice_bonds(L, periodic=True, dtype=np.int32)
+        np.random.default_rng(seed).shuffle(bonds)  # = bonds[permutation(m)], in place
+    else:
+        bonds = rigidity.triangular_lattice_bonds(L, periodic=True)
+        bonds = np.ascontiguousarray(bonds[np.random.default_rng(seed).permutation(len(bonds))])
     n, m = L * L, bonds.shape[0]
     at = np.linspace(0, m, n_chk).astype(np.int64)
     gc.collect()
@@ -64,7 +78,8 @@ def worker(L, seed, n_chk, repeats, check):
         t0 = time.process_time()
         r = rigidity.percolation_sweep((n, bonds), at)
         ts.append(time.process_time() - t0)
-    peak = _maxrss_mb() - base
+    peak_mb = _maxrss_mb()
+    peak = peak_mb - base
     ok = None
     if check:
         ok = True
@@ -76,7 +91,8 @@ def worker(L, seed, n_chk, repeats, check):
                    == r.largest_cluster_sites[c])
     pc = int(np.flatnonzero(r.n_redundant > 0)[0]) if (r.n_redundant > 0).any() else -1
     print(json.dumps({"L": L, "n": n, "m": m, "checkpoints": n_chk, "median": statistics.median(ts),
-                      "min": min(ts), "rss_incr_mb": peak,
+                      "min": min(ts), "rss_incr_mb": peak, "base_mb": base_mb,
+                      "peak_mb": peak_mb, "bond_dtype": str(bonds.dtype),
                       "check": None if ok is None else bool(ok),
                       "first_redundant_at": int(at[pc]) if pc >= 0 else None,
                       "largest_final": int(r.largest_cluster_sites[-1])}))
@@ -89,19 +105,27 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--check", action="store_true", help="compare a few rows with decompose")
+    ap.add_argument("--int32", action="store_true",
+                    help="int32 bonds shuffled in place (used by the sweep without a copy)")
+    ap.add_argument("--memory", action="store_true",
+                    help="memory mode: --int32, one repeat, and the whole process's peak RSS")
     ap.add_argument("--json", metavar="PATH")
     ap.add_argument("--_worker", type=int, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
+    if a.memory:
+        a.int32, a.repeats = True, 1
     if a._worker:
-        return worker(a._worker, a.seed, a.checkpoints, a.repeats, a.check)
+        return worker(a._worker, a.seed, a.checkpoints, a.repeats, a.check, a.int32)
     rows = []
-    print("| L | sites | bonds | checkpoints | CPU median (s) | min (s) | +RSS (MB) | target (s) "
-          "| rows = decompose |")
-    print("|" + "---|" * 9)
+    mem = "| base (MB) | peak (MB) | peak - base (MB) " if a.memory else ""
+    print("| L | sites | bonds | checkpoints | CPU median (s) | min (s) | +RSS (MB) " + mem
+          + "| target (s) | rows = decompose |")
+    print("|" + "---|" * (12 if a.memory else 9))
     for L in a.sizes:
         cmd = [sys.executable, __file__, "--_worker", str(L), "--seed", str(a.seed),
                "--checkpoints", str(a.checkpoints), "--repeats", str(a.repeats)]
         cmd += ["--check"] if a.check else []
+        cmd += ["--int32"] if a.int32 else []
         out = subprocess.run(cmd, capture_output=True, text=True, check=True,
                              env={**os.environ, "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
         r = json.loads(out.stdout.strip().splitlines()[-1])
@@ -109,8 +133,10 @@ def main(argv=None):
         tgt = TARGET_S.get(L)
         verdict = "-" if tgt is None else f"<= {tgt:g} {'ok' if r['median'] <= tgt else 'MISSED'}"
         chk = "-" if r["check"] is None else ("yes" if r["check"] else "NO")
+        mem = (f" {r['base_mb']:.0f} | {r['peak_mb']:.0f} | {r['peak_mb'] - r['base_mb']:.0f} |"
+               if a.memory else "")
         print(f"| {L} | {r['n']} | {r['m']} | {r['checkpoints']} | {r['median']:.2f} "
-              f"| {r['min']:.2f} | {r['rss_incr_mb']:.0f} | {verdict} | {chk} |", flush=True)
+              f"| {r['min']:.2f} | {r['rss_incr_mb']:.0f} |{mem} {verdict} | {chk} |", flush=True)
     if a.json:
         with open(a.json, "w") as f:
             json.dump(rows, f, indent=1)

@@ -35,7 +35,13 @@ class SampleStore:
         self.path = os.path.join(directory, f"{kind}_seed{seed}_L{L}.jsonl")
         self.config = dict(config)
         self.rows = {}
+        self._cut = False  # the file ends inside a line: start the next on a new line
         if os.path.exists(self.path):
+            with open(self.path, "rb") as fh:
+                fh.seek(0, os.SEEK_END)
+                if fh.tell():
+                    fh.seek(-1, os.SEEK_END)
+                    self._cut = fh.read(1) != b"\n"
             with open(self.path) as fh:
                 for line in fh:
                     try:
@@ -56,7 +62,8 @@ class SampleStore:
         """Store ``data`` (JSON-serializable) for ``sample``, on disk at once."""
         rec = {"sample": int(sample), "config": self.config, "data": data}
         with open(self.path, "a") as fh:
-            fh.write(json.dumps(rec) + "\n")
+            fh.write(("\n" if self._cut else "") + json.dumps(rec) + "\n")
             fh.flush()
             os.fsync(fh.fileno())
+        self._cut = False
         self.rows[int(sample)] = data

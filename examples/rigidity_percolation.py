@@ -108,10 +108,15 @@ def _log(msg):
 
 
 def random_order(L, periodic, seed, part, sample):
-    """All bonds of the L x L lattice in a random order (reproducible per sample)."""
-    bonds = rigidity.triangular_lattice_bonds(L, periodic=periodic)
-    rng = np.random.default_rng([seed, part, L, sample])
-    return bonds[rng.permutation(bonds.shape[0])]
+    """All bonds of the L x L lattice in a random order (reproducible per sample).
+
+    int32, shuffled in place: the order is ``bonds[rng.permutation(M)]`` (the
+    same draws), without the int64 index array and the copy (at L = 4096 the
+    bonds are 400 MB as int32).
+    """
+    bonds = rigidity.triangular_lattice_bonds(L, periodic=periodic, dtype=np.int32)
+    np.random.default_rng([seed, part, L, sample]).shuffle(bonds)
+    return bonds
 
 
 # ---------------------------------------------------------------------------

@@ -9,28 +9,27 @@ every site of a rigid cluster is an end of one of its independent bonds (the
 independent bonds of a rigid cluster span it: a circuit is rigid, so a
 redundant bond depends on bonds of its own cluster only).  A redundant bond
 is only counted.  Arrays read together for one bond, site or cluster share a
-row.
+row.  Memory: about 100 bytes per site on a lattice (2 n independent bonds),
+nothing per input bond beyond the caller's ``ends``.
 
-Bonds at a site
-    CSR ``csr[indptr[v]:indptr[v + 1]]``, in input order, built once
-    (:func:`bond_csr_kernel`).  An entry holds the input bond id ``i`` while
-    bond ``i`` is not added yet, ``-1`` once it was added as a redundant
-    bond, ``-(k + 2)`` once it was added as independent bond ``k``.
 Elements
     The game's element ids are independent-bond numbers ``k``: bond ``k``
     covers an edge with its own id; the block that triangularizes the region
     of a redundant bond takes the id of an element of that region (already in
     its class).  ``uf`` is the union-find of element classes (fundamental
-    circuits), ``cnt[x]`` at a root: the user bonds of the class, negated
-    once the class is overconstrained (so the overconstrained bonds change
+    circuits); a root holds ``-(2 c + f) - 1``: c user bonds in the class,
+    f = 1 once it is overconstrained (so the overconstrained bonds change
     only when a class is flagged or two classes merge).
 Clusters
-    ``kr[k] = (a, b, par, nxt)``: the ends of bond ``k``, its parent in the
-    union-find whose classes are the rigid clusters (``-(s + 1)`` at a root,
-    ``s`` the cluster's record) and the next bond of its cluster in a
-    circular list (two clusters merge by swapping two ``nxt``).  Records
-    ``rec[s] = (sites, bonds, bits, decided)`` exist for live clusters only
-    (a pool with a free list, grown when full): sites, bonds (independent and
+    ``kr[k] = (a, b, par, nxt, next_a, next_b)``: the ends of bond ``k``, its
+    parent in the union-find whose classes are the rigid clusters (at a
+    root: ``-1`` for a lone bond, ``-(s + 2)`` for a cluster with record
+    ``s``), the next bond of its cluster in a circular list (two clusters
+    merge by swapping two ``nxt``) and the next independent bond at a and at
+    b in the site lists that start at ``head[v]``.  Records
+    ``rec[s] = (sites, bonds, bits, decided)`` exist for live clusters of two
+    or more bonds only (a pool with a free list, grown when full; a lone bond
+    has 2 sites, 1 bond and its ends' bits): sites, bonds (independent and
     redundant), bit 0 / 1 the cluster holds a "bottom" / "top" site, and the
     burn that decided it (2 burn, + 1 if rigid).
 """
@@ -47,7 +46,6 @@ from ._game_kernels import (
     _first_free,
     _gather_region,
     _n_free,
-    _uf_find,
     _write_star,
 )
 
@@ -75,31 +73,46 @@ def _cl_find(par, x):
 
 
 @jit(inline="always")
-def _union_count(uf, cnt, x, y):
-    """Merge the element classes of x and y, keeping bond counts at the root
-    (negative: overconstrained); returns how many bonds became
+def _el_find(uf, x):
+    """Root of the element class of ``x`` (``uf[root] < 0``), path halving."""
+    while True:
+        p = uf[x]
+        if p < 0:
+            return x
+        g = uf[p]
+        if g < 0:
+            return p
+        uf[x] = g
+        x = g
+
+
+@jit(inline="always")
+def _union_count(uf, x, y):
+    """Merge the element classes of x and y, keeping ``-(2 c + f) - 1`` at the
+    root (c bonds, f = 1 once overconstrained); returns how many bonds became
     overconstrained."""
-    rx = _uf_find(uf, x)
-    ry = _uf_find(uf, y)
+    rx = _el_find(uf, x)
+    ry = _el_find(uf, y)
     if rx == ry:
         return 0
-    cx = cnt[rx]
-    cy = cnt[ry]
+    ex = -uf[rx] - 1
+    ey = -uf[ry] - 1
+    fx = ex & 1
+    fy = ey & 1
     gain = 0
-    if cx < 0 and cy > 0:
-        gain = cy
-    elif cy < 0 and cx > 0:
-        gain = cx
+    if fx and not fy:
+        gain = ey >> 1
+    elif fy and not fx:
+        gain = ex >> 1
     if ry < rx:
         rx, ry = ry, rx
     uf[ry] = rx
-    tot = abs(cx) + abs(cy)
-    cnt[rx] = -tot if (cx < 0 or cy < 0) else tot
+    uf[rx] = -(2 * ((ex >> 1) + (ey >> 1)) + (fx | fy)) - 1
     return gain
 
 
 @jit(inline="always")
-def _play(a, b, knew, slot_site, slot_elem, is_pinned, uf, cnt, stamp, par, pslot, queue, state):
+def _play(a, b, knew, slot_site, slot_elem, is_pinned, uf, stamp, par, pslot, queue, state):
     """The 4-pebble test of bond (a, b), as ``_game_kernels._add_one`` with
     k, l = 2, 3, also counting the bonds that become overconstrained.
     Returns (independent, gain).
@@ -114,8 +127,7 @@ def _play(a, b, knew, slot_site, slot_elem, is_pinned, uf, cnt, stamp, par, pslo
         s = _first_free(slot_site, 2, a)
         slot_site[s] = b
         slot_elem[s] = knew
-        uf[knew] = knew
-        cnt[knew] = 1
+        uf[knew] = -3  # a class of one bond, not overconstrained
         state[2] -= 1
         return True, 0
     if r < 0:  # the failed search did not list the closure of {a, b}
@@ -133,18 +145,15 @@ def _play(a, b, knew, slot_site, slot_elem, is_pinned, uf, cnt, stamp, par, pslo
                 if e0 < 0:
                     e0 = e2
                 else:
-                    gain += _union_count(uf, cnt, e0, e2)
+                    gain += _union_count(uf, e0, e2)
                 last = e2
     if e0 < 0:  # a region without edges cannot block 4 pebbles
         return False, -1
-    root = _uf_find(uf, e0)
-    c = cnt[root]
-    if c > 0:
-        cnt[root] = -(c + 1)
-        gain += c + 1
-    else:
-        cnt[root] = c - 1
-        gain += 1
+    root = _el_find(uf, e0)
+    enc = -uf[root] - 1
+    c = enc >> 1
+    gain += 1 if enc & 1 else c + 1
+    uf[root] = -(2 * (c + 1) + 1) - 1
     if r >= TRI_MIN:
         # as _game_kernels._triangularize (no pinned sites here)
         state[1] += 1
@@ -153,51 +162,30 @@ def _play(a, b, knew, slot_site, slot_elem, is_pinned, uf, cnt, stamp, par, pslo
 
 
 @jit(inline="always")
-def _larger(K, H, kr, rec):
-    """Is cluster K before cluster H in the order (more sites, then smaller
-    root)?  The largest absorbed cluster is the first in this order."""
-    sk = rec[-kr[K, 2] - 1, 0]
-    sh = rec[-kr[H, 2] - 1, 0]
-    return sk > sh or (sk == sh and K < H)
-
-
-@jit
-def bond_csr_kernel(n, ends):
-    """The bonds at each site, CSR: ``csr[indptr[v]:indptr[v + 1]]`` holds the
-    input ids of the bonds at v, in input order (int32, the caller keeps
-    2 m below 2**31; counting sort)."""
-    m = ends.shape[0]
-    indptr = np.zeros(n + 1, dtype=np.int32)
-    for i in range(m):
-        indptr[ends[i, 0] + 1] += 1
-        indptr[ends[i, 1] + 1] += 1
-    for v in range(n):
-        indptr[v + 1] += indptr[v]
-    fill = indptr[:-1].copy()
-    csr = np.empty(2 * m, dtype=np.int32)
-    for i in range(m):
-        for t in range(2):
-            v = ends[i, t]
-            csr[fill[v]] = i
-            fill[v] += 1
-    return indptr, csr
+def _size(K, kr, rec):
+    """Sites of the cluster with root ``K`` (2 for a lone bond, which has no
+    record)."""
+    p = kr[K, 2]
+    return 2 if p == -1 else rec[-p - 2, 0]
 
 
 @jit(inline="always")
-def _set_entry(csr, indptr, v, i, val):
-    """Overwrite the entry of bond i at site v (the first entry >= 0 there:
-    bonds are added in input order, the entries are in input order)."""
-    for q in range(indptr[v], indptr[v + 1]):
-        if csr[q] >= 0:
-            if csr[q] != i:
-                return False
-            csr[q] = val
-            return True
-    return False
+def _larger(K, H, kr, rec):
+    """Is cluster K before cluster H in the order (more sites, then smaller
+    root)?  The largest absorbed cluster is the first in this order."""
+    sk = _size(K, kr, rec)
+    sh = _size(H, kr, rec)
+    return sk > sh or (sk == sh and K < H)
+
+
+@jit(inline="always")
+def _next_at(kr, k, u):
+    """The independent bond after ``k`` in the list of site ``u`` (an end of k)."""
+    return kr[k, 4] if kr[k, 0] == u else kr[k, 5]
 
 
 @jit
-def sweep_kernel(n, ends, at, site_bits, indptr, csr, state, out, stamp_reset, rec_cap):
+def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
     """Add the bonds ``ends`` in order; after the first ``at[c]`` bonds write
     row ``c`` of ``out``: dof, redundant, clusters, largest cluster sites,
     largest cluster bonds, overconstrained bonds, spanning (0/1).
@@ -213,16 +201,18 @@ def sweep_kernel(n, ends, at, site_bits, indptr, csr, state, out, stamp_reset, r
     sites with it), so a cluster's sites are scanned only when it merges into
     a larger one.  "Largest" is first in the order of :func:`_larger`, so a
     listed site already belongs to it iff it is the first of the rigid
-    clusters met at that site, which the scan records (``best``).
+    clusters met at that site, which the scan records (``best``).  A lone
+    bond met at a site u whose other end was scanned before in this burn was
+    met there first, and absorbed (u is rigid), so it needs no record of the
+    burn's decision.
 
-    ``indptr``, ``csr``: :func:`bond_csr_kernel` of ``ends`` (overwritten:
-    see the module docstring).  ``rec_cap``: initial capacity of the cluster
-    records (the pool grows by a quarter when full).  The search stamps are
-    cleared before a bond once their counter reaches ``stamp_reset``.
+    ``rec_cap``: initial capacity of the cluster records (the pool grows by a
+    quarter when full).  The search stamps are cleared before a bond once
+    their counter reaches ``stamp_reset``.
 
     Returns status: 0 success, 1 a failed gather, 2 a redundant bond whose
-    ends share no cluster, 3 a bond missing from the CSR, 4 a redundant bond
-    with an empty region (all internal errors).
+    ends share no cluster, 4 a redundant bond with an empty region (all
+    internal errors).
     """
     nchk = at.shape[0]
     nk_max = max(2 * n, 1)  # independent bonds: at most 2 n - 3
@@ -236,24 +226,27 @@ def sweep_kernel(n, ends, at, site_bits, indptr, csr, state, out, stamp_reset, r
     pslot = srch[:, 2]
     queue = np.zeros(max(n, 1), dtype=np.int32)
     is_pinned = np.zeros(n, dtype=np.bool_)
-    elem = np.empty((nk_max, 2), dtype=np.int32)  # set as bonds arrive
-    uf = elem[:, 0]
-    cnt = elem[:, 1]
+    uf = np.empty(nk_max, dtype=np.int32)  # set as bonds arrive
     # the clusters
-    kr = np.empty((nk_max, 4), dtype=np.int32)  # set as bonds arrive
+    kr = np.empty((nk_max, 6), dtype=np.int32)  # set as bonds arrive
     kpar = kr[:, 2]
     rec = np.empty((max(rec_cap, 1), 4), dtype=np.int32)
     rec_top = 0  # records 0 .. rec_top - 1 were used once
     rec_free = -1  # free list through rec[s, 0]
-    ms = np.zeros((n, 2), dtype=np.int32)
+    ms = np.empty((n, 3), dtype=np.int32)
     mark = ms[:, 0]
-    seen = ms[:, 1]  # burn id that listed the site
+    seen = ms[:, 1]  # 2 burn: listed in this burn, 2 burn + 1: scanned
+    head = ms[:, 2]  # first independent bond at the site, -1: none
     for x in range(n):
         mark[x] = -1
+        seen[x] = 0
+        head[x] = -1
     absorbed = np.empty(nk_max, dtype=np.int32)  # written up to the clusters of one burn
     slist = np.empty(max(n, 1), dtype=np.int32)
     best = np.empty(max(n, 1), dtype=np.int32)  # per slist entry: largest rigid cluster there
     nk = 0
+    ns = 0
+    nabs = 0
     n_clusters = 0
     big_sites = 0
     big_bonds = 0
@@ -271,38 +264,33 @@ def sweep_kernel(n, ends, at, site_bits, indptr, csr, state, out, stamp_reset, r
         a = ends[i, 0]
         b = ends[i, 1]
         ok, gain = _play(
-            a, b, nk, slot_site, slot_elem, is_pinned, uf, cnt, stamp, par, pslot, queue, state
+            a, b, nk, slot_site, slot_elem, is_pinned, uf, stamp, par, pslot, queue, state
         )
         if gain < 0:
             return 4
         n_over += gain
+        rootc = -1  # root of the cluster that took the bond
         if not ok:
             # the one old cluster holding both a and b takes the bond
             # (queue is free here: a list of the cluster roots at b)
-            root = -1
             nb_b = 0
-            for q in range(indptr[b], indptr[b + 1]):
-                e = csr[q]
-                if e <= -2:
-                    queue[nb_b] = _cl_find(kpar, -e - 2)
-                    nb_b += 1
-            for q in range(indptr[a], indptr[a + 1]):
-                e = csr[q]
-                if e <= -2:
-                    r = _cl_find(kpar, -e - 2)
-                    for j in range(nb_b):
-                        if queue[j] == r:
-                            root = r
-                            break
-                    if root >= 0:
+            k = head[b]
+            while k >= 0:
+                queue[nb_b] = _cl_find(kpar, k)
+                nb_b += 1
+                k = _next_at(kr, k, b)
+            k = head[a]
+            while k >= 0 and rootc < 0:
+                r = _cl_find(kpar, k)
+                for j in range(nb_b):
+                    if queue[j] == r:
+                        rootc = r
                         break
-            if root < 0:
+                k = _next_at(kr, k, a)
+            if rootc < 0:
                 return 2
-            s = -kpar[root] - 1
-            rec[s, 1] += 1
-            big_bonds = max(big_bonds, rec[s, 1])
-            if not (_set_entry(csr, indptr, a, i, -1) and _set_entry(csr, indptr, b, i, -1)):
-                return 3
+            held = rootc
+            k0 = -1
         else:
             # _play left the 3 pebbles of (a, b) that remain on a and b
             if _n_free(slot_site, 2, a) + _n_free(slot_site, 2, b) != 3:
@@ -314,8 +302,8 @@ def sweep_kernel(n, ends, at, site_bits, indptr, csr, state, out, stamp_reset, r
             flop = rig + 1
             mark[a] = rig
             mark[b] = rig
-            seen[a] = burn
-            seen[b] = burn
+            seen[a] = rig
+            seen[b] = rig
             slist[0] = a
             slist[1] = b
             ns = 2
@@ -326,19 +314,26 @@ def sweep_kernel(n, ends, at, site_bits, indptr, csr, state, out, stamp_reset, r
             while True:
                 while h < ns:
                     u = slist[h]
+                    seen[u] = flop  # scanned
                     bu = -1  # the first of the largest rigid clusters at u
-                    for q in range(indptr[u], indptr[u + 1]):
-                        e = csr[q]
-                        if e > -2:
-                            continue
-                        kk = -e - 2
+                    kk = head[u]
+                    while kk >= 0:
                         K = _cl_find(kpar, kk)
-                        sK = -kpar[K] - 1
-                        d = rec[sK, 3]
-                        if d == 2 * burn:  # decided floppy
-                            continue
-                        if d != 2 * burn + 1:
-                            x = kr[kk, 0] + kr[kk, 1] - u
+                        x = kr[kk, 0] + kr[kk, 1] - u
+                        nxt_kk = kr[kk, 4] if kr[kk, 0] == u else kr[kk, 5]
+                        pK = kpar[K]
+                        new = True  # not absorbed in this burn yet
+                        if pK == -1:  # a lone bond: met at x before iff x was scanned
+                            if seen[x] == flop:
+                                new = False
+                        else:
+                            d = rec[-pK - 2, 3]
+                            if d == rig:  # decided floppy
+                                kk = nxt_kk
+                                continue
+                            if d == flop:
+                                new = False
+                        if new:
                             if mark[x] != rig and mark[x] != flop:
                                 # (queue as the list of visited sites: a no-op copy)
                                 _test_site(
@@ -346,9 +341,12 @@ def sweep_kernel(n, ends, at, site_bits, indptr, csr, state, out, stamp_reset, r
                                     par, pslot, queue, state, queue, 0, True,
                                 )
                             if mark[x] != rig:
-                                rec[sK, 3] = 2 * burn
+                                if pK != -1:
+                                    rec[-pK - 2, 3] = rig
+                                kk = nxt_kk
                                 continue
-                            rec[sK, 3] = 2 * burn + 1
+                            if pK != -1:
+                                rec[-pK - 2, 3] = flop
                             if held < 0:
                                 held = K
                             elif _larger(K, held, kr, rec):
@@ -360,6 +358,7 @@ def sweep_kernel(n, ends, at, site_bits, indptr, csr, state, out, stamp_reset, r
                                 nabs += 1
                         if bu < 0 or _larger(K, bu, kr, rec):
                             bu = K
+                        kk = nxt_kk
                     best[h] = bu
                     h += 1
                 if k_scan == nabs:
@@ -370,8 +369,8 @@ def sweep_kernel(n, ends, at, site_bits, indptr, csr, state, out, stamp_reset, r
                 while True:
                     for t in range(2):
                         u = kr[e, t]
-                        if seen[u] != burn:
-                            seen[u] = burn
+                        if seen[u] < rig:
+                            seen[u] = rig
                             mark[u] = rig
                             slist[ns] = u
                             ns += 1
@@ -380,7 +379,18 @@ def sweep_kernel(n, ends, at, site_bits, indptr, csr, state, out, stamp_reset, r
                         break
             kr[k0, 0] = a
             kr[k0, 1] = b
-            if held < 0:
+            kr[k0, 4] = head[a]
+            kr[k0, 5] = head[b]
+            head[a] = k0
+            head[b] = k0
+            if held < 0:  # a new lone bond
+                kpar[k0] = -1
+                kr[k0, 3] = k0
+                n_clusters += 1
+                rootc = k0
+        if held >= 0:
+            # the cluster that takes the bond needs a record
+            if kpar[held] == -1:
                 if rec_free >= 0:
                     s = rec_free
                     rec_free = rec[s, 0]
@@ -391,15 +401,15 @@ def sweep_kernel(n, ends, at, site_bits, indptr, csr, state, out, stamp_reset, r
                         rec = grown
                     s = rec_top
                     rec_top += 1
-                kpar[k0] = -(s + 1)
-                kr[k0, 3] = k0
+                kpar[held] = -(s + 2)
                 rec[s, 0] = 2
                 rec[s, 1] = 1
-                rec[s, 2] = site_bits[a] | site_bits[b]
+                rec[s, 2] = site_bits[kr[held, 0]] | site_bits[kr[held, 1]]
                 rec[s, 3] = 0
-                n_clusters += 1
+            s = -kpar[held] - 2
+            if k0 < 0:  # a redundant bond
+                rec[s, 1] += 1
             else:
-                s = -kpar[held] - 1
                 extra = 0
                 bits = rec[s, 2]
                 for j in range(ns):
@@ -409,10 +419,14 @@ def sweep_kernel(n, ends, at, site_bits, indptr, csr, state, out, stamp_reset, r
                 nb = rec[s, 1] + 1
                 for j in range(nabs):
                     K = absorbed[j]
-                    sK = -kpar[K] - 1
-                    nb += rec[sK, 1]
-                    rec[sK, 0] = rec_free
-                    rec_free = sK
+                    pK = kpar[K]
+                    if pK == -1:
+                        nb += 1
+                    else:
+                        sK = -pK - 2
+                        nb += rec[sK, 1]
+                        rec[sK, 0] = rec_free
+                        rec_free = sK
                     kpar[K] = held
                     t = kr[held, 3]
                     kr[held, 3] = kr[K, 3]
@@ -424,14 +438,18 @@ def sweep_kernel(n, ends, at, site_bits, indptr, csr, state, out, stamp_reset, r
                 rec[s, 1] = nb
                 rec[s, 2] = bits
                 n_clusters += 1 - (nabs + 1)
-            s = -kpar[_cl_find(kpar, k0)] - 1
+            rootc = held
+        if kpar[rootc] == -1:
+            big_sites = max(big_sites, 2)
+            big_bonds = max(big_bonds, 1)
+            if (site_bits[a] | site_bits[b]) == 3:
+                spans = 1
+        else:
+            s = -kpar[rootc] - 2
             big_sites = max(big_sites, rec[s, 0])
             big_bonds = max(big_bonds, rec[s, 1])
             if rec[s, 2] == 3:
                 spans = 1
-            if not (_set_entry(csr, indptr, a, i, -(k0 + 2))
-                    and _set_entry(csr, indptr, b, i, -(k0 + 2))):
-                return 3
         while c < nchk and at[c] == i + 1:
             out[c, 0] = state[2]
             out[c, 1] = (i + 1) - (2 * n - state[2])

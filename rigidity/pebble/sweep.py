@@ -266,12 +266,10 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
         bits[_site_set(spanning[1], n, "spanning[1]")] |= 2
     # int32 bonds are used as given (no copy); others are copied to int32
     ends = np.ascontiguousarray(ends, dtype=np.int32)
-    indptr, csr = S.bond_csr_kernel(n, ends)
     out = np.zeros((chk.shape[0], 7), dtype=np.int64)
     state = np.array([0, 0, 2 * n, 0, 0, 0], dtype=np.int64)
-    # cluster records: about n are alive at most on lattices (near p = 1/2)
-    status = S.sweep_kernel(n, ends, chk, bits, indptr, csr, state, out, S.STAMP_RESET, n + 16)
-    del indptr, csr
+    # cluster records (clusters of two or more bonds; the pool grows if needed)
+    status = S.sweep_kernel(n, ends, chk, bits, state, out, S.STAMP_RESET, n // 2 + 16)
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"percolation sweep failed with status {status} (a bug)")
     wx = wy = None

@@ -217,3 +217,42 @@ def test_fit_recovers_exact_scaling(rp):
     assert fit["p_c"] == pytest.approx(0.66, abs=5e-4)
     assert fit["a"] == pytest.approx(0.4, abs=0.02)
     assert 0 < fit["p_c_err"] < 1e-3
+
+
+@pytest.mark.parametrize("periodic, L", [(False, 7), (True, 8)])
+def test_random_order_is_the_permutation_of_the_bonds(rp, periodic, L):
+    """In-place int32 shuffle = ``bonds[rng.permutation(M)]`` (the stored runs' orders)."""
+    order = rp.random_order(L, periodic, 2025, rp._PART_SPAN, 3)
+    bonds = rigidity.triangular_lattice_bonds(L, periodic=periodic)
+    rng = np.random.default_rng([2025, rp._PART_SPAN, L, 3])
+    assert order.dtype == np.int32
+    assert np.array_equal(order, bonds[rng.permutation(bonds.shape[0])])
+
+
+def test_span_store_resumes(rp, tmp_path, monkeypatch):
+    """Stored samples are reused (nothing recomputed), a cut last line is
+    ignored, and the values equal a run without the store."""
+    grid = np.array([0.0, 0.5, 0.66, 1.0])
+    plain = rp.p_span_samples(12, 3, 4, grid)
+    stored = rp.p_span_samples(12, 2, 4, grid, store=str(tmp_path))
+    path = tmp_path / "span_seed4_L12.jsonl"
+    with open(path, "a") as fh:
+        fh.write('{"sample": 2, "conf')  # a run killed while writing
+    calls = []
+    orig = rp.sweep_sample
+
+    def counted(*a):
+        calls.append(a[2])
+        return orig(*a)
+
+    monkeypatch.setattr(rp, "sweep_sample", counted)
+    again = rp.p_span_samples(12, 3, 4, grid, store=str(tmp_path))
+    assert calls == [2]
+    calls.clear()
+    assert np.array_equal(rp.p_span_samples(12, 3, 4, grid, store=str(tmp_path))[0], plain[0])
+    assert calls == []  # the sample written after the cut line is read back
+    for x, y in zip(plain, again):
+        assert np.array_equal(np.asarray(x), np.asarray(y))
+    assert np.array_equal(stored[0], plain[0][:2])
+    with pytest.raises(ValueError, match="another store"):
+        rp.p_span_samples(12, 1, 4, grid[:2], store=str(tmp_path))
