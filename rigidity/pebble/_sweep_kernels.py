@@ -9,8 +9,8 @@ every site of a rigid cluster is an end of one of its independent bonds (the
 independent bonds of a rigid cluster span it: a circuit is rigid, so a
 redundant bond depends on bonds of its own cluster only).  A redundant bond
 is only counted.  Arrays read together for one bond, site or cluster share a
-row.  Memory: about 100 bytes per site on a lattice (2 n independent bonds),
-nothing per input bond beyond the caller's ``ends``.
+row.  Memory: about 95 bytes per site on a lattice (2 n independent bonds,
+20 bytes each), nothing per input bond beyond the caller's ``ends``.
 
 Elements
     The game's element ids are independent-bond numbers ``k``: bond ``k``
@@ -21,12 +21,14 @@ Elements
     f = 1 once it is overconstrained (so the overconstrained bonds change
     only when a class is flagged or two classes merge).
 Clusters
-    ``kr[k] = (a, b, par, nxt, next_a, next_b)``: the ends of bond ``k``, its
-    parent in the union-find whose classes are the rigid clusters (at a
-    root: ``-1`` for a lone bond, ``-(s + 2)`` for a cluster with record
-    ``s``), the next bond of its cluster in a circular list (two clusters
-    merge by swapping two ``nxt``) and the next independent bond at a and at
-    b in the site lists that start at ``head[v]``.  Records
+    ``kr[k] = (i, par, nxt, next_0, next_1)``: the input id of bond ``k``
+    (its ends are ``ends[i]``: no copy of them), its parent in the
+    union-find whose classes are the rigid clusters (at a root: ``-1`` for a
+    lone bond, ``-(s + 2)`` for a cluster with record ``s``), the next bond
+    of its cluster in a circular list (two clusters merge by swapping two
+    ``nxt``) and the next independent bond at ``ends[i, 0]`` and at
+    ``ends[i, 1]`` in the site lists that start at ``head[v]``.
+    Records
     ``rec[s] = (sites, bonds, bits, decided)`` exist for live clusters of two
     or more bonds only (a pool with a free list, grown when full; a lone bond
     has 2 sites, 1 bond and its ends' bits): sites, bonds (independent and
@@ -165,7 +167,7 @@ def _play(a, b, knew, slot_site, slot_elem, is_pinned, uf, stamp, par, pslot, qu
 def _size(K, kr, rec):
     """Sites of the cluster with root ``K`` (2 for a lone bond, which has no
     record)."""
-    p = kr[K, 2]
+    p = kr[K, 1]
     return 2 if p == -1 else rec[-p - 2, 0]
 
 
@@ -179,9 +181,9 @@ def _larger(K, H, kr, rec):
 
 
 @jit(inline="always")
-def _next_at(kr, k, u):
+def _next_at(kr, ends, k, u):
     """The independent bond after ``k`` in the list of site ``u`` (an end of k)."""
-    return kr[k, 4] if kr[k, 0] == u else kr[k, 5]
+    return kr[k, 3] if ends[kr[k, 0], 0] == u else kr[k, 4]
 
 
 @jit
@@ -228,8 +230,8 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
     is_pinned = np.zeros(n, dtype=np.bool_)
     uf = np.empty(nk_max, dtype=np.int32)  # set as bonds arrive
     # the clusters
-    kr = np.empty((nk_max, 6), dtype=np.int32)  # set as bonds arrive
-    kpar = kr[:, 2]
+    kr = np.empty((nk_max, 5), dtype=np.int32)  # set as bonds arrive
+    kpar = kr[:, 1]
     rec = np.empty((max(rec_cap, 1), 4), dtype=np.int32)
     rec_top = 0  # records 0 .. rec_top - 1 were used once
     rec_free = -1  # free list through rec[s, 0]
@@ -278,7 +280,7 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
             while k >= 0:
                 queue[nb_b] = _cl_find(kpar, k)
                 nb_b += 1
-                k = _next_at(kr, k, b)
+                k = _next_at(kr, ends, k, b)
             k = head[a]
             while k >= 0 and rootc < 0:
                 r = _cl_find(kpar, k)
@@ -286,7 +288,7 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
                     if queue[j] == r:
                         rootc = r
                         break
-                k = _next_at(kr, k, a)
+                k = _next_at(kr, ends, k, a)
             if rootc < 0:
                 return 2
             held = rootc
@@ -319,8 +321,9 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
                     kk = head[u]
                     while kk >= 0:
                         K = _cl_find(kpar, kk)
-                        x = kr[kk, 0] + kr[kk, 1] - u
-                        nxt_kk = kr[kk, 4] if kr[kk, 0] == u else kr[kk, 5]
+                        ik = kr[kk, 0]
+                        x = ends[ik, 0] + ends[ik, 1] - u
+                        nxt_kk = kr[kk, 3] if ends[ik, 0] == u else kr[kk, 4]
                         pK = kpar[K]
                         new = True  # not absorbed in this burn yet
                         if pK == -1:  # a lone bond: met at x before iff x was scanned
@@ -368,24 +371,23 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
                 e = K
                 while True:
                     for t in range(2):
-                        u = kr[e, t]
+                        u = ends[kr[e, 0], t]
                         if seen[u] < rig:
                             seen[u] = rig
                             mark[u] = rig
                             slist[ns] = u
                             ns += 1
-                    e = kr[e, 3]
+                    e = kr[e, 2]
                     if e == K:
                         break
-            kr[k0, 0] = a
-            kr[k0, 1] = b
-            kr[k0, 4] = head[a]
-            kr[k0, 5] = head[b]
+            kr[k0, 0] = i
+            kr[k0, 3] = head[a]
+            kr[k0, 4] = head[b]
             head[a] = k0
             head[b] = k0
             if held < 0:  # a new lone bond
                 kpar[k0] = -1
-                kr[k0, 3] = k0
+                kr[k0, 2] = k0
                 n_clusters += 1
                 rootc = k0
         if held >= 0:
@@ -404,7 +406,7 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
                 kpar[held] = -(s + 2)
                 rec[s, 0] = 2
                 rec[s, 1] = 1
-                rec[s, 2] = site_bits[kr[held, 0]] | site_bits[kr[held, 1]]
+                rec[s, 2] = site_bits[ends[kr[held, 0], 0]] | site_bits[ends[kr[held, 0], 1]]
                 rec[s, 3] = 0
             s = -kpar[held] - 2
             if k0 < 0:  # a redundant bond
@@ -428,12 +430,12 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
                         rec[sK, 0] = rec_free
                         rec_free = sK
                     kpar[K] = held
-                    t = kr[held, 3]
-                    kr[held, 3] = kr[K, 3]
-                    kr[K, 3] = t
+                    t = kr[held, 2]
+                    kr[held, 2] = kr[K, 2]
+                    kr[K, 2] = t
                 kpar[k0] = held
-                kr[k0, 3] = kr[held, 3]
-                kr[held, 3] = k0
+                kr[k0, 2] = kr[held, 2]
+                kr[held, 2] = k0
                 rec[s, 0] += extra
                 rec[s, 1] = nb
                 rec[s, 2] = bits
