@@ -232,12 +232,14 @@ def sweep_sample(L, seed, sample, p_grid):
             sw.largest_cluster_sites[k] / n_sites)
 
 
-def p_span_samples(L, n_samples, seed, p_grid=(0.5,), store=None):
+def p_span_samples(L, n_samples, seed, p_grid=(0.5,), store=None, cpu=None):
     """:func:`sweep_sample` for ``n_samples`` orders; (p_span, sweeps, f, over, largest).
 
     With ``store`` (a directory), finished samples are read from and appended
     to its JSON-lines file (:class:`_sample_store.SampleStore`): a stopped run
-    resumes where it stopped, and a larger ``n_samples`` adds samples.
+    resumes where it stopped, and a larger ``n_samples`` adds samples.  With
+    ``cpu`` (a list), the CPU seconds of every sample (as stored, for a stored
+    one) are appended to it.
     """
     st = None
     if store is not None:
@@ -255,6 +257,8 @@ def p_span_samples(L, n_samples, seed, p_grid=(0.5,), store=None):
                 st.add(s, rec)
         rows.append((rec["p_span"], rec["sweeps"], np.array(rec["f"]), np.array(rec["over"]),
                      np.array(rec["largest"])))
+        if cpu is not None:
+            cpu.append(float(rec["cpu_s"]))
     ps = np.array([r[0] for r in rows])
     sweeps = int(sum(r[1] for r in rows))
     return (ps, sweeps, *(np.array([r[i] for r in rows]) for i in (2, 3, 4)))
@@ -297,6 +301,57 @@ def bootstrap_fit(sizes, samples, nu, n_boot, rng, correction=False):
         "dof": len(sizes) - (3 if correction else 2),
         "n_boot": n_boot,
     }
+
+
+def _power_law(sizes, values, at):
+    """``values`` ~ c L^z fitted in logs (least squares), evaluated at ``at``."""
+    z, lc = np.polyfit(np.log(sizes), np.log(values), 1)
+    return np.exp(lc + z * np.log(np.asarray(at, dtype=float))), float(z)
+
+
+def cpu_budget(sizes, stds, cpus, nu, target, correction=False):
+    """CPU seconds for the fit's statistical error on p_c to reach ``target``.
+
+    The weighted least-squares fit of :func:`fit_pc` on the means of
+    ``N_L`` samples per size has ``Var(p_c) = [(A^T W A)^-1]_00`` with
+    ``W = diag(N_L / std_L^2)``; for a total CPU time C spent as
+    ``N_L = C x_L / cpu_L`` this is ``V(x) / C``.  Returns a dict with the
+    CPU time ``V(x) / target^2`` for the allocation ``x`` over ``sizes`` that
+    minimises V (projected-gradient search on the simplex), that allocation,
+    and ``std_L``, ``cpu_L`` as used: both are power laws in L fitted to the
+    given values (so sizes with few samples do not set the budget alone).
+    Statistical error only: it says nothing of the fit form's systematic.
+    """
+    L = np.asarray(sizes, dtype=float)
+    sd, z_sd = _power_law(L, stds, L)
+    t, z_t = _power_law(L, cpus, L)
+    cols = [np.ones_like(L), L ** (-1.0 / nu)] + ([1.0 / L] if correction else [])
+    A = np.stack(cols, axis=1)
+
+    def var1(x):  # Var(p_c) at C = 1 CPU second, allocation x
+        w = x / t / sd**2
+        return float(np.linalg.inv(A.T @ (A * w[:, None]))[0, 0])
+
+    x = np.full(L.size, 1.0 / L.size)
+    v = var1(x)
+    step = 0.5
+    for _ in range(4000):
+        g = np.array([(var1(np.where(np.arange(L.size) == k, x + 1e-7, x)) - v) / 1e-7
+                      for k in range(L.size)])
+        y = np.clip(x * np.exp(-step * g / max(abs(g).max(), 1e-300)), 1e-9, None)
+        y /= y.sum()
+        vy = var1(y)
+        if vy < v:
+            x, v = y, vy
+        else:
+            step *= 0.5
+            if step < 1e-6:
+                break
+    need = v / target**2
+    return {"target": target, "nu": nu, "correction": "b / L" if correction else None,
+            "cpu_s": need, "allocation": x.tolist(),
+            "samples": (need * x / t).tolist(), "std_model": sd.tolist(),
+            "cpu_model_s": t.tolist(), "std_exponent": z_sd, "cpu_exponent": z_t}
 
 
 # ---------------------------------------------------------------------------
@@ -694,13 +749,15 @@ def _span_part(args, res):
     samples, per_size, curves_open = [], [], []
     for L, ns in zip(args.sizes, args.samples):
         t1 = time.perf_counter()
+        cpu = []
         ps, sweeps, f_o, over_o, big_o = p_span_samples(L, ns, args.seed, sweep_grid,
-                                                        store=args.store)
+                                                        store=args.store, cpu=cpu)
         samples.append(ps)
         sem = ps.std(ddof=1) / np.sqrt(ps.size)
         per_size.append({"L": L, "n_samples": ns, "mean": float(ps.mean()), "sem": float(sem),
                          "std": float(ps.std(ddof=1)), "samples": ps.tolist(),
-                         "sweeps": sweeps, "time_s": time.perf_counter() - t1})
+                         "sweeps": sweeps, "time_s": time.perf_counter() - t1,
+                         "cpu_per_sample_s": float(np.median(cpu))})
         curves_open.append({
             "L": L, "n_samples": ns,
             "f_mean": f_o.mean(axis=0).tolist(),
@@ -715,6 +772,7 @@ def _span_part(args, res):
     fits = _fits(args.sizes, samples, args.n_boot, rng)
     _log(f"   Jacobs & Thorpe (1995): p_c = {PC_JACOBS_THORPE[0]} +- {PC_JACOBS_THORPE[1]}; "
          f"Javerzat & Notarmuzi (2025): p_c = 0.6602741(4)")
+    budget = _budgets(per_size)
     res["p_span"] = {
         "sizes": list(args.sizes), "per_size": per_size,
         "mean": [r["mean"] for r in per_size], "sem": [r["sem"] for r in per_size],
@@ -724,8 +782,29 @@ def _span_part(args, res):
                    "largest_cluster": "sites of the largest rigid cluster / N"},
         "p_c_jacobs_thorpe_1995": list(PC_JACOBS_THORPE),
         "p_c_javerzat_notarmuzi_2025": list(PC_JAVERZAT_NOTARMUZI),
+        "cpu_budget_1e-4": budget,
     }
     res["timing_s"]["p_span"] = time.perf_counter() - t0
+
+
+def _budgets(per_size, target=1e-4):
+    """:func:`cpu_budget` for the sizes of ``per_size`` (rows with ``std`` and
+    ``cpu_per_sample_s``), both fit forms, logged."""
+    sizes = [r["L"] for r in per_size]
+    if len(sizes) < 3:
+        return []
+    out = []
+    for corr in (False, True):
+        if corr and len(sizes) < 4:
+            continue
+        b = cpu_budget(sizes, [r["std"] for r in per_size],
+                       [r["cpu_per_sample_s"] for r in per_size], NU_VALUES[0], target, corr)
+        out.append(b)
+        form = " + b/L" if corr else ""
+        _log(f"   CPU for +-{target:g} (statistical, fit{form}, nu = {NU_VALUES[0]}): "
+             f"{b['cpu_s'] / 3600:.1f} h, samples "
+             + ", ".join(f"{L}: {n:.0f}" for L, n in zip(sizes, b["samples"])))
+    return out
 
 
 def _pinf_part(args, res):

@@ -4,7 +4,10 @@ Both runs draw their random orders from the same streams (per seed, L and sample
 both hold samples of one L the shorter list must be a prefix of the longer: the script checks
 it and stops if not.  Sizes are taken from the base run, plus those of the second run above
 the base's largest size.  Fits: ``bootstrap_fit`` of the example (p_c + a L^(-1/nu), with and
-without a b/L correction, all sizes and without the smallest), 2000 resamples.
+without a b/L correction, all sizes and without the smallest), 2000 resamples; and the CPU
+time the fits' statistical error needs to reach +-1e-4 (``cpu_budget`` of the example, from the
+per-size spread and CPU time per sample; a run that did not record CPU times gets one sample
+per size timed now).
 
 Run (from the repository root)::
 
@@ -34,6 +37,17 @@ def _example():
     return mod
 
 
+def _sample_cpu(rp, L, seed=2025):
+    """CPU seconds of one spanning sample (sample 0) at size L, measured now."""
+    import time
+
+    grid = np.round(np.linspace(0.0, 1.0, 201), 10)
+    rp.sweep_sample(8, seed, 0, grid)  # compiled (or loaded) before the clock starts
+    t0 = time.process_time()
+    rp.sweep_sample(L, seed, 0, grid)
+    return time.process_time() - t0
+
+
 def combine(base, extra, n_boot=2000, seed=(2025, 99)):
     """Pooled samples and fits (a dict like the example's ``p_span`` part)."""
     rp = _example()
@@ -46,6 +60,9 @@ def combine(base, extra, n_boot=2000, seed=(2025, 99)):
                                      "they do not share random streams")
     top = max(r["L"] for r in base)
     rows = list(base) + [r for r in extra if r["L"] > top]
+    for r in rows:
+        if "cpu_per_sample_s" not in r:  # a run made before CPU times were recorded
+            r["cpu_per_sample_s"] = _sample_cpu(rp, r["L"])
     sizes = [r["L"] for r in rows]
     samples = [np.array(r["samples"]) for r in rows]
     out = {"sizes": sizes, "n_samples": [len(s) for s in samples],
@@ -60,6 +77,11 @@ def combine(base, extra, n_boot=2000, seed=(2025, 99)):
                 f = rp.bootstrap_fit(sizes[sel], samples[sel], nu, n_boot, rng, correction=corr)
                 f["sizes"] = sizes[sel]
                 out["fits"].append(f)
+    out["cpu_per_sample_s"] = [r["cpu_per_sample_s"] for r in rows]
+    out["std"] = [float(s.std(ddof=1)) for s in samples]
+    out["cpu_budget_1e-4"] = rp._budgets(
+        [{"L": L, "std": sd, "cpu_per_sample_s": c}
+         for L, sd, c in zip(sizes, out["std"], out["cpu_per_sample_s"])])
     return out
 
 

@@ -256,3 +256,25 @@ def test_span_store_resumes(rp, tmp_path, monkeypatch):
     assert np.array_equal(stored[0], plain[0][:2])
     with pytest.raises(ValueError, match="another store"):
         rp.p_span_samples(12, 1, 4, grid[:2], store=str(tmp_path))
+
+
+def test_cpu_budget(rp):
+    """The budget's allocation reaches the target exactly (Var = V / C), it
+    scales as 1 / target^2, and no allocation on a grid beats it."""
+    sizes = [64, 128, 256, 512]
+    stds = [0.4 * L ** (-1 / 1.21) for L in sizes]
+    cpus = [1e-4 * L**2 for L in sizes]
+    for corr in (False, True):
+        b = rp.cpu_budget(sizes, stds, cpus, 1.21, 1e-4, corr)
+        L = np.array(sizes, dtype=float)
+        cols = [np.ones_like(L), L ** (-1 / 1.21)] + ([1 / L] if corr else [])
+        A = np.stack(cols, axis=1)
+        w = np.array(b["samples"]) / np.array(stds) ** 2
+        assert np.linalg.inv(A.T @ (A * w[:, None]))[0, 0] == pytest.approx(1e-8, rel=1e-6)
+        b2 = rp.cpu_budget(sizes, stds, cpus, 1.21, 2e-4, corr)
+        assert b2["cpu_s"] == pytest.approx(b["cpu_s"] / 4, rel=1e-9)
+        rng = np.random.default_rng(0)
+        for _ in range(200):
+            x = rng.dirichlet(np.ones(len(sizes)))
+            wx = x / np.array(cpus) / np.array(stds) ** 2
+            assert np.linalg.inv(A.T @ (A * wx[:, None]))[0, 0] / 1e-8 >= b["cpu_s"] * (1 - 1e-3)
