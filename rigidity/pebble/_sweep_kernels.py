@@ -26,8 +26,10 @@ Clusters
     union-find whose classes are the rigid clusters (at a root: ``-1`` for a
     lone bond, ``-(s + 2)`` for a cluster with record ``s``), the next bond
     of its cluster in a circular list (two clusters merge by swapping two
-    ``nxt``) and the next independent bond at ``ends[i, 0]`` and at
-    ``ends[i, 1]`` in the site lists that start at ``head[v]``.
+    ``nxt``) and the next nodes of the site lists of ``ends[i, 0]`` and
+    ``ends[i, 1]``: a list starts at ``head[v]``, its nodes are
+    ``2 k + t`` for the independent bonds k at v, v being ``ends[i, t]``
+    (so walking a list reads no ends).
     Records
     ``rec[s] = (sites, bonds, bits, decided)`` exist for live clusters of two
     or more bonds only (a pool with a free list, grown when full; a lone bond
@@ -181,9 +183,10 @@ def _larger(K, H, kr, rec):
 
 
 @jit(inline="always")
-def _next_at(kr, ends, k, u):
-    """The independent bond after ``k`` in the list of site ``u`` (an end of k)."""
-    return kr[k, 3] if ends[kr[k, 0], 0] == u else kr[k, 4]
+def _next_node(kr, node):
+    """The node after ``node = 2 k + t`` in its site's list (that site is
+    ``ends[kr[k, 0], t]``)."""
+    return kr[node >> 1, 3 + (node & 1)]
 
 
 @jit
@@ -238,7 +241,7 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
     ms = np.empty((n, 3), dtype=np.int32)
     mark = ms[:, 0]
     seen = ms[:, 1]  # 2 burn: listed in this burn, 2 burn + 1: scanned
-    head = ms[:, 2]  # first independent bond at the site, -1: none
+    head = ms[:, 2]  # first node (2 k + t) of the site's list, -1: none
     for x in range(n):
         mark[x] = -1
         seen[x] = 0
@@ -276,19 +279,19 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
             # the one old cluster holding both a and b takes the bond
             # (queue is free here: a list of the cluster roots at b)
             nb_b = 0
-            k = head[b]
-            while k >= 0:
-                queue[nb_b] = _cl_find(kpar, k)
+            nd = head[b]
+            while nd >= 0:
+                queue[nb_b] = _cl_find(kpar, nd >> 1)
                 nb_b += 1
-                k = _next_at(kr, ends, k, b)
-            k = head[a]
-            while k >= 0 and rootc < 0:
-                r = _cl_find(kpar, k)
+                nd = _next_node(kr, nd)
+            nd = head[a]
+            while nd >= 0 and rootc < 0:
+                r = _cl_find(kpar, nd >> 1)
                 for j in range(nb_b):
                     if queue[j] == r:
                         rootc = r
                         break
-                k = _next_at(kr, ends, k, a)
+                nd = _next_node(kr, nd)
             if rootc < 0:
                 return 2
             held = rootc
@@ -318,25 +321,29 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
                     u = slist[h]
                     seen[u] = flop  # scanned
                     bu = -1  # the first of the largest rigid clusters at u
-                    kk = head[u]
-                    while kk >= 0:
+                    nd = head[u]
+                    while nd >= 0:
+                        kk = nd >> 1
+                        t = nd & 1
+                        nxt_nd = kr[kk, 3 + t]
                         K = _cl_find(kpar, kk)
-                        ik = kr[kk, 0]
-                        x = ends[ik, 0] + ends[ik, 1] - u
-                        nxt_kk = kr[kk, 3] if ends[ik, 0] == u else kr[kk, 4]
                         pK = kpar[K]
                         new = True  # not absorbed in this burn yet
+                        x = -1
                         if pK == -1:  # a lone bond: met at x before iff x was scanned
+                            x = ends[kr[kk, 0], 1 - t]
                             if seen[x] == flop:
                                 new = False
                         else:
                             d = rec[-pK - 2, 3]
                             if d == rig:  # decided floppy
-                                kk = nxt_kk
+                                nd = nxt_nd
                                 continue
                             if d == flop:
                                 new = False
                         if new:
+                            if x < 0:
+                                x = ends[kr[kk, 0], 1 - t]
                             if mark[x] != rig and mark[x] != flop:
                                 # (queue as the list of visited sites: a no-op copy)
                                 _test_site(
@@ -346,7 +353,7 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
                             if mark[x] != rig:
                                 if pK != -1:
                                     rec[-pK - 2, 3] = rig
-                                kk = nxt_kk
+                                nd = nxt_nd
                                 continue
                             if pK != -1:
                                 rec[-pK - 2, 3] = flop
@@ -361,7 +368,7 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
                                 nabs += 1
                         if bu < 0 or _larger(K, bu, kr, rec):
                             bu = K
-                        kk = nxt_kk
+                        nd = nxt_nd
                     best[h] = bu
                     h += 1
                 if k_scan == nabs:
@@ -383,8 +390,8 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
             kr[k0, 0] = i
             kr[k0, 3] = head[a]
             kr[k0, 4] = head[b]
-            head[a] = k0
-            head[b] = k0
+            head[a] = 2 * k0
+            head[b] = 2 * k0 + 1
             if held < 0:  # a new lone bond
                 kpar[k0] = -1
                 kr[k0, 2] = k0

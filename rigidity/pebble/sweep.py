@@ -210,8 +210,13 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
     merge are visited; a redundant bond joins the cluster of its ends.
     Integer-exact, generic rigidity, no tolerance.  Cost: the game plus, per
     independent bond, pebble tests on the clusters around its ends and
-    small-into-large merging.  Memory: int32 work arrays, about 68 bytes
-    per bond and 60 per site besides the validated int64 bonds (16 per bond).
+    small-into-large merging.  Memory: int32 work arrays for the sites and
+    the independent bonds only (at most ``2 n``), about 95 bytes per site on
+    a lattice; an ``(n_sites, bonds)`` pair with C-contiguous int32 bonds is
+    read in place (no copy; build them with
+    ``triangular_lattice_bonds(..., dtype=np.int32)`` and shuffle in place),
+    other bonds are copied to int32 (8 bytes per bond); validation needs
+    about 20 bytes per bond for a while before the sweep.
 
     Wrapping is not kept bond by bond: the torus clusters are those of the
     (2, 2) game on the gain graph, not of this (2, 3) game.  It is found by
