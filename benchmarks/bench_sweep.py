@@ -17,9 +17,9 @@ With ``--int32`` the bonds are built as int32 and shuffled in place (the
 same order as the int64 permutation), which ``percolation_sweep`` uses
 without a copy.  ``--memory`` is the memory mode: one sweep per size, int32
 bonds, and besides the sweep's peak above the bonds (``+RSS``) the peak RSS of
-the whole process (``peak``: imports, bonds and sweep) and the RSS after
-imports and warm-up (``base``), so ``peak - base`` is what a caller holding
-the bonds as int32 needs.
+the whole process (``peak``: imports, bonds and sweep) and the current RSS
+after imports and warm-up (``base``), so ``peak - base`` is what a caller
+holding the bonds as int32 needs.
 
 Targets (one core): L = 512 (786 432 bonds, 1000 checkpoints) <= 3 s,
 L = 1024 <= 15 s, L = 4096 <= 600 s and <= 2 GB.
@@ -44,6 +44,18 @@ def _maxrss_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def _rss_mb():
+    """The current RSS (MB), from /proc (the peak so far where /proc is missing)."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return _maxrss_mb()
+
+
 def _reset_peak():
     try:
         with open("/proc/self/clear_refs", "w") as f:
@@ -60,7 +72,7 @@ def worker(L, seed, n_chk, repeats, check, int32):
 
     rigidity.percolation_sweep((3, [(0, 1), (1, 2), (2, 0)]), [0, 3])  # warm-up
     gc.collect()
-    base_mb = _maxrss_mb()
+    base_mb = _rss_mb()  # current, not the peak: compiling the kernels peaks higher
     if int32:
         bonds = rigidity.triangular_lattice_bonds(L, periodic=True, dtype=np.int32)
         np.random.default_rng(seed).shuffle(bonds)  # = bonds[permutation(m)], in place
