@@ -79,10 +79,52 @@ def combine(base, extra, n_boot=2000, seed=(2025, 99)):
                 out["fits"].append(f)
     out["cpu_per_sample_s"] = [r["cpu_per_sample_s"] for r in rows]
     out["std"] = [float(s.std(ddof=1)) for s in samples]
-    out["cpu_budget_1e-4"] = rp._budgets(
-        [{"L": L, "std": sd, "cpu_per_sample_s": c}
-         for L, sd, c in zip(sizes, out["std"], out["cpu_per_sample_s"])])
+    rows = [{"L": L, "std": sd, "cpu_per_sample_s": c}
+            for L, sd, c in zip(sizes, out["std"], out["cpu_per_sample_s"])]
+    out["cpu_budget_1e-4"] = []
+    for sel in (slice(None), slice(1, None)):  # all sizes, and without the smallest
+        for b in rp._budgets(rows[sel]):
+            b["sizes"] = sizes[sel]
+            out["cpu_budget_1e-4"].append(b)
     return out
+
+
+def plot(out, path):
+    """p_span(L) of the pooled samples against L^(-1/1.21), the all-size fits
+    (one term, and with b / L) and Javerzat & Notarmuzi's p_c (needs matplotlib)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rp = _example()
+    nu = rp.NU_VALUES[0]
+    L = np.array(out["sizes"], dtype=float)
+    x = L ** (-1.0 / nu)
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    ax.errorbar(x, out["mean"], yerr=out["sem"], fmt="o", label="p_span(L), open lattice")
+    for L_, x_, m_ in zip(out["sizes"], x, out["mean"]):
+        ax.annotate(f"L={L_}", (x_, m_), fontsize=7, xytext=(4, -8), textcoords="offset points")
+    xx = np.linspace(0.0, x.max() * 1.05, 200)
+    for f in out["fits"]:
+        if f["nu"] != nu or f["sizes"] != out["sizes"]:
+            continue
+        y = f["p_c"] + f["a"] * xx
+        label = f"p_c + a L^(-1/{nu})"
+        if f["correction"]:
+            A = np.stack([np.ones_like(L), x, 1.0 / L], axis=1)
+            w = 1.0 / np.array(out["sem"])
+            coef = np.linalg.lstsq(A * w[:, None], np.array(out["mean"]) * w, rcond=None)[0]
+            y = coef[0] + coef[1] * xx + coef[2] * xx**nu  # 1 / L = x^nu
+            label += " + b/L"
+        ax.plot(xx, y, lw=1, label=f"{label}: p_c = {f['p_c']:.5f} +- {f['p_c_err']:.5f}")
+    ax.axhline(rp.PC_JAVERZAT_NOTARMUZI[0], color="gray", lw=0.8, ls="--",
+               label="p_c = 0.6602741")
+    ax.set_xlabel(f"L^(-1/{nu})")
+    ax.set_ylabel("p_span")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
 
 
 def main(argv=None):
@@ -91,6 +133,7 @@ def main(argv=None):
     ap.add_argument("extra", help="JSON of a second run with larger sizes")
     ap.add_argument("out", help="JSON to write")
     ap.add_argument("--n-boot", type=int, default=2000)
+    ap.add_argument("--plot", metavar="PNG", help="also draw the pooled p_span(L) and fits")
     args = ap.parse_args(argv)
     with open(args.base) as fh:
         base = json.load(fh)["p_span"]["per_size"]
@@ -98,9 +141,12 @@ def main(argv=None):
         extra = json.load(fh)["p_span"]["per_size"]
     out = combine(base, extra, n_boot=args.n_boot)
     for f in out["fits"]:
-        print(f["sizes"], f.get("nu"), round(f["p_c"], 5), "+-", round(f["p_c_err"], 5))
+        print(f["sizes"], f.get("nu"), f.get("correction"), round(f["p_c"], 5), "+-",
+              round(f["p_c_err"], 5), f"chi2 {f['chi2']:.2f} / {f['dof']}")
     with open(args.out, "w") as fh:
         json.dump(out, fh, indent=1)
+    if args.plot:
+        plot(out, args.plot)
     return out
 
 
