@@ -278,3 +278,22 @@ def test_cpu_budget(rp):
             x = rng.dirichlet(np.ones(len(sizes)))
             wx = x / np.array(cpus) / np.array(stds) ** 2
             assert np.linalg.inv(A.T @ (A * wx[:, None]))[0, 0] / 1e-8 >= b["cpu_s"] * (1 - 1e-3)
+
+
+def test_combine_pools_runs_and_checks_streams():
+    comb = _load(EXAMPLES / "rigidity_percolation_combine.py", "_example_rp_combine")
+    rng = np.random.default_rng(3)
+
+    def row(L, n):
+        s = (0.66 + 0.3 * L ** (-1 / 1.21) + 0.3 * L ** (-0.8) * rng.standard_normal(n))
+        return {"L": L, "samples": s.tolist(), "cpu_per_sample_s": 1e-5 * L**2}
+
+    base = [row(L, 20) for L in (16, 32, 64, 128)]
+    extra = [dict(base[3], samples=base[3]["samples"][:5]), row(256, 6)]
+    out = comb.combine(base, extra, n_boot=50)
+    assert out["sizes"] == [16, 32, 64, 128, 256] and out["n_samples"] == [20, 20, 20, 20, 6]
+    assert all(np.isfinite(f["p_c"]) and f["p_c_err"] > 0 for f in out["fits"])
+    assert {b["correction"] for b in out["cpu_budget_1e-4"]} == {None, "b / L"}
+    bad = [dict(base[3], samples=[0.5] + base[3]["samples"][1:])]
+    with pytest.raises(SystemExit, match="do not share"):
+        comb.combine(base, bad, n_boot=10)
