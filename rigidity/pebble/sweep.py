@@ -210,8 +210,13 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
     merge are visited; a redundant bond joins the cluster of its ends.
     Integer-exact, generic rigidity, no tolerance.  Cost: the game plus, per
     independent bond, pebble tests on the clusters around its ends and
-    small-into-large merging.  Memory: int32 work arrays, about 68 bytes
-    per bond and 60 per site besides the validated int64 bonds (16 per bond).
+    small-into-large merging.  Memory: int32 work arrays for the sites and
+    the independent bonds only (at most ``2 n``), about 95 bytes per site on
+    a lattice; an ``(n_sites, bonds)`` pair with C-contiguous int32 bonds is
+    read in place (no copy; build them with
+    ``triangular_lattice_bonds(..., dtype=np.int32)`` and shuffle in place),
+    other bonds are copied to int32 (8 bytes per bond); validation needs
+    about 20 bytes per bond for a while before the sweep.
 
     Wrapping is not kept bond by bond: the torus clusters are those of the
     (2, 2) game on the gain graph, not of this (2, 3) game.  It is found by
@@ -248,13 +253,12 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
         n, ends = graph.n_sites, graph.bonds
     elif isinstance(graph, tuple) and len(graph) == 2:
         n = validate_n_sites(graph[0])
-        ends = validate_bonds(graph[1], n)
+        ends = validate_bonds(graph[1], n, keep_int32=True)
     else:
         raise InvalidNetworkTypeError(
             "percolation_sweep needs a rigidity.Network or an (n_sites, bonds) tuple; got "
             f"{type(graph).__name__}"
         )
-    ends = np.ascontiguousarray(ends, dtype=np.int64)
     m = ends.shape[0]
     if max(n, m) >= 2**29:
         raise InvalidNetworkError(f"{n} sites / {m} bonds: too many for the int32 work arrays")
@@ -265,13 +269,12 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
             raise InvalidNetworkError("spanning: expected a pair (bottom, top) of site sets")
         bits[_site_set(spanning[0], n, "spanning[0]")] |= 1
         bits[_site_set(spanning[1], n, "spanning[1]")] |= 2
-    jid, loc_ends = S.local_ids_kernel(n, ends)
-    indptr, nbr_bond = S.bond_adjacency_kernel(n, loc_ends)
+    # int32 bonds are used as given (no copy); others are copied to int32
+    ends = np.ascontiguousarray(ends, dtype=np.int32)
     out = np.zeros((chk.shape[0], 7), dtype=np.int64)
     state = np.array([0, 0, 2 * n, 0, 0, 0], dtype=np.int64)
-    status = S.sweep_kernel(
-        n, ends, jid, loc_ends, chk, bits, indptr, nbr_bond, state, out, S.STAMP_RESET
-    )
+    # cluster records (clusters of two or more bonds; the pool grows if needed)
+    status = S.sweep_kernel(n, ends, chk, bits, state, out, S.STAMP_RESET, n // 2 + 16)
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"percolation sweep failed with status {status} (a bug)")
     wx = wy = None

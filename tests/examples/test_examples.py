@@ -217,3 +217,83 @@ def test_fit_recovers_exact_scaling(rp):
     assert fit["p_c"] == pytest.approx(0.66, abs=5e-4)
     assert fit["a"] == pytest.approx(0.4, abs=0.02)
     assert 0 < fit["p_c_err"] < 1e-3
+
+
+@pytest.mark.parametrize("periodic, L", [(False, 7), (True, 8)])
+def test_random_order_is_the_permutation_of_the_bonds(rp, periodic, L):
+    """In-place int32 shuffle = ``bonds[rng.permutation(M)]`` (the stored runs' orders)."""
+    order = rp.random_order(L, periodic, 2025, rp._PART_SPAN, 3)
+    bonds = rigidity.triangular_lattice_bonds(L, periodic=periodic)
+    rng = np.random.default_rng([2025, rp._PART_SPAN, L, 3])
+    assert order.dtype == np.int32
+    assert np.array_equal(order, bonds[rng.permutation(bonds.shape[0])])
+
+
+def test_span_store_resumes(rp, tmp_path, monkeypatch):
+    """Stored samples are reused (nothing recomputed), a cut last line is
+    ignored, and the values equal a run without the store."""
+    grid = np.array([0.0, 0.5, 0.66, 1.0])
+    plain = rp.p_span_samples(12, 3, 4, grid)
+    stored = rp.p_span_samples(12, 2, 4, grid, store=str(tmp_path))
+    path = tmp_path / "span_seed4_L12.jsonl"
+    with open(path, "a") as fh:
+        fh.write('{"sample": 2, "conf')  # a run killed while writing
+    calls = []
+    orig = rp.sweep_sample
+
+    def counted(*a):
+        calls.append(a[2])
+        return orig(*a)
+
+    monkeypatch.setattr(rp, "sweep_sample", counted)
+    again = rp.p_span_samples(12, 3, 4, grid, store=str(tmp_path))
+    assert calls == [2]
+    calls.clear()
+    assert np.array_equal(rp.p_span_samples(12, 3, 4, grid, store=str(tmp_path))[0], plain[0])
+    assert calls == []  # the sample written after the cut line is read back
+    for x, y in zip(plain, again):
+        assert np.array_equal(np.asarray(x), np.asarray(y))
+    assert np.array_equal(stored[0], plain[0][:2])
+    with pytest.raises(ValueError, match="another store"):
+        rp.p_span_samples(12, 1, 4, grid[:2], store=str(tmp_path))
+
+
+def test_cpu_budget(rp):
+    """The budget's allocation reaches the target exactly (Var = V / C), it
+    scales as 1 / target^2, and no allocation on a grid beats it."""
+    sizes = [64, 128, 256, 512]
+    stds = [0.4 * L ** (-1 / 1.21) for L in sizes]
+    cpus = [1e-4 * L**2 for L in sizes]
+    for corr in (False, True):
+        b = rp.cpu_budget(sizes, stds, cpus, 1.21, 1e-4, corr)
+        L = np.array(sizes, dtype=float)
+        cols = [np.ones_like(L), L ** (-1 / 1.21)] + ([1 / L] if corr else [])
+        A = np.stack(cols, axis=1)
+        w = np.array(b["samples"]) / np.array(stds) ** 2
+        assert np.linalg.inv(A.T @ (A * w[:, None]))[0, 0] == pytest.approx(1e-8, rel=1e-6)
+        b2 = rp.cpu_budget(sizes, stds, cpus, 1.21, 2e-4, corr)
+        assert b2["cpu_s"] == pytest.approx(b["cpu_s"] / 4, rel=1e-9)
+        rng = np.random.default_rng(0)
+        for _ in range(200):
+            x = rng.dirichlet(np.ones(len(sizes)))
+            wx = x / np.array(cpus) / np.array(stds) ** 2
+            assert np.linalg.inv(A.T @ (A * wx[:, None]))[0, 0] / 1e-8 >= b["cpu_s"] * (1 - 1e-3)
+
+
+def test_combine_pools_runs_and_checks_streams():
+    comb = _load(EXAMPLES / "rigidity_percolation_combine.py", "_example_rp_combine")
+    rng = np.random.default_rng(3)
+
+    def row(L, n):
+        s = (0.66 + 0.3 * L ** (-1 / 1.21) + 0.3 * L ** (-0.8) * rng.standard_normal(n))
+        return {"L": L, "samples": s.tolist(), "cpu_per_sample_s": 1e-5 * L**2}
+
+    base = [row(L, 20) for L in (16, 32, 64, 128)]
+    extra = [dict(base[3], samples=base[3]["samples"][:5]), row(256, 6)]
+    out = comb.combine(base, extra, n_boot=50)
+    assert out["sizes"] == [16, 32, 64, 128, 256] and out["n_samples"] == [20, 20, 20, 20, 6]
+    assert all(np.isfinite(f["p_c"]) and f["p_c_err"] > 0 for f in out["fits"])
+    assert {b["correction"] for b in out["cpu_budget_1e-4"]} == {None, "b / L"}
+    bad = [dict(base[3], samples=[0.5] + base[3]["samples"][1:])]
+    with pytest.raises(SystemExit, match="do not share"):
+        comb.combine(base, bad, n_boot=10)
