@@ -125,7 +125,7 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     cap = 2 * m + n + 2 * n_pin + 2
     cl_sites = np.empty(cap, dtype=np.int32)
     cl_ptr = np.zeros(m + 1, dtype=np.int32)
-    mark = np.full(n, -1, dtype=np.int64)
+    mark = np.full(n, -1, dtype=np.int32)  # 2 * ncl + 1 < 2**31: m < 2**30
     ncl = 0
     nsites = 0
     # bonds in site order (the adjacency lists), whatever order the game met
@@ -186,13 +186,26 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
                             mark[p] = rig
                             cl_sites[nsites] = p
                             nsites += 1
-        for i in range(start, nsites):
-            u = cl_sites[i]
-            for q in range(indptr[u], indptr[u + 1]):
-                if mark[nbr[q]] == rig:
-                    bnd = nbr_bond[q]
-                    if bond_cluster[bnd] < 0:
-                        bond_cluster[bnd] = ncl
+        if 4 * (nsites - start) > n:
+            # a large cluster: its bonds labelled in one pass in site order,
+            # not in the search order of its list (scattered in memory); the
+            # pass is O(n + m), and few clusters are this large (two share at
+            # most one site, hence no pair of sites: at most ~16 of them)
+            for u in range(n):
+                if mark[u] == rig:
+                    for q in range(indptr[u], indptr[u + 1]):
+                        if mark[nbr[q]] == rig:
+                            bnd = nbr_bond[q]
+                            if bond_cluster[bnd] < 0:
+                                bond_cluster[bnd] = ncl
+        else:
+            for i in range(start, nsites):
+                u = cl_sites[i]
+                for q in range(indptr[u], indptr[u + 1]):
+                    if mark[nbr[q]] == rig:
+                        bnd = nbr_bond[q]
+                        if bond_cluster[bnd] < 0:
+                            bond_cluster[bnd] = ncl
         ncl += 1
         cl_ptr[ncl] = nsites
     for e in range(m):
