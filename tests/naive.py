@@ -1540,3 +1540,55 @@ def bond_check(bonds, n_sites, merge=False):
         return 3, i, j, keep
     keep[order[dup + 1]] = False
     return 4, 0, 0, keep
+
+
+def first_appearance_labels(labels):
+    """Labels (-1: none) renumbered 0, 1, ... by first appearance, with a
+    dict; ``(new_labels, old_of_new)``."""
+    new_of_old, out = {}, []
+    for c in map(int, labels):
+        if c < 0:
+            out.append(-1)
+            continue
+        if c not in new_of_old:
+            new_of_old[c] = len(new_of_old)
+        out.append(new_of_old[c])
+    return np.array(out, dtype=np.int64), list(new_of_old)
+
+
+def bond_results(perm, independent, uf, uf_flag):
+    """Oracle of ``rigidity.pebble._cluster_kernels.bond_results_kernel``:
+    game-order flags and union-find roots (followed one parent at a time)
+    moved to input order, then region labels by first appearance."""
+    m = len(independent)
+    perm = list(range(m)) if perm is None else [int(x) for x in perm]
+
+    def root(x):
+        while uf[x] != x:
+            x = uf[x]
+        return x
+
+    ind = np.zeros(m, dtype=bool)
+    raw = np.full(m, -1, dtype=np.int64)
+    for i in range(m):
+        ind[perm[i]] = independent[i]
+        r = root(2 * i)
+        raw[perm[i]] = r if uf_flag[r] else -1
+    region, old = first_appearance_labels(raw)
+    return len(old), ind, raw >= 0, region
+
+
+def cluster_lists(bond_cluster, cl_ptr, cl_sites, n):
+    """Oracle of ``rigidity.pebble._cluster_kernels.cluster_lists_kernel``:
+    clusters renumbered by first appearance in bond order, each cluster's
+    site list as given, and every site's clusters in increasing label."""
+    bc, old_of_new = first_appearance_labels(bond_cluster)
+    lists = [[int(v) for v in cl_sites[cl_ptr[o]:cl_ptr[o + 1]]] for o in old_of_new]
+    ptr = np.zeros(len(lists) + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum([len(x) for x in lists])
+    sites = np.array([v for x in lists for v in x], dtype=np.int64)
+    of_site = [[c for c, x in enumerate(lists) if v in x] for v in range(n)]
+    site_ptr = np.zeros(n + 1, dtype=np.int64)
+    site_ptr[1:] = np.cumsum([len(x) for x in of_site])
+    site_clusters = np.array([c for x in of_site for c in x], dtype=np.int64)
+    return bc, ptr, sites, site_ptr, site_clusters

@@ -1,5 +1,6 @@
 """Compiled kernels for the decomposition that follows a pebble game:
-network adjacency (CSR), the rigid-cluster burn, and region labels.
+network adjacency (CSR), the rigid-cluster burn, region labels, and the
+assembly of the per-bond results and cluster lists.
 
 Arrays in, arrays out; status codes instead of exceptions.
 """
@@ -256,19 +257,91 @@ def canonical_labels_kernel(labels, n_labels):
 
 
 @jit
-def to_input_order_kernel(perm, independent, bond_cluster, over, region):
-    """Scatter the per-bond arrays of a game played in order ``perm`` (the
-    i-th bond played is input bond ``perm[i]``) back to input order, in one
-    pass (no inverse permutation array)."""
-    m = perm.shape[0]
+def bond_results_kernel(perm, independent, uf, uf_flag):
+    """Per-bond results of a game played in order ``perm`` (the i-th bond
+    played is input bond ``perm[i]``; None: the identity), in input order:
+    ``(n_regions, independent, overconstrained, region)``.  Regions are the
+    union-find classes with a flag (bond ``b`` of the game is element
+    ``2b``), labelled ``0 ..`` by first appearance in input order (-1: none).
+    One pass in game order (roots), one in input order (labels)."""
+    m = independent.shape[0]
+    root = np.empty(m, dtype=np.int32)
     ind2 = np.empty(m, dtype=np.bool_)
-    bc2 = np.empty(m, dtype=bond_cluster.dtype)
-    ov2 = np.empty(m, dtype=np.bool_)
-    rg2 = np.empty(m, dtype=region.dtype)
     for i in range(m):
-        j = perm[i]
+        j = i if perm is None else perm[i]
+        r = _uf_find(uf, 2 * i)
+        root[j] = r if uf_flag[r] else -1
         ind2[j] = independent[i]
-        bc2[j] = bond_cluster[i]
-        ov2[j] = over[i]
-        rg2[j] = region[i]
-    return ind2, bc2, ov2, rg2
+    root_label = np.full(uf.shape[0], -1, dtype=np.int32)
+    over = np.zeros(m, dtype=np.bool_)
+    region = np.full(m, -1, dtype=np.int64)
+    nreg = 0
+    for j in range(m):
+        r = root[j]
+        if r >= 0:
+            over[j] = True
+            if root_label[r] < 0:
+                root_label[r] = nreg
+                nreg += 1
+            region[j] = root_label[r]
+    return nreg, ind2, over, region
+
+
+@jit
+def cluster_lists_kernel(bond_cluster, ncl, cl_ptr, cl_sites, n):
+    """Clusters renumbered by first appearance in bond order, their site
+    lists moved to that order, and the site -> clusters lists (clusters of a
+    site in increasing label), by counting sorts.
+
+    Returns ``(bond_cluster, cluster_ptr, cluster_sites, site_ptr,
+    site_clusters)``, all int64 (``bond_cluster`` -1 where the input is)."""
+    m = bond_cluster.shape[0]
+    new_of_old = np.full(ncl, -1, dtype=np.int64)
+    old_of_new = np.empty(ncl, dtype=np.int64)
+    bc = np.empty(m, dtype=np.int64)
+    nxt = 0
+    for i in range(m):
+        c = bond_cluster[i]
+        if c < 0:
+            bc[i] = -1
+            continue
+        if new_of_old[c] < 0:
+            new_of_old[c] = nxt
+            old_of_new[nxt] = c
+            nxt += 1
+        bc[i] = new_of_old[c]
+    ptr = np.zeros(nxt + 1, dtype=np.int64)
+    for c in range(nxt):
+        o = old_of_new[c]
+        ptr[c + 1] = ptr[c] + cl_ptr[o + 1] - cl_ptr[o]
+    total = ptr[nxt]
+    sites = np.empty(total, dtype=np.int64)
+    site_ptr = np.zeros(n + 1, dtype=np.int64)
+    for c in range(nxt):
+        o = old_of_new[c]
+        q = ptr[c]
+        for t in range(cl_ptr[o], cl_ptr[o + 1]):
+            v = cl_sites[t]
+            sites[q] = v
+            q += 1
+            site_ptr[v + 1] += 1
+    for v in range(n):
+        site_ptr[v + 1] += site_ptr[v]
+    fill = site_ptr[:-1].copy()
+    site_clusters = np.empty(total, dtype=np.int64)
+    for c in range(nxt):
+        for q in range(ptr[c], ptr[c + 1]):
+            v = sites[q]
+            site_clusters[fill[v]] = c
+            fill[v] += 1
+    return bc, ptr, sites, site_ptr, site_clusters
+
+
+@jit
+def scatter_kernel(perm, values):
+    """``out[perm[i]] = values[i]``: per-bond values of a game played in
+    order ``perm`` back in input order."""
+    out = np.empty_like(values)
+    for i in range(perm.shape[0]):
+        out[perm[i]] = values[i]
+    return out

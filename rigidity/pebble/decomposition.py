@@ -194,26 +194,12 @@ def burn_clusters(game, perm=None) -> Decomposition:
     )
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"rigid-cluster burn failed with status {status} (a bug)")
-    nreg, over, region = C.region_labels_kernel(m, game._uf, game._uf_flag)
     if perm is not None:
-        independent, bond_cluster, over, region = C.to_input_order_kernel(
-            perm, game._independent[:m], bond_cluster, over, region)
-    else:
-        independent = game._independent[:m].copy()
-    bond_cluster, old_of_new = C.canonical_labels_kernel(bond_cluster, ncl)
-    region, _ = C.canonical_labels_kernel(region, nreg)
-    sizes = np.diff(cl_ptr)[old_of_new]
-    new_ptr = np.zeros(ncl + 1, dtype=np.int64)
-    np.cumsum(sizes, out=new_ptr[1:])
-    src = np.repeat(cl_ptr[old_of_new] - new_ptr[:-1], sizes) + np.arange(new_ptr[-1])
-    cl_sites = cl_sites[src].astype(np.int64)
-    cl_ptr = new_ptr
-    # site -> clusters, from the cluster -> sites lists
-    cl_of_entry = np.repeat(np.arange(ncl, dtype=np.int64), sizes)
-    order = np.argsort(cl_sites, kind="stable")
-    site_clusters = cl_of_entry[order]
-    site_ptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(cl_sites, minlength=n), out=site_ptr[1:])
+        bond_cluster = C.scatter_kernel(perm, bond_cluster)
+    nreg, independent, over, region = C.bond_results_kernel(
+        perm, game._independent[:m], game._uf, game._uf_flag)
+    bond_cluster, cl_ptr, cl_sites, site_ptr, site_clusters = C.cluster_lists_kernel(
+        bond_cluster, ncl, cl_ptr, cl_sites, n)
     return Decomposition(
         n_sites=n,
         n_bonds=m,

@@ -1,10 +1,16 @@
-"""The locality sort and the scatter back to input order against numpy oracles."""
+"""The locality sort, the scatter back to input order and the assembly of a
+decomposition's per-bond results and cluster lists against oracles."""
 
+import naive
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rigidity.pebble._cluster_kernels import to_input_order_kernel
+from rigidity.pebble._cluster_kernels import (
+    bond_results_kernel,
+    cluster_lists_kernel,
+    scatter_kernel,
+)
 from rigidity.pebble._ordering_kernels import bucket_order_kernel
 
 
@@ -32,13 +38,61 @@ def test_bucket_order_matches_stable_argsort(case, identity):
 
 @settings(max_examples=100, deadline=None)
 @given(st.integers(1, 40), st.integers(0, 2**32 - 1))
-def test_to_input_order_is_the_inverse_permutation(m, seed):
+def test_scatter_is_the_inverse_permutation(m, seed):
     rng = np.random.default_rng(seed)
     perm = rng.permutation(m)
-    ind, over = rng.random(m) < 0.5, rng.random(m) < 0.5
-    bc, rg = rng.integers(-1, 5, m).astype(np.int32), rng.integers(-1, 5, m).astype(np.int32)
-    got = to_input_order_kernel(perm, ind, bc, over, rg)
+    bc = rng.integers(-1, 5, m).astype(np.int32)
     inv = np.empty(m, dtype=np.int64)
     inv[perm] = np.arange(m)
-    for g, a in zip(got, (ind, bc, over, rg)):
-        assert np.array_equal(g, a[inv])
+    got = scatter_kernel(perm, bc)
+    assert got.dtype == bc.dtype and np.array_equal(got, bc[inv])
+
+
+@st.composite
+def union_find(draw):
+    """A union-find forest over 2m elements (parents of lower id), flags."""
+    m = draw(st.integers(1, 25))
+    uf = np.arange(2 * m, dtype=np.int32)
+    for x in range(1, 2 * m):
+        if draw(st.booleans()):
+            uf[x] = draw(st.integers(0, x - 1))
+    flag = np.array(draw(st.lists(st.booleans(), min_size=2 * m, max_size=2 * m)), np.uint8)
+    ind = np.array(draw(st.lists(st.booleans(), min_size=m, max_size=m)), dtype=bool)
+    perm = draw(st.one_of(st.none(), st.permutations(range(m))))
+    return m, uf, flag, ind, None if perm is None else np.array(perm, dtype=np.int32)
+
+
+@settings(max_examples=200, deadline=None)
+@given(union_find())
+def test_bond_results_match_oracle(case):
+    m, uf, flag, ind, perm = case
+    expect = naive.bond_results(perm, ind, uf.copy(), flag)
+    got = bond_results_kernel(perm, ind, uf.copy(), flag)
+    assert got[0] == expect[0]
+    for g, e in zip(got[1:], expect[1:]):
+        assert g.dtype == e.dtype and np.array_equal(g, e)
+
+
+@st.composite
+def cluster_case(draw):
+    """Clusters as site lists, bonds labelled by cluster in any order."""
+    n = draw(st.integers(1, 8))
+    ncl = draw(st.integers(0, 6))
+    lists = [draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=n, unique=True))
+             for _ in range(ncl)]
+    ptr = np.zeros(ncl + 1, dtype=np.int32)
+    ptr[1:] = np.cumsum([len(x) for x in lists])
+    sites = np.array([v for x in lists for v in x], dtype=np.int32)
+    labels = list(range(ncl)) + draw(st.lists(st.integers(-1, max(ncl - 1, -1)), max_size=12))
+    labels = draw(st.permutations(labels))
+    return np.array(labels, dtype=np.int32), ncl, ptr, sites, n
+
+
+@settings(max_examples=200, deadline=None)
+@given(cluster_case())
+def test_cluster_lists_match_oracle(case):
+    bc, ncl, ptr, sites, n = case
+    expect = naive.cluster_lists(bc, ptr, sites, n)
+    got = cluster_lists_kernel(bc, ncl, ptr, sites, n)
+    for g, e in zip(got, expect):
+        assert g.dtype == e.dtype and np.array_equal(g, e)
