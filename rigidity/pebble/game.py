@@ -24,7 +24,7 @@ from rigidity.network import Network
 
 from . import _game_kernels as K
 from .decomposition import Decomposition, burn_clusters
-from .ordering import ordered_bonds
+from .ordering import checked_label_order, ordered_bonds
 from .torus import check_torus_call, decompose_torus
 
 __all__ = ["PebbleGame", "decompose"]
@@ -444,7 +444,7 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     if torus:
         check_torus_call(network, k, l, pinned)
         return decompose_torus(network, order=order, triangularize=triangularize)
-    positions = lengths = None
+    positions = lengths = fused = None
     if isinstance(network, Network):
         if pinned is not None:
             raise InvalidNetworkError(
@@ -456,7 +456,9 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
             lengths = network.bond_lengths()
     elif isinstance(network, tuple) and len(network) == 2:
         n = validate_n_sites(network[0])
-        ends = validate_bonds(network[1], n)
+        # the label order of a bare graph validates the bonds in its own sort
+        fused = checked_label_order(n, network[1], order)
+        ends = validate_bonds(network[1], n) if fused is None else fused[0]
         pin = pinned
     else:
         raise InvalidNetworkTypeError(
@@ -464,10 +466,13 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
             f"{type(network).__name__}"
         )
     ends = np.ascontiguousarray(ends, dtype=np.int64)
-    perm = ordered = None
-    if order != "given":
+    if fused is not None:
+        _, perm, ordered = fused
+    elif order != "given":
         perm, ordered = ordered_bonds(n, ends, positions=positions, method=order,
                                       lengths=lengths)
+    else:
+        perm = ordered = None
     game = PebbleGame(n, k=k, l=l, pinned=pin, triangularize=triangularize)
     _check_clusters_defined(game.k, game.l, game.pinned.shape[0])
     if perm is None:

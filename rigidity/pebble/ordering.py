@@ -29,9 +29,9 @@ import numpy as np
 
 from rigidity.exceptions import InvalidNetworkError
 
-from ._ordering_kernels import bucket_order_kernel
+from ._ordering_kernels import bucket_order_kernel, checked_label_order_kernel
 
-__all__ = ["bond_order", "ordered_bonds", "ORDER_METHODS"]
+__all__ = ["bond_order", "ordered_bonds", "checked_label_order", "ORDER_METHODS"]
 
 ORDER_METHODS = ("auto", "spatial", "labels", "rcm")
 
@@ -110,11 +110,7 @@ def ordered_bonds(n_sites, bonds, positions=None, method="auto", lengths=None):
     if m < 2:
         return None, None
     if method == "auto":
-        if positions is not None:
-            method = "spatial"
-        else:
-            gap = np.median(np.abs(bonds[:, 0] - bonds[:, 1]))
-            method = "labels" if gap < 8.0 * np.sqrt(n_sites) else "rcm"
+        method = "spatial" if positions is not None else _graph_method(n_sites, bonds)
     if method == "spatial":
         if positions is None:
             raise InvalidNetworkError("order='spatial' needs site positions (a Network)")
@@ -130,3 +126,43 @@ def ordered_bonds(n_sites, bonds, positions=None, method="auto", lengths=None):
     if same:
         return None, None
     return order, out
+
+
+def _graph_method(n_sites, bonds):
+    """``order="auto"`` without positions: the label order when bonds join
+    nearby labels (median label gap below 8 sqrt(n)), else RCM."""
+    gap = np.median(np.abs(bonds[:, 0] - bonds[:, 1]))
+    return "labels" if gap < 8.0 * np.sqrt(n_sites) else "rcm"
+
+
+def checked_label_order(n_sites, bonds, method="auto"):
+    """Validation and label order of a bare bond list in one counting sort.
+
+    For ``method`` "labels", or "auto" when that picks the label order, and
+    an integer array of shape (m, 2), m >= 2: returns ``(ends, order,
+    ordered)``, the bonds as a C-contiguous int64 array and
+    :func:`ordered_bonds`'s pair for them.  Returns None when it does not
+    apply or the bonds are not valid (out-of-range end, self-loop,
+    duplicate): the caller then validates them as usual, which raises the
+    error.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ends, order, b = checked_label_order(4, np.array([[2, 3], [0, 1], [1, 2]]))
+    >>> order.tolist(), b.tolist()
+    ([1, 2, 0], [[0, 1], [1, 2], [2, 3]])
+    >>> checked_label_order(4, np.array([[0, 1], [1, 0]])) is None    # a duplicate
+    True
+    """
+    arr = np.asarray(bonds)
+    if (arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] < 2 or arr.dtype.kind not in "iu"
+            or method not in ("auto", "labels")):
+        return None
+    arr = np.ascontiguousarray(arr, dtype=np.int64)
+    if method == "auto" and _graph_method(n_sites, arr) != "labels":
+        return None
+    ok, order, out, same = checked_label_order_kernel(arr, n_sites)
+    if not ok:
+        return None
+    return (arr, None, None) if same else (arr, order, out)

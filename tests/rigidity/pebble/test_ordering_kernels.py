@@ -11,7 +11,7 @@ from rigidity.pebble._cluster_kernels import (
     cluster_lists_kernel,
     scatter_kernel,
 )
-from rigidity.pebble._ordering_kernels import bucket_order_kernel
+from rigidity.pebble._ordering_kernels import bucket_order_kernel, checked_label_order_kernel
 
 
 @st.composite
@@ -96,3 +96,25 @@ def test_cluster_lists_match_oracle(case):
     got = cluster_lists_kernel(bc, ncl, ptr, sites, n)
     for g, e in zip(got, expect):
         assert g.dtype == e.dtype and np.array_equal(g, e)
+
+
+@st.composite
+def raw_bonds(draw):
+    """Bond lists that may hold out-of-range ends, self-loops and copies."""
+    n = draw(st.integers(1, 9))
+    m = draw(st.integers(1, 30))
+    b = draw(st.lists(st.tuples(st.integers(-1, n), st.integers(-1, n)), min_size=m, max_size=m))
+    return n, np.array(b, dtype=np.int64)
+
+
+@settings(max_examples=300, deadline=None)
+@given(raw_bonds())
+def test_checked_label_order_matches_bond_check_and_argsort(case):
+    n, b = case
+    ok, order, out, same = checked_label_order_kernel(b, n)
+    assert ok == (naive.bond_check(b, n)[0] == 0)
+    if ok:
+        expect = np.argsort(np.maximum(b[:, 0], b[:, 1]), kind="stable")
+        assert np.array_equal(order, expect)
+        assert np.array_equal(out, b[expect])
+        assert same == bool(np.array_equal(expect, np.arange(b.shape[0])))
