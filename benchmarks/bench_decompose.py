@@ -231,8 +231,10 @@ def sbs_worker(path_random, path_sorted, repeats):
     """Our side of the side-by-side run, in this (fresh) process; prints JSON."""
     import rigidity
 
-    for q in (0.66, 1.0):  # warm-up (compile / cache load)
-        rigidity.decompose(rigidity.triangular_lattice(8, q, seed=0))
+    for q in (0.66, 1.0):  # warm-up (compile / cache load) of the timed calls' paths
+        net = rigidity.triangular_lattice(8, q, seed=0)
+        for order in ("given", "auto"):
+            rigidity.decompose((net.n_sites, net.bonds[::-1].copy()), order=order)
     files = {"random": _read_bonds(path_random), "sorted": _read_bonds(path_sorted)}
     gc.collect()
     _reset_peak()

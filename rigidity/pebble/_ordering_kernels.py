@@ -54,12 +54,13 @@ def checked_label_order_kernel(ends, n):
     ``identity_rank``): one stable counting sort by the larger end; a copy of
     a bond is then a repeated smaller end within one bucket (a stamp).
 
-    Returns ``(ok, order, sorted_ends, is_identity)``; ``ok`` is False (and
+    Returns ``(ok, order, sorted_ends, is_identity)`` (``order`` int32,
+    so for fewer than 2**31 bonds); ``ok`` is False (and
     the arrays are not meaningful) when an end is out of ``[0, n)``, a bond
     is a self-loop or two bonds join the same sites.  O(n + m)."""
     m = ends.shape[0]
     count = np.zeros(n + 1, dtype=np.int64)
-    order = np.empty(m, dtype=np.int64)
+    order = np.empty(m, dtype=np.int32)  # m < 2**31 (the game's int32 limit)
     out = np.empty((m, 2), dtype=ends.dtype)
     for i in range(m):
         a = ends[i, 0]
@@ -82,7 +83,7 @@ def checked_label_order_kernel(ends, n):
         if pos != i:
             same = False
     # count[h] is now the end of bucket h
-    mark = np.full(n, -1, dtype=np.int64)
+    mark = np.full(n, -1, dtype=np.int32)
     t = 0
     for h in range(n):
         while t < count[h]:

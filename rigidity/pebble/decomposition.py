@@ -194,6 +194,7 @@ def burn_clusters(game, perm=None) -> Decomposition:
     )
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"rigid-cluster burn failed with status {status} (a bug)")
+    del indptr, nbr, nbr_bond  # freed before the results are built (lower peak)
     if perm is not None:
         bond_cluster = C.scatter_kernel(perm, bond_cluster)
     nreg, independent, over, region = C.bond_results_kernel(

@@ -141,7 +141,7 @@ def checked_label_order(n_sites, bonds, method="auto"):
     For ``method`` "labels", or "auto" when that picks the label order, and
     an integer array of shape (m, 2), m >= 2: returns ``(ends, order,
     ordered)``, the bonds as a C-contiguous int64 array and
-    :func:`ordered_bonds`'s pair for them.  Returns None when it does not
+    :func:`ordered_bonds`'s pair for them (``order`` int32).  Returns None when it does not
     apply or the bonds are not valid (out-of-range end, self-loop,
     duplicate): the caller then validates them as usual, which raises the
     error.
@@ -157,8 +157,8 @@ def checked_label_order(n_sites, bonds, method="auto"):
     """
     arr = np.asarray(bonds)
     if (arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] < 2 or arr.dtype.kind not in "iu"
-            or method not in ("auto", "labels")):
-        return None
+            or method not in ("auto", "labels") or max(n_sites, arr.shape[0]) >= 2**30):
+        return None  # (beyond the game's int32 arrays: refused there, with its error)
     arr = np.ascontiguousarray(arr, dtype=np.int64)
     if method == "auto" and _graph_method(n_sites, arr) != "labels":
         return None
