@@ -49,7 +49,9 @@ What is measured:
   this process's forked pages).  Each run is its own process.  Ours, in a fresh process on the
   same files: CPU time (``time.process_time``) of ``decompose((n, bonds),
   order=...)`` for ``"given"`` on both files and ``"auto"`` on the random one,
-  peak RSS above the baseline after imports, warm-up and reading the bonds.
+  and the largest peak of one call above the RSS just before it (``VmHWM``
+  after a reset, Linux; the bonds read are not counted, the call's result
+  is).
   Counts are checked identical; medians over ``--repeats``.
 
 Targets (one core): L=512 < 1 s, L=1024 < 5 s, peak memory < 1 GB.  The
@@ -86,6 +88,18 @@ print(json.dumps({"import": t1 - t0, "first_decompose": t2 - t1}))
 
 def _maxrss_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # kB on Linux
+
+
+def _status_mb(key):
+    """A ``/proc/self/status`` field (``VmRSS:``, ``VmHWM:``) in MB, or None."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith(key):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return None
 
 
 def _reset_peak():
@@ -237,9 +251,8 @@ def sbs_worker(path_random, path_sorted, repeats):
             rigidity.decompose((net.n_sites, net.bonds[::-1].copy()), order=order)
     files = {"random": _read_bonds(path_random), "sorted": _read_bonds(path_sorted)}
     gc.collect()
-    _reset_peak()
-    base = _maxrss_mb()
-    out = {"rss_base_mb": base}
+    out = {"rss_base_mb": _status_mb("VmRSS:")}
+    incr = 0.0
     for name, (kind, order) in {"given_random": ("random", "given"),
                                 "auto_random": ("random", "auto"),
                                 "given_sorted": ("sorted", "given")}.items():
@@ -247,13 +260,20 @@ def sbs_worker(path_random, path_sorted, repeats):
         ts = []
         for _ in range(repeats):
             gc.collect()
+            # the call's own peak: VmHWM (reset by clear_refs, unlike ru_maxrss)
+            # above the RSS just before it
+            _reset_peak()
+            base = _status_mb("VmRSS:")
             t0 = time.process_time()
             d = rigidity.decompose((n, bonds), order=order)
             ts.append(time.process_time() - t0)
+            hwm = _status_mb("VmHWM:")
+            if base is not None and hwm is not None:
+                incr = max(incr, hwm - base)
             counts = [d.dof, d.n_clusters, int(d.overconstrained.sum())]
             del d
         out[name] = {"median": statistics.median(ts), "min": min(ts), "counts": counts}
-    out["rss_incr_mb"] = _maxrss_mb() - base
+    out["rss_incr_mb"] = incr
     print(json.dumps(out))
 
 
@@ -316,7 +336,7 @@ def side_by_side(a):
     print(f"# Side by side: Jacobs's Fortran ({binary}) and rigidity.decompose\n\n"
           f"Periodic L x L triangular lattice, seed 1, bonds in random order (seed 1) or "
           f"sorted by smaller site label; CPU seconds, median of {a.repeats}; peak RSS: "
-          f"Fortran whole process / ours above the import baseline (MB).\n")
+          f"Fortran whole process / ours, one call's peak above the RSS before it (MB).\n")
     print("| L | p | Fortran random | Fortran sorted | ours given (random) | ours auto (random) "
           "| ours given (sorted) | best Fortran / ours auto | peak MB Fortran / ours "
           "| counts (F, clusters, overconstrained) identical |")
