@@ -140,17 +140,7 @@ def normal_lp(R, eps, F, failed):
             return np.asarray(x).ravel()
 
         factor(np.ones(m))  # Mehrotra's start: least-squares x, y, s, shifted positive
-        x = R @ solve(b)
-        y = solve(RT @ c)
-        s = c - R @ y
-        x += max(-1.5 * float(x.min()), 0.0)
-        s += max(-1.5 * float(s.min()), 0.0)
-        nb, nc = 1.0 + float(np.abs(b).max()), 1.0 + float(np.abs(c).max())
-        xs = float(x @ s)
-        if xs > 0.0:
-            x, s = x + 0.5 * xs / float(s.sum()), s + 0.5 * xs / float(x.sum())
-        else:  # an exact least-squares point (e.g. no load): any interior start
-            x, s = x + nb, s + nc
+        x, y, s, nb, nc = mehrotra_start(R, RT, b, c, solve)
         for it in range(LP_MAXITER + 1):
             rp, rd = b - RT @ x, c - R @ y - s
             pobj = float(c @ x)
@@ -187,3 +177,23 @@ def normal_lp(R, eps, F, failed):
         errstate.__exit__(None, None, None)
         cholmod.options.clear()
         cholmod.options.update(options)
+
+
+def mehrotra_start(R, RT, b, c, solve):
+    """Mehrotra's starting point for the normal-equation interior points (LP here,
+    QP in :mod:`._qp_ipm`): the least-squares ``x = R solve(b)``, ``y =
+    solve(R^T c)``, ``s = c - R y`` (``solve`` applies ``(R^T D R)^-1`` at
+    ``D = 1``), shifted positive and balanced.  Returns ``x, y, s`` and the
+    residual norms' scales ``nb = 1 + |b|_inf``, ``nc = 1 + |c|_inf``."""
+    x = R @ solve(b)
+    y = solve(RT @ c)
+    s = c - R @ y
+    x += max(-1.5 * float(x.min()), 0.0)
+    s += max(-1.5 * float(s.min()), 0.0)
+    nb, nc = 1.0 + float(np.abs(b).max()), 1.0 + float(np.abs(c).max())
+    xs = float(x @ s)
+    if xs > 0.0:
+        x, s = x + 0.5 * xs / float(s.sum()), s + 0.5 * xs / float(x.sum())
+    else:  # an exact least-squares point (e.g. no load): any interior start
+        x, s = x + nb, s + nc
+    return x, y, s, nb, nc

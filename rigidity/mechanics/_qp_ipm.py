@@ -43,6 +43,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from ._lp_ipm import mehrotra_start
+
 #: at most this many iterations
 QP_MAXITER = 80
 #: the normal matrix gets ``QP_SHIFT * max(diag)`` on its diagonal
@@ -138,17 +140,7 @@ def normal_qp(R, ks, eps, F, failed, tol=1e-8):
             return np.asarray(x).ravel()
 
         factor(np.ones(m))  # Mehrotra's start: least-squares x, y, s, shifted positive
-        x = R @ chol_solve(b)
-        y = chol_solve(RT @ c)
-        s = c - R @ y
-        x += max(-1.5 * float(x.min()), 0.0)
-        s += max(-1.5 * float(s.min()), 0.0)
-        nb, nc = 1.0 + float(np.abs(b).max()), 1.0 + float(np.abs(c).max())
-        xs = float(x @ s)
-        if xs > 0.0:
-            x, s = x + 0.5 * xs / float(s.sum()), s + 0.5 * xs / float(x.sum())
-        else:  # an exact least-squares point (e.g. no load): any interior start
-            x, s = x + nb, s + nc
+        x, y, s, nb, nc = mehrotra_start(R, RT, b, c, chol_solve)
         for it in range(QP_MAXITER + 1):
             rp, rd = b - RT @ x, c - R @ y - s + q * x
             pobj = float(c @ x) + 0.5 * float(q @ (x * x))
