@@ -422,7 +422,15 @@ def _vertex(R, eps, F, B, fscale):
     primal ones while it is feasible but not optimal (the most overlapping
     open contact enters, the ratio test picks the one that opens).  One LU
     of ``R_B``, updated across pivots (:class:`BasisLU`).  ``(f, u)`` at a
-    KKT-checked vertex, or None."""
+    KKT-checked vertex, or None.  A numerically singular ``R_B`` (SuperLU
+    does not always refuse it) gives huge or non-finite solves: no warning,
+    the finiteness check or the KKT test turns it down."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return _vertex_pivots(R, eps, F, B, fscale)
+
+
+def _vertex_pivots(R, eps, F, B, fscale):
+    """The body of :func:`_vertex`."""
     m, N = R.shape
     try:  # R_B^T f = g and R_B u = h: one LU of the square R_B (COLAMD)
         lu = BasisLU(R, np.flatnonzero(B))
