@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from . import _qp_ipm
+from . import _lp_ipm, _qp_ipm
 from ._contact_block import _block_phase, block_active_set
 from ._contact_linalg import GAP_RTOL, STEP_RTOL, BasisLU, spanning_working_set
 
@@ -244,7 +244,7 @@ def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, cou
         res = _block_phase(R, ks, eps, F, B0, *args, count, cap=WARM_MAXITER)
         if res[0]:
             return res[1], res[2], count.block, "warm+block"
-    if QP_NORMAL_IPM and pinned.size and _qp_ipm.available():
+    if QP_NORMAL_IPM and pinned.size and _lp_ipm.available():
         try:
             f, u, lam, it, acc = _qp_ipm.normal_qp(R, ks, eps, F, IpmFailed, tol=QP_NORMAL_TOL)
         except IpmFailed as exc:  # Clarabel decides (an infeasible load, too)
@@ -369,8 +369,6 @@ def rigid(R, eps, F, n_sites, bonds, pinned, infeasible):
     accepted when every other gap ``eps - R u <= GAP_RTOL l_scale`` and the
     relative equilibrium residual is ``<= VERTEX_RTOL``.  Without pinned
     sites (trivial motions) ``None``."""
-    from . import _lp_ipm
-
     m, N = R.shape
     if N == 0 or pinned.size == 0:
         return None

@@ -65,6 +65,38 @@ def available():
     return True
 
 
+def normal_pattern(R):
+    """The lower triangle (with the diagonal) of ``R^T D R`` as a linear map
+    of ``d``: ``(P, rows, cols, diag)`` with ``values = P @ d`` in the order
+    of the entries ``(rows, cols)`` (column-major) and ``diag`` the
+    positions of the diagonal entries among them."""
+    Rc = sp.csr_matrix(R, dtype=np.float64)
+    Rc.sort_indices()
+    m, N = Rc.shape
+    count = np.diff(Rc.indptr)
+    k = int(count.max(initial=0))
+    cols_p = np.full((m, k), -1, dtype=np.int64)
+    vals_p = np.zeros((m, k))
+    slot = np.arange(Rc.nnz) - np.repeat(Rc.indptr[:-1], count)
+    row_of = np.repeat(np.arange(m), count)
+    cols_p[row_of, slot], vals_p[row_of, slot] = Rc.indices, Rc.data
+    keys, coef, owner = [], [], []
+    for i in range(k):
+        for j in range(k):
+            p, q = cols_p[:, i], cols_p[:, j]
+            sel = (p >= 0) & (q >= 0) & (p >= q)
+            keys.append(q[sel] * N + p[sel])
+            coef.append(vals_p[sel, i] * vals_p[sel, j])
+            owner.append(np.flatnonzero(sel))
+    keys = np.concatenate(keys) if keys else np.zeros(0, dtype=np.int64)
+    coef = np.concatenate(coef) if coef else np.zeros(0)
+    owner = np.concatenate(owner) if owner else np.zeros(0, dtype=np.int64)
+    diag_keys = np.arange(N, dtype=np.int64) * (N + 1)
+    pattern = np.unique(np.concatenate([keys, diag_keys]))
+    P = sp.csr_matrix((coef, (np.searchsorted(pattern, keys), owner)), shape=(pattern.size, m))
+    return P, pattern % N, pattern // N, np.searchsorted(pattern, diag_keys)
+
+
 def _max_step(v, dv):
     neg = dv < 0
     return min(1.0, float(np.min(-v[neg] / dv[neg]))) if neg.any() else 1.0
@@ -82,31 +114,8 @@ def normal_lp(R, eps, F, failed):
     m, N = R.shape
     c, b = -np.asarray(eps, dtype=np.float64), -np.asarray(F, dtype=np.float64)
 
-    # the lower triangle of R^T D R (+ the diagonal) is linear in d: values = P d,
-    # P built once from the rows of R; entries in CSC order (column, then row)
-    Rc = sp.csr_matrix(R)
-    Rc.sort_indices()
-    count = np.diff(Rc.indptr)
-    k = int(count.max(initial=0))
-    cols_p = np.full((m, k), -1, dtype=np.int64)
-    vals_p = np.zeros((m, k))
-    slot = np.arange(Rc.nnz) - np.repeat(Rc.indptr[:-1], count)
-    row_of = np.repeat(np.arange(m), count)
-    cols_p[row_of, slot], vals_p[row_of, slot] = Rc.indices, Rc.data
-    keys, coef, owner = [], [], []
-    for i in range(k):
-        for j in range(k):
-            p, q = cols_p[:, i], cols_p[:, j]
-            sel = (p >= 0) & (q >= 0) & (p >= q)
-            keys.append(q[sel] * N + p[sel])
-            coef.append(vals_p[sel, i] * vals_p[sel, j])
-            owner.append(np.flatnonzero(sel))
-    keys, coef, owner = np.concatenate(keys), np.concatenate(coef), np.concatenate(owner)
-    diag_keys = np.arange(N, dtype=np.int64) * (N + 1)
-    pattern = np.unique(np.concatenate([keys, diag_keys]))
-    P = sp.csr_matrix((coef, (np.searchsorted(pattern, keys), owner)), shape=(pattern.size, m))
-    diag = np.searchsorted(pattern, diag_keys)
-    rows, cols = matrix((pattern % N).tolist()), matrix((pattern // N).tolist())
+    P, prow, pcol, diag = normal_pattern(R)
+    rows, cols = matrix(prow.tolist()), matrix(pcol.tolist())
     options = dict(cholmod.options)
     cholmod.options["supernodal"] = 2
     # an infeasible or unbounded LP diverges: overflows end the iteration (the
@@ -114,7 +123,7 @@ def normal_lp(R, eps, F, failed):
     errstate = np.errstate(over="ignore", divide="ignore", invalid="ignore")
     errstate.__enter__()
     try:
-        M = spmatrix(matrix(np.ones(pattern.size)), rows, cols, (N, N))
+        M = spmatrix(matrix(np.ones(prow.size)), rows, cols, (N, N))
         symbolic = cholmod.symbolic(M, uplo="L")
 
         level = [0]  # index into NORMAL_SHIFTS, kept for the later iterations

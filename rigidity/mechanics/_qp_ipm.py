@@ -32,7 +32,7 @@ exception.  Per iteration: one sparse product ``P d`` (the lower triangle of
 ``R^T D R`` is linear in ``D``; ``P`` built once), one numeric
 factorisation, two or three solves; memory: the normal matrix and its
 Cholesky factor (the pattern of a 2D stiffness matrix, nested-dissection
-fill).  Limits: needs ``cvxopt`` (:func:`available`); called only for
+fill).  Limits: needs ``cvxopt`` (:func:`rigidity.mechanics._lp_ipm.available`); called only for
 networks with pinned sites (without, ``R^T D R`` is singular along the
 trivial motions); an infeasible load is not diagnosed here (it ends in
 ``"Diverged"`` or ``"MaxIterations"``, and Clarabel's status decides).
@@ -43,7 +43,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from ._lp_ipm import mehrotra_start
+from ._lp_ipm import _max_step, mehrotra_start, normal_pattern
 
 #: at most this many iterations
 QP_MAXITER = 80
@@ -53,52 +53,6 @@ QP_SHIFT = 1e-14
 QP_STEP_FRACTION = 0.995
 #: refinement steps of each normal-equation solve (against the unshifted matrix)
 QP_REFINE_STEPS = 1
-
-
-def available():
-    """True when ``cvxopt`` (CHOLMOD) can be imported."""
-    try:
-        import cvxopt.cholmod  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-def normal_pattern(R):
-    """The lower triangle (with the diagonal) of ``R^T D R`` as a linear map
-    of ``d``: ``(P, rows, cols, diag)`` with ``values = P @ d`` in the order
-    of the entries ``(rows, cols)`` (column-major) and ``diag`` the
-    positions of the diagonal entries among them."""
-    Rc = sp.csr_matrix(R, dtype=np.float64)
-    Rc.sort_indices()
-    m, N = Rc.shape
-    count = np.diff(Rc.indptr)
-    k = int(count.max(initial=0))
-    cols_p = np.full((m, k), -1, dtype=np.int64)
-    vals_p = np.zeros((m, k))
-    slot = np.arange(Rc.nnz) - np.repeat(Rc.indptr[:-1], count)
-    row_of = np.repeat(np.arange(m), count)
-    cols_p[row_of, slot], vals_p[row_of, slot] = Rc.indices, Rc.data
-    keys, coef, owner = [], [], []
-    for i in range(k):
-        for j in range(k):
-            p, q = cols_p[:, i], cols_p[:, j]
-            sel = (p >= 0) & (q >= 0) & (p >= q)
-            keys.append(q[sel] * N + p[sel])
-            coef.append(vals_p[sel, i] * vals_p[sel, j])
-            owner.append(np.flatnonzero(sel))
-    keys = np.concatenate(keys) if keys else np.zeros(0, dtype=np.int64)
-    coef = np.concatenate(coef) if coef else np.zeros(0)
-    owner = np.concatenate(owner) if owner else np.zeros(0, dtype=np.int64)
-    diag_keys = np.arange(N, dtype=np.int64) * (N + 1)
-    pattern = np.unique(np.concatenate([keys, diag_keys]))
-    P = sp.csr_matrix((coef, (np.searchsorted(pattern, keys), owner)), shape=(pattern.size, m))
-    return P, pattern % N, pattern // N, np.searchsorted(pattern, diag_keys)
-
-
-def _max_step(v, dv):
-    neg = dv < 0
-    return min(1.0, float(np.min(-v[neg] / dv[neg]))) if neg.any() else 1.0
 
 
 def normal_qp(R, ks, eps, F, failed, tol=1e-8):
