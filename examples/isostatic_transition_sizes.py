@@ -39,7 +39,8 @@ candidate contacts, at any stiffness) is stored as such and counted in the repor
 infeasible, because the gapping widens the gaps as ``n`` grows.
 
 Samples go to ``OUT/isostatic_transition_sizes/n<n>_m<margin>_s<seed>.json`` after every
-point (with the last active set, so an interrupted sweep continues from its warm start);
+point (with the last active set until the sample is complete, so an interrupted sweep
+continues from its warm start);
 ``--report`` reads them (no solving) and writes ``OUT/isostatic_transition_sizes.json``
 and ``.png``.
 """
@@ -150,8 +151,9 @@ def sweep_sample(n, seed, I_values, *, polydispersity=0.05, jitter=0.02, margin=
         rec = _point(st, net, pin, lam, scales)
         rec["seconds"] = round(time.perf_counter() - t, 3)
         doc["sweep"].append(rec)
-        doc["last_active"] = np.flatnonzero(prev).tolist()
         doc["complete"] = len(doc["sweep"]) == len(Is)
+        # the warm start of the next point; a complete sample is never resumed
+        doc["last_active"] = None if doc["complete"] else np.flatnonzero(prev).tolist()
         save()
         log(f"  I_act={I:9.3g}: red/N {rec['redundant_per_particle']:.4f}  z {rec['z']:.3f}  "
             f"{rec['method']}  res {rec['relative_residual']:.1e}  [{rec['seconds']:.1f} s]")

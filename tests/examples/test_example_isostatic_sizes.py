@@ -43,6 +43,7 @@ def test_sweep_definitions_and_resume(tmp_path):
     f = np.asarray(st.forces)[np.asarray(st.active)]
     assert math.isclose(doc["sweep"][1]["mean_overlap"], f.mean() / lam, rel_tol=1e-9)
     assert doc["rigid_limit"]["n_redundant"] == 0
+    assert doc["complete"] and doc["last_active"] is None  # no warm start kept once complete
     # cut after the first point: the rerun continues and gives the same numbers
     cut = json.loads(Path(path).read_text())
     cut["sweep"], cut["complete"] = cut["sweep"][:1], False
