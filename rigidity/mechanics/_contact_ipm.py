@@ -252,12 +252,9 @@ def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, cou
         else:
             count.ipm += it
             pt = IpmPoint(f=f, u=u, lam=lam, iterations=it, accuracy=acc)
-            closed, _ = closed_contacts(R, eps, F, pt)
-            start = count.block
-            res = _block_phase(R, ks, eps, F, closed, *args, count, cap=WARM_MAXITER, u0=pt.u)
-            if res[0]:
-                return res[1], res[2], count.block, \
-                    "ipm+normal+" + ("polish" if count.block - start == 1 else "block")
+            done, _ = _from_point(R, ks, eps, F, pt, args, count, "ipm+normal+")
+            if done is not None:
+                return done
     for tol in (IPM_TOL, RETRY_IPM_TOL):
         try:
             pt = clarabel_forces(R, 1.0 / ks, eps, F, tol=tol)
@@ -266,12 +263,9 @@ def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, cou
                 infeasible()
             raise
         count.ipm += pt.iterations
-        closed, _ = closed_contacts(R, eps, F, pt)
-        start = count.block
-        res = _block_phase(R, ks, eps, F, closed, *args, count, cap=WARM_MAXITER, u0=pt.u)
-        if res[0]:
-            return res[1], res[2], count.block, \
-                "ipm+" + ("polish" if count.block - start == 1 else "block")
+        done, closed = _from_point(R, ks, eps, F, pt, args, count, "ipm+")
+        if done is not None:
+            return done
     # a nearly right set on which the block iterations stall (stiff grains): the full
     # block method (continuation, then its single-pivot safeguard)
     f, u, iters = block_active_set(R, ks, eps, F, closed, *args, maxiter, feasible,
@@ -279,6 +273,21 @@ def unilateral(R, ks, eps, F, B0, n_sites, bonds, pinned, maxiter, feasible, cou
     name = ("ipm+block" + ("+continuation" if count.continuation else "")
             + ("+active-set" if count.fallback else ""))
     return f, u, iters, name
+
+
+def _from_point(R, ks, eps, F, pt, args, count, prefix):
+    """The block phase from the contacts that the interior point ``pt``
+    closes (at most ``WARM_MAXITER`` iterations, its ``u`` as the start):
+    ``((f, u, block iterations, method), closed)`` when it ends at the KKT
+    point, else ``(None, closed)``; the method is ``prefix`` + ``"polish"``
+    (the closed set passed at once) or ``"block"``."""
+    closed, _ = closed_contacts(R, eps, F, pt)
+    start = count.block
+    res = _block_phase(R, ks, eps, F, closed, *args, count, cap=WARM_MAXITER, u0=pt.u)
+    if not res[0]:
+        return None, closed
+    return (res[1], res[2], count.block,
+            prefix + ("polish" if count.block - start == 1 else "block")), closed
 
 
 def equilibrium_polish(R, ks, F, f, u, count):
