@@ -62,9 +62,10 @@ STAMP_RESET = 2**30
 
 
 @jit(inline="always")
-def _cl_find(par, x):
-    """Root of the cluster of independent bond ``x`` (``par[root] < 0``), with
-    path halving."""
+def _uf_find(par, x):
+    """Root of the class of ``x`` in the union-find array ``par`` (``par[root]
+    < 0``), with path halving: the clusters of independent bonds and the
+    element classes both use it."""
     while True:
         p = par[x]
         if p < 0:
@@ -77,26 +78,12 @@ def _cl_find(par, x):
 
 
 @jit(inline="always")
-def _el_find(uf, x):
-    """Root of the element class of ``x`` (``uf[root] < 0``), path halving."""
-    while True:
-        p = uf[x]
-        if p < 0:
-            return x
-        g = uf[p]
-        if g < 0:
-            return p
-        uf[x] = g
-        x = g
-
-
-@jit(inline="always")
 def _union_count(uf, x, y):
     """Merge the element classes of x and y, keeping ``-(2 c + f) - 1`` at the
     root (c bonds, f = 1 once overconstrained); returns how many bonds became
     overconstrained."""
-    rx = _el_find(uf, x)
-    ry = _el_find(uf, y)
+    rx = _uf_find(uf, x)
+    ry = _uf_find(uf, y)
     if rx == ry:
         return 0
     ex = -uf[rx] - 1
@@ -153,7 +140,7 @@ def _play(a, b, knew, slot_site, slot_elem, is_pinned, uf, stamp, par, pslot, qu
                 last = e2
     if e0 < 0:  # a region without edges cannot block 4 pebbles
         return False, -1
-    root = _el_find(uf, e0)
+    root = _uf_find(uf, e0)
     enc = -uf[root] - 1
     c = enc >> 1
     gain += 1 if enc & 1 else c + 1
@@ -281,12 +268,12 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
             nb_b = 0
             nd = head[b]
             while nd >= 0:
-                queue[nb_b] = _cl_find(kpar, nd >> 1)
+                queue[nb_b] = _uf_find(kpar, nd >> 1)
                 nb_b += 1
                 nd = _next_node(kr, nd)
             nd = head[a]
             while nd >= 0 and rootc < 0:
-                r = _cl_find(kpar, nd >> 1)
+                r = _uf_find(kpar, nd >> 1)
                 for j in range(nb_b):
                     if queue[j] == r:
                         rootc = r
@@ -326,7 +313,7 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
                         kk = nd >> 1
                         t = nd & 1
                         nxt_nd = kr[kk, 3 + t]
-                        K = _cl_find(kpar, kk)
+                        K = _uf_find(kpar, kk)
                         pK = kpar[K]
                         new = True  # not absorbed in this burn yet
                         x = -1
