@@ -295,21 +295,8 @@ def cluster_lists_kernel(bond_cluster, ncl, cl_ptr, cl_sites, n):
 
     Returns ``(bond_cluster, cluster_ptr, cluster_sites, site_ptr,
     site_clusters)``, all int64 (``bond_cluster`` -1 where the input is)."""
-    m = bond_cluster.shape[0]
-    new_of_old = np.full(ncl, -1, dtype=np.int64)
-    old_of_new = np.empty(ncl, dtype=np.int64)
-    bc = np.empty(m, dtype=np.int64)
-    nxt = 0
-    for i in range(m):
-        c = bond_cluster[i]
-        if c < 0:
-            bc[i] = -1
-            continue
-        if new_of_old[c] < 0:
-            new_of_old[c] = nxt
-            old_of_new[nxt] = c
-            nxt += 1
-        bc[i] = new_of_old[c]
+    bc, old_of_new = canonical_labels_kernel(bond_cluster, ncl)
+    nxt = old_of_new.shape[0]
     ptr = np.zeros(nxt + 1, dtype=np.int64)
     for c in range(nxt):
         o = old_of_new[c]
