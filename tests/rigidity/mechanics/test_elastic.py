@@ -44,7 +44,9 @@ def check_against(sol, o, c=C, displacements=True):
     tol = c * o.kappa * EPS
     assert rel_err(sol.forces, o.f) <= tol
     if displacements:
-        assert rel_err(sol.displacements, o.u) <= tol
+        # every site pinned: the exact displacements vanish, and so must ours (the
+        # floor `tiny` leaves the relative error of a nonzero u unchanged)
+        assert rel_err(sol.displacements, o.u, floor=np.finfo(float).tiny) <= tol
 
 
 def extension(net, u):
