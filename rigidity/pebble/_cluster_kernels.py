@@ -56,12 +56,14 @@ def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, ps
     cur = state[0]
     stamp[x] = cur
     queue[0] = x
-    head = 0
     tail = 1
+    off = queue.shape[0] >> 1
+    queue[off] = x
+    top = off + 1
     found = -1
-    while head < tail and found < 0:
-        u = queue[head]
-        head += 1
+    while top > off and found < 0:
+        top -= 1
+        u = queue[top]
         state[5] += 1
         base = u * k
         for s in range(base, base + k):
@@ -79,6 +81,8 @@ def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, ps
                 break
             queue[tail] = w
             tail += 1
+            queue[top] = w
+            top += 1
     if found >= 0:
         y = found
         while y != x:
@@ -129,6 +133,9 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     mark = np.full(n, -1, dtype=np.int32)  # 2 * ncl + 1 < 2**31: m < 2**30
     ncl = 0
     nsites = 0
+    # the bond's own pebble leaves at most 2k - 1 free on its ends: for
+    # l = 2k - 1 the (l + 1)-th pebble cannot come and is not searched for
+    need = l if l == 2 * k - 1 else l + 1
     # bonds in site order (the adjacency lists), whatever order the game met
     # them in: consecutive burns start next to each other
     for qe in range(2 * m):
@@ -137,7 +144,7 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
             continue
         a = ends[e, 0]
         b = ends[e, 1]
-        fa, fb = _gather(a, b, l + 1, slot_site, slot_elem, k, stamp, par, pslot, queue,
+        fa, fb = _gather(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue,
                          state)
         if fa + fb > l:
             # a parallel copy would be independent: the bond is in no tight

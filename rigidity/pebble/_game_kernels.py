@@ -76,7 +76,7 @@ def _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot):
 
 @jit(inline="always")
 def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
-    """Breadth-first search from ``root`` for a free pebble on a site other
+    """Depth-first search from ``root`` for a free pebble on a site other
     than ``a`` and ``b``; if one is found, reverse the path so the pebble
     moves to ``root``.  Returns 0 on success, else the number of sites seen
     (all stamped ``state[0]``, listed in ``queue``)."""
@@ -84,11 +84,14 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, 
     cur = state[0]
     stamp[root] = cur
     queue[0] = root
-    head = 0
     tail = 1
-    while head < tail:
-        u = queue[head]
-        head += 1
+    off = queue.shape[0] >> 1
+    queue[off] = root
+    top = off + 1
+    while top > off:
+        top -= 1
+        u = queue[top]
+        state[3] += 1
         base = u * k
         for s in range(base, base + k):
             w = slot_site[s]
@@ -101,11 +104,11 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, 
                 fs = _first_free(slot_site, k, w)
                 if fs >= 0:
                     _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot)
-                    state[3] += head
                     return 0
             queue[tail] = w
             tail += 1
-    state[3] += head
+            queue[top] = w
+            top += 1
     return tail
 
 

@@ -216,7 +216,7 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
     stamp = srch[:, 0]
     par = srch[:, 1]
     pslot = srch[:, 2]
-    queue = np.zeros(max(n, 1), dtype=np.int32)
+    queue = np.zeros(2 * max(n, 1), dtype=np.int32)  # visited list, then the search stack
     is_pinned = np.zeros(n, dtype=np.bool_)
     uf = np.empty(nk_max, dtype=np.int32)  # set as bonds arrive
     # the clusters

@@ -112,7 +112,7 @@ class PebbleGame:
         self._stamp = np.zeros(max(n, 1), dtype=np.int64)
         self._par = np.zeros(max(n, 1), dtype=np.int32)
         self._pslot = np.zeros(max(n, 1), dtype=np.int32)
-        self._queue = np.zeros(max(n, 1), dtype=np.int32)
+        self._queue = np.zeros(2 * max(n, 1), dtype=np.int32)
         self._state = np.array([0, 0, n * k, 0, 0, 0], dtype=np.int64)
         self._star_ok = self._k + self._k // 2 >= self._l
         self._tri_min = TRIANGULARIZE_MIN_SITES if (triangularize and self._star_ok) else 0
