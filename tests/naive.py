@@ -1553,7 +1553,7 @@ def first_appearance_labels(labels):
         if c not in new_of_old:
             new_of_old[c] = len(new_of_old)
         out.append(new_of_old[c])
-    return np.array(out, dtype=np.int64), list(new_of_old)
+    return np.array(out, dtype=np.int32), list(new_of_old)
 
 
 def bond_results(perm, independent, uf, uf_flag):
@@ -1584,11 +1584,11 @@ def cluster_lists(bond_cluster, cl_ptr, cl_sites, n):
     site list as given, and every site's clusters in increasing label."""
     bc, old_of_new = first_appearance_labels(bond_cluster)
     lists = [[int(v) for v in cl_sites[cl_ptr[o]:cl_ptr[o + 1]]] for o in old_of_new]
-    ptr = np.zeros(len(lists) + 1, dtype=np.int64)
+    ptr = np.zeros(len(lists) + 1, dtype=np.int32)
     ptr[1:] = np.cumsum([len(x) for x in lists])
-    sites = np.array([v for x in lists for v in x], dtype=np.int64)
+    sites = np.array([v for x in lists for v in x], dtype=np.int32)
     of_site = [[c for c, x in enumerate(lists) if v in x] for v in range(n)]
-    site_ptr = np.zeros(n + 1, dtype=np.int64)
+    site_ptr = np.zeros(n + 1, dtype=np.int32)
     site_ptr[1:] = np.cumsum([len(x) for x in of_site])
-    site_clusters = np.array([c for x in of_site for c in x], dtype=np.int64)
+    site_clusters = np.array([c for x in of_site for c in x], dtype=np.int32)
     return bc, ptr, sites, site_ptr, site_clusters

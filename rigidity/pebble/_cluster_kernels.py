@@ -19,7 +19,7 @@ def adjacency_kernel(n, ends):
     """CSR adjacency of the bond list: ``nbr[indptr[v]:indptr[v+1]]`` are the
     neighbours of ``v`` and ``nbr_bond`` the joining bonds (counting sort)."""
     m = ends.shape[0]
-    indptr = np.zeros(n + 1, dtype=np.int64)
+    indptr = np.zeros(n + 1, dtype=np.int32)  # 2m < 2**31
     for i in range(m):
         indptr[ends[i, 0] + 1] += 1
         indptr[ends[i, 1] + 1] += 1
@@ -61,10 +61,11 @@ def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, ps
     queue[off] = x
     top = off + 1
     found = -1
+    seen = 0
     while top > off and found < 0:
         top -= 1
         u = queue[top]
-        state[5] += 1
+        seen += 1
         base = u * k
         for s in range(base, base + k):
             w = slot_site[s]
@@ -83,6 +84,7 @@ def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, ps
             tail += 1
             queue[top] = w
             top += 1
+    state[5] += seen
     if found >= 0:
         y = found
         while y != x:
@@ -245,10 +247,10 @@ def region_labels_kernel(m, uf, uf_flag):
 def canonical_labels_kernel(labels, n_labels):
     """Renumber labels (-1 = none) by order of first appearance.
 
-    Returns ``(new_labels, old_of_new)``."""
-    new_of_old = np.full(n_labels, -1, dtype=np.int64)
-    old_of_new = np.empty(n_labels, dtype=np.int64)
-    out = np.empty(labels.shape[0], dtype=np.int64)
+    Returns ``(new_labels, old_of_new)``, int32."""
+    new_of_old = np.full(n_labels, -1, dtype=np.int32)
+    old_of_new = np.empty(n_labels, dtype=np.int32)
+    out = np.empty(labels.shape[0], dtype=np.int32)
     nxt = 0
     for i in range(labels.shape[0]):
         c = labels[i]
@@ -281,7 +283,7 @@ def bond_results_kernel(perm, independent, uf, uf_flag):
         ind2[j] = independent[i]
     root_label = np.full(uf.shape[0], -1, dtype=np.int32)
     over = np.zeros(m, dtype=np.bool_)
-    region = np.full(m, -1, dtype=np.int64)
+    region = np.full(m, -1, dtype=np.int32)
     nreg = 0
     for j in range(m):
         r = root[j]
@@ -301,16 +303,16 @@ def cluster_lists_kernel(bond_cluster, ncl, cl_ptr, cl_sites, n):
     site in increasing label), by counting sorts.
 
     Returns ``(bond_cluster, cluster_ptr, cluster_sites, site_ptr,
-    site_clusters)``, all int64 (``bond_cluster`` -1 where the input is)."""
+    site_clusters)``, all int32 (``bond_cluster`` -1 where the input is)."""
     bc, old_of_new = canonical_labels_kernel(bond_cluster, ncl)
     nxt = old_of_new.shape[0]
-    ptr = np.zeros(nxt + 1, dtype=np.int64)
+    ptr = np.zeros(nxt + 1, dtype=np.int32)
     for c in range(nxt):
         o = old_of_new[c]
         ptr[c + 1] = ptr[c] + cl_ptr[o + 1] - cl_ptr[o]
     total = ptr[nxt]
-    sites = np.empty(total, dtype=np.int64)
-    site_ptr = np.zeros(n + 1, dtype=np.int64)
+    sites = np.empty(total, dtype=np.int32)
+    site_ptr = np.zeros(n + 1, dtype=np.int32)
     for c in range(nxt):
         o = old_of_new[c]
         q = ptr[c]
@@ -322,7 +324,7 @@ def cluster_lists_kernel(bond_cluster, ncl, cl_ptr, cl_sites, n):
     for v in range(n):
         site_ptr[v + 1] += site_ptr[v]
     fill = site_ptr[:-1].copy()
-    site_clusters = np.empty(total, dtype=np.int64)
+    site_clusters = np.empty(total, dtype=np.int32)
     for c in range(nxt):
         for q in range(ptr[c], ptr[c + 1]):
             v = sites[q]

@@ -88,10 +88,11 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, 
     off = queue.shape[0] >> 1
     queue[off] = root
     top = off + 1
+    seen = 0
     while top > off:
         top -= 1
         u = queue[top]
-        state[3] += 1
+        seen += 1
         base = u * k
         for s in range(base, base + k):
             w = slot_site[s]
@@ -104,11 +105,13 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, 
                 fs = _first_free(slot_site, k, w)
                 if fs >= 0:
                     _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot)
+                    state[3] += seen
                     return 0
             queue[tail] = w
             tail += 1
             queue[top] = w
             top += 1
+    state[3] += seen
     return tail
 
 

@@ -15,7 +15,8 @@ def bucket_order_kernel(site_rank, ends, identity_rank):
 
     Returns ``(order, sorted_ends, is_identity)``: the permutation of bond
     indices, ``ends[order]`` (written during the sort, so the caller needs no
-    gather) and whether ``order`` is the identity.  O(n + m)."""
+    gather) and whether ``order`` is the identity; both arrays int32 (for
+    fewer than 2**31 sites and bonds).  O(n + m)."""
     n = site_rank.shape[0]
     m = ends.shape[0]
     count = np.zeros(n + 1, dtype=np.int64)
@@ -33,8 +34,8 @@ def bucket_order_kernel(site_rank, ends, identity_rank):
         count[key[i] + 1] += 1
     for v in range(n):
         count[v + 1] += count[v]
-    order = np.empty(m, dtype=np.int64)
-    out = np.empty((m, 2), dtype=ends.dtype)
+    order = np.empty(m, dtype=np.int32)  # m, n < 2**30 (the game's int32 limit)
+    out = np.empty((m, 2), dtype=np.int32)
     same = True
     for i in range(m):
         pos = count[key[i]]
@@ -54,14 +55,14 @@ def checked_label_order_kernel(ends, n):
     ``identity_rank``): one stable counting sort by the larger end; a copy of
     a bond is then a repeated smaller end within one bucket (a stamp).
 
-    Returns ``(ok, order, sorted_ends, is_identity)`` (``order`` int32,
-    so for fewer than 2**31 bonds); ``ok`` is False (and
+    Returns ``(ok, order, sorted_ends, is_identity)`` (``order`` and
+    ``sorted_ends`` int32, so for fewer than 2**31 sites and bonds); ``ok`` is False (and
     the arrays are not meaningful) when an end is out of ``[0, n)``, a bond
     is a self-loop or two bonds join the same sites.  O(n + m)."""
     m = ends.shape[0]
     count = np.zeros(n + 1, dtype=np.int64)
-    order = np.empty(m, dtype=np.int32)  # m < 2**31 (the game's int32 limit)
-    out = np.empty((m, 2), dtype=ends.dtype)
+    order = np.empty(m, dtype=np.int32)  # m, n < 2**31 (the game's int32 limit)
+    out = np.empty((m, 2), dtype=np.int32)
     for i in range(m):
         a = ends[i, 0]
         b = ends[i, 1]

@@ -151,10 +151,10 @@ def torus_clusters_kernel(ends, gains, slot_site, slot_elem, slot_g, is_ground, 
     n = indptr.shape[0] - 1
     n_pin = pinned.shape[0]
     ground = n_pin >= 2
-    bond_cluster = np.full(m, -1, dtype=np.int64)
+    bond_cluster = np.full(m, -1, dtype=np.int32)
     cap = 2 * m + 2 * n + 2 * n_pin + 2
-    cl_sites = np.empty(cap, dtype=np.int64)
-    cl_ptr = np.zeros(m + 1, dtype=np.int64)
+    cl_sites = np.empty(cap, dtype=np.int32)
+    cl_ptr = np.zeros(m + 1, dtype=np.int32)
     cl_torus = np.zeros(m, dtype=np.bool_)
     mark = np.full(n, -1, dtype=np.int64)
     pot = np.zeros((n, 2), dtype=np.int64)

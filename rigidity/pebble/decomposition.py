@@ -41,7 +41,9 @@ class ClusterLists:
 
 @dataclass(frozen=True, repr=False, eq=False)
 class Decomposition(ClusterLists):
-    """Result of :func:`decompose` (arrays are read-only).
+    """Result of :func:`decompose` (arrays are read-only; labels, pointers
+    and site lists are int32, as the game's own arrays: fewer than 2**30
+    sites and bonds).
 
     Attributes
     ----------
@@ -175,13 +177,17 @@ class Decomposition(ClusterLists):
         )
 
 
-def burn_clusters(game, perm=None) -> Decomposition:
+def burn_clusters(game, perm=None, *, release=False) -> Decomposition:
     """Burn the clusters of a finished :class:`~rigidity.PebbleGame` and
     assemble its :class:`Decomposition`.
 
     ``perm[i]`` is the original index of the i-th bond the game processed
     (None: the identity); bond arrays are returned in the original order and
     cluster and region labels are numbered by first appearance in it.
+    ``release``: free the game's pebble graph, search arrays and bonds after
+    the burn, and its union-find after the per-bond results (a lower peak;
+    for a game nobody else holds, as :func:`~rigidity.decompose`'s: it cannot
+    be used afterwards).
     """
     m = game._m
     n = game._n
@@ -194,11 +200,16 @@ def burn_clusters(game, perm=None) -> Decomposition:
     )
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"rigid-cluster burn failed with status {status} (a bug)")
-    del indptr, nbr, nbr_bond  # freed before the results are built (lower peak)
+    del indptr, nbr, nbr_bond, ends  # freed before the results are built (lower peak)
+    if release:
+        game._release(("_slot_site", "_slot_elem", "_stamp", "_par", "_pslot", "_queue",
+                       "_ends"))
     if perm is not None:
         bond_cluster = C.scatter_kernel(perm, bond_cluster)
     nreg, independent, over, region = C.bond_results_kernel(
         perm, game._independent[:m], game._uf, game._uf_flag)
+    if release:
+        game._release(("_independent", "_uf", "_uf_flag"))
     bond_cluster, cl_ptr, cl_sites, site_ptr, site_clusters = C.cluster_lists_kernel(
         bond_cluster, ncl, cl_ptr, cl_sites, n)
     return Decomposition(

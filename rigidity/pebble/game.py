@@ -151,6 +151,14 @@ class PebbleGame:
             flag[:old] = self._uf_flag
         self._ends, self._independent, self._uf, self._uf_flag = ends, indep, uf, flag
 
+    def _release(self, names):
+        """Drop the arrays ``names`` (attribute names) so their memory can be
+        freed: for :func:`decompose`'s own game, once the burn and the
+        per-bond results no longer need them.  The game cannot be played or
+        read afterwards (its scalar counts still can)."""
+        for name in names:
+            setattr(self, name, None)
+
     def _reserve(self, extra):
         need = self._m + extra
         if need > self._ends.shape[0]:
@@ -468,6 +476,7 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     ends = np.ascontiguousarray(ends, dtype=np.int64)
     if fused is not None:
         _, perm, ordered = fused
+        fused = None
     elif order != "given":
         perm, ordered = ordered_bonds(n, ends, positions=positions, method=order,
                                       lengths=lengths)
@@ -479,4 +488,5 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
         game._add_validated(ends)
     else:
         game._add_validated(ordered, adopt=True)
-    return burn_clusters(game, perm)
+    del ordered  # held by the game, which frees it after the burn
+    return burn_clusters(game, perm, release=True)

@@ -77,7 +77,7 @@ def bond_order(n_sites, bonds, positions=None, method="auto", lengths=None):
 
     Returns
     -------
-    order : ndarray of int64, shape (m,), or None when the bonds are
+    order : ndarray of int32, shape (m,), or None when the bonds are
         already in that order.
 
     Examples
@@ -94,7 +94,8 @@ def ordered_bonds(n_sites, bonds, positions=None, method="auto", lengths=None):
 
     Returns ``(order, bonds[order])``, or ``(None, None)`` when the bonds are
     already in that order (``bonds`` as for :func:`bond_order`; the second
-    array is a new C-contiguous int64 array nobody else holds).
+    array is a new C-contiguous int32 array nobody else holds).  Fewer than 2**30
+    sites and bonds (the pebble game's int32 limit).
 
     Examples
     --------
@@ -109,6 +110,10 @@ def ordered_bonds(n_sites, bonds, positions=None, method="auto", lengths=None):
     m = bonds.shape[0]
     if m < 2:
         return None, None
+    if max(n_sites, m) >= 2**30:
+        raise InvalidNetworkError(
+            f"{n_sites} sites and {m} bonds: the locality order holds indices in int32 "
+            "(fewer than 2**30 sites and bonds)")
     if method == "auto":
         method = "spatial" if positions is not None else _graph_method(n_sites, bonds)
     if method == "spatial":
@@ -140,8 +145,9 @@ def checked_label_order(n_sites, bonds, method="auto"):
 
     For ``method`` "labels", or "auto" when that picks the label order, and
     an integer array of shape (m, 2), m >= 2: returns ``(ends, order,
-    ordered)``, the bonds as a C-contiguous int64 array and
-    :func:`ordered_bonds`'s pair for them (``order`` int32).  Returns None when it does not
+    ordered)``, the bonds as a C-contiguous int32 or int64 array (as given;
+    other integer types as int64) and :func:`ordered_bonds`'s pair for them
+    (both int32).  Returns None when it does not
     apply or the bonds are not valid (out-of-range end, self-loop,
     duplicate): the caller then validates them as usual, which raises the
     error.
@@ -159,7 +165,9 @@ def checked_label_order(n_sites, bonds, method="auto"):
     if (arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] < 2 or arr.dtype.kind not in "iu"
             or method not in ("auto", "labels") or max(n_sites, arr.shape[0]) >= 2**30):
         return None  # (beyond the game's int32 arrays: refused there, with its error)
-    arr = np.ascontiguousarray(arr, dtype=np.int64)
+    if arr.dtype not in (np.int32, np.int64):
+        arr = arr.astype(np.int64)
+    arr = np.ascontiguousarray(arr)
     if method == "auto" and _graph_method(n_sites, arr) != "labels":
         return None
     ok, order, out, same = checked_label_order_kernel(arr, n_sites)

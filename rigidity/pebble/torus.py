@@ -270,7 +270,7 @@ def decompose_torus(network, *, order="auto", triangularize=True) -> TorusDecomp
     region, _ = canonical_labels_kernel(region, nreg)
     bond_cluster, old_of_new = canonical_labels_kernel(bond_cluster, ncl)
     sizes = np.diff(cl_ptr)[old_of_new]
-    new_ptr = np.zeros(ncl + 1, dtype=np.int64)
+    new_ptr = np.zeros(ncl + 1, dtype=np.int32)
     np.cumsum(sizes, out=new_ptr[1:])
     src = np.repeat(cl_ptr[old_of_new] - new_ptr[:-1], sizes) + np.arange(new_ptr[-1])
     cl_sites = cl_sites[src]
