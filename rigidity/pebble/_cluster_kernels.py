@@ -107,7 +107,8 @@ def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, ps
 
 @jit
 def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
-                          indptr, nbr, nbr_bond, stamp, par, pslot, queue, state, move):
+                          indptr, nbr, nbr_bond, stamp, par, pslot, queue, state, move,
+                          uf, uf_flag):
     """Partition bonds into maximal rigid clusters by the pebble-game burn.
 
     For each bond (a, b) not yet labelled: gather l pebbles on a and b and
@@ -118,6 +119,12 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     With two or more pinned sites the ground is one rigid
     body: if a cluster holds one pinned site, one test decides whether it
     holds them all.  Bonds with both ends in the cluster get its label.
+
+    Without pinned sites, an overconstrained region (a union-find class of
+    the game with a flag, ``uf``/``uf_flag``) spans a rigid body: when the
+    seed bond lies in one, a neighbour reached through a bond of the same
+    region is in the cluster without a test.  (``uf``'s paths to the roots
+    of the bonds are compressed first; the classes do not change.)
 
     Returns ``(status, n_clusters, bond_cluster, cl_ptr, cl_sites)``; status 0
     is success, 1 a failed gather, 2 an overflow of the site list (both
@@ -135,6 +142,10 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     mark = np.full(n, -1, dtype=np.int32)  # 2 * ncl + 1 < 2**31: m < 2**30
     ncl = 0
     nsites = 0
+    use_regions = n_pin == 0
+    if use_regions:
+        for e in range(m):
+            uf[2 * e] = _uf_find(uf, 2 * e)
     # the bond's own pebble leaves at most 2k - 1 free on its ends: for
     # l = 2k - 1 the (l + 1)-th pebble cannot come and is not searched for
     need = l if l == 2 * k - 1 else l + 1
@@ -168,6 +179,9 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
         cl_sites[nsites] = b
         nsites += 1
         ground_done = n_pin < 2
+        r0 = -1
+        if use_regions and uf_flag[uf[2 * e]]:
+            r0 = uf[2 * e]
         h = start
         while h < nsites:
             u = cl_sites[h]
@@ -180,6 +194,12 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
                 if bond_cluster[nbr_bond[q]] >= 0:
                     # bond (u, x) lies in an earlier cluster K: u is in K and in
                     # this cluster, so x in both would make them share two sites
+                    continue
+                if r0 >= 0 and uf[2 * nbr_bond[q]] == r0:
+                    # the seed's overconstrained region is rigid: x is in
+                    mark[x] = rig
+                    cl_sites[nsites] = x
+                    nsites += 1
                     continue
                 nsites = _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp,
                                     par, pslot, queue, state, cl_sites, nsites, move)

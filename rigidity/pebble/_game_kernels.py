@@ -20,8 +20,14 @@ State of a game on ``n`` sites (all arrays owned by :class:`~rigidity.PebbleGame
     pebble searches, sites in failed-search regions, sites visited by
     cluster-burn tests]`` (the last three are work counters).
 
-Work arrays (``stamp``, ``par``, ``pslot``, ``queue``) have length ``n``;
-"visited" is ``stamp[v] == counter`` so nothing is cleared between searches.
+Work arrays ``stamp``, ``par``, ``pslot`` have length ``n``, ``queue`` length
+``2n``: a search lists the sites it visits in ``queue[:n]`` and keeps its
+depth-first stack in ``queue[n:]``.  "Visited" is ``stamp[v] == counter`` so
+nothing is cleared between searches.
+
+Searches are depth-first: on diluted lattices they reach a free pebble in
+fewer visits than breadth-first ones (docs/pebble_speed.md), and a failed
+search visits the same set either way (everything reachable).
 
 The helpers are compiled with ``@jit(inline="always")``: numba does not
 inline one jitted function into another, and the call overhead was about a

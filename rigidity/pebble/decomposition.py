@@ -196,7 +196,7 @@ def burn_clusters(game, perm=None, *, release=False) -> Decomposition:
     status, ncl, bond_cluster, cl_ptr, cl_sites = C.rigid_clusters_kernel(
         ends, game._l, game._slot_site, game._slot_elem, game._k, game._is_pinned,
         game._pinned, indptr, nbr, nbr_bond, game._stamp, game._par, game._pslot,
-        game._queue, game._state, True,
+        game._queue, game._state, True, game._uf, game._uf_flag,
     )
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"rigid-cluster burn failed with status {status} (a bug)")

@@ -79,7 +79,7 @@ class PebbleGame:
 
     Notes
     -----
-    Cost: a bond test is a breadth-first search in the pebble graph, O(size
+    Cost: a bond test is a depth-first search in the pebble graph, O(size
     of the region searched); with triangularization the searches stay short
     and whole networks take near-linear time in practice.  Memory is O(n + m)
     integers.  There is no coordinate arithmetic, hence no tolerance.
@@ -416,7 +416,7 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
 
     Notes
     -----
-    Method: the (k, l) pebble game with breadth-first searches and
+    Method: the (k, l) pebble game with depth-first searches and
     triangularization of rigid regions, then one burn per rigid cluster
     (Jacobs & Hendrickson 1997).  Every answer is an exact integer count on
     the graph: generic rigidity, independent of coordinates, no tolerance.

@@ -135,8 +135,10 @@ def ordered_bonds(n_sites, bonds, positions=None, method="auto", lengths=None):
 
 def _graph_method(n_sites, bonds):
     """``order="auto"`` without positions: the label order when bonds join
-    nearby labels (median label gap below 8 sqrt(n)), else RCM."""
-    gap = np.median(np.abs(bonds[:, 0] - bonds[:, 1]))
+    nearby labels (median label gap below 8 sqrt(n), over at most 65 536
+    bonds evenly spaced in the list), else RCM."""
+    sample = bonds[:: max(1, bonds.shape[0] // 65536)]
+    gap = np.median(np.abs(sample[:, 0].astype(np.int64) - sample[:, 1]))
     return "labels" if gap < 8.0 * np.sqrt(n_sites) else "rcm"
 
 

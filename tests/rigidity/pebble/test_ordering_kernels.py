@@ -100,10 +100,18 @@ def test_cluster_lists_match_oracle(case):
 
 @st.composite
 def raw_bonds(draw):
-    """Bond lists that may hold out-of-range ends, self-loops and copies."""
-    n = draw(st.integers(1, 9))
+    """Bond lists that may hold out-of-range ends, self-loops and copies: on a
+    few sites, or on a few labels spread over many sites (more than the
+    2048 coarse buckets of the two-level sort, so its second level sorts)."""
     m = draw(st.integers(1, 30))
-    b = draw(st.lists(st.tuples(st.integers(-1, n), st.integers(-1, n)), min_size=m, max_size=m))
+    if draw(st.booleans()):
+        n = draw(st.integers(1, 9))
+        label = st.integers(-1, n)
+    else:
+        n = draw(st.integers(2049, 20000))
+        pool = draw(st.lists(st.integers(-1, n), min_size=1, max_size=8))
+        label = st.sampled_from(pool)
+    b = draw(st.lists(st.tuples(label, label), min_size=m, max_size=m))
     return n, np.array(b, dtype=np.int64)
 
 
