@@ -19,7 +19,7 @@ def adjacency_kernel(n, ends):
     """CSR adjacency of the bond list: ``nbr[indptr[v]:indptr[v+1]]`` are the
     neighbours of ``v`` and ``nbr_bond`` the joining bonds (counting sort)."""
     m = ends.shape[0]
-    indptr = np.zeros(n + 1, dtype=np.int64)
+    indptr = np.zeros(n + 1, dtype=np.int32)  # 2m < 2**31
     for i in range(m):
         indptr[ends[i, 0] + 1] += 1
         indptr[ends[i, 1] + 1] += 1
@@ -56,13 +56,16 @@ def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, ps
     cur = state[0]
     stamp[x] = cur
     queue[0] = x
-    head = 0
     tail = 1
+    off = queue.shape[0] >> 1
+    queue[off] = x
+    top = off + 1
     found = -1
-    while head < tail and found < 0:
-        u = queue[head]
-        head += 1
-        state[5] += 1
+    seen = 0
+    while top > off and found < 0:
+        top -= 1
+        u = queue[top]
+        seen += 1
         base = u * k
         for s in range(base, base + k):
             w = slot_site[s]
@@ -79,6 +82,9 @@ def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, ps
                 break
             queue[tail] = w
             tail += 1
+            queue[top] = w
+            top += 1
+    state[5] += seen
     if found >= 0:
         y = found
         while y != x:
@@ -101,7 +107,8 @@ def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, ps
 
 @jit
 def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
-                          indptr, nbr, nbr_bond, stamp, par, pslot, queue, state, move):
+                          indptr, nbr, nbr_bond, stamp, par, pslot, queue, state, move,
+                          uf, uf_flag):
     """Partition bonds into maximal rigid clusters by the pebble-game burn.
 
     For each bond (a, b) not yet labelled: gather l pebbles on a and b and
@@ -112,6 +119,12 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     With two or more pinned sites the ground is one rigid
     body: if a cluster holds one pinned site, one test decides whether it
     holds them all.  Bonds with both ends in the cluster get its label.
+
+    Without pinned sites, an overconstrained region (a union-find class of
+    the game with a flag, ``uf``/``uf_flag``) spans a rigid body: when the
+    seed bond lies in one, a neighbour reached through a bond of the same
+    region is in the cluster without a test.  (``uf``'s paths to the roots
+    of the bonds are compressed first; the classes do not change.)
 
     Returns ``(status, n_clusters, bond_cluster, cl_ptr, cl_sites)``; status 0
     is success, 1 a failed gather, 2 an overflow of the site list (both
@@ -129,6 +142,13 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     mark = np.full(n, -1, dtype=np.int32)  # 2 * ncl + 1 < 2**31: m < 2**30
     ncl = 0
     nsites = 0
+    use_regions = n_pin == 0
+    if use_regions:
+        for e in range(m):
+            uf[2 * e] = _uf_find(uf, 2 * e)
+    # the bond's own pebble leaves at most 2k - 1 free on its ends: for
+    # l = 2k - 1 the (l + 1)-th pebble cannot come and is not searched for
+    need = l if l == 2 * k - 1 else l + 1
     # bonds in site order (the adjacency lists), whatever order the game met
     # them in: consecutive burns start next to each other
     for qe in range(2 * m):
@@ -137,7 +157,7 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
             continue
         a = ends[e, 0]
         b = ends[e, 1]
-        fa, fb = _gather(a, b, l + 1, slot_site, slot_elem, k, stamp, par, pslot, queue,
+        fa, fb = _gather(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue,
                          state)
         if fa + fb > l:
             # a parallel copy would be independent: the bond is in no tight
@@ -159,6 +179,9 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
         cl_sites[nsites] = b
         nsites += 1
         ground_done = n_pin < 2
+        r0 = -1
+        if use_regions and uf_flag[uf[2 * e]]:
+            r0 = uf[2 * e]
         h = start
         while h < nsites:
             u = cl_sites[h]
@@ -171,6 +194,12 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
                 if bond_cluster[nbr_bond[q]] >= 0:
                     # bond (u, x) lies in an earlier cluster K: u is in K and in
                     # this cluster, so x in both would make them share two sites
+                    continue
+                if r0 >= 0 and uf[2 * nbr_bond[q]] == r0:
+                    # the seed's overconstrained region is rigid: x is in
+                    mark[x] = rig
+                    cl_sites[nsites] = x
+                    nsites += 1
                     continue
                 nsites = _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp,
                                     par, pslot, queue, state, cl_sites, nsites, move)
@@ -238,10 +267,10 @@ def region_labels_kernel(m, uf, uf_flag):
 def canonical_labels_kernel(labels, n_labels):
     """Renumber labels (-1 = none) by order of first appearance.
 
-    Returns ``(new_labels, old_of_new)``."""
-    new_of_old = np.full(n_labels, -1, dtype=np.int64)
-    old_of_new = np.empty(n_labels, dtype=np.int64)
-    out = np.empty(labels.shape[0], dtype=np.int64)
+    Returns ``(new_labels, old_of_new)``, int32."""
+    new_of_old = np.full(n_labels, -1, dtype=np.int32)
+    old_of_new = np.empty(n_labels, dtype=np.int32)
+    out = np.empty(labels.shape[0], dtype=np.int32)
     nxt = 0
     for i in range(labels.shape[0]):
         c = labels[i]
@@ -274,7 +303,7 @@ def bond_results_kernel(perm, independent, uf, uf_flag):
         ind2[j] = independent[i]
     root_label = np.full(uf.shape[0], -1, dtype=np.int32)
     over = np.zeros(m, dtype=np.bool_)
-    region = np.full(m, -1, dtype=np.int64)
+    region = np.full(m, -1, dtype=np.int32)
     nreg = 0
     for j in range(m):
         r = root[j]
@@ -294,16 +323,16 @@ def cluster_lists_kernel(bond_cluster, ncl, cl_ptr, cl_sites, n):
     site in increasing label), by counting sorts.
 
     Returns ``(bond_cluster, cluster_ptr, cluster_sites, site_ptr,
-    site_clusters)``, all int64 (``bond_cluster`` -1 where the input is)."""
+    site_clusters)``, all int32 (``bond_cluster`` -1 where the input is)."""
     bc, old_of_new = canonical_labels_kernel(bond_cluster, ncl)
     nxt = old_of_new.shape[0]
-    ptr = np.zeros(nxt + 1, dtype=np.int64)
+    ptr = np.zeros(nxt + 1, dtype=np.int32)
     for c in range(nxt):
         o = old_of_new[c]
         ptr[c + 1] = ptr[c] + cl_ptr[o + 1] - cl_ptr[o]
     total = ptr[nxt]
-    sites = np.empty(total, dtype=np.int64)
-    site_ptr = np.zeros(n + 1, dtype=np.int64)
+    sites = np.empty(total, dtype=np.int32)
+    site_ptr = np.zeros(n + 1, dtype=np.int32)
     for c in range(nxt):
         o = old_of_new[c]
         q = ptr[c]
@@ -315,7 +344,7 @@ def cluster_lists_kernel(bond_cluster, ncl, cl_ptr, cl_sites, n):
     for v in range(n):
         site_ptr[v + 1] += site_ptr[v]
     fill = site_ptr[:-1].copy()
-    site_clusters = np.empty(total, dtype=np.int64)
+    site_clusters = np.empty(total, dtype=np.int32)
     for c in range(nxt):
         for q in range(ptr[c], ptr[c + 1]):
             v = sites[q]

@@ -20,8 +20,14 @@ State of a game on ``n`` sites (all arrays owned by :class:`~rigidity.PebbleGame
     pebble searches, sites in failed-search regions, sites visited by
     cluster-burn tests]`` (the last three are work counters).
 
-Work arrays (``stamp``, ``par``, ``pslot``, ``queue``) have length ``n``;
-"visited" is ``stamp[v] == counter`` so nothing is cleared between searches.
+Work arrays ``stamp``, ``par``, ``pslot`` have length ``n``, ``queue`` length
+``2n``: a search lists the sites it visits in ``queue[:n]`` and keeps its
+depth-first stack in ``queue[n:]``.  "Visited" is ``stamp[v] == counter`` so
+nothing is cleared between searches.
+
+Searches are depth-first: on diluted lattices they reach a free pebble in
+fewer visits than breadth-first ones (docs/pebble_speed.md), and a failed
+search visits the same set either way (everything reachable).
 
 The helpers are compiled with ``@jit(inline="always")``: numba does not
 inline one jitted function into another, and the call overhead was about a
@@ -76,7 +82,7 @@ def _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot):
 
 @jit(inline="always")
 def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
-    """Breadth-first search from ``root`` for a free pebble on a site other
+    """Depth-first search from ``root`` for a free pebble on a site other
     than ``a`` and ``b``; if one is found, reverse the path so the pebble
     moves to ``root``.  Returns 0 on success, else the number of sites seen
     (all stamped ``state[0]``, listed in ``queue``)."""
@@ -84,11 +90,15 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, 
     cur = state[0]
     stamp[root] = cur
     queue[0] = root
-    head = 0
     tail = 1
-    while head < tail:
-        u = queue[head]
-        head += 1
+    off = queue.shape[0] >> 1
+    queue[off] = root
+    top = off + 1
+    seen = 0
+    while top > off:
+        top -= 1
+        u = queue[top]
+        seen += 1
         base = u * k
         for s in range(base, base + k):
             w = slot_site[s]
@@ -101,11 +111,13 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, 
                 fs = _first_free(slot_site, k, w)
                 if fs >= 0:
                     _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot)
-                    state[3] += head
+                    state[3] += seen
                     return 0
             queue[tail] = w
             tail += 1
-    state[3] += head
+            queue[top] = w
+            top += 1
+    state[3] += seen
     return tail
 
 

@@ -79,7 +79,7 @@ class PebbleGame:
 
     Notes
     -----
-    Cost: a bond test is a breadth-first search in the pebble graph, O(size
+    Cost: a bond test is a depth-first search in the pebble graph, O(size
     of the region searched); with triangularization the searches stay short
     and whole networks take near-linear time in practice.  Memory is O(n + m)
     integers.  There is no coordinate arithmetic, hence no tolerance.
@@ -112,7 +112,7 @@ class PebbleGame:
         self._stamp = np.zeros(max(n, 1), dtype=np.int64)
         self._par = np.zeros(max(n, 1), dtype=np.int32)
         self._pslot = np.zeros(max(n, 1), dtype=np.int32)
-        self._queue = np.zeros(max(n, 1), dtype=np.int32)
+        self._queue = np.zeros(2 * max(n, 1), dtype=np.int32)
         self._state = np.array([0, 0, n * k, 0, 0, 0], dtype=np.int64)
         self._star_ok = self._k + self._k // 2 >= self._l
         self._tri_min = TRIANGULARIZE_MIN_SITES if (triangularize and self._star_ok) else 0
@@ -150,6 +150,14 @@ class PebbleGame:
             uf[:old] = self._uf
             flag[:old] = self._uf_flag
         self._ends, self._independent, self._uf, self._uf_flag = ends, indep, uf, flag
+
+    def _release(self, names):
+        """Drop the arrays ``names`` (attribute names) so their memory can be
+        freed: for :func:`decompose`'s own game, once the burn and the
+        per-bond results no longer need them.  The game cannot be played or
+        read afterwards (its scalar counts still can)."""
+        for name in names:
+            setattr(self, name, None)
 
     def _reserve(self, extra):
         need = self._m + extra
@@ -408,7 +416,7 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
 
     Notes
     -----
-    Method: the (k, l) pebble game with breadth-first searches and
+    Method: the (k, l) pebble game with depth-first searches and
     triangularization of rigid regions, then one burn per rigid cluster
     (Jacobs & Hendrickson 1997).  Every answer is an exact integer count on
     the graph: generic rigidity, independent of coordinates, no tolerance.
@@ -468,6 +476,7 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     ends = np.ascontiguousarray(ends, dtype=np.int64)
     if fused is not None:
         _, perm, ordered = fused
+        fused = None
     elif order != "given":
         perm, ordered = ordered_bonds(n, ends, positions=positions, method=order,
                                       lengths=lengths)
@@ -479,4 +488,5 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
         game._add_validated(ends)
     else:
         game._add_validated(ordered, adopt=True)
-    return burn_clusters(game, perm)
+    del ordered  # held by the game, which frees it after the burn
+    return burn_clusters(game, perm, release=True)
