@@ -105,6 +105,22 @@ def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, ps
     return nsites
 
 
+@jit(inline="always")
+def _few_open(u, k, is_pinned, indptr, nbr_bond, bond_cluster):
+    """Site ``u`` is not pinned and fewer than k of its bonds are in no
+    cluster yet: it cannot be in a tight subgraph of three or more sites
+    with them (every site of one has at least k of its bonds)."""
+    if is_pinned[u]:
+        return False
+    c = 0
+    for q in range(indptr[u], indptr[u + 1]):
+        if bond_cluster[nbr_bond[q]] == -1:
+            c += 1
+            if c >= k:
+                return False
+    return True
+
+
 @jit
 def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
                           indptr, nbr, nbr_bond, stamp, par, pslot, queue, state, move,
@@ -149,6 +165,7 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     # the bond's own pebble leaves at most 2k - 1 free on its ends: for
     # l = 2k - 1 the (l + 1)-th pebble cannot come and is not searched for
     need = l if l == 2 * k - 1 else l + 1
+    lone_tight = l == 2 * k - 1
     # bonds in site order (the adjacency lists), whatever order the game met
     # them in: consecutive burns start next to each other
     for qe in range(2 * m):
@@ -157,6 +174,19 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
             continue
         a = ends[e, 0]
         b = ends[e, 1]
+        if lone_tight and (_few_open(a, k, is_pinned, indptr, nbr_bond, bond_cluster)
+                           or _few_open(b, k, is_pinned, indptr, nbr_bond, bond_cluster)):
+            # a site with fewer than k bonds that no cluster holds yet is in no
+            # larger tight subgraph: the bond is a cluster of its own
+            if nsites + 2 > cap:
+                return 2, ncl, bond_cluster, cl_ptr, cl_sites
+            cl_sites[nsites] = a
+            cl_sites[nsites + 1] = b
+            nsites += 2
+            bond_cluster[e] = ncl
+            ncl += 1
+            cl_ptr[ncl] = nsites
+            continue
         fa, fb = _gather(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue,
                          state)
         if fa + fb > l:

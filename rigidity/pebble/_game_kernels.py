@@ -384,15 +384,46 @@ def add_bonds_kernel(
     queue,
     state,
     independent,
+    degree,
 ):
     """Add the bonds ``ends`` (shape (m, 2)) with ids ``first_bond + i``;
-    write ``independent[first_bond + i]``.  Returns the number accepted."""
+    write ``independent[first_bond + i]``.  Returns the number accepted.
+
+    ``degree`` counts the bonds of each site so far.  A bond that leaves a
+    site that is not pinned with at most k bonds is independent without a
+    test: every site of a circuit has at least k + 1 of the circuit's bonds
+    (generically, k or fewer bond directions at a site are independent), and
+    such a site, with at most k - 1 bonds before, is in no rigid region and
+    has a free pebble to cover it.
+    """
     acc = 0
     for i in range(ends.shape[0]):
         bid = first_bond + i
         el = 2 * bid
         uf[el] = el
         uf_flag[el] = 0
+        a = ends[i, 0]
+        b = ends[i, 1]
+        da = degree[a]
+        db = degree[b]
+        degree[a] = da + 1
+        degree[b] = db + 1
+        v = -1
+        if da < k and not is_pinned[a]:
+            v = a
+            w = b
+        elif db < k and not is_pinned[b]:
+            v = b
+            w = a
+        if v >= 0:
+            s = _first_free(slot_site, k, v)
+            if s >= 0:
+                slot_site[s] = w
+                slot_elem[s] = el
+                state[2] -= 1
+                independent[bid] = True
+                acc += 1
+                continue
         ok = _add_one(
             ends[i, 0],
             ends[i, 1],

@@ -113,6 +113,7 @@ class PebbleGame:
         self._par = np.zeros(max(n, 1), dtype=np.int32)
         self._pslot = np.zeros(max(n, 1), dtype=np.int32)
         self._queue = np.zeros(2 * max(n, 1), dtype=np.int32)
+        self._degree = np.zeros(max(n, 1), dtype=np.int32)  # bonds of each site so far
         self._state = np.array([0, 0, n * k, 0, 0, 0], dtype=np.int64)
         self._star_ok = self._k + self._k // 2 >= self._l
         self._tri_min = TRIANGULARIZE_MIN_SITES if (triangularize and self._star_ok) else 0
@@ -242,6 +243,7 @@ class PebbleGame:
             ends, first, self._slot_site, self._slot_elem, self._k, self._l,
             self._is_pinned, self._uf, self._uf_flag, self._tri_min, self._stamp,
             self._par, self._pslot, self._queue, self._state, self._independent,
+            self._degree,
         )
         self._m += b
         return self._independent[first : first + b].copy()
@@ -489,4 +491,5 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     else:
         game._add_validated(ordered, adopt=True)
     del ordered  # held by the game, which frees it after the burn
+    game._release(("_degree",))
     return burn_clusters(game, perm, release=True)
