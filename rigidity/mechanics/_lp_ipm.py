@@ -97,6 +97,26 @@ def normal_pattern(R):
     return P, pattern % N, pattern // N, np.searchsorted(pattern, diag_keys)
 
 
+def normal_factor(prow, pcol, N):
+    """CHOLMOD's symbolic factorisation of the pattern ``(prow, pcol)`` of
+    ``R^T D R`` (N x N, lower triangle; the caller sets the supernodal option)
+    and the solve with its numeric factor: ``(M, symbolic, solve)``.  Each
+    iterate writes its values into ``M.V`` and calls ``cholmod.numeric(M,
+    symbolic)``; ``solve(r)`` then returns the solution as a float64 array."""
+    from cvxopt import cholmod, matrix, spmatrix
+
+    M = spmatrix(matrix(np.ones(prow.size)), matrix(prow.tolist()), matrix(pcol.tolist()),
+                 (N, N))
+    symbolic = cholmod.symbolic(M, uplo="L")
+
+    def solve(r):
+        x = matrix(np.asarray(r, dtype=np.float64))
+        cholmod.solve(symbolic, x)
+        return np.asarray(x).ravel()
+
+    return M, symbolic, solve
+
+
 def _max_step(v, dv):
     neg = dv < 0
     return min(1.0, float(np.min(-v[neg] / dv[neg]))) if neg.any() else 1.0
@@ -107,7 +127,7 @@ def normal_lp(R, eps, F, failed):
     accuracy)`` with ``accuracy`` the larger of the final relative
     complementarity and dual residual, or ``failed(status, iterations)``
     raised (``failed`` an exception class taking those two)."""
-    from cvxopt import cholmod, matrix, spmatrix
+    from cvxopt import cholmod, matrix
 
     R = sp.csr_matrix(R)
     RT = R.T.tocsr()
@@ -115,7 +135,6 @@ def normal_lp(R, eps, F, failed):
     c, b = -np.asarray(eps, dtype=np.float64), -np.asarray(F, dtype=np.float64)
 
     P, prow, pcol, diag = normal_pattern(R)
-    rows, cols = matrix(prow.tolist()), matrix(pcol.tolist())
     options = dict(cholmod.options)
     cholmod.options["supernodal"] = 2
     # an infeasible or unbounded LP diverges: overflows end the iteration (the
@@ -123,8 +142,7 @@ def normal_lp(R, eps, F, failed):
     errstate = np.errstate(over="ignore", divide="ignore", invalid="ignore")
     errstate.__enter__()
     try:
-        M = spmatrix(matrix(np.ones(prow.size)), rows, cols, (N, N))
-        symbolic = cholmod.symbolic(M, uplo="L")
+        M, symbolic, solve = normal_factor(prow, pcol, N)
 
         level = [0]  # index into NORMAL_SHIFTS, kept for the later iterations
 
@@ -142,11 +160,6 @@ def normal_lp(R, eps, F, failed):
                     if level[0] + 1 == len(NORMAL_SHIFTS):
                         raise failed("NotPositiveDefinite", 0) from None
                     level[0] += 1
-
-        def solve(r):
-            x = matrix(np.asarray(r, dtype=np.float64))
-            cholmod.solve(symbolic, x)
-            return np.asarray(x).ravel()
 
         factor(np.ones(m))  # Mehrotra's start: least-squares x, y, s, shifted positive
         x, y, s, nb, nc = mehrotra_start(R, RT, b, c, solve)

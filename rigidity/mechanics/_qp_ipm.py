@@ -43,7 +43,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from ._lp_ipm import _max_step, mehrotra_start, normal_pattern
+from ._lp_ipm import _max_step, mehrotra_start, normal_factor, normal_pattern
 
 #: at most this many iterations
 QP_MAXITER = 80
@@ -60,7 +60,7 @@ def normal_qp(R, ks, eps, F, failed, tol=1e-8):
     iterations, accuracy)``, ``accuracy`` the largest of the final relative
     primal and dual residuals and complementarity, or ``failed(status,
     iterations)`` raised (``failed`` an exception class taking those two)."""
-    from cvxopt import cholmod, matrix, spmatrix
+    from cvxopt import cholmod, matrix
 
     R = sp.csr_matrix(R, dtype=np.float64)
     RT = R.T.tocsr()
@@ -75,9 +75,7 @@ def normal_qp(R, ks, eps, F, failed, tol=1e-8):
     errstate = np.errstate(over="ignore", divide="ignore", invalid="ignore")
     errstate.__enter__()
     try:
-        M = spmatrix(matrix(np.ones(prow.size)), matrix(prow.tolist()), matrix(pcol.tolist()),
-                     (N, N))
-        symbolic = cholmod.symbolic(M, uplo="L")
+        M, symbolic, chol_solve = normal_factor(prow, pcol, N)
 
         def factor(d):
             vals = P @ d
@@ -87,11 +85,6 @@ def normal_qp(R, ks, eps, F, failed, tol=1e-8):
                 cholmod.numeric(M, symbolic)
             except ArithmeticError:
                 raise failed("NotPositiveDefinite", 0) from None
-
-        def chol_solve(r):
-            x = matrix(np.asarray(r, dtype=np.float64))
-            cholmod.solve(symbolic, x)
-            return np.asarray(x).ravel()
 
         factor(np.ones(m))  # Mehrotra's start: least-squares x, y, s, shifted positive
         x, y, s, nb, nc = mehrotra_start(R, RT, b, c, chol_solve)
