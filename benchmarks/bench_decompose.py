@@ -66,11 +66,12 @@ import json
 import math
 import os
 import platform
-import resource
 import statistics
 import subprocess
 import sys
 import time
+
+from _proc import maxrss_mb, reset_peak, status_mb
 
 TARGET_S = {512: 1.0, 1024: 5.0}
 TARGET_MB = 1024.0
@@ -84,32 +85,6 @@ rigidity.decompose(rigidity.triangular_lattice(8, 0.66, seed=0))
 t2 = time.perf_counter()
 print(json.dumps({"import": t1 - t0, "first_decompose": t2 - t1}))
 """
-
-
-def _maxrss_mb():
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # kB on Linux
-
-
-def _status_mb(key):
-    """A ``/proc/self/status`` field (``VmRSS:``, ``VmHWM:``) in MB, or None."""
-    try:
-        with open("/proc/self/status") as f:
-            for line in f:
-                if line.startswith(key):
-                    return int(line.split()[1]) / 1024.0
-    except OSError:
-        pass
-    return None
-
-
-def _reset_peak():
-    """Reset the peak RSS to the current RSS (Linux >= 4.0); False if unsupported."""
-    try:
-        with open("/proc/self/clear_refs", "w") as f:
-            f.write("5")
-        return True
-    except OSError:
-        return False
 
 
 def _timed(fn):
@@ -149,17 +124,17 @@ def worker(L, p, seeds, repeats, cpu):
 
     t_warm, _ = _timed(lambda: [rigidity.decompose(rigidity.triangular_lattice(8, q, seed=0))
                                 for q in (0.66, 1.0)])
-    _reset_peak()
-    rss_base = _maxrss_mb()  # the current RSS after imports + warm-up
+    reset_peak()
+    rss_base = maxrss_mb()  # the current RSS after imports + warm-up
     order = []
     total, pebble, burn, dofn, ncl, nbonds, peak, reset_ok = [], [], [], [], [], [], 0.0, True
     for s in seeds:
         net = rigidity.triangular_lattice(L, p, periodic=True, seed=s)
         n, bonds = net.n_sites, np.ascontiguousarray(net.bonds, dtype=np.int64)
         gc.collect()
-        reset_ok &= _reset_peak()
+        reset_ok &= reset_peak()
         d = rigidity.decompose(net)  # first call: memory only
-        peak = max(peak, _maxrss_mb())
+        peak = max(peak, maxrss_mb())
         dofn.append(d.dof / n)
         ncl.append(d.n_clusters)
         nbonds.append(net.n_bonds)
@@ -251,7 +226,7 @@ def sbs_worker(path_random, path_sorted, repeats):
             rigidity.decompose((net.n_sites, net.bonds[::-1].copy()), order=order)
     files = {"random": _read_bonds(path_random), "sorted": _read_bonds(path_sorted)}
     gc.collect()
-    out = {"rss_base_mb": _status_mb("VmRSS:")}
+    out = {"rss_base_mb": status_mb("VmRSS:")}
     incr = 0.0
     for name, (kind, order) in {"given_random": ("random", "given"),
                                 "auto_random": ("random", "auto"),
@@ -262,12 +237,12 @@ def sbs_worker(path_random, path_sorted, repeats):
             gc.collect()
             # the call's own peak: VmHWM (reset by clear_refs, unlike ru_maxrss)
             # above the RSS just before it
-            _reset_peak()
-            base = _status_mb("VmRSS:")
+            reset_peak()
+            base = status_mb("VmRSS:")
             t0 = time.process_time()
             d = rigidity.decompose((n, bonds), order=order)
             ts.append(time.process_time() - t0)
-            hwm = _status_mb("VmHWM:")
+            hwm = status_mb("VmHWM:")
             if base is not None and hwm is not None:
                 incr = max(incr, hwm - base)
             counts = [d.dof, d.n_clusters, int(d.overconstrained.sum())]

@@ -47,13 +47,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import resource
 import statistics
 import subprocess
 import sys
 import time
 
 import numpy as np
+from _proc import maxrss_mb, status_mb
 
 from granular import TriangularPile
 from granular.model.lean import LeanPile
@@ -212,14 +212,8 @@ def bench_numpy(H, repeats):
 def peak_mb():
     """Peak RSS of this process: VmHWM (Linux; reset by exec, unlike
     ru_maxrss, which a child inherits from the forking parent), else ru_maxrss."""
-    try:
-        with open("/proc/self/status") as f:
-            for line in f:
-                if line.startswith("VmHWM:"):
-                    return int(line.split()[1]) / 1024
-    except OSError:
-        pass
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    hwm = status_mb("VmHWM:")
+    return maxrss_mb() if hwm is None else hwm
 
 
 def child(H, W, streaming):

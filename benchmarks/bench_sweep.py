@@ -31,38 +31,20 @@ import argparse
 import gc
 import json
 import os
-import resource
 import statistics
 import subprocess
 import sys
 import time
 
+from _proc import maxrss_mb, reset_peak, status_mb
+
 TARGET_S = {512: 3.0, 1024: 15.0, 4096: 600.0}
-
-
-def _maxrss_mb():
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 def _rss_mb():
     """The current RSS (MB), from /proc (the peak so far where /proc is missing)."""
-    try:
-        with open("/proc/self/status") as f:
-            for line in f:
-                if line.startswith("VmRSS:"):
-                    return int(line.split()[1]) / 1024.0
-    except OSError:
-        pass
-    return _maxrss_mb()
-
-
-def _reset_peak():
-    try:
-        with open("/proc/self/clear_refs", "w") as f:
-            f.write("5")
-        return True
-    except OSError:
-        return False
+    rss = status_mb("VmRSS:")
+    return maxrss_mb() if rss is None else rss
 
 
 def worker(L, seed, n_chk, repeats, check, int32):
@@ -82,15 +64,15 @@ def worker(L, seed, n_chk, repeats, check, int32):
     n, m = L * L, bonds.shape[0]
     at = np.linspace(0, m, n_chk).astype(np.int64)
     gc.collect()
-    _reset_peak()
-    base = _maxrss_mb()
+    reset_peak()
+    base = maxrss_mb()
     ts = []
     for _ in range(repeats):
         gc.collect()
         t0 = time.process_time()
         r = rigidity.percolation_sweep((n, bonds), at)
         ts.append(time.process_time() - t0)
-    peak_mb = _maxrss_mb()
+    peak_mb = maxrss_mb()
     peak = peak_mb - base
     ok = None
     if check:
