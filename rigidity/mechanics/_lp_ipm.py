@@ -34,6 +34,8 @@ linear in ``D``; ``P`` built once), one numeric factorisation, two solves.
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -97,6 +99,24 @@ def normal_pattern(R):
     return P, pattern % N, pattern // N, np.searchsorted(pattern, diag_keys)
 
 
+@contextlib.contextmanager
+def normal_session():
+    """CHOLMOD's supernodal factorisation switched on and float overflow,
+    division and invalid-operation warnings off for one interior-point run
+    (a diverging infeasible or unbounded problem ends by the finiteness
+    checks, not with warnings); the previous options are restored after."""
+    from cvxopt import cholmod
+
+    options = dict(cholmod.options)
+    cholmod.options["supernodal"] = 2
+    try:
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+            yield
+    finally:
+        cholmod.options.clear()
+        cholmod.options.update(options)
+
+
 def normal_factor(prow, pcol, N):
     """CHOLMOD's symbolic factorisation of the pattern ``(prow, pcol)`` of
     ``R^T D R`` (N x N, lower triangle; the caller sets the supernodal option)
@@ -135,13 +155,7 @@ def normal_lp(R, eps, F, failed):
     c, b = -np.asarray(eps, dtype=np.float64), -np.asarray(F, dtype=np.float64)
 
     P, prow, pcol, diag = normal_pattern(R)
-    options = dict(cholmod.options)
-    cholmod.options["supernodal"] = 2
-    # an infeasible or unbounded LP diverges: overflows end the iteration (the
-    # finiteness checks), they are not errors
-    errstate = np.errstate(over="ignore", divide="ignore", invalid="ignore")
-    errstate.__enter__()
-    try:
+    with normal_session():  # an infeasible or unbounded LP diverges: its overflows end it
         M, symbolic, solve = normal_factor(prow, pcol, N)
 
         level = [0]  # index into NORMAL_SHIFTS, kept for the later iterations
@@ -195,10 +209,6 @@ def normal_lp(R, eps, F, failed):
             ad = STEP_FRACTION * _max_step(s, ds)
             x, y, s = x + ap * dx, y + ad * dy, s + ad * ds
         raise failed("MaxIterations", LP_MAXITER)
-    finally:
-        errstate.__exit__(None, None, None)
-        cholmod.options.clear()
-        cholmod.options.update(options)
 
 
 def mehrotra_start(R, RT, b, c, solve):

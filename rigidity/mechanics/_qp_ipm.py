@@ -43,7 +43,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from ._lp_ipm import _max_step, mehrotra_start, normal_factor, normal_pattern
+from ._lp_ipm import _max_step, mehrotra_start, normal_factor, normal_pattern, normal_session
 
 #: at most this many iterations
 QP_MAXITER = 80
@@ -68,13 +68,7 @@ def normal_qp(R, ks, eps, F, failed, tol=1e-8):
     q = 1.0 / np.asarray(ks, dtype=np.float64)
     c, b = -np.asarray(eps, dtype=np.float64), -np.asarray(F, dtype=np.float64)
     P, prow, pcol, diag = normal_pattern(R)
-    options = dict(cholmod.options)
-    cholmod.options["supernodal"] = 2
-    # an infeasible load diverges: overflows end the iteration (the finiteness
-    # checks), they are not errors
-    errstate = np.errstate(over="ignore", divide="ignore", invalid="ignore")
-    errstate.__enter__()
-    try:
+    with normal_session():  # an infeasible load diverges: its overflows end it
         M, symbolic, chol_solve = normal_factor(prow, pcol, N)
 
         def factor(d):
@@ -123,7 +117,3 @@ def normal_qp(R, ks, eps, F, failed, tol=1e-8):
             a = QP_STEP_FRACTION * min(_max_step(x, dx), _max_step(s, ds))
             x, y, s = x + a * dx, y + a * dy, s + a * ds
         raise failed("MaxIterations", QP_MAXITER)
-    finally:
-        errstate.__exit__(None, None, None)
-        cholmod.options.clear()
-        cholmod.options.update(options)
