@@ -10,8 +10,9 @@ lattice): all ``3 L^2`` bonds of the periodic lattice in a random order (seed
 ``--seed``), ``--checkpoints`` evenly spaced checkpoints from 0 to all bonds;
 CPU time (``time.process_time``) of the sweep, median and min over
 ``--repeats``, and its peak RSS above the RSS after imports, warm-up and
-building the bond array.  With ``--check``, the rows at a few checkpoints are
-compared with :func:`rigidity.decompose` of the same prefixes.
+building the bond array (``VmHWM`` after a reset of the peak; where that
+is not supported, the process's peak, an overcount).  With ``--check``,
+the rows at a few checkpoints are compared with :func:`rigidity.decompose` of the same prefixes.
 
 With ``--int32`` the bonds are built as int32 and shuffled in place (the
 same order as the int64 permutation), which ``percolation_sweep`` uses
@@ -64,16 +65,19 @@ def worker(L, seed, n_chk, repeats, check, int32):
     n, m = L * L, bonds.shape[0]
     at = np.linspace(0, m, n_chk).astype(np.int64)
     gc.collect()
-    reset_peak()
-    base = maxrss_mb()
+    # the sweep's own peak: VmHWM after a reset (clear_refs; ru_maxrss is not
+    # reset) above the RSS with the bonds built
+    reset_ok = reset_peak()
+    base = _rss_mb()
     ts = []
     for _ in range(repeats):
         gc.collect()
         t0 = time.process_time()
         r = rigidity.percolation_sweep((n, bonds), at)
         ts.append(time.process_time() - t0)
-    peak_mb = maxrss_mb()
-    peak = peak_mb - base
+    peak_mb = maxrss_mb()  # the whole process's
+    hwm = status_mb("VmHWM:")
+    peak = (hwm if reset_ok and hwm is not None else peak_mb) - base
     ok = None
     if check:
         ok = True

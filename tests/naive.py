@@ -1556,26 +1556,36 @@ def first_appearance_labels(labels):
     return np.array(out, dtype=np.int32), list(new_of_old)
 
 
-def bond_results(perm, independent, uf, uf_flag):
-    """Oracle of ``rigidity.pebble._cluster_kernels.bond_results_kernel``:
-    game-order flags and union-find roots (followed one parent at a time)
-    moved to input order, then region labels by first appearance."""
-    m = len(independent)
-    perm = list(range(m)) if perm is None else [int(x) for x in perm]
-
+def region_labels(m, uf, uf_flag):
+    """Oracle of ``rigidity.pebble._cluster_kernels.region_labels_kernel``:
+    the union-find root of each bond's element ``2b`` (followed one parent
+    at a time), kept where flagged, labelled by first appearance."""
     def root(x):
         while uf[x] != x:
             x = uf[x]
         return x
 
+    raw = []
+    for b in range(m):
+        r = root(2 * b)
+        raw.append(r if uf_flag[r] else -1)
+    labels, old = first_appearance_labels(raw)
+    return len(old), labels
+
+
+def bond_results(perm, independent, region):
+    """Oracle of ``rigidity.pebble._cluster_kernels.bond_results_kernel``:
+    game-order flags and region labels moved to input order, the labels
+    renumbered by first appearance there."""
+    m = len(independent)
+    perm = list(range(m)) if perm is None else [int(x) for x in perm]
     ind = np.zeros(m, dtype=bool)
     raw = np.full(m, -1, dtype=np.int64)
     for i in range(m):
         ind[perm[i]] = independent[i]
-        r = root(2 * i)
-        raw[perm[i]] = r if uf_flag[r] else -1
-    region, old = first_appearance_labels(raw)
-    return len(old), ind, raw >= 0, region
+        raw[perm[i]] = region[i]
+    labels, old = first_appearance_labels(raw)
+    return len(old), ind, raw >= 0, labels
 
 
 def cluster_lists(bond_cluster, cl_ptr, cl_sites, n):

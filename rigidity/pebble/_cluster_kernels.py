@@ -11,42 +11,55 @@ import numpy as np
 
 from rigidity.jit import jit
 
-from ._game_kernels import _first_free, _gather, _n_free, _reverse_path, _uf_find
+from ._game_kernels import _first_free, _gather, _n_free, _reverse_path, _stamp_guard, _uf_find
 
 
 @jit
-def adjacency_kernel(n, ends):
-    """CSR adjacency of the bond list: ``nbr[indptr[v]:indptr[v+1]]`` are the
-    neighbours of ``v`` and ``nbr_bond`` the joining bonds (counting sort)."""
+def incident_bonds_kernel(n, ends):
+    """The bonds at each site (CSR, counting sort): ``inc[indptr[v]:indptr[v+1]]``
+    are the bonds with an end at ``v``, in increasing order; the other end of
+    bond ``e`` at ``v`` is ``ends[e, 0] + ends[e, 1] - v``.  int32 (2m < 2**31)."""
     m = ends.shape[0]
-    indptr = np.zeros(n + 1, dtype=np.int32)  # 2m < 2**31
+    indptr = np.zeros(n + 1, dtype=np.int32)
     for i in range(m):
         indptr[ends[i, 0] + 1] += 1
         indptr[ends[i, 1] + 1] += 1
     for v in range(n):
         indptr[v + 1] += indptr[v]
     fill = indptr[:-1].copy()
-    nbr = np.empty(2 * m, dtype=np.int32)
-    nbr_bond = np.empty(2 * m, dtype=np.int32)
+    inc = np.empty(2 * m, dtype=np.int32)
     for i in range(m):
         a = ends[i, 0]
         b = ends[i, 1]
-        nbr[fill[a]] = b
-        nbr_bond[fill[a]] = i
+        inc[fill[a]] = i
         fill[a] += 1
-        nbr[fill[b]] = a
-        nbr_bond[fill[b]] = i
+        inc[fill[b]] = i
         fill[b] += 1
+    return indptr, inc
+
+
+@jit
+def adjacency_kernel(n, ends):
+    """CSR adjacency of the bond list: ``nbr[indptr[v]:indptr[v+1]]`` are the
+    neighbours of ``v`` and ``nbr_bond`` the joining bonds
+    (:func:`incident_bonds_kernel` and the other ends)."""
+    indptr, nbr_bond = incident_bonds_kernel(n, ends)
+    nbr = np.empty_like(nbr_bond)
+    for v in range(n):
+        for q in range(indptr[v], indptr[v + 1]):
+            e = nbr_bond[q]
+            nbr[q] = ends[e, 0] + ends[e, 1] - v
     return indptr, nbr, nbr_bond
 
 
 @jit(inline="always")
-def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, pslot,
+def _test_site(x, a, b, rig, flop, rig_top, slot_site, slot_elem, k, mark, stamp, pslot,
                queue, state, cl_sites, nsites, move):
     """Is site ``x`` rigid with respect to the pair (a, b), whose l pebbles are
     held?  Search the pebble graph from ``x`` for a free pebble (not on a or
-    b).  Sites marked ``rig`` in this burn are known to reach no free pebble,
-    sites marked ``flop`` are known to reach one.  On failure every visited
+    b).  Sites marked ``rig`` .. ``rig_top`` in this burn are known to reach
+    no free pebble (``rig_top = rig`` but in the sweep, whose rigid sites
+    have three marks), sites marked ``flop`` are known to reach one.  On failure every visited
     site is rigid and is appended to the cluster; on success the search path
     is marked floppy.  Returns the new cluster length."""
     if _n_free(slot_site, k, x) > 0:
@@ -73,9 +86,8 @@ def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, ps
                 continue
             stamp[w] = cur
             mw = mark[w]
-            if mw == rig:
+            if rig <= mw <= rig_top:
                 continue
-            par[w] = u
             pslot[w] = s
             if mw == flop or (w != a and w != b and _n_free(slot_site, k, w) > 0):
                 found = w
@@ -89,13 +101,13 @@ def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, ps
         y = found
         while y != x:
             mark[y] = flop
-            y = par[y]
+            y = pslot[y] // k
         mark[x] = flop
         fs = _first_free(slot_site, k, found)
         if move and fs >= 0:
             # bring the pebble to x: it stays reachable from every site that
             # reached it (marks stay valid) and sits next to the cluster
-            _reverse_path(x, found, fs, slot_site, slot_elem, par, pslot)
+            _reverse_path(x, found, fs, slot_site, slot_elem, k, pslot)
         return nsites
     for i in range(tail):
         v = queue[i]
@@ -106,7 +118,7 @@ def _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp, par, ps
 
 
 @jit(inline="always")
-def _few_open(u, k, is_pinned, indptr, nbr_bond, bond_cluster):
+def _few_open(u, k, is_pinned, indptr, inc, bond_cluster):
     """Site ``u`` is not pinned and fewer than k of its bonds are in no
     cluster yet: it cannot be in a tight subgraph of three or more sites
     with them (every site of one has at least k of its bonds)."""
@@ -114,7 +126,7 @@ def _few_open(u, k, is_pinned, indptr, nbr_bond, bond_cluster):
         return False
     c = 0
     for q in range(indptr[u], indptr[u + 1]):
-        if bond_cluster[nbr_bond[q]] == -1:
+        if bond_cluster[inc[q]] == -1:
             c += 1
             if c >= k:
                 return False
@@ -123,8 +135,8 @@ def _few_open(u, k, is_pinned, indptr, nbr_bond, bond_cluster):
 
 @jit
 def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
-                          indptr, nbr, nbr_bond, stamp, par, pslot, queue, state, move,
-                          uf, uf_flag):
+                          indptr, inc, stamp, pslot, queue, state, move, region,
+                          stamp_reset):
     """Partition bonds into maximal rigid clusters by the pebble-game burn.
 
     For each bond (a, b) not yet labelled: gather l pebbles on a and b and
@@ -136,11 +148,15 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     body: if a cluster holds one pinned site, one test decides whether it
     holds them all.  Bonds with both ends in the cluster get its label.
 
-    Without pinned sites, an overconstrained region (a union-find class of
-    the game with a flag, ``uf``/``uf_flag``) spans a rigid body: when the
-    seed bond lies in one, a neighbour reached through a bond of the same
-    region is in the cluster without a test.  (``uf``'s paths to the roots
-    of the bonds are compressed first; the classes do not change.)
+    Without pinned sites, an overconstrained region (``region``: a label
+    per bond, -1 for none, as :func:`region_labels_kernel` gives) spans a
+    rigid body: when the seed bond lies in one, a neighbour reached through
+    a bond of the same region is in the cluster without a test.
+
+    The bonds at each site are ``inc[indptr[v]:indptr[v + 1]]``
+    (:func:`incident_bonds_kernel`).  ``slot_elem`` may be empty: the burn
+    then moves pebbles without their element ids (enough for the burn, which
+    reads only where the pebbles are).
 
     Returns ``(status, n_clusters, bond_cluster, cl_ptr, cl_sites)``; status 0
     is success, 1 a failed gather, 2 an overflow of the site list (both
@@ -159,9 +175,6 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     ncl = 0
     nsites = 0
     use_regions = n_pin == 0
-    if use_regions:
-        for e in range(m):
-            uf[2 * e] = _uf_find(uf, 2 * e)
     # the bond's own pebble leaves at most 2k - 1 free on its ends: for
     # l = 2k - 1 the (l + 1)-th pebble cannot come and is not searched for
     need = l if l == 2 * k - 1 else l + 1
@@ -169,13 +182,14 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     # bonds in site order (the adjacency lists), whatever order the game met
     # them in: consecutive burns start next to each other
     for qe in range(2 * m):
-        e = nbr_bond[qe]
+        e = inc[qe]
         if bond_cluster[e] != -1:
             continue
+        _stamp_guard(stamp, state, stamp_reset)
         a = ends[e, 0]
         b = ends[e, 1]
-        if lone_tight and (_few_open(a, k, is_pinned, indptr, nbr_bond, bond_cluster)
-                           or _few_open(b, k, is_pinned, indptr, nbr_bond, bond_cluster)):
+        if lone_tight and (_few_open(a, k, is_pinned, indptr, inc, bond_cluster)
+                           or _few_open(b, k, is_pinned, indptr, inc, bond_cluster)):
             # a site with fewer than k bonds that no cluster holds yet is in no
             # larger tight subgraph: the bond is a cluster of its own
             if nsites + 2 > cap:
@@ -187,7 +201,7 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
             ncl += 1
             cl_ptr[ncl] = nsites
             continue
-        fa, fb = _gather(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue,
+        fa, fb = _gather(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue,
                          state)
         if fa + fb > l:
             # a parallel copy would be independent: the bond is in no tight
@@ -209,36 +223,35 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
         cl_sites[nsites] = b
         nsites += 1
         ground_done = n_pin < 2
-        r0 = -1
-        if use_regions and uf_flag[uf[2 * e]]:
-            r0 = uf[2 * e]
+        r0 = region[e] if use_regions else -1
         h = start
         while h < nsites:
             u = cl_sites[h]
             h += 1
             for q in range(indptr[u], indptr[u + 1]):
-                x = nbr[q]
+                bq = inc[q]
+                x = ends[bq, 0] + ends[bq, 1] - u
                 mx = mark[x]
                 if mx == rig or mx == flop:
                     continue
-                if bond_cluster[nbr_bond[q]] >= 0:
+                if bond_cluster[bq] >= 0:
                     # bond (u, x) lies in an earlier cluster K: u is in K and in
                     # this cluster, so x in both would make them share two sites
                     continue
-                if r0 >= 0 and uf[2 * nbr_bond[q]] == r0:
+                if r0 >= 0 and region[bq] == r0:
                     # the seed's overconstrained region is rigid: x is in
                     mark[x] = rig
                     cl_sites[nsites] = x
                     nsites += 1
                     continue
-                nsites = _test_site(x, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp,
-                                    par, pslot, queue, state, cl_sites, nsites, move)
+                nsites = _test_site(x, a, b, rig, flop, rig, slot_site, slot_elem, k, mark, stamp,
+                                    pslot, queue, state, cl_sites, nsites, move)
             if not ground_done and is_pinned[u]:
                 ground_done = True
                 g = pinned[0] if pinned[0] != u else pinned[1]
                 if mark[g] != rig and mark[g] != flop:
-                    nsites = _test_site(g, a, b, rig, flop, slot_site, slot_elem, k, mark, stamp,
-                                        par, pslot, queue, state, cl_sites, nsites, move)
+                    nsites = _test_site(g, a, b, rig, flop, rig, slot_site, slot_elem, k, mark,
+                                        stamp, pslot, queue, state, cl_sites, nsites, move)
                 if mark[g] == rig:
                     for i in range(n_pin):
                         p = pinned[i]
@@ -254,18 +267,16 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
             for u in range(n):
                 if mark[u] == rig:
                     for q in range(indptr[u], indptr[u + 1]):
-                        if mark[nbr[q]] == rig:
-                            bnd = nbr_bond[q]
-                            if bond_cluster[bnd] < 0:
-                                bond_cluster[bnd] = ncl
+                        bnd = inc[q]
+                        if mark[ends[bnd, 0] + ends[bnd, 1] - u] == rig and bond_cluster[bnd] < 0:
+                            bond_cluster[bnd] = ncl
         else:
             for i in range(start, nsites):
                 u = cl_sites[i]
                 for q in range(indptr[u], indptr[u + 1]):
-                    if mark[nbr[q]] == rig:
-                        bnd = nbr_bond[q]
-                        if bond_cluster[bnd] < 0:
-                            bond_cluster[bnd] = ncl
+                    bnd = inc[q]
+                    if mark[ends[bnd, 0] + ends[bnd, 1] - u] == rig and bond_cluster[bnd] < 0:
+                        bond_cluster[bnd] = ncl
         ncl += 1
         cl_ptr[ncl] = nsites
     for e in range(m):
@@ -275,32 +286,49 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
 
 
 @jit
-def region_labels_kernel(m, uf, uf_flag):
-    """Overconstrained flag and region label (0..R-1, or -1) per bond from the
-    union-find over elements (bond ``b`` is element ``2b``)."""
-    label = np.full(m, -1, dtype=np.int32)
-    over = np.zeros(m, dtype=np.bool_)
-    root_label = np.full(uf.shape[0], -1, dtype=np.int32)
-    nreg = 0
+def region_labels_kernel(m, uf, uf_flag, in_place):
+    """Overconstrained region of each bond in game order from the union-find
+    over elements (bond ``b`` is element ``2b``; a region is a class with a
+    flag): labels ``0 ..`` by first appearance, -1 for none.
+
+    Returns ``(n_regions, label)`` (int32).  ``in_place``: ``uf`` and
+    ``uf_flag`` are the scratch space (a root's label is kept in its ``uf``
+    entry, ``uf_flag`` 2 once it has one) and are left meaningless;
+    otherwise a scratch array as long as ``uf`` is allocated."""
+    label = np.empty(m, dtype=np.int32)
     for b in range(m):
         r = _uf_find(uf, 2 * b)
-        if uf_flag[r]:
-            over[b] = True
-            if root_label[r] < 0:
-                root_label[r] = nreg
-                nreg += 1
-            label[b] = root_label[r]
-    return nreg, over, label
+        label[b] = r if uf_flag[r] else -1
+    nreg = 0
+    if in_place:
+        for b in range(m):
+            r = label[b]
+            if r >= 0:
+                if uf_flag[r] != 2:
+                    uf_flag[r] = 2
+                    uf[r] = nreg
+                    nreg += 1
+                label[b] = uf[r]
+    else:
+        root_label = np.full(uf.shape[0], -1, dtype=np.int32)
+        for b in range(m):
+            r = label[b]
+            if r >= 0:
+                if root_label[r] < 0:
+                    root_label[r] = nreg
+                    nreg += 1
+                label[b] = root_label[r]
+    return nreg, label
 
 
 @jit
-def canonical_labels_kernel(labels, n_labels):
-    """Renumber labels (-1 = none) by order of first appearance.
+def canonical_labels_kernel(labels, n_labels, out):
+    """Renumber labels (-1 = none) by order of first appearance into ``out``
+    (``labels`` itself is allowed).
 
-    Returns ``(new_labels, old_of_new)``, int32."""
+    Returns ``(out, old_of_new)``, int32."""
     new_of_old = np.full(n_labels, -1, dtype=np.int32)
     old_of_new = np.empty(n_labels, dtype=np.int32)
-    out = np.empty(labels.shape[0], dtype=np.int32)
     nxt = 0
     for i in range(labels.shape[0]):
         c = labels[i]
@@ -316,34 +344,24 @@ def canonical_labels_kernel(labels, n_labels):
 
 
 @jit
-def bond_results_kernel(perm, independent, uf, uf_flag):
+def bond_results_kernel(perm, independent, region, n_regions):
     """Per-bond results of a game played in order ``perm`` (the i-th bond
     played is input bond ``perm[i]``; None: the identity), in input order:
-    ``(n_regions, independent, overconstrained, region)``.  Regions are the
-    union-find classes with a flag (bond ``b`` of the game is element
-    ``2b``), labelled ``0 ..`` by first appearance in input order (-1: none).
-    One pass in game order (roots), one in input order (labels)."""
+    ``(n_regions, independent, overconstrained, region)``.  ``region``: the
+    game-order labels of :func:`region_labels_kernel`, relabelled ``0 ..`` by
+    first appearance in input order (-1: none)."""
     m = independent.shape[0]
-    root = np.empty(m, dtype=np.int32)
     ind2 = np.empty(m, dtype=np.bool_)
+    reg = np.empty(m, dtype=np.int32)
     for i in range(m):
         j = i if perm is None else perm[i]
-        r = _uf_find(uf, 2 * i)
-        root[j] = r if uf_flag[r] else -1
+        reg[j] = region[i]
         ind2[j] = independent[i]
-    root_label = np.full(uf.shape[0], -1, dtype=np.int32)
-    over = np.zeros(m, dtype=np.bool_)
-    region = np.full(m, -1, dtype=np.int32)
-    nreg = 0
+    reg, old_of_new = canonical_labels_kernel(reg, n_regions, reg)
+    over = np.empty(m, dtype=np.bool_)
     for j in range(m):
-        r = root[j]
-        if r >= 0:
-            over[j] = True
-            if root_label[r] < 0:
-                root_label[r] = nreg
-                nreg += 1
-            region[j] = root_label[r]
-    return nreg, ind2, over, region
+        over[j] = reg[j] >= 0
+    return old_of_new.shape[0], ind2, over, reg
 
 
 @jit
@@ -353,8 +371,9 @@ def cluster_lists_kernel(bond_cluster, ncl, cl_ptr, cl_sites, n):
     site in increasing label), by counting sorts.
 
     Returns ``(bond_cluster, cluster_ptr, cluster_sites, site_ptr,
-    site_clusters)``, all int32 (``bond_cluster`` -1 where the input is)."""
-    bc, old_of_new = canonical_labels_kernel(bond_cluster, ncl)
+    site_clusters)``, all int32; ``bond_cluster`` is the input array
+    relabelled in place (-1 where it was)."""
+    bc, old_of_new = canonical_labels_kernel(bond_cluster, ncl, bond_cluster)
     nxt = old_of_new.shape[0]
     ptr = np.zeros(nxt + 1, dtype=np.int32)
     for c in range(nxt):

@@ -20,7 +20,7 @@ State of a game on ``n`` sites (all arrays owned by :class:`~rigidity.PebbleGame
     pebble searches, sites in failed-search regions, sites visited by
     cluster-burn tests]`` (the last three are work counters).
 
-Work arrays ``stamp``, ``par``, ``pslot`` have length ``n``, ``queue`` length
+Work arrays ``stamp``, ``pslot`` have length ``n``, ``queue`` length
 ``2n``: a search lists the sites it visits in ``queue[:n]`` and keeps its
 depth-first stack in ``queue[n:]``.  "Visited" is ``stamp[v] == counter`` so
 nothing is cleared between searches.
@@ -42,6 +42,11 @@ from __future__ import annotations
 from rigidity.jit import jit
 
 GROUND = -2
+#: search stamps are int32: before a bond (a burn: before a seed), a stamp
+#: counter this high is reset; a bond or a seed takes fewer than 2**30 new
+#: stamps (at most one per site and a few more), so none overflows.  Passed
+#: to the kernels as ``stamp_reset`` (tests pass small values).
+STAMP_RESET = 2**30
 
 
 @jit(inline="always")
@@ -64,24 +69,39 @@ def _n_free(slot_site, k, v):
 
 
 @jit(inline="always")
-def _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot):
-    """Move the free pebble in slot ``fs`` of site ``w`` to ``root`` along the
-    search tree (``par``, ``pslot``), reversing every edge of the path."""
-    x = w
-    xs = fs
-    while x != root:
-        p = par[x]
-        ps = pslot[x]
-        slot_site[xs] = p
-        slot_elem[xs] = slot_elem[ps]
-        x = p
-        xs = ps
-    slot_site[xs] = -1
-    slot_elem[xs] = -1
+def _stamp_guard(stamp, state, stamp_reset):
+    """Clear the search stamps once their counter ``state[0]`` has reached
+    ``stamp_reset`` (see :data:`STAMP_RESET`)."""
+    if state[0] >= stamp_reset:
+        stamp[:] = 0
+        state[0] = 0
 
 
 @jit(inline="always")
-def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
+def _reverse_path(root, w, fs, slot_site, slot_elem, k, pslot):
+    """Move the free pebble in slot ``fs`` of site ``w`` to ``root`` along the
+    search tree, reversing every edge of the path: ``pslot[x]`` is the slot
+    of the edge that reached ``x`` (its site, the parent, is ``pslot[x] // k``).
+    An empty ``slot_elem`` is not updated (a burn that no longer needs the
+    elements)."""
+    elem = slot_elem.shape[0] > 0
+    x = w
+    xs = fs
+    while x != root:
+        ps = pslot[x]
+        p = ps // k
+        slot_site[xs] = p
+        if elem:
+            slot_elem[xs] = slot_elem[ps]
+        x = p
+        xs = ps
+    slot_site[xs] = -1
+    if elem:
+        slot_elem[xs] = -1
+
+
+@jit(inline="always")
+def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state):
     """Depth-first search from ``root`` for a free pebble on a site other
     than ``a`` and ``b``; if one is found, reverse the path so the pebble
     moves to ``root``.  Returns 0 on success, else the number of sites seen
@@ -105,12 +125,11 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, 
             if w < 0 or stamp[w] == cur:
                 continue
             stamp[w] = cur
-            par[w] = u
             pslot[w] = s
             if w != a and w != b:
                 fs = _first_free(slot_site, k, w)
                 if fs >= 0:
-                    _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot)
+                    _reverse_path(root, w, fs, slot_site, slot_elem, k, pslot)
                     state[3] += seen
                     return 0
             queue[tail] = w
@@ -122,7 +141,7 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, 
 
 
 @jit(inline="always")
-def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
+def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue, state):
     """Gather free pebbles on ``a`` (up to k) then ``b`` until ``need`` are on
     the pair or no more can be found.
 
@@ -135,14 +154,14 @@ def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue
     fb = _n_free(slot_site, k, b)
     r = -1
     while fa < k and fa + fb < need:
-        t = _find_pebble(a, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state)
+        t = _find_pebble(a, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state)
         if t == 0:
             fa += 1
         else:
             r = t
             break
     while fb < k and fa + fb < need:
-        t = _find_pebble(b, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state)
+        t = _find_pebble(b, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state)
         if t == 0:
             fb += 1
             r = -1
@@ -155,10 +174,10 @@ def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue
 
 
 @jit(inline="always")
-def _gather(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
+def _gather(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue, state):
     """Gather free pebbles on ``a`` (up to k) then ``b`` until ``need`` are on
     the pair or no more can be found.  Returns (pebbles on a, pebbles on b)."""
-    fa, fb, _ = _gather_region(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue, state)
+    fa, fb, _ = _gather_region(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue, state)
     return fa, fb
 
 
@@ -315,7 +334,6 @@ def _add_one(
     uf_flag,
     tri_min,
     stamp,
-    par,
     pslot,
     queue,
     state,
@@ -329,7 +347,7 @@ def _add_one(
     has at least ``tri_min`` sites.
     """
     fa, fb, r = _gather_region(
-        a, b, l + 1, slot_site, slot_elem, k, stamp, par, pslot, queue, state
+        a, b, l + 1, slot_site, slot_elem, k, stamp, pslot, queue, state
     )
     if fa + fb >= l + 1:
         if fa > 0:
@@ -379,12 +397,12 @@ def add_bonds_kernel(
     uf_flag,
     tri_min,
     stamp,
-    par,
     pslot,
     queue,
     state,
     independent,
     degree,
+    stamp_reset,
 ):
     """Add the bonds ``ends`` (shape (m, 2)) with ids ``first_bond + i``;
     write ``independent[first_bond + i]``.  Returns the number accepted.
@@ -398,6 +416,7 @@ def add_bonds_kernel(
     """
     acc = 0
     for i in range(ends.shape[0]):
+        _stamp_guard(stamp, state, stamp_reset)
         bid = first_bond + i
         el = 2 * bid
         uf[el] = el
@@ -437,7 +456,6 @@ def add_bonds_kernel(
             uf_flag,
             tri_min,
             stamp,
-            par,
             pslot,
             queue,
             state,
@@ -460,10 +478,10 @@ def init_ground_kernel(
     uf,
     uf_flag,
     stamp,
-    par,
     pslot,
     queue,
     state,
+    stamp_reset,
 ):
     """Join the pinned sites into one rigid ground with virtual GROUND edges.
 
@@ -501,6 +519,7 @@ def init_ground_kernel(
         acc = 0
         for _ in range(k):
             for j in range(i):
+                _stamp_guard(stamp, state, stamp_reset)
                 if _add_one(
                     pinned[i],
                     pinned[j],
@@ -514,7 +533,6 @@ def init_ground_kernel(
                     uf_flag,
                     0,
                     stamp,
-                    par,
                     pslot,
                     queue,
                     state,

@@ -9,8 +9,8 @@ every site of a rigid cluster is an end of one of its independent bonds (the
 independent bonds of a rigid cluster span it: a circuit is rigid, so a
 redundant bond depends on bonds of its own cluster only).  A redundant bond
 is only counted.  Arrays read together for one bond, site or cluster share a
-row.  Memory: about 95 bytes per site on a lattice (2 n independent bonds,
-20 bytes each), nothing per input bond beyond the caller's ``ends``.
+row.  Memory: about 80 bytes per site on a lattice (2 n independent bonds,
+16 bytes each), nothing per input bond beyond the caller's ``ends``.
 
 Elements
     The game's element ids are independent-bond numbers ``k``: bond ``k``
@@ -21,15 +21,15 @@ Elements
     f = 1 once it is overconstrained (so the overconstrained bonds change
     only when a class is flagged or two classes merge).
 Clusters
-    ``kr[k] = (i, par, nxt, next_0, next_1)``: the input id of bond ``k``
+    ``kr[k] = (i, par, next_0, next_1)``: the input id of bond ``k``
     (its ends are ``ends[i]``: no copy of them), its parent in the
     union-find whose classes are the rigid clusters (at a root: ``-1`` for a
-    lone bond, ``-(s + 2)`` for a cluster with record ``s``), the next bond
-    of its cluster in a circular list (two clusters merge by swapping two
-    ``nxt``) and the next nodes of the site lists of ``ends[i, 0]`` and
-    ``ends[i, 1]``: a list starts at ``head[v]``, its nodes are
-    ``2 k + t`` for the independent bonds k at v, v being ``ends[i, t]``
-    (so walking a list reads no ends).
+    lone bond, ``-(s + 2)`` for a cluster with record ``s``) and the next
+    nodes of the site lists of ``ends[i, 0]`` and ``ends[i, 1]``: a list
+    starts at ``head[v]``, its nodes are ``2 k + t`` for the independent
+    bonds k at v, v being ``ends[i, t]`` (so walking a list reads no ends).
+    A cluster keeps no list of its own sites: they are reached through its
+    independent bonds in the site lists.
     Records
     ``rec[s] = (sites, bonds, bits, decided)`` exist for live clusters of two
     or more bonds only (a pool with a free list, grown when full; a lone bond
@@ -50,15 +50,17 @@ from ._game_kernels import (
     _first_free,
     _gather_region,
     _n_free,
+    _stamp_guard,
     _write_star,
 )
 
 #: triangularize failed-search regions with at least this many sites
 TRI_MIN = 4
-#: search stamps are int32: before a bond, a stamp counter this high is reset
-#: (a bond takes at most 5 + 2 m < 2**30 new stamps: the caller keeps m < 2**29);
-#: passed to :func:`sweep_kernel` as ``stamp_reset``
-STAMP_RESET = 2**30
+#: search stamps are int32: before a bond, a stamp counter this high is reset;
+#: a bond takes fewer than 3 n + 5 new stamps (a pebble test per site, a
+#: site-listing search per absorbed cluster) and the caller keeps n < 2**29,
+#: so none passes 2**31; passed to :func:`sweep_kernel` as ``stamp_reset``
+STAMP_RESET = 2**29
 
 
 @jit(inline="always")
@@ -103,7 +105,7 @@ def _union_count(uf, x, y):
 
 
 @jit(inline="always")
-def _play(a, b, knew, slot_site, slot_elem, is_pinned, uf, stamp, par, pslot, queue, state):
+def _play(a, b, knew, slot_site, slot_elem, is_pinned, uf, stamp, pslot, queue, state):
     """The 4-pebble test of bond (a, b), as ``_game_kernels._add_one`` with
     k, l = 2, 3, also counting the bonds that become overconstrained.
     Returns (independent, gain).
@@ -113,7 +115,7 @@ def _play(a, b, knew, slot_site, slot_elem, is_pinned, uf, stamp, par, pslot, qu
     (the closure of {a, b}) merge, the bond is counted in the merged class,
     which is flagged, and the block that triangularizes the region takes the
     id of one of its elements."""
-    fa, fb, r = _gather_region(a, b, 4, slot_site, slot_elem, 2, stamp, par, pslot, queue, state)
+    fa, fb, r = _gather_region(a, b, 4, slot_site, slot_elem, 2, stamp, pslot, queue, state)
     if fa + fb >= 4:
         s = _first_free(slot_site, 2, a)
         slot_site[s] = b
@@ -173,7 +175,41 @@ def _larger(K, H, kr, rec):
 def _next_node(kr, node):
     """The node after ``node = 2 k + t`` in its site's list (that site is
     ``ends[kr[k, 0], t]``)."""
-    return kr[node >> 1, 3 + (node & 1)]
+    return kr[node >> 1, 2 + (node & 1)]
+
+
+@jit(inline="always")
+def _list_sites(H, kr, kpar, ends, head, mark, listed, slist, ns, stamp, queue, state):
+    """List the sites of cluster ``H`` (a root) not listed yet in this
+    burn: a breadth-first search over its independent bonds (they connect
+    it), from one end of its root bond, through the site lists, with a fresh
+    search stamp (``queue`` as the search queue).  Returns the new length of
+    ``slist``."""
+    state[0] += 1
+    cur = state[0]
+    s0 = ends[kr[H, 0], 0]
+    stamp[s0] = cur
+    queue[0] = s0
+    tail = 1
+    q = 0
+    while q < tail:
+        v = queue[q]
+        q += 1
+        if mark[v] < listed:
+            mark[v] = listed
+            slist[ns] = v
+            ns += 1
+        nd = head[v]
+        while nd >= 0:
+            kk = nd >> 1
+            if _uf_find(kpar, kk) == H:
+                x = ends[kr[kk, 0], 1 - (nd & 1)]
+                if stamp[x] != cur:
+                    stamp[x] = cur
+                    queue[tail] = x
+                    tail += 1
+            nd = _next_node(kr, nd)
+    return ns
 
 
 @jit
@@ -198,6 +234,14 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
     met there first, and absorbed (u is rigid), so it needs no record of the
     burn's decision.
 
+    The sites of an absorbed cluster are listed as the scan meets its bonds:
+    a bond of an absorbed cluster other than the largest, met at u, lists its
+    other end (the first site where the scan meets a cluster is the first
+    scanned site with one of its bonds, so its bonds at earlier scanned sites
+    are none; it is connected by its independent bonds).  When a larger
+    cluster takes the place of the largest, the former largest, whose bonds
+    were not followed, has its sites listed by :func:`_list_sites`.
+
     ``rec_cap``: initial capacity of the cluster records (the pool grows by a
     quarter when full).  The search stamps are cleared before a bond once
     their counter reaches ``stamp_reset``.
@@ -212,26 +256,23 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
     slots = np.full((2 * n, 2), -1, dtype=np.int32)
     slot_site = slots[:, 0]
     slot_elem = slots[:, 1]
-    srch = np.zeros((max(n, 1), 3), dtype=np.int32)  # stamps: see STAMP_RESET
+    srch = np.zeros((max(n, 1), 2), dtype=np.int32)  # stamps: see STAMP_RESET
     stamp = srch[:, 0]
-    par = srch[:, 1]
-    pslot = srch[:, 2]
+    pslot = srch[:, 1]
     queue = np.zeros(2 * max(n, 1), dtype=np.int32)  # visited list, then the search stack
     is_pinned = np.zeros(n, dtype=np.bool_)
     uf = np.empty(nk_max, dtype=np.int32)  # set as bonds arrive
     # the clusters
-    kr = np.empty((nk_max, 5), dtype=np.int32)  # set as bonds arrive
+    kr = np.empty((nk_max, 4), dtype=np.int32)  # set as bonds arrive
     kpar = kr[:, 1]
     rec = np.empty((max(rec_cap, 1), 4), dtype=np.int32)
     rec_top = 0  # records 0 .. rec_top - 1 were used once
     rec_free = -1  # free list through rec[s, 0]
-    ms = np.empty((n, 3), dtype=np.int32)
-    mark = ms[:, 0]
-    seen = ms[:, 1]  # 2 burn: listed in this burn, 2 burn + 1: scanned
-    head = ms[:, 2]  # first node (2 k + t) of the site's list, -1: none
+    ms = np.empty((n, 2), dtype=np.int32)
+    mark = ms[:, 0]  # 4 burn + 0 / 1 / 2 / 3: floppy / rigid / listed / scanned
+    head = ms[:, 1]  # first node (2 k + t) of the site's list, -1: none
     for x in range(n):
         mark[x] = -1
-        seen[x] = 0
         head[x] = -1
     absorbed = np.empty(nk_max, dtype=np.int32)  # written up to the clusters of one burn
     slist = np.empty(max(n, 1), dtype=np.int32)
@@ -250,13 +291,11 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
         c += 1
     last = at[nchk - 1] if nchk else 0  # bonds after the last checkpoint are not played
     for i in range(last):
-        if state[0] >= stamp_reset:
-            stamp[:] = 0
-            state[0] = 0
+        _stamp_guard(stamp, state, stamp_reset)
         a = ends[i, 0]
         b = ends[i, 1]
         ok, gain = _play(
-            a, b, nk, slot_site, slot_elem, is_pinned, uf, stamp, par, pslot, queue, state
+            a, b, nk, slot_site, slot_elem, is_pinned, uf, stamp, pslot, queue, state
         )
         if gain < 0:
             return 4
@@ -290,98 +329,86 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
             k0 = nk
             nk += 1
             burn = i + 1
-            rig = 2 * burn
-            flop = rig + 1
-            mark[a] = rig
-            mark[b] = rig
-            seen[a] = rig
-            seen[b] = rig
+            # marks of this burn: floppy, rigid, listed (rigid), scanned (listed)
+            flop = 4 * burn  # < 2**31: burn <= m < 2**29
+            rig = flop + 1
+            listed = flop + 2
+            scanned = flop + 3
+            dec_f = 2 * burn  # a record decided in this burn: floppy / rigid
+            dec_r = dec_f + 1
+            mark[a] = listed
+            mark[b] = listed
             slist[0] = a
             slist[1] = b
             ns = 2
             held = -1  # the largest absorbed cluster (root), never scanned
             nabs = 0  # absorbed[:nabs]: the others
             h = 0  # next entry of slist to scan
-            k_scan = 0  # next entry of absorbed[] whose sites to list
-            while True:
-                while h < ns:
-                    u = slist[h]
-                    seen[u] = flop  # scanned
-                    bu = -1  # the first of the largest rigid clusters at u
-                    nd = head[u]
-                    while nd >= 0:
-                        kk = nd >> 1
-                        t = nd & 1
-                        nxt_nd = kr[kk, 3 + t]
-                        K = _uf_find(kpar, kk)
-                        pK = kpar[K]
-                        new = True  # not absorbed in this burn yet
-                        x = -1
-                        if pK == -1:  # a lone bond: met at x before iff x was scanned
-                            x = ends[kr[kk, 0], 1 - t]
-                            if seen[x] == flop:
-                                new = False
-                        else:
-                            d = rec[-pK - 2, 3]
-                            if d == rig:  # decided floppy
-                                nd = nxt_nd
-                                continue
-                            if d == flop:
-                                new = False
-                        if new:
-                            if x < 0:
-                                x = ends[kr[kk, 0], 1 - t]
-                            if mark[x] != rig and mark[x] != flop:
-                                # (queue as the list of visited sites: a no-op copy)
-                                _test_site(
-                                    x, a, b, rig, flop, slot_site, slot_elem, 2, mark, stamp,
-                                    par, pslot, queue, state, queue, 0, True,
-                                )
-                            if mark[x] != rig:
-                                if pK != -1:
-                                    rec[-pK - 2, 3] = rig
-                                nd = nxt_nd
-                                continue
+            while h < ns:
+                u = slist[h]
+                mark[u] = scanned
+                bu = -1  # the first of the largest rigid clusters at u
+                nd = head[u]
+                while nd >= 0:
+                    kk = nd >> 1
+                    t = nd & 1
+                    nxt_nd = kr[kk, 2 + t]
+                    K = _uf_find(kpar, kk)
+                    pK = kpar[K]
+                    x = ends[kr[kk, 0], 1 - t]
+                    new = True  # not decided in this burn yet
+                    if pK == -1:  # a lone bond: met at x before iff x was scanned
+                        if mark[x] == scanned:
+                            new = False
+                    else:
+                        d = rec[-pK - 2, 3]
+                        if d == dec_f:
+                            nd = nxt_nd
+                            continue
+                        if d == dec_r:
+                            new = False
+                    if new:
+                        if mark[x] < flop:
+                            # (queue as the list of visited sites: a no-op copy)
+                            _test_site(
+                                x, a, b, rig, flop, scanned, slot_site, slot_elem, 2, mark,
+                                stamp, pslot, queue, state, queue, 0, True,
+                            )
+                        if mark[x] == flop:
                             if pK != -1:
-                                rec[-pK - 2, 3] = flop
-                            if held < 0:
-                                held = K
-                            elif _larger(K, held, kr, rec):
-                                absorbed[nabs] = held
-                                nabs += 1
-                                held = K
-                            else:
-                                absorbed[nabs] = K
-                                nabs += 1
-                        if bu < 0 or _larger(K, bu, kr, rec):
-                            bu = K
-                        nd = nxt_nd
-                    best[h] = bu
-                    h += 1
-                if k_scan == nabs:
-                    break
-                K = absorbed[k_scan]
-                k_scan += 1
-                e = K
-                while True:
-                    for t in range(2):
-                        u = ends[kr[e, 0], t]
-                        if seen[u] < rig:
-                            seen[u] = rig
-                            mark[u] = rig
-                            slist[ns] = u
-                            ns += 1
-                    e = kr[e, 2]
-                    if e == K:
-                        break
+                                rec[-pK - 2, 3] = dec_f
+                            nd = nxt_nd
+                            continue
+                        if pK != -1:
+                            rec[-pK - 2, 3] = dec_r
+                        if held < 0:
+                            held = K
+                        elif _larger(K, held, kr, rec):
+                            absorbed[nabs] = held
+                            nabs += 1
+                            ns = _list_sites(held, kr, kpar, ends, head, mark, listed, slist, ns,
+                                             stamp, queue, state)
+                            held = K
+                        else:
+                            absorbed[nabs] = K
+                            nabs += 1
+                    if K != held and mark[x] < listed:
+                        # x is a site of an absorbed cluster: its bonds are scanned
+                        mark[x] = listed
+                        slist[ns] = x
+                        ns += 1
+                    if bu < 0 or _larger(K, bu, kr, rec):
+                        bu = K
+                    nd = nxt_nd
+                best[h] = bu
+                h += 1
             kr[k0, 0] = i
-            kr[k0, 3] = head[a]
-            kr[k0, 4] = head[b]
+            kr[k0, 2] = head[a]
+            kr[k0, 3] = head[b]
             head[a] = 2 * k0
             head[b] = 2 * k0 + 1
             if held < 0:  # a new lone bond
                 kpar[k0] = -1
-                kr[k0, 2] = k0
                 n_clusters += 1
                 rootc = k0
         if held >= 0:
@@ -424,12 +451,7 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
                         rec[sK, 0] = rec_free
                         rec_free = sK
                     kpar[K] = held
-                    t = kr[held, 2]
-                    kr[held, 2] = kr[K, 2]
-                    kr[K, 2] = t
                 kpar[k0] = held
-                kr[k0, 2] = kr[held, 2]
-                kr[held, 2] = k0
                 rec[s, 0] += extra
                 rec[s, 1] = nb
                 rec[s, 2] = bits

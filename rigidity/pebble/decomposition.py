@@ -15,6 +15,7 @@ import numpy as np
 from rigidity.arrays import readonly as _ro
 
 from . import _cluster_kernels as C
+from . import _game_kernels as K
 
 __all__ = ["Decomposition", "burn_clusters"]
 
@@ -184,32 +185,39 @@ def burn_clusters(game, perm=None, *, release=False) -> Decomposition:
     ``perm[i]`` is the original index of the i-th bond the game processed
     (None: the identity); bond arrays are returned in the original order and
     cluster and region labels are numbered by first appearance in it.
-    ``release``: free the game's pebble graph, search arrays and bonds after
-    the burn, and its union-find after the per-bond results (a lower peak;
-    for a game nobody else holds, as :func:`~rigidity.decompose`'s: it cannot
-    be used afterwards).
+    ``release``: use the game's union-find as scratch space and free it and
+    the element ids on its pebbles before the burn, its pebble graph, search
+    arrays and bonds after it (a lower peak; for a game nobody else holds,
+    as :func:`~rigidity.decompose`'s: it cannot be used afterwards).
     """
     m = game._m
     n = game._n
     ends = game._ends[:m]
-    indptr, nbr, nbr_bond = C.adjacency_kernel(n, ends)
+    # overconstrained regions as labels in game order; a released game's
+    # union-find is their scratch space and is freed before the burn, as are
+    # the element ids on its pebbles (the burn reads only where pebbles are)
+    nreg, region = C.region_labels_kernel(m, game._uf, game._uf_flag, release)
+    slot_elem = game._slot_elem
+    if release:
+        game._release(("_uf", "_uf_flag", "_slot_elem"))
+        slot_elem = np.empty(0, dtype=np.int32)
+    indptr, inc = C.incident_bonds_kernel(n, ends)
     status, ncl, bond_cluster, cl_ptr, cl_sites = C.rigid_clusters_kernel(
-        ends, game._l, game._slot_site, game._slot_elem, game._k, game._is_pinned,
-        game._pinned, indptr, nbr, nbr_bond, game._stamp, game._par, game._pslot,
-        game._queue, game._state, True, game._uf, game._uf_flag,
+        ends, game._l, game._slot_site, slot_elem, game._k, game._is_pinned,
+        game._pinned, indptr, inc, game._stamp, game._pslot, game._queue, game._state, True,
+        region, K.STAMP_RESET,
     )
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"rigid-cluster burn failed with status {status} (a bug)")
-    del indptr, nbr, nbr_bond, ends  # freed before the results are built (lower peak)
+    del indptr, inc, ends, slot_elem  # freed before the results are built (lower peak)
     if release:
-        game._release(("_slot_site", "_slot_elem", "_stamp", "_par", "_pslot", "_queue",
-                       "_ends"))
+        game._release(("_slot_site", "_stamp", "_pslot", "_queue", "_ends"))
     if perm is not None:
         bond_cluster = C.scatter_kernel(perm, bond_cluster)
     nreg, independent, over, region = C.bond_results_kernel(
-        perm, game._independent[:m], game._uf, game._uf_flag)
+        perm, game._independent[:m], region, nreg)
     if release:
-        game._release(("_independent", "_uf", "_uf_flag"))
+        game._release(("_independent",))
     bond_cluster, cl_ptr, cl_sites, site_ptr, site_clusters = C.cluster_lists_kernel(
         bond_cluster, ncl, cl_ptr, cl_sites, n)
     return Decomposition(

@@ -109,8 +109,7 @@ class PebbleGame:
         self._slot_elem = np.full(n * k, -1, dtype=np.int32)
         self._is_pinned = np.zeros(n, dtype=np.bool_)
         self._is_pinned[self._pinned] = True
-        self._stamp = np.zeros(max(n, 1), dtype=np.int64)
-        self._par = np.zeros(max(n, 1), dtype=np.int32)
+        self._stamp = np.zeros(max(n, 1), dtype=np.int32)  # see K.STAMP_RESET
         self._pslot = np.zeros(max(n, 1), dtype=np.int32)
         self._queue = np.zeros(2 * max(n, 1), dtype=np.int32)
         self._degree = np.zeros(max(n, 1), dtype=np.int32)  # bonds of each site so far
@@ -126,7 +125,7 @@ class PebbleGame:
                 K.init_ground_kernel(
                     self._pinned, self._slot_site, self._slot_elem, self._k, self._l,
                     self._is_pinned, self._star_ok, self._uf, self._uf_flag, self._stamp,
-                    self._par, self._pslot, self._queue, self._state,
+                    self._pslot, self._queue, self._state, K.STAMP_RESET,
                 )
             )
         self._n_virtual = n_virtual
@@ -242,8 +241,8 @@ class PebbleGame:
         K.add_bonds_kernel(
             ends, first, self._slot_site, self._slot_elem, self._k, self._l,
             self._is_pinned, self._uf, self._uf_flag, self._tri_min, self._stamp,
-            self._par, self._pslot, self._queue, self._state, self._independent,
-            self._degree,
+            self._pslot, self._queue, self._state, self._independent,
+            self._degree, K.STAMP_RESET,
         )
         self._m += b
         return self._independent[first : first + b].copy()
@@ -475,15 +474,16 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
             "decompose needs a rigidity.Network or an (n_sites, bonds) tuple; got "
             f"{type(network).__name__}"
         )
-    ends = np.ascontiguousarray(ends, dtype=np.int64)
-    if fused is not None:
+    if fused is not None:  # the bonds as given (int32 or int64), not copied
         _, perm, ordered = fused
         fused = None
-    elif order != "given":
-        perm, ordered = ordered_bonds(n, ends, positions=positions, method=order,
-                                      lengths=lengths)
     else:
-        perm = ordered = None
+        ends = np.ascontiguousarray(ends, dtype=np.int64)
+        if order != "given":
+            perm, ordered = ordered_bonds(n, ends, positions=positions, method=order,
+                                          lengths=lengths)
+        else:
+            perm = ordered = None
     game = PebbleGame(n, k=k, l=l, pinned=pin, triangularize=triangularize)
     _check_clusters_defined(game.k, game.l, game.pinned.shape[0])
     if perm is None:

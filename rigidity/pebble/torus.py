@@ -257,7 +257,8 @@ def decompose_torus(network, *, order="auto", triangularize=True) -> TorusDecomp
         ends_p = np.ascontiguousarray(ends, dtype=np.int64)
         gains_p = gains
     g = _play(n, ends_p, gains_p, pin, triangularize)
-    nreg, over, region = region_labels_kernel(m, g["uf"], g["uf_flag"])
+    nreg, region = region_labels_kernel(m, g["uf"], g["uf_flag"], False)
+    over = region >= 0
     bond_cluster, ncl, cl_ptr, cl_sites, cl_torus = _burn(g, n, ends_p, gains_p, pin)
     independent = g["independent"]
     if perm is not None:
@@ -267,8 +268,8 @@ def decompose_torus(network, *, order="auto", triangularize=True) -> TorusDecomp
         over = over[inv]
         region = region[inv]
         bond_cluster = bond_cluster[inv]
-    region, _ = canonical_labels_kernel(region, nreg)
-    bond_cluster, old_of_new = canonical_labels_kernel(bond_cluster, ncl)
+    region, _ = canonical_labels_kernel(region, nreg, region)
+    bond_cluster, old_of_new = canonical_labels_kernel(bond_cluster, ncl, bond_cluster)
     sizes = np.diff(cl_ptr)[old_of_new]
     new_ptr = np.zeros(ncl + 1, dtype=np.int32)
     np.cumsum(sizes, out=new_ptr[1:])

@@ -319,3 +319,35 @@ def test_decompose_pseudoforest_clusters():
     assert d.rank == 5 and d.dof == 1
     assert d.bond_cluster.tolist() == [0, 0, 0, 0, -1]
     assert sorted(d.cluster_of(0).tolist()) == [0, 1, 2, 3]
+
+
+@pytest.mark.parametrize("reset", [1, 7, 60])
+@pytest.mark.parametrize("pinned", [None, [0, 5, 17, 30]])
+def test_search_stamp_reset(monkeypatch, reset, pinned):
+    """The game's int32 search stamps are cleared when their counter reaches
+    ``STAMP_RESET`` (before a bond, a pinned pair of the ground, a burn's
+    seed): with a tiny threshold the decomposition still matches the matrix
+    oracle, in both orders, with and without a ground."""
+    from rigidity import triangular_lattice
+    from rigidity.pebble import _game_kernels as K
+
+    net = triangular_lattice(6, 0.8, seed=4)
+    bonds = net.bonds[np.random.default_rng(5).permutation(net.n_bonds)]
+    monkeypatch.setattr(K, "STAMP_RESET", reset)
+    o = naive.MatrixOracle(net.n_sites, bonds.tolist(), pinned)
+    for order in ("given", "auto"):
+        d = decompose((net.n_sites, bonds), pinned=pinned, order=order)
+        assert (d.rank, d.dof) == (o.rank, o.dof)
+        assert np.array_equal(d.overconstrained, o.overconstrained())
+        assert naive.partition(d.bond_cluster) == o.cluster_partition()
+    # the (3, 3) game grounds four pinned sites with searches, not a star
+    from rigidity import PebbleGame
+
+    def play():
+        g = PebbleGame(net.n_sites, k=3, l=3, pinned=[0, 5, 17, 30])
+        return g.add_bonds(bonds), g.rank, g.dof
+
+    got = play()
+    monkeypatch.setattr(K, "STAMP_RESET", 2**30)
+    expect = play()
+    assert np.array_equal(got[0], expect[0]) and got[1:] == expect[1:]

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 from rigidity.pebble._cluster_kernels import (
     bond_results_kernel,
     cluster_lists_kernel,
+    region_labels_kernel,
     scatter_kernel,
 )
 from rigidity.pebble._ordering_kernels import bucket_order_kernel, checked_label_order_kernel
@@ -63,11 +64,22 @@ def union_find(draw):
 
 
 @settings(max_examples=200, deadline=None)
+@given(union_find(), st.booleans())
+def test_region_labels_match_oracle(case, in_place):
+    m, uf, flag, _, _ = case
+    expect = naive.region_labels(m, uf.copy(), flag.copy())
+    got = region_labels_kernel(m, uf.copy(), flag.copy(), in_place)
+    assert got[0] == expect[0]
+    assert got[1].dtype == expect[1].dtype and np.array_equal(got[1], expect[1])
+
+
+@settings(max_examples=200, deadline=None)
 @given(union_find())
 def test_bond_results_match_oracle(case):
     m, uf, flag, ind, perm = case
-    expect = naive.bond_results(perm, ind, uf.copy(), flag)
-    got = bond_results_kernel(perm, ind, uf.copy(), flag)
+    nreg, region = naive.region_labels(m, uf, flag)
+    expect = naive.bond_results(perm, ind, region)
+    got = bond_results_kernel(perm, ind, region.copy(), nreg)
     assert got[0] == expect[0]
     for g, e in zip(got[1:], expect[1:]):
         assert g.dtype == e.dtype and np.array_equal(g, e)
