@@ -11,7 +11,15 @@ import numpy as np
 
 from rigidity.jit import jit
 
-from ._game_kernels import _first_free, _gather, _n_free, _reverse_path, _stamp_guard, _uf_find
+from ._game_kernels import (
+    _descend,
+    _first_free,
+    _gather,
+    _n_free,
+    _reverse_stack,
+    _stamp_guard,
+    _uf_find,
+)
 
 
 @jit
@@ -53,61 +61,65 @@ def adjacency_kernel(n, ends):
 
 
 @jit(inline="always")
-def _test_site(x, a, b, rig, flop, rig_top, slot_site, slot_elem, k, mark, stamp, pslot,
+def _test_site(x, a, b, rig, flop, rig_top, slot_site, slot_elem, k, mark, stamp,
                queue, state, cl_sites, nsites, move):
     """Is site ``x`` rigid with respect to the pair (a, b), whose l pebbles are
     held?  Search the pebble graph from ``x`` for a free pebble (not on a or
-    b).  Sites marked ``rig`` .. ``rig_top`` in this burn are known to reach
-    no free pebble (``rig_top = rig`` but in the sweep, whose rigid sites
-    have three marks), sites marked ``flop`` are known to reach one.  On failure every visited
-    site is rigid and is appended to the cluster; on success the search path
-    is marked floppy.  Returns the new cluster length."""
+    b), depth-first as :func:`_find_pebble`.  Sites marked ``rig`` ..
+    ``rig_top`` in this burn are known to reach no free pebble (``rig_top =
+    rig`` but in the sweep, whose rigid sites have three marks), sites
+    marked ``flop`` are known to reach one.  On failure every site seen is
+    rigid and is appended to the cluster; on success the search path is
+    marked floppy.  Returns the new cluster length."""
     if _n_free(slot_site, k, x) > 0:
         mark[x] = flop
         return nsites
-    state[0] += 1
+    state[0] += 2
     cur = state[0]
+    dis = cur - 1
     stamp[x] = cur
     queue[0] = x
     tail = 1
     off = queue.shape[0] >> 1
-    queue[off] = x
-    top = off + 1
+    top = off
+    u = x
     found = -1
-    seen = 0
-    while top > off and found < 0:
-        top -= 1
-        u = queue[top]
-        seen += 1
+    last = -1
+    seen = 1
+    while True:
         base = u * k
         for s in range(base, base + k):
             w = slot_site[s]
-            if w < 0 or stamp[w] == cur:
+            if w < 0 or stamp[w] >= dis:
                 continue
-            stamp[w] = cur
             mw = mark[w]
             if rig <= mw <= rig_top:
+                stamp[w] = cur  # known rigid: neither entered nor listed
                 continue
-            pslot[w] = s
+            stamp[w] = dis
             if mw == flop or (w != a and w != b and _n_free(slot_site, k, w) > 0):
                 found = w
+                last = s
                 break
             queue[tail] = w
             tail += 1
-            queue[top] = w
-            top += 1
+        if found >= 0:
+            break
+        u, top = _descend(u, base + k, slot_site, k, stamp, cur, queue, off, top)
+        if u < 0:
+            break
+        seen += 1
     state[5] += seen
     if found >= 0:
-        y = found
-        while y != x:
-            mark[y] = flop
-            y = pslot[y] // k
+        mark[found] = flop
+        for j in range(off, top):
+            mark[slot_site[queue[j]]] = flop
         mark[x] = flop
         fs = _first_free(slot_site, k, found)
         if move and fs >= 0:
             # bring the pebble to x: it stays reachable from every site that
             # reached it (marks stay valid) and sits next to the cluster
-            _reverse_path(x, found, fs, slot_site, slot_elem, k, pslot)
+            _reverse_stack(fs, last, slot_site, slot_elem, k, queue, off, top)
         return nsites
     for i in range(tail):
         v = queue[i]
@@ -135,7 +147,7 @@ def _few_open(u, k, is_pinned, indptr, inc, bond_cluster):
 
 @jit
 def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
-                          indptr, inc, stamp, pslot, queue, state, move, region,
+                          indptr, inc, stamp, queue, state, move, region,
                           stamp_reset):
     """Partition bonds into maximal rigid clusters by the pebble-game burn.
 
@@ -201,7 +213,7 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
             ncl += 1
             cl_ptr[ncl] = nsites
             continue
-        fa, fb = _gather(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue,
+        fa, fb = _gather(a, b, need, slot_site, slot_elem, k, stamp, queue,
                          state)
         if fa + fb > l:
             # a parallel copy would be independent: the bond is in no tight
@@ -245,13 +257,13 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
                     nsites += 1
                     continue
                 nsites = _test_site(x, a, b, rig, flop, rig, slot_site, slot_elem, k, mark, stamp,
-                                    pslot, queue, state, cl_sites, nsites, move)
+                                    queue, state, cl_sites, nsites, move)
             if not ground_done and is_pinned[u]:
                 ground_done = True
                 g = pinned[0] if pinned[0] != u else pinned[1]
                 if mark[g] != rig and mark[g] != flop:
                     nsites = _test_site(g, a, b, rig, flop, rig, slot_site, slot_elem, k, mark,
-                                        stamp, pslot, queue, state, cl_sites, nsites, move)
+                                        stamp, queue, state, cl_sites, nsites, move)
                 if mark[g] == rig:
                     for i in range(n_pin):
                         p = pinned[i]

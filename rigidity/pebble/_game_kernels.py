@@ -20,10 +20,12 @@ State of a game on ``n`` sites (all arrays owned by :class:`~rigidity.PebbleGame
     pebble searches, sites in failed-search regions, sites visited by
     cluster-burn tests]`` (the last three are work counters).
 
-Work arrays ``stamp``, ``pslot`` have length ``n``, ``queue`` length
-``2n``: a search lists the sites it visits in ``queue[:n]`` and keeps its
-depth-first stack in ``queue[n:]``.  "Visited" is ``stamp[v] == counter`` so
-nothing is cleared between searches.
+Work arrays: ``stamp`` of length ``n``, ``queue`` of length ``2n``: a
+search lists the sites it sees in ``queue[:n]`` and keeps its depth-first
+path (the slots through which its sites were entered) in ``queue[n:]``.
+"Seen" is a stamp of the search's own (a pebble search takes two: discovered,
+entered), so nothing is cleared between searches; int32 stamps are reset
+before a bond once their counter reaches :data:`STAMP_RESET`.
 
 Searches are depth-first: on diluted lattices they reach a free pebble in
 fewer visits than breadth-first ones (docs/pebble_speed.md), and a failed
@@ -43,10 +45,20 @@ from rigidity.jit import jit
 
 GROUND = -2
 #: search stamps are int32: before a bond (a burn: before a seed), a stamp
-#: counter this high is reset; a bond or a seed takes fewer than 2**30 new
-#: stamps (at most one per site and a few more), so none overflows.  Passed
-#: to the kernels as ``stamp_reset`` (tests pass small values).
+#: counter this high is reset (:func:`stamp_reset` lowers it for very large
+#: networks); tests set small values
 STAMP_RESET = 2**30
+
+
+def stamp_reset(n, l):  # noqa: E741
+    """The stamp counter's reset threshold for ``n`` sites and a (k, l)
+    game: :data:`STAMP_RESET`, lowered so that what one bond (or one seed of
+    a burn, or one bond of the sweep) takes cannot pass 2**31 - 1: at most
+    two stamps per pebble test or search (one test per site), one per
+    site-listing search of the sweep (at most one per site) and 2 l + 8 more,
+    i.e. fewer than 4 n + 4 l + 64.  Passed to the kernels as
+    ``stamp_reset``."""
+    return min(STAMP_RESET, 2**31 - 1 - 4 * n - 4 * l - 64)
 
 
 @jit(inline="always")
@@ -78,70 +90,107 @@ def _stamp_guard(stamp, state, stamp_reset):
 
 
 @jit(inline="always")
-def _reverse_path(root, w, fs, slot_site, slot_elem, k, pslot):
-    """Move the free pebble in slot ``fs`` of site ``w`` to ``root`` along the
-    search tree, reversing every edge of the path: ``pslot[x]`` is the slot
-    of the edge that reached ``x`` (its site, the parent, is ``pslot[x] // k``).
-    An empty ``slot_elem`` is not updated (a burn that no longer needs the
+def _slot_site(s, k):
+    """The site of slot ``s`` (``s // k``; a shift for k = 2)."""
+    return s >> 1 if k == 2 else s // k
+
+
+@jit(inline="always")
+def _reverse_stack(fs, last, slot_site, slot_elem, k, queue, off, top):
+    """Move the free pebble in slot ``fs`` to the root of a depth-first
+    search, reversing every edge of its path: ``queue[off:top]`` holds the
+    slots through which the sites of the path were entered (from the root's
+    down), ``last`` the slot that reached the pebble's site.  An empty
+    ``slot_elem`` is not updated (a burn that no longer needs the
     elements)."""
     elem = slot_elem.shape[0] > 0
-    x = w
     xs = fs
-    while x != root:
-        ps = pslot[x]
-        p = ps // k
-        slot_site[xs] = p
+    ps = last
+    j = top
+    while True:
+        slot_site[xs] = _slot_site(ps, k)
         if elem:
             slot_elem[xs] = slot_elem[ps]
-        x = p
         xs = ps
+        if j == off:
+            break
+        j -= 1
+        ps = queue[j]
     slot_site[xs] = -1
     if elem:
         slot_elem[xs] = -1
 
 
 @jit(inline="always")
-def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state):
+def _descend(u, s, slot_site, k, stamp, cur, queue, off, top):
+    """The next site a depth-first search enters: the site of the last slot
+    below ``s`` of site ``u`` (``s = u k + k``: any of its slots), else below
+    the slots on the stack, that was discovered (stamp ``cur - 1``) and not
+    entered.  It is stamped ``cur`` and its slot pushed on the stack
+    (``queue[off:top]``, the path from the root).  Returns ``(site, top)``,
+    site -1 once the search has entered every site it discovered."""
+    dis = cur - 1
+    while True:
+        lo = u * k
+        while s > lo:
+            s -= 1
+            w = slot_site[s]
+            if w >= 0 and stamp[w] == dis:
+                stamp[w] = cur
+                queue[top] = s
+                return w, top + 1
+        if top == off:
+            return -1, top
+        top -= 1
+        s = queue[top]
+        u = _slot_site(s, k)
+
+
+@jit(inline="always")
+def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, queue, state):
     """Depth-first search from ``root`` for a free pebble on a site other
     than ``a`` and ``b``; if one is found, reverse the path so the pebble
     moves to ``root``.  Returns 0 on success, else the number of sites seen
-    (all stamped ``state[0]``, listed in ``queue``)."""
-    state[0] += 1
+    (stamped ``state[0] - 1`` or ``state[0]``, listed in ``queue``).
+
+    A site entered looks at all its out-neighbours for a free pebble before
+    the search goes on from its last new one (:func:`_descend`); the stack
+    is the path, so no parent is stored.  Takes two stamps (discovered,
+    entered)."""
+    state[0] += 2
     cur = state[0]
+    dis = cur - 1
     stamp[root] = cur
     queue[0] = root
     tail = 1
     off = queue.shape[0] >> 1
-    queue[off] = root
-    top = off + 1
-    seen = 0
-    while top > off:
-        top -= 1
-        u = queue[top]
-        seen += 1
+    top = off
+    u = root
+    seen = 1
+    while True:
         base = u * k
         for s in range(base, base + k):
             w = slot_site[s]
-            if w < 0 or stamp[w] == cur:
+            if w < 0 or stamp[w] >= dis:
                 continue
-            stamp[w] = cur
-            pslot[w] = s
+            stamp[w] = dis
             if w != a and w != b:
                 fs = _first_free(slot_site, k, w)
                 if fs >= 0:
-                    _reverse_path(root, w, fs, slot_site, slot_elem, k, pslot)
+                    _reverse_stack(fs, s, slot_site, slot_elem, k, queue, off, top)
                     state[3] += seen
                     return 0
             queue[tail] = w
             tail += 1
-            queue[top] = w
-            top += 1
-    state[3] += seen
-    return tail
+        u, top = _descend(u, base + k, slot_site, k, stamp, cur, queue, off, top)
+        if u < 0:
+            state[3] += seen
+            return tail
+        seen += 1
 
 
 @jit(inline="always")
-def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue, state):
+def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, queue, state):
     """Gather free pebbles on ``a`` (up to k) then ``b`` until ``need`` are on
     the pair or no more can be found.
 
@@ -154,30 +203,30 @@ def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue, sta
     fb = _n_free(slot_site, k, b)
     r = -1
     while fa < k and fa + fb < need:
-        t = _find_pebble(a, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state)
+        t = _find_pebble(a, a, b, slot_site, slot_elem, k, stamp, queue, state)
         if t == 0:
             fa += 1
         else:
             r = t
             break
     while fb < k and fa + fb < need:
-        t = _find_pebble(b, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state)
+        t = _find_pebble(b, a, b, slot_site, slot_elem, k, stamp, queue, state)
         if t == 0:
             fb += 1
             r = -1
         else:
             r = t
             break
-    if r > 0 and (stamp[a] != state[0] or stamp[b] != state[0]):
+    if r > 0 and (stamp[a] < state[0] - 1 or stamp[b] < state[0] - 1):
         r = -1
     return fa, fb, r
 
 
 @jit(inline="always")
-def _gather(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue, state):
+def _gather(a, b, need, slot_site, slot_elem, k, stamp, queue, state):
     """Gather free pebbles on ``a`` (up to k) then ``b`` until ``need`` are on
     the pair or no more can be found.  Returns (pebbles on a, pebbles on b)."""
-    fa, fb, _ = _gather_region(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue, state)
+    fa, fb, _ = _gather_region(a, b, need, slot_site, slot_elem, k, stamp, queue, state)
     return fa, fb
 
 
@@ -334,7 +383,6 @@ def _add_one(
     uf_flag,
     tri_min,
     stamp,
-    pslot,
     queue,
     state,
 ):
@@ -347,7 +395,7 @@ def _add_one(
     has at least ``tri_min`` sites.
     """
     fa, fb, r = _gather_region(
-        a, b, l + 1, slot_site, slot_elem, k, stamp, pslot, queue, state
+        a, b, l + 1, slot_site, slot_elem, k, stamp, queue, state
     )
     if fa + fb >= l + 1:
         if fa > 0:
@@ -397,7 +445,6 @@ def add_bonds_kernel(
     uf_flag,
     tri_min,
     stamp,
-    pslot,
     queue,
     state,
     independent,
@@ -456,7 +503,6 @@ def add_bonds_kernel(
             uf_flag,
             tri_min,
             stamp,
-            pslot,
             queue,
             state,
         )
@@ -478,7 +524,6 @@ def init_ground_kernel(
     uf,
     uf_flag,
     stamp,
-    pslot,
     queue,
     state,
     stamp_reset,
@@ -533,7 +578,6 @@ def init_ground_kernel(
                     uf_flag,
                     0,
                     stamp,
-                    pslot,
                     queue,
                     state,
                 ):

@@ -21,6 +21,7 @@ from rigidity.arrays import readonly as _ro
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
 from rigidity.network import Network
 
+from . import _game_kernels as K
 from . import _sweep_kernels as S
 from .torus import decompose_torus
 
@@ -274,7 +275,8 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
     out = np.zeros((chk.shape[0], 7), dtype=np.int64)
     state = np.array([0, 0, 2 * n, 0, 0, 0], dtype=np.int64)
     # cluster records (clusters of two or more bonds; the pool grows if needed)
-    status = S.sweep_kernel(n, ends, chk, bits, state, out, S.STAMP_RESET, n // 2 + 16)
+    status = S.sweep_kernel(n, ends, chk, bits, state, out, K.stamp_reset(n, 3),
+                             n // 2 + 16)
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"percolation sweep failed with status {status} (a bug)")
     wx = wy = None

@@ -98,14 +98,14 @@ def test_search_stamp_reset(monkeypatch, reset):
     """The int32 search stamps are cleared when the counter reaches
     ``STAMP_RESET``: with a tiny threshold (a reset before almost every bond)
     the rows are still those of decompose."""
-    from rigidity.pebble import _sweep_kernels as S
+    from rigidity.pebble import _game_kernels as K
 
     L = 12
     bonds = triangular_lattice_bonds(L, periodic=False)
     bonds = bonds[np.random.default_rng(3).permutation(len(bonds))]
     at = np.arange(0, len(bonds) + 1, 11)
     bottom, top = np.arange(L), np.arange(L * L - L, L * L)
-    monkeypatch.setattr(S, "STAMP_RESET", reset)
+    monkeypatch.setattr(K, "STAMP_RESET", reset)
     r = percolation_sweep((L * L, bonds), at, spanning=(bottom, top))
     assert as_rows(r) == by_decompose(L * L, bonds, at, bottom, top)
 
