@@ -23,35 +23,86 @@ from ._game_kernels import (
 
 
 @jit
-def incident_bonds_kernel(n, ends):
-    """The bonds at each site (CSR, counting sort): ``inc[indptr[v]:indptr[v+1]]``
-    are the bonds with an end at ``v``, in increasing order; the other end of
-    bond ``e`` at ``v`` is ``ends[e, 0] + ends[e, 1] - v``.  int32 (2m < 2**31)."""
+def _incidence(n, ends, split):
+    """Counting sort of the bond ends by site, see :func:`incident_bonds_kernel`
+    (``split``: leave out the runs of bonds grouped by their larger end)."""
     m = ends.shape[0]
-    indptr = np.zeros(n + 1, dtype=np.int32)
+    grouped = split
+    prev = -1
     for i in range(m):
-        indptr[ends[i, 0] + 1] += 1
-        indptr[ends[i, 1] + 1] += 1
-    for v in range(n):
-        indptr[v + 1] += indptr[v]
-    fill = indptr[:-1].copy()
-    inc = np.empty(2 * m, dtype=np.int32)
+        if not grouped:
+            break
+        hi = max(ends[i, 0], ends[i, 1])
+        if hi < prev:
+            grouped = False
+        prev = hi
+    hi_ptr = np.zeros(n + 1, dtype=np.int32)
+    lo_ptr = np.zeros(n + 1, dtype=np.int32)
     for i in range(m):
         a = ends[i, 0]
         b = ends[i, 1]
-        inc[fill[a]] = i
-        fill[a] += 1
-        inc[fill[b]] = i
-        fill[b] += 1
-    return indptr, inc
+        if grouped:
+            hi_ptr[max(a, b) + 1] += 1
+            lo_ptr[min(a, b) + 1] += 1
+        else:
+            lo_ptr[a + 1] += 1
+            lo_ptr[b + 1] += 1
+    for v in range(n):
+        hi_ptr[v + 1] += hi_ptr[v]
+        lo_ptr[v + 1] += lo_ptr[v]
+    inc = np.empty(lo_ptr[n], dtype=np.int32)
+    # lo_ptr shifted by one site: lo_ptr[v + 1] is the write position of site
+    # v, which ends at the start of site v + 1, where it belongs
+    for v in range(n, 0, -1):
+        lo_ptr[v] = lo_ptr[v - 1]
+    for i in range(m):
+        a = ends[i, 0]
+        b = ends[i, 1]
+        if grouped:
+            v = min(a, b)
+            inc[lo_ptr[v + 1]] = i
+            lo_ptr[v + 1] += 1
+        else:
+            inc[lo_ptr[a + 1]] = i
+            lo_ptr[a + 1] += 1
+            inc[lo_ptr[b + 1]] = i
+            lo_ptr[b + 1] += 1
+    return hi_ptr, lo_ptr, inc
+
+
+@jit
+def incident_bonds_kernel(n, ends):
+    """The bonds at each site, in increasing order, as ``(hi_ptr, lo_ptr,
+    inc)`` (int32, 2m < 2**31): the bonds ``hi_ptr[v] .. hi_ptr[v+1] - 1``,
+    then ``inc[lo_ptr[v]:lo_ptr[v+1]]``; read them with :func:`_n_bonds_at`
+    and :func:`_bond_at`.  When the bonds are grouped by their larger end in
+    increasing order (as the label order leaves them), the bonds whose
+    larger end is ``v`` are such a run of ids and ``inc`` lists each bond
+    once, at its smaller end (m entries); otherwise the runs are empty and
+    ``inc`` lists each bond at both ends (2m).  The other end of bond ``e``
+    at ``v`` is ``ends[e, 0] + ends[e, 1] - v``.  O(n + m)."""
+    return _incidence(n, ends, True)
+
+
+@jit(inline="always")
+def _n_bonds_at(hi_ptr, lo_ptr, u):
+    """Number of bonds at site ``u`` (:func:`incident_bonds_kernel`)."""
+    return hi_ptr[u + 1] - hi_ptr[u] + lo_ptr[u + 1] - lo_ptr[u]
+
+
+@jit(inline="always")
+def _bond_at(hi_ptr, lo_ptr, inc, u, j):
+    """The ``j``-th bond at site ``u`` (:func:`incident_bonds_kernel`)."""
+    nh = hi_ptr[u + 1] - hi_ptr[u]
+    return hi_ptr[u] + j if j < nh else inc[lo_ptr[u] + j - nh]
 
 
 @jit
 def adjacency_kernel(n, ends):
     """CSR adjacency of the bond list: ``nbr[indptr[v]:indptr[v+1]]`` are the
-    neighbours of ``v`` and ``nbr_bond`` the joining bonds
-    (:func:`incident_bonds_kernel` and the other ends)."""
-    indptr, nbr_bond = incident_bonds_kernel(n, ends)
+    neighbours of ``v`` and ``nbr_bond`` the joining bonds, in increasing
+    order (counting sort)."""
+    _, indptr, nbr_bond = _incidence(n, ends, False)
     nbr = np.empty_like(nbr_bond)
     for v in range(n):
         for q in range(indptr[v], indptr[v + 1]):
@@ -130,15 +181,15 @@ def _test_site(x, a, b, rig, flop, rig_top, slot_site, slot_elem, k, mark, stamp
 
 
 @jit(inline="always")
-def _few_open(u, k, is_pinned, indptr, inc, bond_cluster):
+def _few_open(u, k, is_pinned, hi_ptr, lo_ptr, inc, bond_cluster):
     """Site ``u`` is not pinned and fewer than k of its bonds are in no
     cluster yet: it cannot be in a tight subgraph of three or more sites
     with them (every site of one has at least k of its bonds)."""
     if is_pinned[u]:
         return False
     c = 0
-    for q in range(indptr[u], indptr[u + 1]):
-        if bond_cluster[inc[q]] == -1:
+    for j in range(_n_bonds_at(hi_ptr, lo_ptr, u)):
+        if bond_cluster[_bond_at(hi_ptr, lo_ptr, inc, u, j)] == -1:
             c += 1
             if c >= k:
                 return False
@@ -147,7 +198,7 @@ def _few_open(u, k, is_pinned, indptr, inc, bond_cluster):
 
 @jit
 def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
-                          indptr, inc, stamp, queue, state, move, region,
+                          hi_ptr, lo_ptr, inc, stamp, queue, state, move, region,
                           stamp_reset):
     """Partition bonds into maximal rigid clusters by the pebble-game burn.
 
@@ -165,7 +216,7 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     rigid body: when the seed bond lies in one, a neighbour reached through
     a bond of the same region is in the cluster without a test.
 
-    The bonds at each site are ``inc[indptr[v]:indptr[v + 1]]``
+    The bonds at each site are read from ``hi_ptr``, ``lo_ptr``, ``inc``
     (:func:`incident_bonds_kernel`).  ``slot_elem`` may be empty: the burn
     then moves pebbles without their element ids (enough for the burn, which
     reads only where the pebbles are).
@@ -175,7 +226,7 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     internal errors).
     """
     m = ends.shape[0]
-    n = indptr.shape[0] - 1
+    n = hi_ptr.shape[0] - 1
     n_pin = pinned.shape[0]
     bond_cluster = np.full(m, -1, dtype=np.int32)
     # sum of cluster sizes <= 2m + n_pin (each cluster is connected by its bonds,
@@ -191,106 +242,108 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
     # l = 2k - 1 the (l + 1)-th pebble cannot come and is not searched for
     need = l if l == 2 * k - 1 else l + 1
     lone_tight = l == 2 * k - 1
-    # bonds in site order (the adjacency lists), whatever order the game met
+    # bonds in site order (each site's bonds), whatever order the game met
     # them in: consecutive burns start next to each other
-    for qe in range(2 * m):
-        e = inc[qe]
-        if bond_cluster[e] != -1:
-            continue
-        _stamp_guard(stamp, state, stamp_reset)
-        a = ends[e, 0]
-        b = ends[e, 1]
-        if lone_tight and (_few_open(a, k, is_pinned, indptr, inc, bond_cluster)
-                           or _few_open(b, k, is_pinned, indptr, inc, bond_cluster)):
-            # a site with fewer than k bonds that no cluster holds yet is in no
-            # larger tight subgraph: the bond is a cluster of its own
-            if nsites + 2 > cap:
+    for u0 in range(n):
+        for j0 in range(_n_bonds_at(hi_ptr, lo_ptr, u0)):
+            e = _bond_at(hi_ptr, lo_ptr, inc, u0, j0)
+            if bond_cluster[e] != -1:
+                continue
+            _stamp_guard(stamp, state, stamp_reset)
+            a = ends[e, 0]
+            b = ends[e, 1]
+            if lone_tight and (_few_open(a, k, is_pinned, hi_ptr, lo_ptr, inc, bond_cluster)
+                               or _few_open(b, k, is_pinned, hi_ptr, lo_ptr, inc, bond_cluster)):
+                # a site with fewer than k bonds that no cluster holds yet is in no
+                # larger tight subgraph: the bond is a cluster of its own
+                if nsites + 2 > cap:
+                    return 2, ncl, bond_cluster, cl_ptr, cl_sites
+                cl_sites[nsites] = a
+                cl_sites[nsites + 1] = b
+                nsites += 2
+                bond_cluster[e] = ncl
+                ncl += 1
+                cl_ptr[ncl] = nsites
+                continue
+            fa, fb = _gather(a, b, need, slot_site, slot_elem, k, stamp, queue,
+                             state)
+            if fa + fb > l:
+                # a parallel copy would be independent: the bond is in no tight
+                # subgraph (a lone bond is tight only when 2k - l = 1, e.g. (2, 3);
+                # for l < 2k - 1 it may be in none); it gets no cluster
+                bond_cluster[e] = -2
+                continue
+            if fa + fb != l:
+                return 1, ncl, bond_cluster, cl_ptr, cl_sites
+            rig = 2 * ncl
+            flop = rig + 1
+            start = nsites
+            if nsites + n + n_pin > cap:
                 return 2, ncl, bond_cluster, cl_ptr, cl_sites
+            mark[a] = rig
             cl_sites[nsites] = a
-            cl_sites[nsites + 1] = b
-            nsites += 2
-            bond_cluster[e] = ncl
-            ncl += 1
-            cl_ptr[ncl] = nsites
-            continue
-        fa, fb = _gather(a, b, need, slot_site, slot_elem, k, stamp, queue,
-                         state)
-        if fa + fb > l:
-            # a parallel copy would be independent: the bond is in no tight
-            # subgraph (a lone bond is tight only when 2k - l = 1, e.g. (2, 3);
-            # for l < 2k - 1 it may be in none); it gets no cluster
-            bond_cluster[e] = -2
-            continue
-        if fa + fb != l:
-            return 1, ncl, bond_cluster, cl_ptr, cl_sites
-        rig = 2 * ncl
-        flop = rig + 1
-        start = nsites
-        if nsites + n + n_pin > cap:
-            return 2, ncl, bond_cluster, cl_ptr, cl_sites
-        mark[a] = rig
-        cl_sites[nsites] = a
-        nsites += 1
-        mark[b] = rig
-        cl_sites[nsites] = b
-        nsites += 1
-        ground_done = n_pin < 2
-        r0 = region[e] if use_regions else -1
-        h = start
-        while h < nsites:
-            u = cl_sites[h]
-            h += 1
-            for q in range(indptr[u], indptr[u + 1]):
-                bq = inc[q]
-                x = ends[bq, 0] + ends[bq, 1] - u
-                mx = mark[x]
-                if mx == rig or mx == flop:
-                    continue
-                if bond_cluster[bq] >= 0:
-                    # bond (u, x) lies in an earlier cluster K: u is in K and in
-                    # this cluster, so x in both would make them share two sites
-                    continue
-                if r0 >= 0 and region[bq] == r0:
-                    # the seed's overconstrained region is rigid: x is in
-                    mark[x] = rig
-                    cl_sites[nsites] = x
-                    nsites += 1
-                    continue
-                nsites = _test_site(x, a, b, rig, flop, rig, slot_site, slot_elem, k, mark, stamp,
-                                    queue, state, cl_sites, nsites, move)
-            if not ground_done and is_pinned[u]:
-                ground_done = True
-                g = pinned[0] if pinned[0] != u else pinned[1]
-                if mark[g] != rig and mark[g] != flop:
-                    nsites = _test_site(g, a, b, rig, flop, rig, slot_site, slot_elem, k, mark,
+            nsites += 1
+            mark[b] = rig
+            cl_sites[nsites] = b
+            nsites += 1
+            ground_done = n_pin < 2
+            r0 = region[e] if use_regions else -1
+            h = start
+            while h < nsites:
+                u = cl_sites[h]
+                h += 1
+                for q in range(_n_bonds_at(hi_ptr, lo_ptr, u)):
+                    bq = _bond_at(hi_ptr, lo_ptr, inc, u, q)
+                    x = ends[bq, 0] + ends[bq, 1] - u
+                    mx = mark[x]
+                    if mx == rig or mx == flop:
+                        continue
+                    if bond_cluster[bq] >= 0:
+                        # bond (u, x) lies in an earlier cluster K: u is in K and in
+                        # this cluster, so x in both would make them share two sites
+                        continue
+                    if r0 >= 0 and region[bq] == r0:
+                        # the seed's overconstrained region is rigid: x is in
+                        mark[x] = rig
+                        cl_sites[nsites] = x
+                        nsites += 1
+                        continue
+                    nsites = _test_site(x, a, b, rig, flop, rig, slot_site, slot_elem, k, mark,
                                         stamp, queue, state, cl_sites, nsites, move)
-                if mark[g] == rig:
-                    for i in range(n_pin):
-                        p = pinned[i]
-                        if mark[p] != rig:
-                            mark[p] = rig
-                            cl_sites[nsites] = p
-                            nsites += 1
-        if 4 * (nsites - start) > n:
-            # a large cluster: its bonds labelled in one pass in site order,
-            # not in the search order of its list (scattered in memory); the
-            # pass is O(n + m), and few clusters are this large (two share at
-            # most one site, hence no pair of sites: at most ~16 of them)
-            for u in range(n):
-                if mark[u] == rig:
-                    for q in range(indptr[u], indptr[u + 1]):
-                        bnd = inc[q]
+                if not ground_done and is_pinned[u]:
+                    ground_done = True
+                    g = pinned[0] if pinned[0] != u else pinned[1]
+                    if mark[g] != rig and mark[g] != flop:
+                        nsites = _test_site(g, a, b, rig, flop, rig, slot_site, slot_elem, k, mark,
+                                            stamp, queue, state, cl_sites, nsites, move)
+                    if mark[g] == rig:
+                        for i in range(n_pin):
+                            p = pinned[i]
+                            if mark[p] != rig:
+                                mark[p] = rig
+                                cl_sites[nsites] = p
+                                nsites += 1
+            if 4 * (nsites - start) > n:
+                # a large cluster: its bonds labelled in one pass in site order,
+                # not in the search order of its list (scattered in memory); the
+                # pass is O(n + m), and few clusters are this large (two share at
+                # most one site, hence no pair of sites: at most ~16 of them)
+                for u in range(n):
+                    if mark[u] == rig:
+                        for q in range(_n_bonds_at(hi_ptr, lo_ptr, u)):
+                            bnd = _bond_at(hi_ptr, lo_ptr, inc, u, q)
+                            x = ends[bnd, 0] + ends[bnd, 1] - u
+                            if mark[x] == rig and bond_cluster[bnd] < 0:
+                                bond_cluster[bnd] = ncl
+            else:
+                for i in range(start, nsites):
+                    u = cl_sites[i]
+                    for q in range(_n_bonds_at(hi_ptr, lo_ptr, u)):
+                        bnd = _bond_at(hi_ptr, lo_ptr, inc, u, q)
                         if mark[ends[bnd, 0] + ends[bnd, 1] - u] == rig and bond_cluster[bnd] < 0:
                             bond_cluster[bnd] = ncl
-        else:
-            for i in range(start, nsites):
-                u = cl_sites[i]
-                for q in range(indptr[u], indptr[u + 1]):
-                    bnd = inc[q]
-                    if mark[ends[bnd, 0] + ends[bnd, 1] - u] == rig and bond_cluster[bnd] < 0:
-                        bond_cluster[bnd] = ncl
-        ncl += 1
-        cl_ptr[ncl] = nsites
+            ncl += 1
+            cl_ptr[ncl] = nsites
     for e in range(m):
         if bond_cluster[e] == -2:
             bond_cluster[e] = -1
@@ -404,13 +457,17 @@ def cluster_lists_kernel(bond_cluster, ncl, cl_ptr, cl_sites, n):
             site_ptr[v + 1] += 1
     for v in range(n):
         site_ptr[v + 1] += site_ptr[v]
-    fill = site_ptr[:-1].copy()
+    # no separate fill array: site_ptr shifted by one site first, so that
+    # site_ptr[v + 1] is the write position of site v; it ends at the start
+    # of site v + 1, where it belongs
     site_clusters = np.empty(total, dtype=np.int32)
+    for v in range(n, 0, -1):
+        site_ptr[v] = site_ptr[v - 1]
     for c in range(nxt):
         for q in range(ptr[c], ptr[c + 1]):
             v = sites[q]
-            site_clusters[fill[v]] = c
-            fill[v] += 1
+            site_clusters[site_ptr[v + 1]] = c
+            site_ptr[v + 1] += 1
     return bc, ptr, sites, site_ptr, site_clusters
 
 

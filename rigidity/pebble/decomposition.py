@@ -183,8 +183,10 @@ def burn_clusters(game, perm=None, *, release=False) -> Decomposition:
     assemble its :class:`Decomposition`.
 
     ``perm[i]`` is the original index of the i-th bond the game processed
-    (None: the identity); bond arrays are returned in the original order and
-    cluster and region labels are numbered by first appearance in it.
+    (None: the game's own ``_perm``, which :func:`~rigidity.decompose` sets
+    and a game played in input order leaves None: the identity); bond
+    arrays are returned in the original order and cluster and region labels
+    are numbered by first appearance in it.
     ``release``: use the game's union-find as scratch space and free it and
     the element ids on its pebbles before the burn, its pebble graph, search
     arrays and bonds after it (a lower peak; for a game nobody else holds,
@@ -192,6 +194,8 @@ def burn_clusters(game, perm=None, *, release=False) -> Decomposition:
     """
     m = game._m
     n = game._n
+    if perm is None:
+        perm = game._perm
     ends = game._ends[:m]
     # overconstrained regions as labels in game order; a released game's
     # union-find is their scratch space and is freed before the burn, as are
@@ -201,15 +205,15 @@ def burn_clusters(game, perm=None, *, release=False) -> Decomposition:
     if release:
         game._release(("_uf", "_uf_flag", "_slot_elem"))
         slot_elem = np.empty(0, dtype=np.int32)
-    indptr, inc = C.incident_bonds_kernel(n, ends)
+    hi_ptr, lo_ptr, inc = C.incident_bonds_kernel(n, ends)
     status, ncl, bond_cluster, cl_ptr, cl_sites = C.rigid_clusters_kernel(
         ends, game._l, game._slot_site, slot_elem, game._k, game._is_pinned,
-        game._pinned, indptr, inc, game._stamp, game._queue, game._state, True,
+        game._pinned, hi_ptr, lo_ptr, inc, game._stamp, game._queue, game._state, True,
         region, K.stamp_reset(n, game._l),
     )
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"rigid-cluster burn failed with status {status} (a bug)")
-    del indptr, inc, ends, slot_elem  # freed before the results are built (lower peak)
+    del hi_ptr, lo_ptr, inc, ends, slot_elem  # freed before the results are built (lower peak)
     if release:
         game._release(("_slot_site", "_stamp", "_queue", "_ends"))
     if perm is not None:
@@ -217,7 +221,8 @@ def burn_clusters(game, perm=None, *, release=False) -> Decomposition:
     nreg, independent, over, region = C.bond_results_kernel(
         perm, game._independent[:m], region, nreg)
     if release:
-        game._release(("_independent",))
+        game._release(("_independent", "_perm"))
+    del perm  # (a released game's order is freed here, before the cluster lists)
     bond_cluster, cl_ptr, cl_sites, site_ptr, site_clusters = C.cluster_lists_kernel(
         bond_cluster, ncl, cl_ptr, cl_sites, n)
     return Decomposition(

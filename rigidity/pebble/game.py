@@ -131,6 +131,9 @@ class PebbleGame:
         #: free pebbles that belong to the fixed ground (never degrees of freedom)
         self._ground_pebbles = self._k * n_pin - n_virtual
         self._keys = np.zeros(0, dtype=np.int64)
+        #: input index of each bond played, when the bonds were played in an
+        #: order of their own (set by :func:`decompose`); None: input order
+        self._perm = None
         self._pending: set[int] = set()
 
     # ------------------------------------------------------------------ storage
@@ -490,5 +493,7 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     else:
         game._add_validated(ordered, adopt=True)
     del ordered  # held by the game, which frees it after the burn
+    game._perm = perm  # so is the order, freed after the per-bond results
+    del perm
     game._release(("_degree",))
-    return burn_clusters(game, perm, release=True)
+    return burn_clusters(game, release=True)
