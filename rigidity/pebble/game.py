@@ -488,10 +488,10 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
             perm = ordered = None
     game = PebbleGame(n, k=k, l=l, pinned=pin, triangularize=triangularize)
     _check_clusters_defined(game.k, game.l, game.pinned.shape[0])
-    if perm is None:
-        game._add_validated(ends)
-    else:
-        game._add_validated(ordered, adopt=True)
+    if perm is None:  # in input order: the game keeps an int32 copy
+        ordered = np.array(ends, dtype=np.int32)
+    del ends  # (a validated copy is freed here)
+    game._add_validated(ordered, adopt=True)
     del ordered  # held by the game, which frees it after the burn
     game._perm = perm  # so is the order, freed after the per-bond results
     del perm
