@@ -16,7 +16,9 @@ from ._game_kernels import (
     _first_free,
     _gather,
     _n_free,
+    _reverse_path,
     _reverse_stack,
+    _slot_site,
     _stamp_guard,
     _uf_find,
 )
@@ -112,19 +114,9 @@ def adjacency_kernel(n, ends):
 
 
 @jit(inline="always")
-def _test_site(x, a, b, rig, flop, rig_top, slot_site, slot_elem, k, mark, stamp,
-               queue, state, cl_sites, nsites, move):
-    """Is site ``x`` rigid with respect to the pair (a, b), whose l pebbles are
-    held?  Search the pebble graph from ``x`` for a free pebble (not on a or
-    b), depth-first as :func:`_find_pebble`.  Sites marked ``rig`` ..
-    ``rig_top`` in this burn are known to reach no free pebble (``rig_top =
-    rig`` but in the sweep, whose rigid sites have three marks), sites
-    marked ``flop`` are known to reach one.  On failure every site seen is
-    rigid and is appended to the cluster; on success the search path is
-    marked floppy.  Returns the new cluster length."""
-    if _n_free(slot_site, k, x) > 0:
-        mark[x] = flop
-        return nsites
+def _test_site_path(x, a, b, rig, flop, rig_top, slot_site, slot_elem, k, mark, stamp,
+                    queue, state, cl_sites, nsites, move):
+    """:func:`_test_site` without parent slots (as :func:`_find_pebble_path`)."""
     state[0] += 2
     cur = state[0]
     dis = cur - 1
@@ -181,6 +173,85 @@ def _test_site(x, a, b, rig, flop, rig_top, slot_site, slot_elem, k, mark, stamp
 
 
 @jit(inline="always")
+def _test_site_tree(x, a, b, rig, flop, rig_top, slot_site, slot_elem, k, mark, stamp, pslot,
+                    queue, state, cl_sites, nsites, move):
+    """:func:`_test_site` with parent slots (as :func:`_find_pebble_tree`)."""
+    state[0] += 2
+    cur = state[0]
+    stamp[x] = cur
+    queue[0] = x
+    tail = 1
+    off = queue.shape[0] >> 1
+    queue[off] = x
+    top = off + 1
+    found = -1
+    seen = 0
+    while top > off and found < 0:
+        top -= 1
+        u = queue[top]
+        seen += 1
+        base = u * k
+        for s in range(base, base + k):
+            w = slot_site[s]
+            if w < 0 or stamp[w] == cur:
+                continue
+            stamp[w] = cur
+            mw = mark[w]
+            if rig <= mw <= rig_top:
+                continue
+            pslot[w] = s
+            if mw == flop or (w != a and w != b and _n_free(slot_site, k, w) > 0):
+                found = w
+                break
+            queue[tail] = w
+            tail += 1
+            queue[top] = w
+            top += 1
+    state[5] += seen
+    if found >= 0:
+        y = found
+        while y != x:
+            mark[y] = flop
+            y = _slot_site(pslot[y], k)
+        mark[x] = flop
+        fs = _first_free(slot_site, k, found)
+        if move and fs >= 0:
+            # bring the pebble to x: it stays reachable from every site that
+            # reached it (marks stay valid) and sits next to the cluster
+            _reverse_path(x, found, fs, slot_site, slot_elem, k, pslot)
+        return nsites
+    for i in range(tail):
+        v = queue[i]
+        mark[v] = rig
+        cl_sites[nsites] = v
+        nsites += 1
+    return nsites
+
+
+@jit(inline="always")
+def _test_site(x, a, b, rig, flop, rig_top, slot_site, slot_elem, k, mark, stamp, pslot,
+               queue, state, cl_sites, nsites, move):
+    """Is site ``x`` rigid with respect to the pair (a, b), whose l pebbles are
+    held?  Search the pebble graph from ``x`` for a free pebble (not on a or
+    b), depth-first as :func:`_find_pebble` (with parent slots when
+    ``pslot`` is not empty).  Sites marked ``rig`` .. ``rig_top`` in this
+    burn are known to reach no free pebble (``rig_top = rig`` but in the
+    sweep, whose rigid sites have three marks), sites marked ``flop`` are
+    known to reach one.  On failure every site seen is rigid and is appended
+    to the cluster; on success the search path is marked floppy (and with
+    ``move`` the pebble found is brought to x).  Returns the new cluster
+    length."""
+    if _n_free(slot_site, k, x) > 0:
+        mark[x] = flop
+        return nsites
+    if pslot.shape[0] > 0:
+        return _test_site_tree(x, a, b, rig, flop, rig_top, slot_site, slot_elem, k, mark,
+                               stamp, pslot, queue, state, cl_sites, nsites, move)
+    return _test_site_path(x, a, b, rig, flop, rig_top, slot_site, slot_elem, k, mark, stamp,
+                           queue, state, cl_sites, nsites, move)
+
+
+@jit(inline="always")
 def _few_open(u, k, is_pinned, hi_ptr, lo_ptr, inc, bond_cluster):
     """Site ``u`` is not pinned and fewer than k of its bonds are in no
     cluster yet: it cannot be in a tight subgraph of three or more sites
@@ -198,7 +269,7 @@ def _few_open(u, k, is_pinned, hi_ptr, lo_ptr, inc, bond_cluster):
 
 @jit
 def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
-                          hi_ptr, lo_ptr, inc, stamp, queue, state, move, region,
+                          hi_ptr, lo_ptr, inc, stamp, pslot, queue, state, move, region,
                           stamp_reset):
     """Partition bonds into maximal rigid clusters by the pebble-game burn.
 
@@ -265,7 +336,7 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
                 ncl += 1
                 cl_ptr[ncl] = nsites
                 continue
-            fa, fb = _gather(a, b, need, slot_site, slot_elem, k, stamp, queue,
+            fa, fb = _gather(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue,
                              state)
             if fa + fb > l:
                 # a parallel copy would be independent: the bond is in no tight
@@ -309,13 +380,14 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
                         nsites += 1
                         continue
                     nsites = _test_site(x, a, b, rig, flop, rig, slot_site, slot_elem, k, mark,
-                                        stamp, queue, state, cl_sites, nsites, move)
+                                        stamp, pslot, queue, state, cl_sites, nsites, move)
                 if not ground_done and is_pinned[u]:
                     ground_done = True
                     g = pinned[0] if pinned[0] != u else pinned[1]
                     if mark[g] != rig and mark[g] != flop:
                         nsites = _test_site(g, a, b, rig, flop, rig, slot_site, slot_elem, k, mark,
-                                            stamp, queue, state, cl_sites, nsites, move)
+                                            stamp, pslot, queue, state, cl_sites, nsites,
+                                            move)
                     if mark[g] == rig:
                         for i in range(n_pin):
                             p = pinned[i]

@@ -20,12 +20,14 @@ State of a game on ``n`` sites (all arrays owned by :class:`~rigidity.PebbleGame
     pebble searches, sites in failed-search regions, sites visited by
     cluster-burn tests]`` (the last three are work counters).
 
-Work arrays: ``stamp`` of length ``n``, ``queue`` of length ``2n``: a
-search lists the sites it sees in ``queue[:n]`` and keeps its depth-first
-path (the slots through which its sites were entered) in ``queue[n:]``.
-"Seen" is a stamp of the search's own (a pebble search takes two: discovered,
-entered), so nothing is cleared between searches; int32 stamps are reset
-before a bond once their counter reaches :data:`STAMP_RESET`.
+Work arrays: ``stamp`` and ``pslot`` of length ``n``, ``queue`` of length
+``2n``: a search lists the sites it sees in ``queue[:n]`` and keeps its
+depth-first stack in ``queue[n:]``; ``pslot`` holds the slot that reached
+each site (an empty ``pslot``, as the sweep passes, selects the searches
+that keep only their path on the stack, see :func:`_find_pebble`).  "Seen"
+is a stamp of the search's own (a pebble search takes two), so nothing is
+cleared between searches; int32 stamps are reset before a bond once their
+counter reaches :data:`STAMP_RESET`.
 
 Searches are depth-first: on diluted lattices they reach a free pebble in
 fewer visits than breadth-first ones (docs/pebble_speed.md), and a failed
@@ -147,11 +149,9 @@ def _descend(u, s, slot_site, k, stamp, cur, queue, off, top):
 
 
 @jit(inline="always")
-def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, queue, state):
-    """Depth-first search from ``root`` for a free pebble on a site other
-    than ``a`` and ``b``; if one is found, reverse the path so the pebble
-    moves to ``root``.  Returns 0 on success, else the number of sites seen
-    (stamped ``state[0] - 1`` or ``state[0]``, listed in ``queue``).
+def _find_pebble_path(root, a, b, slot_site, slot_elem, k, stamp, queue, state):
+    """:func:`_find_pebble` without parent slots: the sites seen are
+    stamped ``state[0] - 1`` or ``state[0]``.
 
     A site entered looks at all its out-neighbours for a free pebble before
     the search goes on from its last new one (:func:`_descend`); the stack
@@ -190,7 +190,88 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, queue, state):
 
 
 @jit(inline="always")
-def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, queue, state):
+def _reverse_path(root, w, fs, slot_site, slot_elem, k, pslot):
+    """Move the free pebble in slot ``fs`` of site ``w`` to ``root`` along the
+    search tree, reversing every edge of the path: ``pslot[x]`` is the slot
+    of the edge that reached ``x`` (its site is the parent).  An empty
+    ``slot_elem`` is not updated."""
+    elem = slot_elem.shape[0] > 0
+    x = w
+    xs = fs
+    while x != root:
+        ps = pslot[x]
+        p = _slot_site(ps, k)
+        slot_site[xs] = p
+        if elem:
+            slot_elem[xs] = slot_elem[ps]
+        x = p
+        xs = ps
+    slot_site[xs] = -1
+    if elem:
+        slot_elem[xs] = -1
+
+
+@jit(inline="always")
+def _find_pebble_tree(root, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state):
+    """:func:`_find_pebble` with parent slots: a site expanded looks at all
+    its out-neighbours, which are pushed on the stack (``queue[n:]``), and
+    the search goes on from the last one pushed; the slot that reached each
+    site is kept in ``pslot``.  The sites seen are stamped ``state[0]``."""
+    state[0] += 2
+    cur = state[0]
+    stamp[root] = cur
+    queue[0] = root
+    tail = 1
+    off = queue.shape[0] >> 1
+    queue[off] = root
+    top = off + 1
+    seen = 0
+    while top > off:
+        top -= 1
+        u = queue[top]
+        seen += 1
+        base = u * k
+        for s in range(base, base + k):
+            w = slot_site[s]
+            if w < 0 or stamp[w] == cur:
+                continue
+            stamp[w] = cur
+            pslot[w] = s
+            if w != a and w != b:
+                fs = _first_free(slot_site, k, w)
+                if fs >= 0:
+                    _reverse_path(root, w, fs, slot_site, slot_elem, k, pslot)
+                    state[3] += seen
+                    return 0
+            queue[tail] = w
+            tail += 1
+            queue[top] = w
+            top += 1
+    state[3] += seen
+    return tail
+
+
+@jit(inline="always")
+def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state):
+    """Depth-first search from ``root`` for a free pebble on a site other
+    than ``a`` and ``b``; if one is found, reverse the path so the pebble
+    moves to ``root``.  Returns 0 on success, else the number of sites seen
+    (stamped ``state[0] - 1`` or ``state[0]``, listed in ``queue``).  Takes
+    two stamps.
+
+    With a parent-slot array ``pslot`` (length n: the game's and the burn's
+    searches) the search pushes every new out-neighbour of a site
+    (:func:`_find_pebble_tree`); with an empty one (the sweep's, which
+    saves its 4 bytes per site) it keeps only its path on the stack
+    (:func:`_find_pebble_path`), at the cost of about 12 % more visits on a
+    diluted lattice near p = 0.66 (docs/pebble_speed.md)."""
+    if pslot.shape[0] > 0:
+        return _find_pebble_tree(root, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state)
+    return _find_pebble_path(root, a, b, slot_site, slot_elem, k, stamp, queue, state)
+
+
+@jit(inline="always")
+def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue, state):
     """Gather free pebbles on ``a`` (up to k) then ``b`` until ``need`` are on
     the pair or no more can be found.
 
@@ -203,14 +284,14 @@ def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, queue, state):
     fb = _n_free(slot_site, k, b)
     r = -1
     while fa < k and fa + fb < need:
-        t = _find_pebble(a, a, b, slot_site, slot_elem, k, stamp, queue, state)
+        t = _find_pebble(a, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state)
         if t == 0:
             fa += 1
         else:
             r = t
             break
     while fb < k and fa + fb < need:
-        t = _find_pebble(b, a, b, slot_site, slot_elem, k, stamp, queue, state)
+        t = _find_pebble(b, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state)
         if t == 0:
             fb += 1
             r = -1
@@ -223,10 +304,10 @@ def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, queue, state):
 
 
 @jit(inline="always")
-def _gather(a, b, need, slot_site, slot_elem, k, stamp, queue, state):
+def _gather(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue, state):
     """Gather free pebbles on ``a`` (up to k) then ``b`` until ``need`` are on
     the pair or no more can be found.  Returns (pebbles on a, pebbles on b)."""
-    fa, fb, _ = _gather_region(a, b, need, slot_site, slot_elem, k, stamp, queue, state)
+    fa, fb, _ = _gather_region(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue, state)
     return fa, fb
 
 
@@ -383,6 +464,7 @@ def _add_one(
     uf_flag,
     tri_min,
     stamp,
+    pslot,
     queue,
     state,
 ):
@@ -395,7 +477,7 @@ def _add_one(
     has at least ``tri_min`` sites.
     """
     fa, fb, r = _gather_region(
-        a, b, l + 1, slot_site, slot_elem, k, stamp, queue, state
+        a, b, l + 1, slot_site, slot_elem, k, stamp, pslot, queue, state
     )
     if fa + fb >= l + 1:
         if fa > 0:
@@ -445,6 +527,7 @@ def add_bonds_kernel(
     uf_flag,
     tri_min,
     stamp,
+    pslot,
     queue,
     state,
     independent,
@@ -503,6 +586,7 @@ def add_bonds_kernel(
             uf_flag,
             tri_min,
             stamp,
+            pslot,
             queue,
             state,
         )
@@ -524,6 +608,7 @@ def init_ground_kernel(
     uf,
     uf_flag,
     stamp,
+    pslot,
     queue,
     state,
     stamp_reset,
@@ -578,6 +663,7 @@ def init_ground_kernel(
                     uf_flag,
                     0,
                     stamp,
+                    pslot,
                     queue,
                     state,
                 ):

@@ -100,7 +100,7 @@ def _union_count(uf, x, y):
 
 
 @jit(inline="always")
-def _play(a, b, knew, slot_site, slot_elem, is_pinned, uf, stamp, queue, state):
+def _play(a, b, knew, slot_site, slot_elem, is_pinned, uf, stamp, pslot, queue, state):
     """The 4-pebble test of bond (a, b), as ``_game_kernels._add_one`` with
     k, l = 2, 3, also counting the bonds that become overconstrained.
     Returns (independent, gain).
@@ -110,7 +110,7 @@ def _play(a, b, knew, slot_site, slot_elem, is_pinned, uf, stamp, queue, state):
     (the closure of {a, b}) merge, the bond is counted in the merged class,
     which is flagged, and the block that triangularizes the region takes the
     id of one of its elements."""
-    fa, fb, r = _gather_region(a, b, 4, slot_site, slot_elem, 2, stamp, queue, state)
+    fa, fb, r = _gather_region(a, b, 4, slot_site, slot_elem, 2, stamp, pslot, queue, state)
     if fa + fb >= 4:
         s = _first_free(slot_site, 2, a)
         slot_site[s] = b
@@ -252,6 +252,8 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
     slot_site = slots[:, 0]
     slot_elem = slots[:, 1]
     stamp = np.zeros(max(n, 1), dtype=np.int32)  # see _game_kernels.stamp_reset
+    # no parent slots: the searches keep their path only (4 bytes per site less)
+    no_pslot = np.empty(0, dtype=np.int32)
     queue = np.zeros(2 * max(n, 1), dtype=np.int32)  # visited list, then the search stack
     is_pinned = np.zeros(n, dtype=np.bool_)
     uf = np.empty(nk_max, dtype=np.int32)  # set as bonds arrive
@@ -288,7 +290,7 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
         a = ends[i, 0]
         b = ends[i, 1]
         ok, gain = _play(
-            a, b, nk, slot_site, slot_elem, is_pinned, uf, stamp, queue, state
+            a, b, nk, slot_site, slot_elem, is_pinned, uf, stamp, no_pslot, queue, state
         )
         if gain < 0:
             return 4
@@ -365,7 +367,7 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
                             # (queue as the list of visited sites: a no-op copy)
                             _test_site(
                                 x, a, b, rig, flop, scanned, slot_site, slot_elem, 2, mark,
-                                stamp, queue, state, queue, 0, True,
+                                stamp, no_pslot, queue, state, queue, 0, True,
                             )
                         if mark[x] == flop:
                             if pK != -1:

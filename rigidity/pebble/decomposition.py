@@ -208,14 +208,14 @@ def burn_clusters(game, perm=None, *, release=False) -> Decomposition:
     hi_ptr, lo_ptr, inc = C.incident_bonds_kernel(n, ends)
     status, ncl, bond_cluster, cl_ptr, cl_sites = C.rigid_clusters_kernel(
         ends, game._l, game._slot_site, slot_elem, game._k, game._is_pinned,
-        game._pinned, hi_ptr, lo_ptr, inc, game._stamp, game._queue, game._state, True,
+        game._pinned, hi_ptr, lo_ptr, inc, game._stamp, game._pslot, game._queue, game._state, True,
         region, K.stamp_reset(n, game._l),
     )
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"rigid-cluster burn failed with status {status} (a bug)")
     del hi_ptr, lo_ptr, inc, ends, slot_elem  # freed before the results are built (lower peak)
     if release:
-        game._release(("_slot_site", "_stamp", "_queue", "_ends"))
+        game._release(("_slot_site", "_stamp", "_pslot", "_queue", "_ends"))
     if perm is not None:
         bond_cluster = C.scatter_kernel(perm, bond_cluster)
     nreg, independent, over, region = C.bond_results_kernel(

@@ -110,6 +110,7 @@ class PebbleGame:
         self._is_pinned = np.zeros(n, dtype=np.bool_)
         self._is_pinned[self._pinned] = True
         self._stamp = np.zeros(max(n, 1), dtype=np.int32)  # see K.stamp_reset
+        self._pslot = np.zeros(max(n, 1), dtype=np.int32)  # parent slots of a search
         self._queue = np.zeros(2 * max(n, 1), dtype=np.int32)
         self._degree = np.zeros(max(n, 1), dtype=np.int32)  # bonds of each site so far
         self._state = np.array([0, 0, n * k, 0, 0, 0], dtype=np.int64)
@@ -124,7 +125,7 @@ class PebbleGame:
                 K.init_ground_kernel(
                     self._pinned, self._slot_site, self._slot_elem, self._k, self._l,
                     self._is_pinned, self._star_ok, self._uf, self._uf_flag, self._stamp,
-                    self._queue, self._state, K.stamp_reset(n, self._l),
+                    self._pslot, self._queue, self._state, K.stamp_reset(n, self._l),
                 )
             )
         self._n_virtual = n_virtual
@@ -243,7 +244,7 @@ class PebbleGame:
         K.add_bonds_kernel(
             ends, first, self._slot_site, self._slot_elem, self._k, self._l,
             self._is_pinned, self._uf, self._uf_flag, self._tri_min, self._stamp,
-            self._queue, self._state, self._independent,
+            self._pslot, self._queue, self._state, self._independent,
             self._degree, K.stamp_reset(self._n, self._l),
         )
         self._m += b
