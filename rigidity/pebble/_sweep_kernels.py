@@ -9,8 +9,11 @@ every site of a rigid cluster is an end of one of its independent bonds (the
 independent bonds of a rigid cluster span it: a circuit is rigid, so a
 redundant bond depends on bonds of its own cluster only).  A redundant bond
 is only counted.  Arrays read together for one bond, site or cluster share a
-row.  Memory: about 80 bytes per site on a lattice (2 n independent bonds,
-16 bytes each), nothing per input bond beyond the caller's ``ends``.
+row.  Memory: about 80 bytes per site on a lattice (2 n independent bonds at
+20 bytes each, with their element classes; the pebbles 16, a search stamp,
+the mark and the site list's head 12, the search lists), nothing per input
+bond beyond the caller's ``ends``; the searches keep no parent slots (their
+path only, see ``_game_kernels._find_pebble``).
 
 Elements
     The game's element ids are independent-bond numbers ``k``: bond ``k``

@@ -426,7 +426,9 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     the graph: generic rigidity, independent of coordinates, no tolerance.
     Overconstrained regions come from the fundamental circuits found by the
     failed searches, merged by union-find.  Time is near-linear in practice
-    (about a second for 10^6 sites, see ``benchmarks/``); memory O(n + m).
+    (about a second for 10^6 sites, see ``benchmarks/``); memory O(n + m):
+    int32 work arrays, one call's peak about 45-55 bytes per bond on a
+    diluted triangular lattice (docs/pebble_speed.md), the result included.
 
     A bond that crosses a periodic side is an ordinary edge of the graph: the
     network is counted as a finite framework unless ``torus=True``, so a

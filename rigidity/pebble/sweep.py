@@ -212,7 +212,7 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
     Integer-exact, generic rigidity, no tolerance.  Cost: the game plus, per
     independent bond, pebble tests on the clusters around its ends and
     small-into-large merging.  Memory: int32 work arrays for the sites and
-    the independent bonds only (at most ``2 n``), about 95 bytes per site on
+    the independent bonds only (at most ``2 n``), about 80 bytes per site on
     a lattice; an ``(n_sites, bonds)`` pair with C-contiguous int32 bonds is
     read in place (no copy; build them with
     ``triangular_lattice_bonds(..., dtype=np.int32)`` and shuffle in place),
