@@ -20,6 +20,7 @@ from ._game_kernels import (
     _reverse_stack,
     _slot_site,
     _stamp_guard,
+    _start_search,
     _uf_find,
 )
 
@@ -114,16 +115,24 @@ def adjacency_kernel(n, ends):
 
 
 @jit(inline="always")
+def _append_rigid(queue, tail, mark, rig, cl_sites, nsites):
+    """A failed test: the ``tail`` sites it saw (``queue[:tail]``) are rigid;
+    mark them and append them to the cluster.  Returns the new length."""
+    for i in range(tail):
+        v = queue[i]
+        mark[v] = rig
+        cl_sites[nsites] = v
+        nsites += 1
+    return nsites
+
+
+@jit(inline="always")
 def _test_site_path(x, a, b, rig, flop, rig_top, slot_site, slot_elem, k, mark, stamp,
                     queue, state, cl_sites, nsites, move):
     """:func:`_test_site` without parent slots (as :func:`_find_pebble_path`)."""
-    state[0] += 2
-    cur = state[0]
+    cur, off = _start_search(x, stamp, queue, state)
     dis = cur - 1
-    stamp[x] = cur
-    queue[0] = x
     tail = 1
-    off = queue.shape[0] >> 1
     top = off
     u = x
     found = -1
@@ -164,24 +173,15 @@ def _test_site_path(x, a, b, rig, flop, rig_top, slot_site, slot_elem, k, mark, 
             # reached it (marks stay valid) and sits next to the cluster
             _reverse_stack(fs, last, slot_site, slot_elem, k, queue, off, top)
         return nsites
-    for i in range(tail):
-        v = queue[i]
-        mark[v] = rig
-        cl_sites[nsites] = v
-        nsites += 1
-    return nsites
+    return _append_rigid(queue, tail, mark, rig, cl_sites, nsites)
 
 
 @jit(inline="always")
 def _test_site_tree(x, a, b, rig, flop, rig_top, slot_site, slot_elem, k, mark, stamp, pslot,
                     queue, state, cl_sites, nsites, move):
     """:func:`_test_site` with parent slots (as :func:`_find_pebble_tree`)."""
-    state[0] += 2
-    cur = state[0]
-    stamp[x] = cur
-    queue[0] = x
+    cur, off = _start_search(x, stamp, queue, state)
     tail = 1
-    off = queue.shape[0] >> 1
     queue[off] = x
     top = off + 1
     found = -1
@@ -220,12 +220,7 @@ def _test_site_tree(x, a, b, rig, flop, rig_top, slot_site, slot_elem, k, mark, 
             # reached it (marks stay valid) and sits next to the cluster
             _reverse_path(x, found, fs, slot_site, slot_elem, k, pslot)
         return nsites
-    for i in range(tail):
-        v = queue[i]
-        mark[v] = rig
-        cl_sites[nsites] = v
-        nsites += 1
-    return nsites
+    return _append_rigid(queue, tail, mark, rig, cl_sites, nsites)
 
 
 @jit(inline="always")

@@ -149,6 +149,18 @@ def _descend(u, s, slot_site, k, stamp, cur, queue, off, top):
 
 
 @jit(inline="always")
+def _start_search(root, stamp, queue, state):
+    """Begin a search from ``root``: two new stamps, ``root`` stamped with the
+    second (``cur``) and first in the list of sites seen.  Returns ``(cur,
+    off)``, ``off`` where the stack starts in ``queue``."""
+    state[0] += 2
+    cur = state[0]
+    stamp[root] = cur
+    queue[0] = root
+    return cur, queue.shape[0] >> 1
+
+
+@jit(inline="always")
 def _find_pebble_path(root, a, b, slot_site, slot_elem, k, stamp, queue, state):
     """:func:`_find_pebble` without parent slots: the sites seen are
     stamped ``state[0] - 1`` or ``state[0]``.
@@ -157,13 +169,9 @@ def _find_pebble_path(root, a, b, slot_site, slot_elem, k, stamp, queue, state):
     the search goes on from its last new one (:func:`_descend`); the stack
     is the path, so no parent is stored.  Takes two stamps (discovered,
     entered)."""
-    state[0] += 2
-    cur = state[0]
+    cur, off = _start_search(root, stamp, queue, state)
     dis = cur - 1
-    stamp[root] = cur
-    queue[0] = root
     tail = 1
-    off = queue.shape[0] >> 1
     top = off
     u = root
     seen = 1
@@ -217,12 +225,8 @@ def _find_pebble_tree(root, a, b, slot_site, slot_elem, k, stamp, pslot, queue, 
     its out-neighbours, which are pushed on the stack (``queue[n:]``), and
     the search goes on from the last one pushed; the slot that reached each
     site is kept in ``pslot``.  The sites seen are stamped ``state[0]``."""
-    state[0] += 2
-    cur = state[0]
-    stamp[root] = cur
-    queue[0] = root
+    cur, off = _start_search(root, stamp, queue, state)
     tail = 1
-    off = queue.shape[0] >> 1
     queue[off] = root
     top = off + 1
     seen = 0
