@@ -20,10 +20,14 @@ State of a game on ``n`` sites (all arrays owned by :class:`~rigidity.PebbleGame
     pebble searches, sites in failed-search regions, sites visited by
     cluster-burn tests]`` (the last three are work counters).
 
-Work arrays ``stamp``, ``par``, ``pslot`` have length ``n``, ``queue`` length
-``2n``: a search lists the sites it visits in ``queue[:n]`` and keeps its
-depth-first stack in ``queue[n:]``.  "Visited" is ``stamp[v] == counter`` so
-nothing is cleared between searches.
+Work arrays: ``stamp`` and ``pslot`` of length ``n``, ``queue`` of length
+``2n``: a search lists the sites it sees in ``queue[:n]`` and keeps its
+depth-first stack in ``queue[n:]``; ``pslot`` holds the slot that reached
+each site (an empty ``pslot``, as the sweep passes, selects the searches
+that keep only their path on the stack, see :func:`_find_pebble`).  "Seen"
+is a stamp of the search's own (a pebble search takes two), so nothing is
+cleared between searches; int32 stamps are reset before a bond once their
+counter reaches :data:`STAMP_RESET`.
 
 Searches are depth-first: on diluted lattices they reach a free pebble in
 fewer visits than breadth-first ones (docs/pebble_speed.md), and a failed
@@ -42,6 +46,21 @@ from __future__ import annotations
 from rigidity.jit import jit
 
 GROUND = -2
+#: search stamps are int32: before a bond (a burn: before a seed), a stamp
+#: counter this high is reset (:func:`stamp_reset` lowers it for very large
+#: networks); tests set small values
+STAMP_RESET = 2**30
+
+
+def stamp_reset(n, l):  # noqa: E741
+    """The stamp counter's reset threshold for ``n`` sites and a (k, l)
+    game: :data:`STAMP_RESET`, lowered so that what one bond (or one seed of
+    a burn, or one bond of the sweep) takes cannot pass 2**31 - 1: at most
+    two stamps per pebble test or search (one test per site), one per
+    site-listing search of the sweep (at most one per site) and 2 l + 8 more,
+    i.e. fewer than 4 n + 4 l + 64.  Passed to the kernels as
+    ``stamp_reset``."""
+    return min(STAMP_RESET, 2**31 - 1 - 4 * n - 4 * l - 64)
 
 
 @jit(inline="always")
@@ -64,34 +83,150 @@ def _n_free(slot_site, k, v):
 
 
 @jit(inline="always")
-def _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot):
-    """Move the free pebble in slot ``fs`` of site ``w`` to ``root`` along the
-    search tree (``par``, ``pslot``), reversing every edge of the path."""
-    x = w
-    xs = fs
-    while x != root:
-        p = par[x]
-        ps = pslot[x]
-        slot_site[xs] = p
-        slot_elem[xs] = slot_elem[ps]
-        x = p
-        xs = ps
-    slot_site[xs] = -1
-    slot_elem[xs] = -1
+def _stamp_guard(stamp, state, stamp_reset):
+    """Clear the search stamps once their counter ``state[0]`` has reached
+    ``stamp_reset`` (see :data:`STAMP_RESET`)."""
+    if state[0] >= stamp_reset:
+        stamp[:] = 0
+        state[0] = 0
 
 
 @jit(inline="always")
-def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
-    """Depth-first search from ``root`` for a free pebble on a site other
-    than ``a`` and ``b``; if one is found, reverse the path so the pebble
-    moves to ``root``.  Returns 0 on success, else the number of sites seen
-    (all stamped ``state[0]``, listed in ``queue``)."""
-    state[0] += 1
+def _slot_site(s, k):
+    """The site of slot ``s`` (``s // k``; a shift for k = 2)."""
+    return s >> 1 if k == 2 else s // k
+
+
+@jit(inline="always")
+def _reverse_stack(fs, last, slot_site, slot_elem, k, queue, off, top):
+    """Move the free pebble in slot ``fs`` to the root of a depth-first
+    search, reversing every edge of its path: ``queue[off:top]`` holds the
+    slots through which the sites of the path were entered (from the root's
+    down), ``last`` the slot that reached the pebble's site.  An empty
+    ``slot_elem`` is not updated (a burn that no longer needs the
+    elements)."""
+    elem = slot_elem.shape[0] > 0
+    xs = fs
+    ps = last
+    j = top
+    while True:
+        slot_site[xs] = _slot_site(ps, k)
+        if elem:
+            slot_elem[xs] = slot_elem[ps]
+        xs = ps
+        if j == off:
+            break
+        j -= 1
+        ps = queue[j]
+    slot_site[xs] = -1
+    if elem:
+        slot_elem[xs] = -1
+
+
+@jit(inline="always")
+def _descend(u, s, slot_site, k, stamp, cur, queue, off, top):
+    """The next site a depth-first search enters: the site of the last slot
+    below ``s`` of site ``u`` (``s = u k + k``: any of its slots), else below
+    the slots on the stack, that was discovered (stamp ``cur - 1``) and not
+    entered.  It is stamped ``cur`` and its slot pushed on the stack
+    (``queue[off:top]``, the path from the root).  Returns ``(site, top)``,
+    site -1 once the search has entered every site it discovered."""
+    dis = cur - 1
+    while True:
+        lo = u * k
+        while s > lo:
+            s -= 1
+            w = slot_site[s]
+            if w >= 0 and stamp[w] == dis:
+                stamp[w] = cur
+                queue[top] = s
+                return w, top + 1
+        if top == off:
+            return -1, top
+        top -= 1
+        s = queue[top]
+        u = _slot_site(s, k)
+
+
+@jit(inline="always")
+def _start_search(root, stamp, queue, state):
+    """Begin a search from ``root``: two new stamps, ``root`` stamped with the
+    second (``cur``) and first in the list of sites seen.  Returns ``(cur,
+    off)``, ``off`` where the stack starts in ``queue``."""
+    state[0] += 2
     cur = state[0]
     stamp[root] = cur
     queue[0] = root
+    return cur, queue.shape[0] >> 1
+
+
+@jit(inline="always")
+def _find_pebble_path(root, a, b, slot_site, slot_elem, k, stamp, queue, state):
+    """:func:`_find_pebble` without parent slots: the sites seen are
+    stamped ``state[0] - 1`` or ``state[0]``.
+
+    A site entered looks at all its out-neighbours for a free pebble before
+    the search goes on from its last new one (:func:`_descend`); the stack
+    is the path, so no parent is stored.  Takes two stamps (discovered,
+    entered)."""
+    cur, off = _start_search(root, stamp, queue, state)
+    dis = cur - 1
     tail = 1
-    off = queue.shape[0] >> 1
+    top = off
+    u = root
+    seen = 1
+    while True:
+        base = u * k
+        for s in range(base, base + k):
+            w = slot_site[s]
+            if w < 0 or stamp[w] >= dis:
+                continue
+            stamp[w] = dis
+            if w != a and w != b:
+                fs = _first_free(slot_site, k, w)
+                if fs >= 0:
+                    _reverse_stack(fs, s, slot_site, slot_elem, k, queue, off, top)
+                    state[3] += seen
+                    return 0
+            queue[tail] = w
+            tail += 1
+        u, top = _descend(u, base + k, slot_site, k, stamp, cur, queue, off, top)
+        if u < 0:
+            state[3] += seen
+            return tail
+        seen += 1
+
+
+@jit(inline="always")
+def _reverse_path(root, w, fs, slot_site, slot_elem, k, pslot):
+    """Move the free pebble in slot ``fs`` of site ``w`` to ``root`` along the
+    search tree, reversing every edge of the path: ``pslot[x]`` is the slot
+    of the edge that reached ``x`` (its site is the parent).  An empty
+    ``slot_elem`` is not updated."""
+    elem = slot_elem.shape[0] > 0
+    x = w
+    xs = fs
+    while x != root:
+        ps = pslot[x]
+        p = _slot_site(ps, k)
+        slot_site[xs] = p
+        if elem:
+            slot_elem[xs] = slot_elem[ps]
+        x = p
+        xs = ps
+    slot_site[xs] = -1
+    if elem:
+        slot_elem[xs] = -1
+
+
+@jit(inline="always")
+def _find_pebble_tree(root, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state):
+    """:func:`_find_pebble` with parent slots: a site expanded looks at all
+    its out-neighbours, which are pushed on the stack (``queue[n:]``), and
+    the search goes on from the last one pushed; the slot that reached each
+    site is kept in ``pslot``.  The sites seen are stamped ``state[0]``."""
+    cur, off = _start_search(root, stamp, queue, state)
+    tail = 1
     queue[off] = root
     top = off + 1
     seen = 0
@@ -105,12 +240,11 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, 
             if w < 0 or stamp[w] == cur:
                 continue
             stamp[w] = cur
-            par[w] = u
             pslot[w] = s
             if w != a and w != b:
                 fs = _first_free(slot_site, k, w)
                 if fs >= 0:
-                    _reverse_path(root, w, fs, slot_site, slot_elem, par, pslot)
+                    _reverse_path(root, w, fs, slot_site, slot_elem, k, pslot)
                     state[3] += seen
                     return 0
             queue[tail] = w
@@ -122,7 +256,26 @@ def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, 
 
 
 @jit(inline="always")
-def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
+def _find_pebble(root, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state):
+    """Depth-first search from ``root`` for a free pebble on a site other
+    than ``a`` and ``b``; if one is found, reverse the path so the pebble
+    moves to ``root``.  Returns 0 on success, else the number of sites seen
+    (stamped ``state[0] - 1`` or ``state[0]``, listed in ``queue``).  Takes
+    two stamps.
+
+    With a parent-slot array ``pslot`` (length n: the game's and the burn's
+    searches) the search pushes every new out-neighbour of a site
+    (:func:`_find_pebble_tree`); with an empty one (the sweep's, which
+    saves its 4 bytes per site) it keeps only its path on the stack
+    (:func:`_find_pebble_path`), at the cost of about 12 % more visits on a
+    diluted lattice near p = 0.66 (docs/pebble_speed.md)."""
+    if pslot.shape[0] > 0:
+        return _find_pebble_tree(root, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state)
+    return _find_pebble_path(root, a, b, slot_site, slot_elem, k, stamp, queue, state)
+
+
+@jit(inline="always")
+def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue, state):
     """Gather free pebbles on ``a`` (up to k) then ``b`` until ``need`` are on
     the pair or no more can be found.
 
@@ -135,30 +288,30 @@ def _gather_region(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue
     fb = _n_free(slot_site, k, b)
     r = -1
     while fa < k and fa + fb < need:
-        t = _find_pebble(a, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state)
+        t = _find_pebble(a, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state)
         if t == 0:
             fa += 1
         else:
             r = t
             break
     while fb < k and fa + fb < need:
-        t = _find_pebble(b, a, b, slot_site, slot_elem, k, stamp, par, pslot, queue, state)
+        t = _find_pebble(b, a, b, slot_site, slot_elem, k, stamp, pslot, queue, state)
         if t == 0:
             fb += 1
             r = -1
         else:
             r = t
             break
-    if r > 0 and (stamp[a] != state[0] or stamp[b] != state[0]):
+    if r > 0 and (stamp[a] < state[0] - 1 or stamp[b] < state[0] - 1):
         r = -1
     return fa, fb, r
 
 
 @jit(inline="always")
-def _gather(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue, state):
+def _gather(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue, state):
     """Gather free pebbles on ``a`` (up to k) then ``b`` until ``need`` are on
     the pair or no more can be found.  Returns (pebbles on a, pebbles on b)."""
-    fa, fb, _ = _gather_region(a, b, need, slot_site, slot_elem, k, stamp, par, pslot, queue, state)
+    fa, fb, _ = _gather_region(a, b, need, slot_site, slot_elem, k, stamp, pslot, queue, state)
     return fa, fb
 
 
@@ -315,7 +468,6 @@ def _add_one(
     uf_flag,
     tri_min,
     stamp,
-    par,
     pslot,
     queue,
     state,
@@ -329,7 +481,7 @@ def _add_one(
     has at least ``tri_min`` sites.
     """
     fa, fb, r = _gather_region(
-        a, b, l + 1, slot_site, slot_elem, k, stamp, par, pslot, queue, state
+        a, b, l + 1, slot_site, slot_elem, k, stamp, pslot, queue, state
     )
     if fa + fb >= l + 1:
         if fa > 0:
@@ -379,12 +531,12 @@ def add_bonds_kernel(
     uf_flag,
     tri_min,
     stamp,
-    par,
     pslot,
     queue,
     state,
     independent,
     degree,
+    stamp_reset,
 ):
     """Add the bonds ``ends`` (shape (m, 2)) with ids ``first_bond + i``;
     write ``independent[first_bond + i]``.  Returns the number accepted.
@@ -398,6 +550,7 @@ def add_bonds_kernel(
     """
     acc = 0
     for i in range(ends.shape[0]):
+        _stamp_guard(stamp, state, stamp_reset)
         bid = first_bond + i
         el = 2 * bid
         uf[el] = el
@@ -437,7 +590,6 @@ def add_bonds_kernel(
             uf_flag,
             tri_min,
             stamp,
-            par,
             pslot,
             queue,
             state,
@@ -460,10 +612,10 @@ def init_ground_kernel(
     uf,
     uf_flag,
     stamp,
-    par,
     pslot,
     queue,
     state,
+    stamp_reset,
 ):
     """Join the pinned sites into one rigid ground with virtual GROUND edges.
 
@@ -501,6 +653,7 @@ def init_ground_kernel(
         acc = 0
         for _ in range(k):
             for j in range(i):
+                _stamp_guard(stamp, state, stamp_reset)
                 if _add_one(
                     pinned[i],
                     pinned[j],
@@ -514,7 +667,6 @@ def init_ground_kernel(
                     uf_flag,
                     0,
                     stamp,
-                    par,
                     pslot,
                     queue,
                     state,

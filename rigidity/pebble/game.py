@@ -109,9 +109,8 @@ class PebbleGame:
         self._slot_elem = np.full(n * k, -1, dtype=np.int32)
         self._is_pinned = np.zeros(n, dtype=np.bool_)
         self._is_pinned[self._pinned] = True
-        self._stamp = np.zeros(max(n, 1), dtype=np.int64)
-        self._par = np.zeros(max(n, 1), dtype=np.int32)
-        self._pslot = np.zeros(max(n, 1), dtype=np.int32)
+        self._stamp = np.zeros(max(n, 1), dtype=np.int32)  # see K.stamp_reset
+        self._pslot = np.zeros(max(n, 1), dtype=np.int32)  # parent slots of a search
         self._queue = np.zeros(2 * max(n, 1), dtype=np.int32)
         self._degree = np.zeros(max(n, 1), dtype=np.int32)  # bonds of each site so far
         self._state = np.array([0, 0, n * k, 0, 0, 0], dtype=np.int64)
@@ -126,13 +125,16 @@ class PebbleGame:
                 K.init_ground_kernel(
                     self._pinned, self._slot_site, self._slot_elem, self._k, self._l,
                     self._is_pinned, self._star_ok, self._uf, self._uf_flag, self._stamp,
-                    self._par, self._pslot, self._queue, self._state,
+                    self._pslot, self._queue, self._state, K.stamp_reset(n, self._l),
                 )
             )
         self._n_virtual = n_virtual
         #: free pebbles that belong to the fixed ground (never degrees of freedom)
         self._ground_pebbles = self._k * n_pin - n_virtual
         self._keys = np.zeros(0, dtype=np.int64)
+        #: input index of each bond played, when the bonds were played in an
+        #: order of their own (set by :func:`decompose`); None: input order
+        self._perm = None
         self._pending: set[int] = set()
 
     # ------------------------------------------------------------------ storage
@@ -242,8 +244,8 @@ class PebbleGame:
         K.add_bonds_kernel(
             ends, first, self._slot_site, self._slot_elem, self._k, self._l,
             self._is_pinned, self._uf, self._uf_flag, self._tri_min, self._stamp,
-            self._par, self._pslot, self._queue, self._state, self._independent,
-            self._degree,
+            self._pslot, self._queue, self._state, self._independent,
+            self._degree, K.stamp_reset(self._n, self._l),
         )
         self._m += b
         return self._independent[first : first + b].copy()
@@ -424,7 +426,9 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
     the graph: generic rigidity, independent of coordinates, no tolerance.
     Overconstrained regions come from the fundamental circuits found by the
     failed searches, merged by union-find.  Time is near-linear in practice
-    (about a second for 10^6 sites, see ``benchmarks/``); memory O(n + m).
+    (about a second for 10^6 sites, see ``benchmarks/``); memory O(n + m):
+    int32 work arrays, one call's peak about 45-55 bytes per bond on a
+    diluted triangular lattice (docs/pebble_speed.md), the result included.
 
     A bond that crosses a periodic side is an ordinary edge of the graph: the
     network is counted as a finite framework unless ``torus=True``, so a
@@ -475,21 +479,24 @@ def decompose(network, k=2, l=3, *, pinned=None, order="auto",
             "decompose needs a rigidity.Network or an (n_sites, bonds) tuple; got "
             f"{type(network).__name__}"
         )
-    ends = np.ascontiguousarray(ends, dtype=np.int64)
-    if fused is not None:
+    if fused is not None:  # the bonds as given (int32 or int64), not copied
         _, perm, ordered = fused
         fused = None
-    elif order != "given":
-        perm, ordered = ordered_bonds(n, ends, positions=positions, method=order,
-                                      lengths=lengths)
     else:
-        perm = ordered = None
+        ends = np.ascontiguousarray(ends, dtype=np.int64)
+        if order != "given":
+            perm, ordered = ordered_bonds(n, ends, positions=positions, method=order,
+                                          lengths=lengths)
+        else:
+            perm = ordered = None
     game = PebbleGame(n, k=k, l=l, pinned=pin, triangularize=triangularize)
     _check_clusters_defined(game.k, game.l, game.pinned.shape[0])
-    if perm is None:
-        game._add_validated(ends)
-    else:
-        game._add_validated(ordered, adopt=True)
+    if perm is None:  # in input order: the game keeps an int32 copy
+        ordered = np.array(ends, dtype=np.int32)
+    del ends  # (a validated copy is freed here)
+    game._add_validated(ordered, adopt=True)
     del ordered  # held by the game, which frees it after the burn
+    game._perm = perm  # so is the order, freed after the per-bond results
+    del perm
     game._release(("_degree",))
-    return burn_clusters(game, perm, release=True)
+    return burn_clusters(game, release=True)

@@ -21,6 +21,7 @@ from rigidity.arrays import readonly as _ro
 from rigidity.exceptions import InvalidNetworkError, InvalidNetworkTypeError
 from rigidity.network import Network
 
+from . import _game_kernels as K
 from . import _sweep_kernels as S
 from .torus import decompose_torus
 
@@ -211,7 +212,7 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
     Integer-exact, generic rigidity, no tolerance.  Cost: the game plus, per
     independent bond, pebble tests on the clusters around its ends and
     small-into-large merging.  Memory: int32 work arrays for the sites and
-    the independent bonds only (at most ``2 n``), about 95 bytes per site on
+    the independent bonds only (at most ``2 n``), about 80 bytes per site on
     a lattice; an ``(n_sites, bonds)`` pair with C-contiguous int32 bonds is
     read in place (no copy; build them with
     ``triangular_lattice_bonds(..., dtype=np.int32)`` and shuffle in place),
@@ -274,7 +275,8 @@ def percolation_sweep(graph, at, *, spanning=None, wrapping=False) -> SweepResul
     out = np.zeros((chk.shape[0], 7), dtype=np.int64)
     state = np.array([0, 0, 2 * n, 0, 0, 0], dtype=np.int64)
     # cluster records (clusters of two or more bonds; the pool grows if needed)
-    status = S.sweep_kernel(n, ends, chk, bits, state, out, S.STAMP_RESET, n // 2 + 16)
+    status = S.sweep_kernel(n, ends, chk, bits, state, out, K.stamp_reset(n, 3),
+                             n // 2 + 16)
     if status != 0:  # pragma: no cover - internal consistency check
         raise RuntimeError(f"percolation sweep failed with status {status} (a bug)")
     wx = wy = None
