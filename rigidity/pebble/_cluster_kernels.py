@@ -31,14 +31,14 @@ def _incidence(n, ends, split):
     (``split``: leave out the runs of bonds grouped by their larger end)."""
     m = ends.shape[0]
     grouped = split
-    prev = -1
-    for i in range(m):
-        if not grouped:
-            break
-        hi = max(ends[i, 0], ends[i, 1])
-        if hi < prev:
-            grouped = False
-        prev = hi
+    if split:
+        prev = -1
+        for i in range(m):
+            hi = max(ends[i, 0], ends[i, 1])
+            if hi < prev:
+                grouped = False
+                break
+            prev = hi
     hi_ptr = np.zeros(n + 1, dtype=np.int32)
     lo_ptr = np.zeros(n + 1, dtype=np.int32)
     for i in range(m):
@@ -100,6 +100,22 @@ def _bond_at(hi_ptr, lo_ptr, inc, u, j):
     return hi_ptr[u] + j if j < nh else inc[lo_ptr[u] + j - nh]
 
 
+@jit(inline="always")
+def _other_end(ends, e, v):
+    """The end of bond ``e`` that is not ``v``."""
+    return ends[e, 0] + ends[e, 1] - v
+
+
+@jit(inline="always")
+def _label_bonds_at(u, hi_ptr, lo_ptr, inc, ends, mark, rig, bond_cluster, c):
+    """Label ``c`` for the unlabelled bonds of site ``u`` whose other end is
+    also marked ``rig`` (a cluster's bonds, from one of its sites)."""
+    for q in range(_n_bonds_at(hi_ptr, lo_ptr, u)):
+        bnd = _bond_at(hi_ptr, lo_ptr, inc, u, q)
+        if mark[_other_end(ends, bnd, u)] == rig and bond_cluster[bnd] < 0:
+            bond_cluster[bnd] = c
+
+
 @jit
 def adjacency_kernel(n, ends):
     """CSR adjacency of the bond list: ``nbr[indptr[v]:indptr[v+1]]`` are the
@@ -109,8 +125,7 @@ def adjacency_kernel(n, ends):
     nbr = np.empty_like(nbr_bond)
     for v in range(n):
         for q in range(indptr[v], indptr[v + 1]):
-            e = nbr_bond[q]
-            nbr[q] = ends[e, 0] + ends[e, 1] - v
+            nbr[q] = _other_end(ends, nbr_bond[q], v)
     return indptr, nbr, nbr_bond
 
 
@@ -360,7 +375,7 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
                 h += 1
                 for q in range(_n_bonds_at(hi_ptr, lo_ptr, u)):
                     bq = _bond_at(hi_ptr, lo_ptr, inc, u, q)
-                    x = ends[bq, 0] + ends[bq, 1] - u
+                    x = _other_end(ends, bq, u)
                     mx = mark[x]
                     if mx == rig or mx == flop:
                         continue
@@ -397,18 +412,12 @@ def rigid_clusters_kernel(ends, l, slot_site, slot_elem, k, is_pinned, pinned,
                 # most one site, hence no pair of sites: at most ~16 of them)
                 for u in range(n):
                     if mark[u] == rig:
-                        for q in range(_n_bonds_at(hi_ptr, lo_ptr, u)):
-                            bnd = _bond_at(hi_ptr, lo_ptr, inc, u, q)
-                            x = ends[bnd, 0] + ends[bnd, 1] - u
-                            if mark[x] == rig and bond_cluster[bnd] < 0:
-                                bond_cluster[bnd] = ncl
+                        _label_bonds_at(u, hi_ptr, lo_ptr, inc, ends, mark, rig, bond_cluster,
+                                        ncl)
             else:
                 for i in range(start, nsites):
-                    u = cl_sites[i]
-                    for q in range(_n_bonds_at(hi_ptr, lo_ptr, u)):
-                        bnd = _bond_at(hi_ptr, lo_ptr, inc, u, q)
-                        if mark[ends[bnd, 0] + ends[bnd, 1] - u] == rig and bond_cluster[bnd] < 0:
-                            bond_cluster[bnd] = ncl
+                    _label_bonds_at(cl_sites[i], hi_ptr, lo_ptr, inc, ends, mark, rig,
+                                    bond_cluster, ncl)
             ncl += 1
             cl_ptr[ncl] = nsites
     for e in range(m):
@@ -426,7 +435,8 @@ def region_labels_kernel(m, uf, uf_flag, in_place):
     Returns ``(n_regions, label)`` (int32).  ``in_place``: ``uf`` and
     ``uf_flag`` are the scratch space (a root's label is kept in its ``uf``
     entry, ``uf_flag`` 2 once it has one) and are left meaningless;
-    otherwise a scratch array as long as ``uf`` is allocated."""
+    otherwise the roots are renumbered by :func:`canonical_labels_kernel`
+    (scratch arrays as long as ``uf``)."""
     label = np.empty(m, dtype=np.int32)
     for b in range(m):
         r = _uf_find(uf, 2 * b)
@@ -442,14 +452,8 @@ def region_labels_kernel(m, uf, uf_flag, in_place):
                     nreg += 1
                 label[b] = uf[r]
     else:
-        root_label = np.full(uf.shape[0], -1, dtype=np.int32)
-        for b in range(m):
-            r = label[b]
-            if r >= 0:
-                if root_label[r] < 0:
-                    root_label[r] = nreg
-                    nreg += 1
-                label[b] = root_label[r]
+        label, roots = canonical_labels_kernel(label, uf.shape[0], label)
+        nreg = roots.shape[0]
     return nreg, label
 
 

@@ -56,7 +56,7 @@ def stamp_reset(n, l):  # noqa: E741
     """The stamp counter's reset threshold for ``n`` sites and a (k, l)
     game: :data:`STAMP_RESET`, lowered so that what one bond (or one seed of
     a burn, or one bond of the sweep) takes cannot pass 2**31 - 1: at most
-    two stamps per pebble test or search (one test per site), one per
+    two stamps per pebble test or search (one test per site) or
     site-listing search of the sweep (at most one per site) and 2 l + 8 more,
     i.e. fewer than 4 n + 4 l + 64.  Passed to the kernels as
     ``stamp_reset``."""

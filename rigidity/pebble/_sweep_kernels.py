@@ -54,6 +54,7 @@ from ._game_kernels import (
     _gather_region,
     _n_free,
     _stamp_guard,
+    _start_search,
     _write_star,
 )
 
@@ -183,11 +184,7 @@ def _list_sites(H, kr, kpar, ends, head, mark, listed, slist, ns, stamp, queue, 
     it), from one end of its root bond, through the site lists, with a fresh
     search stamp (``queue`` as the search queue).  Returns the new length of
     ``slist``."""
-    state[0] += 1
-    cur = state[0]
-    s0 = ends[kr[H, 0], 0]
-    stamp[s0] = cur
-    queue[0] = s0
+    cur, _ = _start_search(ends[kr[H, 0], 0], stamp, queue, state)
     tail = 1
     q = 0
     while q < tail:
@@ -353,18 +350,18 @@ def sweep_kernel(n, ends, at, site_bits, state, out, stamp_reset, rec_cap):
                     nxt_nd = kr[kk, 2 + t]
                     K = _uf_find(kpar, kk)
                     pK = kpar[K]
-                    x = ends[kr[kk, 0], 1 - t]
                     new = True  # not decided in this burn yet
-                    if pK == -1:  # a lone bond: met at x before iff x was scanned
-                        if mark[x] == scanned:
-                            new = False
-                    else:
+                    if pK != -1:
                         d = rec[-pK - 2, 3]
                         if d == dec_f:
                             nd = nxt_nd
                             continue
                         if d == dec_r:
                             new = False
+                    x = ends[kr[kk, 0], 1 - t]
+                    if pK == -1 and mark[x] == scanned:
+                        # a lone bond: met at x before iff x was scanned
+                        new = False
                     if new:
                         if mark[x] < flop:
                             # (queue as the list of visited sites: a no-op copy)
